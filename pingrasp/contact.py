@@ -1,0 +1,337 @@
+"""Contact models, wrench bases, friction cones and contact frames (seed problem 2, MLS §5.2).
+
+A contact frame c sits at the contact point on the object's surface, with its **z axis along the
+inward surface normal** (pointing into the object), so that a finger pushing on the object applies a
+positive normal force :math:`f_z`. The wrench the finger applies to the object, expressed in c, is
+
+.. math::
+
+    F_c = B_c f_c, \\qquad f_c \\in FC_c,
+
+with the wrench basis :math:`B_c \\in \\mathbb{R}^{6 \\times m}` and friction cone :math:`FC_c` of the
+contact model:
+
+=================  ===  =====================================================================
+model              m    friction cone :math:`FC_c`
+=================  ===  =====================================================================
+FRICTIONLESS       1    :math:`f_1 \\ge 0` (seed eq. 22)
+POINT_FRICTION     3    :math:`\\sqrt{f_1^2 + f_2^2} \\le \\mu f_3` (seed eq. 18)
+SOFT_FINGER        4    :math:`\\sqrt{f_1^2 + f_2^2} \\le \\mu f_3,\\ |f_4| \\le \\gamma f_3` (MLS 5.2)
+=================  ===  =====================================================================
+
+where :math:`\\mu` is the Coulomb friction coefficient and :math:`\\gamma` (``torsion_mu``) the
+torsional friction coefficient [m] of the soft finger: :math:`f_4` is the moment about the normal.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import as_array, as_unit_vectors, check_friction, check_se3
+from .errors import InvalidInputError, InvalidNormalError, UnknownContactModelError
+
+
+class ContactModel(enum.Enum):
+    """The contact models of MLS §5.2, by the number ``m`` of contact-force components."""
+
+    #: Frictionless point contact: a normal force only, :math:`m = 1` (seed eq. 8).
+    FRICTIONLESS = "frictionless"
+    #: Point contact with Coulomb friction: a force in the friction cone, :math:`m = 3` (seed eq. 9).
+    POINT_FRICTION = "point_friction"
+    #: Soft finger: a point contact with friction plus a torsional moment about the normal, m = 4.
+    SOFT_FINGER = "soft_finger"
+
+    @property
+    def m(self) -> int:
+        """Number of contact-force components (columns of the wrench basis)."""
+        return len(_BASIS_ROWS[self])
+
+    @classmethod
+    def parse(cls, value: ContactModel | str) -> ContactModel:
+        """Return the model named by ``value`` (a member, or its value such as ``"soft_finger"``).
+
+        Raises:
+            UnknownContactModelError: ``value`` names no model; the error lists the valid names.
+        """
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, str):
+            key = value.strip().lower().replace("-", "_").replace(" ", "_")
+            for member in cls:
+                if key in (member.value, member.name.lower()):
+                    return member
+        raise UnknownContactModelError(value, [member.value for member in cls])
+
+
+#: Which columns of :math:`I_6` make up each model's wrench basis (``B_c = I_6[:, rows]``).
+_BASIS_ROWS = {
+    ContactModel.FRICTIONLESS: (2,),
+    ContactModel.POINT_FRICTION: (0, 1, 2),
+    ContactModel.SOFT_FINGER: (0, 1, 2, 5),
+}
+
+
+def basis_rows(model: ContactModel | str) -> tuple[int, ...]:
+    """Rows of the wrench that the contact forces drive: ``B_c = I_6[:, basis_rows(model)]``."""
+    return _BASIS_ROWS[ContactModel.parse(model)]
+
+
+def wrench_basis(model: ContactModel | str) -> np.ndarray:
+    """The wrench basis :math:`B_c` of a contact model, in the contact frame.
+
+    .. math::
+
+        B_{\\text{frictionless}} = e_3, \\quad
+        B_{\\text{point}} = \\begin{bmatrix} I_3 \\\\ 0_{3 \\times 3} \\end{bmatrix}, \\quad
+        B_{\\text{soft}} = \\begin{bmatrix} I_3 & 0 \\\\ 0_{3 \\times 3} & e_3 \\end{bmatrix}
+
+    (seed eq. 8 and 9; MLS eq. 5.7 for the soft finger).
+
+    Args:
+        model: a :class:`ContactModel` or its name.
+
+    Returns:
+        Array of shape (6, m).
+    """
+    return np.eye(6)[:, list(basis_rows(model))]
+
+
+def in_friction_cone(
+    f: np.ndarray,
+    model: ContactModel | str,
+    mu: float,
+    torsion_mu: float = 0.0,
+    *,
+    tol: float = 0.0,
+) -> bool | np.ndarray:
+    """Whether contact forces lie in the model's friction cone :math:`FC_c`.
+
+    .. math::
+
+        \\text{frictionless: } f_1 \\ge 0; \\quad
+        \\text{point: } \\sqrt{f_1^2 + f_2^2} \\le \\mu f_3; \\quad
+        \\text{soft: } \\sqrt{f_1^2 + f_2^2} \\le \\mu f_3,\\ |f_4| \\le \\gamma f_3
+
+    Args:
+        f: contact force(s) in the contact frame, shape (m,) or (N, m) [N, N m].
+        model: the contact model.
+        mu: Coulomb friction coefficient :math:`\\mu` [-] (unused for FRICTIONLESS).
+        torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
+        tol: slack allowed on each inequality [N]: a force counts as inside when every
+            inequality holds within ``tol``.
+
+    Returns:
+        A bool for shape (m,), a bool array of shape (N,) for shape (N, m).
+    """
+    model = ContactModel.parse(model)
+    mu = check_friction(mu, "mu")
+    torsion_mu = check_friction(torsion_mu, "torsion_mu")
+    tol = check_friction(tol, "tol")
+    f = np.asarray(f, dtype=np.float64)
+    single = f.ndim == 1
+    f = as_array(np.atleast_2d(f), (None, model.m), "f")
+    normal = f[:, 0] if model is ContactModel.FRICTIONLESS else f[:, 2]
+    inside = normal >= -tol
+    if model is not ContactModel.FRICTIONLESS:
+        inside &= np.hypot(f[:, 0], f[:, 1]) <= mu * normal + tol
+    if model is ContactModel.SOFT_FINGER:
+        inside &= np.abs(f[:, 3]) <= torsion_mu * normal + tol
+    return bool(inside[0]) if single else inside
+
+
+def friction_cone_edges(
+    model: ContactModel | str,
+    mu: float,
+    num_edges: int = 8,
+    torsion_mu: float = 0.0,
+    *,
+    outer: bool = False,
+) -> np.ndarray:
+    """Edges (generators) of a polyhedral approximation of the friction cone, for unit normal force.
+
+    For a point contact with friction the j-th edge, :math:`j = 0, \\dots, k-1`, lies at the angle
+    :math:`\\theta_j = 2 \\pi j / k` from the contact x axis:
+
+    .. math::
+
+        e_j = [\\mu' \\cos\\theta_j,\\ \\mu' \\sin\\theta_j,\\ 1], \\qquad
+        \\mu' = \\mu \\text{ (inner)}, \\quad \\mu' = \\mu / \\cos(\\pi / k) \\text{ (outer)}.
+
+    The inner pyramid (the regular k-gon inscribed in the friction disk) lies inside the Coulomb cone;
+    the outer one (the k-gon circumscribed about it) contains it. The soft finger's cone is the product
+    of the Coulomb cone and the torsion interval, so its edges are the 2k vectors
+    :math:`[e_j; \\pm\\gamma]`. A frictionless contact has the single edge :math:`[1]`.
+
+    Args:
+        model: the contact model.
+        mu: Coulomb friction coefficient :math:`\\mu` [-].
+        num_edges: number of edges k of the friction pyramid (>= 3).
+        torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
+        outer: return the circumscribed (outer) pyramid instead of the inscribed (inner) one.
+
+    Returns:
+        Array of shape (m, k'): one edge per column, k' = 1, k or 2k.
+    """
+    model = ContactModel.parse(model)
+    mu = check_friction(mu, "mu")
+    torsion_mu = check_friction(torsion_mu, "torsion_mu")
+    if model is ContactModel.FRICTIONLESS:
+        return np.ones((1, 1))
+    if isinstance(num_edges, bool) or not isinstance(num_edges, int | np.integer) or num_edges < 3:
+        raise InvalidInputError(
+            f"num_edges must be an integer >= 3 (edges of the friction pyramid), got {num_edges!r}"
+        )
+    theta = 2.0 * np.pi * np.arange(num_edges) / num_edges
+    radius = mu / np.cos(np.pi / num_edges) if outer else mu
+    edges = np.stack([radius * np.cos(theta), radius * np.sin(theta), np.ones(num_edges)])
+    if model is ContactModel.POINT_FRICTION:
+        return edges
+    torsion = np.full((1, num_edges), torsion_mu)
+    return np.hstack([np.vstack([edges, torsion]), np.vstack([edges, -torsion])])
+
+
+def tangent_basis(normals: np.ndarray) -> np.ndarray:
+    """Rotations whose z axis is each given unit vector (Duff et al., 2017, branch-free).
+
+    The tangent axes are a smooth function of the normal except across :math:`n_z = 0^-`, where the
+    sign switch of the construction rotates them; they are deterministic, so a frame built twice
+    from the same normal is the same frame.
+
+    Args:
+        normals: unit vectors of shape (..., 3) (not checked here).
+
+    Returns:
+        Rotation matrices of shape (..., 3, 3) with columns :math:`[x, y, n]`, :math:`x \\times y = n`.
+    """
+    nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
+    sign = np.where(nz >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + nz)
+    b = nx * ny * a
+    x = np.stack([1.0 + sign * nx * nx * a, sign * b, -sign * nx], axis=-1)
+    y = np.stack([b, sign + ny * ny * a, -ny], axis=-1)
+    return np.stack([x, y, normals], axis=-1)
+
+
+def contact_frame(
+    point: np.ndarray, inward_normal: np.ndarray, x_axis: np.ndarray | None = None
+) -> pin.SE3:
+    """The contact frame :math:`g_{oc}` at a surface point: origin at the point, z along the normal.
+
+    Args:
+        point: contact point in the object frame, shape (3,) [m].
+        inward_normal: unit surface normal pointing into the object, shape (3,) [-].
+        x_axis: optional direction for the frame's x axis, shape (3,); it is projected onto the
+            tangent plane. Without it the tangent axes come from :func:`tangent_basis`.
+
+    Returns:
+        ``oMc``, the placement of the contact frame in the object frame; its rotation is
+        :math:`[x, y, n]` with :math:`x \\times y = n` (right-handed).
+
+    Raises:
+        InvalidNormalError: the normal is zero or not of unit length, or ``x_axis`` is parallel to it.
+    """
+    point = as_array(point, (3,), "point")
+    normal = as_unit_vectors(as_array(inward_normal, (3,), "inward_normal"), "inward_normal")
+    if x_axis is None:
+        return pin.SE3(tangent_basis(normal), point)
+    x_axis = as_array(x_axis, (3,), "x_axis")
+    x = x_axis - normal * (normal @ x_axis)
+    norm = float(np.linalg.norm(x))
+    if norm <= 1e-9 * max(1.0, float(np.linalg.norm(x_axis))):
+        raise InvalidNormalError(
+            "x_axis is parallel to the inward normal (or zero); give a direction with a component "
+            "in the tangent plane",
+            normal=normal,
+            norm=1.0,
+        )
+    x /= norm
+    return pin.SE3(np.column_stack([x, np.cross(normal, x), normal]), point)
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """A contact on an object: its frame, model and friction coefficients.
+
+    Attributes:
+        oMc: placement of the contact frame c in the object frame o (MLS :math:`g_{oc}`); its z axis
+            is the inward surface normal. Stored as a copy.
+        model: the contact model (a :class:`ContactModel` or its name).
+        mu: Coulomb friction coefficient :math:`\\mu` [-] (ignored by FRICTIONLESS).
+        torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
+    """
+
+    oMc: pin.SE3
+    model: ContactModel
+    mu: float
+    torsion_mu: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "oMc", check_se3(self.oMc, "oMc"))
+        object.__setattr__(self, "model", ContactModel.parse(self.model))
+        object.__setattr__(self, "mu", check_friction(self.mu, "mu"))
+        object.__setattr__(self, "torsion_mu", check_friction(self.torsion_mu, "torsion_mu"))
+
+    @classmethod
+    def from_point_normal(
+        cls,
+        point: np.ndarray,
+        inward_normal: np.ndarray,
+        model: ContactModel | str,
+        mu: float,
+        torsion_mu: float = 0.0,
+        *,
+        x_axis: np.ndarray | None = None,
+    ) -> Contact:
+        """A contact at ``point`` with inward unit normal ``inward_normal`` (see :func:`contact_frame`)."""
+        return cls(contact_frame(point, inward_normal, x_axis), model, mu, torsion_mu)
+
+    @property
+    def point(self) -> np.ndarray:
+        """Contact point in the object frame, shape (3,) [m]."""
+        return self.oMc.translation.copy()
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Inward unit normal in the object frame (the frame's z axis), shape (3,) [-]."""
+        return self.oMc.rotation[:, 2].copy()
+
+    @property
+    def m(self) -> int:
+        """Number of contact-force components."""
+        return self.model.m
+
+    def wrench_basis(self) -> np.ndarray:
+        """The wrench basis :math:`B_c` of this contact's model, shape (6, m)."""
+        return wrench_basis(self.model)
+
+    def contains(self, f: np.ndarray, *, tol: float = 0.0) -> bool | np.ndarray:
+        """Whether contact force(s) ``f`` (shape (m,) or (N, m)) lie in this contact's friction cone."""
+        return in_friction_cone(f, self.model, self.mu, self.torsion_mu, tol=tol)
+
+    def _key(self) -> tuple:
+        return (
+            tuple(self.oMc.homogeneous.ravel().tolist()),
+            self.model,
+            self.mu,
+            self.torsion_mu,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Contact):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        p = np.array2string(self.point, precision=4, separator=", ")
+        n = np.array2string(self.normal, precision=4, separator=", ")
+        return (
+            f"Contact(point={p}, normal={n}, model={self.model.value}, mu={self.mu:g}, "
+            f"torsion_mu={self.torsion_mu:g})"
+        )

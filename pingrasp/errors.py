@@ -1,0 +1,158 @@
+"""The exceptions of pingrasp.
+
+Every error the package raises on purpose derives from :class:`PingraspError`, so a caller can catch
+them all at once. Errors about bad input also derive from :class:`ValueError` (or :class:`TypeError`
+for an argument of the wrong kind), so code written against the standard exceptions keeps working.
+Each error says what was wrong and how to fix it, and keeps the offending values as attributes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class PingraspError(Exception):
+    """Base class of every exception raised by pingrasp."""
+
+
+class InvalidInputError(PingraspError, ValueError):
+    """An argument has the right kind but a value that pingrasp cannot use."""
+
+
+class InvalidTypeError(PingraspError, TypeError):
+    """An argument is of the wrong kind (e.g. a list where a ``pin.SE3`` is expected).
+
+    Attributes:
+        name: name of the argument.
+        expected: what was expected, in words.
+        got: the type that was passed.
+    """
+
+    def __init__(self, name: str, expected: str, got: object) -> None:
+        self.name = name
+        self.expected = expected
+        self.got = type(got)
+        super().__init__(f"{name} must be {expected}, got an object of type {type(got).__name__}")
+
+
+class ShapeError(InvalidInputError):
+    """An array has the wrong shape.
+
+    Attributes:
+        name: name of the argument.
+        expected: the expected shape, in words (e.g. ``"(3,)"`` or ``"(B, n, 3)"``).
+        shape: the shape that was passed.
+    """
+
+    def __init__(self, name: str, expected: str, shape: tuple[int, ...]) -> None:
+        self.name = name
+        self.expected = expected
+        self.shape = tuple(shape)
+        super().__init__(f"{name} must have shape {expected}, got shape {self.shape}")
+
+
+class NonFiniteError(InvalidInputError):
+    """An array holds NaN or infinite entries.
+
+    Attributes:
+        name: name of the argument.
+        indices: multi-indices of the first few non-finite entries.
+    """
+
+    def __init__(self, name: str, indices: Sequence[tuple[int, ...]]) -> None:
+        self.name = name
+        self.indices = [tuple(int(i) for i in idx) for idx in indices]
+        shown = ", ".join(str(i) for i in self.indices[:5])
+        super().__init__(
+            f"{name} holds NaN or infinite values (at {shown}); pass finite numbers only"
+        )
+
+
+class InvalidNormalError(InvalidInputError):
+    """A surface normal is zero, not of unit length, or otherwise unusable.
+
+    Attributes:
+        normal: the normal that was passed.
+        norm: its Euclidean norm.
+    """
+
+    def __init__(self, message: str, normal: object = None, norm: float | None = None) -> None:
+        self.normal = normal
+        self.norm = norm
+        super().__init__(message)
+
+
+class InvalidFrictionError(InvalidInputError):
+    """A friction coefficient is negative or not finite.
+
+    Attributes:
+        name: name of the coefficient (``mu`` or ``torsion_mu``).
+        value: the value that was passed.
+    """
+
+    def __init__(self, name: str, value: object) -> None:
+        self.name = name
+        self.value = value
+        super().__init__(
+            f"{name} must be a finite friction coefficient >= 0 [-], got {value!r}"
+        )
+
+
+class UnknownContactModelError(InvalidInputError):
+    """A contact model name that pingrasp does not know.
+
+    Attributes:
+        value: what was passed.
+        valid: the valid names.
+    """
+
+    def __init__(self, value: object, valid: Sequence[str]) -> None:
+        self.value = value
+        self.valid = list(valid)
+        super().__init__(
+            f"unknown contact model {value!r}; valid models are: {', '.join(self.valid)}"
+        )
+
+
+class InvalidPoseError(InvalidInputError):
+    """A placement whose rotation is not a proper rotation matrix (orthonormal, det = +1).
+
+    Attributes:
+        name: name of the argument.
+        orthogonality_error: :math:`\\|R^T R - I\\|_\\infty`.
+        determinant: :math:`\\det R`.
+    """
+
+    def __init__(self, name: str, orthogonality_error: float, determinant: float) -> None:
+        self.name = name
+        self.orthogonality_error = float(orthogonality_error)
+        self.determinant = float(determinant)
+        super().__init__(
+            f"{name}.rotation is not a rotation matrix (|R^T R - I| = {orthogonality_error:.3g}, "
+            f"det R = {determinant:.6g}); build it with pin.Quaternion(...).normalized().matrix() "
+            "or orthonormalize it"
+        )
+
+
+class EmptyGraspError(InvalidInputError):
+    """A grasp with no contacts, where at least one is needed."""
+
+
+class NotPlanarError(InvalidInputError):
+    """A planar analysis was asked for contacts that do not lie in the object's x-y plane.
+
+    Attributes:
+        index: index of the first offending contact.
+        point_z: out-of-plane coordinate of its point [m].
+        normal_z: z component of its unit normal [-].
+    """
+
+    def __init__(self, index: int, point_z: float, normal_z: float, tol: float) -> None:
+        self.index = int(index)
+        self.point_z = float(point_z)
+        self.normal_z = float(normal_z)
+        super().__init__(
+            f"contact {index} is not planar: point z = {point_z:.3g} m and normal z = "
+            f"{normal_z:.3g} (both must be within {tol:g} of 0); a planar grasp has its contact "
+            "points in the object's x-y plane and its normals in that plane"
+        )

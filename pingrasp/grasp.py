@@ -1,0 +1,166 @@
+"""Grasp maps: from contact forces to the net wrench on the object (seed problems 2-3, MLS §5.2).
+
+With contacts :math:`c_1, \\dots, c_n` and stacked contact forces
+:math:`f = [f_{c_1}; \\dots; f_{c_n}]`, the net wrench on the object, in the object frame o with torques
+about its origin, is :math:`F_o = G f` with the grasp map (seed eq. 13)
+
+.. math::
+
+    G = \\begin{bmatrix} \\mathrm{Ad}^T_{g_{oc_1}^{-1}} B_{c_1} & \\cdots &
+        \\mathrm{Ad}^T_{g_{oc_n}^{-1}} B_{c_n} \\end{bmatrix} \\in \\mathbb{R}^{6 \\times \\sum_i m_i}.
+
+The seed writes the blocks :math:`\\mathrm{Ad}^T_{g_{oc_i}}`; the matrix meant is the wrench transform
+of eq. (4), :math:`[[R, 0], [\\hat p R, R]]` with :math:`(p, R) = g_{oc_i}`, which is
+:math:`\\mathrm{Ad}^T` of :math:`g_{oc_i}^{-1}` (see :mod:`pingrasp.spatial`).
+
+**Planar grasps.** When every contact point lies in the object's x-y plane and every normal in that
+plane, the object's motions of interest are the planar twists :math:`(v_x, v_y, \\omega_z)`, and the
+wrench components that do work on them are :math:`(f_x, f_y, \\tau_z)`: rows 0, 1 and 5 of G
+(:data:`PLANAR_ROWS`). The other rows :math:`(f_z, \\tau_x, \\tau_y)` act out of the plane and are
+taken by whatever keeps the object in it. All columns are kept, so the blocks still line up with the
+contact forces and their friction cones: a force along the object's z axis (the out-of-plane tangent of
+a frictional contact) and a soft finger's moment about an in-plane normal map to zero planar wrench,
+and the projection of the 3-D Coulomb cone onto the in-plane (tangent, normal) pair is exactly the
+planar cone :math:`|f_t| \\le \\mu f_n`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._validation import as_array, as_unit_vectors
+from .contact import Contact, ContactModel, basis_rows, tangent_basis
+from .errors import EmptyGraspError, InvalidTypeError, NotPlanarError, ShapeError
+
+#: Rows of the spatial wrench :math:`[f_x, f_y, f_z, \tau_x, \tau_y, \tau_z]` kept for a planar grasp.
+PLANAR_ROWS = (0, 1, 5)
+
+#: Default tolerance on the out-of-plane point coordinate [m] and normal component [-].
+PLANAR_TOL = 1e-9
+
+
+def _check_contacts(contacts: Sequence[Contact]) -> list[Contact]:
+    if isinstance(contacts, Contact):
+        raise InvalidTypeError("contacts", "a sequence of pingrasp.Contact (wrap one in a list)", contacts)
+    try:
+        contacts = list(contacts)
+    except TypeError as exc:
+        raise InvalidTypeError("contacts", "a sequence of pingrasp.Contact", contacts) from exc
+    if not contacts:
+        raise EmptyGraspError("the grasp has no contacts; pass at least one pingrasp.Contact")
+    for i, contact in enumerate(contacts):
+        if not isinstance(contact, Contact):
+            raise InvalidTypeError(f"contacts[{i}]", "a pingrasp.Contact", contact)
+    return contacts
+
+
+def _check_planar(points: np.ndarray, normals: np.ndarray, tol: float) -> None:
+    """Raise :class:`NotPlanarError` for the first contact out of the x-y plane (arrays (..., 3))."""
+    off = (np.abs(points[..., 2]) > tol) | (np.abs(normals[..., 2]) > tol)
+    if off.any():
+        index = tuple(np.argwhere(off)[0])
+        raise NotPlanarError(index[-1], points[index][2], normals[index][2], tol)
+
+
+def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
+    """The grasp map :math:`G` of a list of contacts (seed eq. 13), for any mix of contact models.
+
+    Each block is Pinocchio's dual action of :math:`g_{oc_i}` (``oMc.toDualActionMatrix()``, the
+    matrix of ``oMc.act`` on ``pin.Force``) restricted to the columns of the wrench basis.
+
+    Args:
+        contacts: the contacts, each with its frame ``oMc`` in the object frame.
+
+    Returns:
+        Array of shape (6, sum of m_i): column blocks in the order of ``contacts``.
+
+    Raises:
+        EmptyGraspError: ``contacts`` is empty.
+        InvalidTypeError: an element is not a :class:`~pingrasp.Contact`.
+    """
+    contacts = _check_contacts(contacts)
+    return np.hstack(
+        [c.oMc.toDualActionMatrix()[:, list(basis_rows(c.model))] for c in contacts]
+    )
+
+
+def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) -> np.ndarray:
+    """The planar grasp map: rows :data:`PLANAR_ROWS` = :math:`(f_x, f_y, \\tau_z)` of :func:`grasp_map`.
+
+    Args:
+        contacts: contacts whose points lie in the object's x-y plane and whose normals lie in it.
+        tol: largest accepted :math:`|p_z|` [m] and :math:`|n_z|` [-].
+
+    Returns:
+        Array of shape (3, sum of m_i).
+
+    Raises:
+        NotPlanarError: a contact is out of the plane.
+    """
+    contacts = _check_contacts(contacts)
+    points = np.array([c.oMc.translation for c in contacts])
+    normals = np.array([c.oMc.rotation[:, 2] for c in contacts])
+    _check_planar(points, normals, tol)
+    return grasp_map(contacts)[list(PLANAR_ROWS)]
+
+
+def batch_grasp_map(
+    points: np.ndarray,
+    inward_normals: np.ndarray,
+    model: ContactModel | str | Sequence[ContactModel | str],
+    *,
+    planar: bool = False,
+    tol: float = PLANAR_TOL,
+) -> np.ndarray:
+    """Grasp maps of many grasps at once, from contact points and inward normals.
+
+    Grasp b has contacts ``points[b, i]`` with normals ``inward_normals[b, i]``; its contact frames are
+    those of :func:`~pingrasp.contact_frame` without ``x_axis``, so ``batch_grasp_map(...)[b]`` equals
+    ``grasp_map([Contact.from_point_normal(p, n, model, mu) ...])``. For each contact,
+
+    .. math::
+
+        \\mathrm{Ad}^T_{g_{oc}^{-1}} B_c = \\begin{bmatrix} R & 0 \\\\ \\hat p R & R
+        \\end{bmatrix} B_c.
+
+    Args:
+        points: contact points in the object frame, shape (B, n, 3) [m].
+        inward_normals: unit inward normals, shape (B, n, 3) [-].
+        model: one contact model for every contact, or a sequence of n models (one per contact index,
+            the same in every grasp).
+        planar: keep only rows :data:`PLANAR_ROWS` (the contacts must then be planar).
+        tol: planarity tolerance, as in :func:`planar_grasp_map`.
+
+    Returns:
+        Array of shape (B, 6, sum of m_i), or (B, 3, sum of m_i) when ``planar``.
+    """
+    points = as_array(points, (None, None, 3), "points")
+    normals = as_array(inward_normals, (None, None, 3), "inward_normals")
+    if normals.shape != points.shape:
+        raise ShapeError("inward_normals", f"{points.shape} (the shape of points)", normals.shape)
+    num_grasps, num_contacts, _ = points.shape
+    if num_contacts == 0:
+        raise EmptyGraspError("the grasps have no contacts (points has shape (B, 0, 3))")
+    if isinstance(model, ContactModel | str):
+        models = [ContactModel.parse(model)] * num_contacts
+    else:
+        models = [ContactModel.parse(m) for m in model]
+        if len(models) != num_contacts:
+            raise ShapeError("model", f"a single model or ({num_contacts},) models", (len(models),))
+    normals = as_unit_vectors(normals, "inward_normals")
+    if planar:
+        _check_planar(points, normals, tol)
+
+    rotations = tangent_basis(normals)  # (B, n, 3, 3)
+    # Wrench transform [[R, 0], [p^ R, R]]: column j of p^ R is p x R e_j.
+    transforms = np.zeros((num_grasps, num_contacts, 6, 6))
+    transforms[..., :3, :3] = rotations
+    transforms[..., 3:, 3:] = rotations
+    transforms[..., 3:, :3] = np.cross(
+        points[:, :, None, :], np.swapaxes(rotations, -1, -2)
+    ).swapaxes(-1, -2)
+    blocks = [transforms[:, i][:, :, list(basis_rows(m))] for i, m in enumerate(models)]
+    grasp_maps = np.concatenate(blocks, axis=-1)
+    return grasp_maps[:, list(PLANAR_ROWS)] if planar else grasp_maps

@@ -1,0 +1,3 @@
+"""Loads the shared hypothesis profile (see strategies.py) before any test runs."""
+
+from . import strategies  # noqa: F401
