@@ -58,7 +58,7 @@ def as_array(value: object, shape: tuple[int | None, ...], name: str) -> np.ndar
     """
     array = as_float_array(value, name)
     if array.ndim != len(shape) or any(
-        s is not None and s != a for s, a in zip(shape, array.shape)
+        s is not None and s != a for s, a in zip(shape, array.shape, strict=True)
     ):
         expected = "(" + ", ".join("N" if s is None else str(s) for s in shape)
         expected += ",)" if len(shape) == 1 else ")"

@@ -93,9 +93,7 @@ class InvalidFrictionError(InvalidInputError):
     def __init__(self, name: str, value: object) -> None:
         self.name = name
         self.value = value
-        super().__init__(
-            f"{name} must be a finite friction coefficient >= 0 [-], got {value!r}"
-        )
+        super().__init__(f"{name} must be a finite friction coefficient >= 0 [-], got {value!r}")
 
 
 class UnknownContactModelError(InvalidInputError):

@@ -43,7 +43,9 @@ PLANAR_TOL = 1e-9
 
 def _check_contacts(contacts: Sequence[Contact]) -> list[Contact]:
     if isinstance(contacts, Contact):
-        raise InvalidTypeError("contacts", "a sequence of pingrasp.Contact (wrap one in a list)", contacts)
+        raise InvalidTypeError(
+            "contacts", "a sequence of pingrasp.Contact (wrap one in a list)", contacts
+        )
     try:
         contacts = list(contacts)
     except TypeError as exc:
@@ -81,9 +83,7 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
         InvalidTypeError: an element is not a :class:`~pingrasp.Contact`.
     """
     contacts = _check_contacts(contacts)
-    return np.hstack(
-        [c.oMc.toDualActionMatrix()[:, list(basis_rows(c.model))] for c in contacts]
-    )
+    return np.hstack([c.oMc.toDualActionMatrix()[:, list(basis_rows(c.model))] for c in contacts])
 
 
 def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) -> np.ndarray:

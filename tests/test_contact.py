@@ -25,9 +25,7 @@ FRICTIONLESS, POINT, SOFT = (
 
 def test_wrench_bases_are_the_seed_matrices():
     eq8 = np.array([[0, 0, 1, 0, 0, 0]], dtype=float).T
-    eq9 = np.array(
-        [[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 0], [0, 0, 0], [0, 0, 0]], dtype=float
-    )
+    eq9 = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 0], [0, 0, 0], [0, 0, 0]], dtype=float)
     # MLS eq. (5.7): the soft finger adds a moment about the contact normal (the z axis).
     soft = np.zeros((6, 4))
     soft[0, 0] = soft[1, 1] = soft[2, 2] = soft[5, 3] = 1.0
@@ -77,9 +75,7 @@ def test_friction_cone_membership_matches_eq18(f, mu, gamma):
 def test_friction_cone_batch_and_tolerance():
     f = np.array([[0.5, 0.0, 1.0], [0.5 + 1e-9, 0.0, 1.0], [0.0, 0.0, -1.0]])
     np.testing.assert_array_equal(pg.in_friction_cone(f, POINT, 0.5), [True, False, False])
-    np.testing.assert_array_equal(
-        pg.in_friction_cone(f, POINT, 0.5, tol=1e-8), [True, True, False]
-    )
+    np.testing.assert_array_equal(pg.in_friction_cone(f, POINT, 0.5, tol=1e-8), [True, True, False])
 
 
 @pytest.mark.parametrize("k", [3, 4, 8, 17])

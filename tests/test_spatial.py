@@ -84,7 +84,9 @@ def test_power_is_frame_independent(M, F_b, V_b):
     """F_a . V_a = F_b . V_b when V_a = Ad_g V_b and F_a = Ad^T_{g^-1} F_b."""
     V_a = pg.adjoint(M) @ V_b
     F_a = pg.transform_wrench(M, F_b)
-    assert F_a @ V_a == pytest.approx(F_b @ V_b, abs=TOL * (1 + np.abs(F_b).sum() * np.abs(V_b).sum()))
+    assert F_a @ V_a == pytest.approx(
+        F_b @ V_b, abs=TOL * (1 + np.abs(F_b).sum() * np.abs(V_b).sum())
+    )
 
 
 @given(poses, poses, wrenches)

@@ -1,0 +1,126 @@
+"""The textbook grasps of the seed, as contact lists (problems 2 and 3; figures chosen and documented).
+
+The seed's figures are missing, so the layouts are fixed here and used by the examples and tests.
+
+**Rectangle (problem 2).** A rectangle of sides 2l (along the object's :math:`x_o`) and l (along
+:math:`y_o`), object frame o at its centre, :math:`z_o` out of the page. A finger touches the centre of a
+side; the sides are named
+
+========  ==================  =====================
+side      point [m]           inward normal
+========  ==================  =====================
+left      :math:`(-l, 0, 0)`    :math:`+x_o`
+top       :math:`(0, l/2, 0)`   :math:`-y_o`
+right     :math:`(l, 0, 0)`     :math:`-x_o`
+bottom    :math:`(0, -l/2, 0)`  :math:`+y_o`
+========  ==================  =====================
+
+The three fingers of problem 2.1 are ``("left", "top", "right")`` (c1, c2, c3); the fourth contact of
+problem 2.3 is ``"bottom"``. Every contact frame has :math:`z_c` along the inward normal and
+:math:`x_c = z_o` (out of the page, as in problem 3), so :math:`y_c = z_c \\times x_c`: each frame is
+rotated from o by multiples of 90 degrees, as the problem allows.
+
+**Circle (problem 3).** A circle of radius r in the :math:`y_o`-:math:`z_o` plane, :math:`x_o` out of the
+page. Contact i is at the angle :math:`\\theta_i` traced counter-clockwise from :math:`y_o` (towards
+:math:`z_o`): :math:`p_i = r(0, \\cos\\theta_i, \\sin\\theta_i)`, inward normal :math:`-p_i / r`, and
+:math:`x_{c_i} = x_o`, so :math:`y_{c_i} = (0, -\\sin\\theta_i, \\cos\\theta_i)` is the counter-clockwise
+tangent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._validation import as_array, check_friction
+from .contact import Contact, ContactModel
+from .errors import InvalidInputError
+
+#: Side name -> (point / l, inward normal) for the rectangle of sides 2l x l.
+RECTANGLE_SIDES = {
+    "left": ((-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+    "top": ((0.0, 0.5, 0.0), (0.0, -1.0, 0.0)),
+    "right": ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)),
+    "bottom": ((0.0, -0.5, 0.0), (0.0, 1.0, 0.0)),
+}
+
+_OUT_OF_PAGE_RECTANGLE = np.array([0.0, 0.0, 1.0])
+_OUT_OF_PAGE_CIRCLE = np.array([1.0, 0.0, 0.0])
+
+
+def _check_length(value: float, name: str) -> float:
+    length = float(as_array(value, (), name))
+    if length <= 0.0:
+        raise InvalidInputError(f"{name} must be a length > 0 [m], got {length!r}")
+    return length
+
+
+def rectangle_contacts(
+    l: float,  # noqa: E741 (the seed's name)
+    sides: Sequence[str] = ("left", "top", "right"),
+    *,
+    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    mu: float = 0.5,
+    torsion_mu: float = 0.0,
+) -> list[Contact]:
+    """Contacts at the centres of the rectangle's sides (problem 2; layout in the module docstring).
+
+    Args:
+        l: the short side [m]; the long side is 2l.
+        sides: which sides are touched, in contact order (names of :data:`RECTANGLE_SIDES`).
+        model: the contact model of every finger.
+        mu: Coulomb friction coefficient [-].
+        torsion_mu: torsional friction coefficient [m].
+
+    Returns:
+        One :class:`~pingrasp.Contact` per side, frames in the object frame.
+    """
+    l = _check_length(l, "l")  # noqa: E741
+    check_friction(mu, "mu")
+    contacts = []
+    for side in sides:
+        if side not in RECTANGLE_SIDES:
+            raise InvalidInputError(
+                f"unknown side {side!r}; the rectangle's sides are {', '.join(RECTANGLE_SIDES)}"
+            )
+        point, normal = RECTANGLE_SIDES[side]
+        contacts.append(
+            Contact.from_point_normal(
+                l * np.array(point), normal, model, mu, torsion_mu, x_axis=_OUT_OF_PAGE_RECTANGLE
+            )
+        )
+    return contacts
+
+
+def circle_contacts(
+    r: float,
+    thetas: Sequence[float],
+    *,
+    model: ContactModel | str = ContactModel.FRICTIONLESS,
+    mu: float = 0.0,
+    torsion_mu: float = 0.0,
+) -> list[Contact]:
+    """Contacts on the circle of radius r at angles :math:`\\theta_i` from :math:`y_o` (problem 3).
+
+    Args:
+        r: radius [m].
+        thetas: contact angles [rad], counter-clockwise from :math:`y_o` towards :math:`z_o`.
+        model: the contact model of every finger.
+        mu: Coulomb friction coefficient [-].
+        torsion_mu: torsional friction coefficient [m].
+
+    Returns:
+        One :class:`~pingrasp.Contact` per angle, frames in the object frame.
+    """
+    r = _check_length(r, "r")
+    thetas = as_array(np.atleast_1d(thetas), (None,), "thetas")
+    contacts = []
+    for theta in thetas:
+        radial = np.array([0.0, np.cos(theta), np.sin(theta)])
+        contacts.append(
+            Contact.from_point_normal(
+                r * radial, -radial, model, mu, torsion_mu, x_axis=_OUT_OF_PAGE_CIRCLE
+            )
+        )
+    return contacts

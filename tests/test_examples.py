@@ -1,0 +1,73 @@
+"""The example scripts run and print what the seed asks for (run as a user would, in a subprocess)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(name: str, *args: str) -> str:
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
+def errors_in(output: str, label: str) -> list[float]:
+    """The numbers printed after ``label ... =``."""
+    return [float(x) for x in re.findall(re.escape(label) + r"[^=]*=\s*([-+.\deE]+)", output)]
+
+
+@pytest.mark.parametrize("seed", ["0", "7"])
+def test_problem1_example(seed):
+    out = run("01_wrench_transforms.py", "--seed", seed)
+    residuals = errors_in(out, "|eq.(4) - Ad(g_ab^-1)^T|") + errors_in(out, "|(R p)^ - R p^ R^T|")
+    assert len(residuals) == 2 and max(residuals) < 1e-12
+    power = re.search(r"F_a \. V_a = (\S+),\s+F_b \. V_b = (\S+)", out)
+    assert power and power.group(1) == power.group(2)
+
+
+def test_problem2_example():
+    out = run("02_rectangle_grasp_map.py", "--l", "0.1")
+    assert "shape 6 x 9" in out
+    assert "G has shape 6 x 12" in out
+    assert out.count("Ad^T_g_oc") == 3
+    assert "rank G = 6" in out
+
+
+def test_problem3_example():
+    out = run("03_circle_grasp_map.py", "--r", "0.05", "--thetas", "0", "1", "2.5", "4")
+    residuals = errors_in(out, "|library - closed form|")
+    assert len(residuals) == 4 and max(residuals) < 1e-12
+    assert "shape 6 x 4" in out
+
+
+@pytest.mark.parametrize(
+    ("script", "args", "message"),
+    [
+        ("02_rectangle_grasp_map.py", ["--l", "abc"], "invalid float value"),
+        ("02_rectangle_grasp_map.py", ["--l", "-1"], "l must be a length > 0"),
+        ("03_circle_grasp_map.py", ["--r", "0"], "r must be a length > 0"),
+    ],
+)
+def test_examples_reject_bad_arguments(script, args, message):
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr

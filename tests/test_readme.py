@@ -1,0 +1,34 @@
+"""The README's code runs as written, so the docs cannot drift from the code."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_readme_tour_runs_and_balances():
+    blocks = python_blocks()
+    assert blocks, "the README has no python example"
+    namespace: dict = {}
+    exec(compile(blocks[0], str(README), "exec"), namespace)
+    # The tour's claim: equal normal forces at 120 degrees cancel.
+    np.testing.assert_allclose(namespace["F_o"], np.zeros(6), atol=1e-15)
+    assert namespace["G"].shape == (6, 9) and namespace["Gp"].shape == (3, 9)
+
+
+def test_readme_quick_start_has_two_commands():
+    quick = README.read_text().split("## Quick start", 1)[1].split("##", 1)[0]
+    commands = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)[0].strip().splitlines()
+    assert len(commands) == 2
+    assert "pytest" in commands[1]
+    # CI runs the README's test command verbatim.
+    ci = (Path(__file__).resolve().parents[1] / ".ci" / "run").read_text().splitlines()
+    assert commands[1] in ci
