@@ -12,7 +12,10 @@ Conventions (stated once, kept everywhere):
 The viewer (``pingrasp.viewer``) is optional and not imported here.
 """
 
+from ._qp import SolverSettings
 from ._version import __version__
+from .batch import GraspScores, batch_optimal_contact_forces, score_grasps
+from .closure import ClosureResult, force_closure, positively_spans, primitive_wrenches
 from .contact import (
     Contact,
     ContactModel,
@@ -24,6 +27,7 @@ from .contact import (
 )
 from .errors import (
     EmptyGraspError,
+    HullError,
     InvalidFrictionError,
     InvalidInputError,
     InvalidNormalError,
@@ -33,16 +37,32 @@ from .errors import (
     NotPlanarError,
     PingraspError,
     ShapeError,
+    SolverError,
     UnknownContactModelError,
 )
 from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
+from .quality import (
+    EpsilonResult,
+    ForceResult,
+    characteristic_length,
+    ferrari_canny,
+    isotropy,
+    min_singular_value,
+    optimal_contact_forces,
+    torque_scale_for,
+)
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
     "PLANAR_ROWS",
+    "ClosureResult",
     "Contact",
     "ContactModel",
     "EmptyGraspError",
+    "EpsilonResult",
+    "ForceResult",
+    "GraspScores",
+    "HullError",
     "InvalidFrictionError",
     "InvalidInputError",
     "InvalidNormalError",
@@ -52,17 +72,30 @@ __all__ = [
     "NotPlanarError",
     "PingraspError",
     "ShapeError",
+    "SolverError",
+    "SolverSettings",
     "UnknownContactModelError",
     "__version__",
     "adjoint",
     "batch_grasp_map",
+    "batch_optimal_contact_forces",
+    "characteristic_length",
     "contact_frame",
+    "ferrari_canny",
+    "force_closure",
     "friction_cone_edges",
     "grasp_map",
     "hat",
     "in_friction_cone",
+    "isotropy",
+    "min_singular_value",
+    "optimal_contact_forces",
     "planar_grasp_map",
+    "positively_spans",
+    "primitive_wrenches",
+    "score_grasps",
     "tangent_basis",
+    "torque_scale_for",
     "transform_wrench",
     "vee",
     "wrench_basis",

@@ -25,6 +25,12 @@ page. Contact i is at the angle :math:`\\theta_i` traced counter-clockwise from 
 :math:`z_o`): :math:`p_i = r(0, \\cos\\theta_i, \\sin\\theta_i)`, inward normal :math:`-p_i / r`, and
 :math:`x_{c_i} = x_o`, so :math:`y_{c_i} = (0, -\\sin\\theta_i, \\cos\\theta_i)` is the counter-clockwise
 tangent.
+
+**Box with seven frictionless fingers (problem 4.4).** A box of half extents (a, b, c) centred at o.
+:data:`BOX_SEVEN_CONTACTS` lists seven contacts (point in units of the half extents, inward normal):
+two on the x faces, three on the y faces and two on the z faces, off-centre so that the normals'
+moments point every way. Their wrenches positively span R^6 (force closure with frictionless
+fingers), the fewest possible: six never do (seed problem 4.4).
 """
 
 from __future__ import annotations
@@ -44,6 +50,17 @@ RECTANGLE_SIDES = {
     "right": ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)),
     "bottom": ((0.0, -0.5, 0.0), (0.0, 1.0, 0.0)),
 }
+
+#: (point / half extents, inward normal) of the seven-finger frictionless grasp of a box.
+BOX_SEVEN_CONTACTS = (
+    ((-1.0, -0.5, 0.5), (1.0, 0.0, 0.0)),
+    ((1.0, 0.5, -0.5), (-1.0, 0.0, 0.0)),
+    ((-0.5, -1.0, 0.5), (0.0, 1.0, 0.0)),
+    ((0.0, -1.0, 0.0), (0.0, 1.0, 0.0)),
+    ((0.5, 1.0, 0.5), (0.0, -1.0, 0.0)),
+    ((0.5, -0.5, -1.0), (0.0, 0.0, 1.0)),
+    ((-0.5, 0.0, 1.0), (0.0, 0.0, -1.0)),
+)
 
 _OUT_OF_PAGE_RECTANGLE = np.array([0.0, 0.0, 1.0])
 _OUT_OF_PAGE_CIRCLE = np.array([1.0, 0.0, 0.0])
@@ -124,3 +141,18 @@ def circle_contacts(
             )
         )
     return contacts
+
+
+def box_seven_contacts(half_extents: Sequence[float] = (0.1, 0.05, 0.03)) -> list[Contact]:
+    """The seven frictionless contacts of :data:`BOX_SEVEN_CONTACTS` on a box (problem 4.4).
+
+    Args:
+        half_extents: (a, b, c), half the box's sides along x, y, z [m].
+    """
+    half = as_array(half_extents, (3,), "half_extents")
+    if (half <= 0).any():
+        raise InvalidInputError(f"half_extents must be > 0 [m], got {half.tolist()}")
+    return [
+        Contact.from_point_normal(half * np.array(point), normal, ContactModel.FRICTIONLESS, 0.0)
+        for point, normal in BOX_SEVEN_CONTACTS
+    ]

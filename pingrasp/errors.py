@@ -154,3 +154,50 @@ class NotPlanarError(InvalidInputError):
             f"{normal_z:.3g} (both must be within {tol:g} of 0); a planar grasp has its contact "
             "points in the object's x-y plane and its normals in that plane"
         )
+
+
+class SolverError(PingraspError, RuntimeError):
+    """A QP did not solve to the requested accuracy; its outcome says nothing about the grasp.
+
+    Attributes:
+        status: the solver's status name (e.g. ``"PROXQP_MAX_ITER_REACHED"``).
+        problem: what was being solved (a short name such as ``"closure gauge LP"``).
+        iterations: iterations run.
+        primal_residual: the solver's primal residual at exit.
+        dual_residual: the solver's dual residual at exit.
+        data: the problem matrices (``H, g, A, b, C, l, u``), to reproduce the failure.
+    """
+
+    def __init__(
+        self,
+        problem: str,
+        status: str,
+        iterations: int,
+        primal_residual: float,
+        dual_residual: float,
+        data: dict | None = None,
+    ) -> None:
+        self.problem = problem
+        self.status = status
+        self.iterations = int(iterations)
+        self.primal_residual = float(primal_residual)
+        self.dual_residual = float(dual_residual)
+        self.data = data or {}
+        super().__init__(
+            f"proxsuite did not solve the {problem}: status {status} after {iterations} "
+            f"iterations (primal residual {primal_residual:.3g}, dual residual "
+            f"{dual_residual:.3g}); loosen eps_abs or raise max_iter in SolverSettings, and "
+            "report the problem data kept in this error's .data if it persists"
+        )
+
+
+class HullError(PingraspError, RuntimeError):
+    """The convex hull of a grasp wrench space could not be computed (qhull failed).
+
+    Attributes:
+        reason: qhull's message.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(f"qhull could not build the grasp wrench space: {reason}")

@@ -1,0 +1,429 @@
+"""Grasp quality: Ferrari-Canny epsilon, singular values of G, optimal contact forces (MLS §5.5).
+
+**Torque scaling.** Forces [N] and torques [N m] are not commensurable, so every metric that mixes
+them takes an explicit ``torque_scale`` [1/m]: the torque rows of the wrenches are multiplied by it
+before measuring. ``torque_scale = 1 / L`` with L a characteristic length of the object (e.g. the
+largest distance of a contact from the object origin, :func:`characteristic_length`) makes the
+metrics invariant to the choice of length unit; :func:`torque_scale_for` computes it. The closure
+margin of :mod:`pingrasp.closure` needs no scaling: it is invariant under any linear map of wrench
+space.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
+from ._validation import as_array
+from .closure import (
+    MARGIN_TOL,
+    _check_edges,
+    _check_tolerance,
+    _wrench_set,
+    contact_edges,
+    gauge_outcome,
+)
+from .contact import Contact, ContactModel
+from .errors import HullError, InvalidInputError, SolverError
+from .grasp import _check_contacts, grasp_map, planar_grasp_map
+
+#: Norms of :func:`ferrari_canny`.
+NORMS = ("L1", "Linf")
+
+
+def characteristic_length(contacts: Sequence[Contact]) -> float:
+    """The largest distance of a contact point from the object origin [m] (> 0)."""
+    contacts = _check_contacts(contacts)
+    length = max(float(np.linalg.norm(c.oMc.translation)) for c in contacts)
+    if length == 0.0:
+        raise InvalidInputError(
+            "every contact is at the object origin, so no characteristic length exists; "
+            "pass torque_scale explicitly"
+        )
+    return length
+
+
+def torque_scale_for(contacts: Sequence[Contact]) -> float:
+    """``1 / characteristic_length(contacts)`` [1/m]: torques become forces at that lever arm."""
+    return 1.0 / characteristic_length(contacts)
+
+
+def _check_scale(torque_scale: float) -> float:
+    scale = float(as_array(torque_scale, (), "torque_scale"))
+    if scale <= 0.0:
+        raise InvalidInputError(f"torque_scale must be > 0 [1/m], got {scale!r}")
+    return scale
+
+
+def scale_torques(wrenches: np.ndarray, torque_scale: float, planar: bool) -> np.ndarray:
+    """Multiply the torque rows of wrenches (d, ...) by ``torque_scale`` (row 2 planar, 3-5 spatial)."""
+    scaled = np.array(wrenches, dtype=np.float64)
+    scaled[slice(2, 3) if planar else slice(3, 6)] *= torque_scale
+    return scaled
+
+
+@dataclass(frozen=True, eq=False)
+class EpsilonResult:
+    """The Ferrari-Canny quality of a grasp.
+
+    Attributes:
+        epsilon: radius of the largest origin-centred ball in the grasp wrench space (torque rows
+            scaled), 0 when the grasp is not force closure [N].
+        weakest_wrench: the unit outward normal of the nearest facet (scaled wrench coordinates): the
+            direction in which the grasp can push back least; when not force closure, a wrench the
+            grasp cannot resist at all.
+        norm: ``"L1"`` (total normal force 1 N) or ``"Linf"`` (each normal force at most 1 N).
+        torque_scale: the scale applied to the torque rows [1/m].
+        num_facets: facets of the hull (0 when not force closure).
+    """
+
+    epsilon: float
+    weakest_wrench: np.ndarray
+    norm: str
+    torque_scale: float
+    num_facets: int
+
+
+def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
+    """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
+
+    Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
+    distance from the origin is :math:`-b`; the radius is the smallest.
+
+    Returns:
+        ``(epsilon, unit normal of the nearest facet, number of facets)``.
+
+    Raises:
+        HullError: qhull failed.
+    """
+    try:
+        hull = ConvexHull(points)
+    except QhullError as exc:  # pragma: no cover - the callers establish a full-dimensional hull
+        raise HullError(str(exc).strip().splitlines()[0]) from exc
+    offsets = -hull.equations[:, -1]
+    nearest = int(np.argmin(offsets))
+    return float(offsets[nearest]), hull.equations[nearest, :-1].copy(), len(offsets)
+
+
+def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
+    """Points (N, d) whose hull is the Minkowski sum of the hulls of ``{0} ∪ columns of each set``.
+
+    Sums are pruned to hull vertices after each step where the partial sum is full dimensional.
+    """
+    points = np.zeros((1, sets[0].shape[0]))
+    for wrenches in sets:
+        candidates = np.vstack([np.zeros((1, wrenches.shape[0])), wrenches.T])
+        points = (points[:, None, :] + candidates[None, :, :]).reshape(-1, wrenches.shape[0])
+        if (
+            points.shape[0] > 4 * points.shape[1]
+            and np.linalg.matrix_rank(points - points.mean(axis=0)) == points.shape[1]
+        ):
+            try:
+                points = points[ConvexHull(points).vertices]
+            except QhullError:  # pragma: no cover - nearly flat partial sum: keep every point
+                pass
+    return points
+
+
+def ferrari_canny(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    norm: str = "L1",
+    torque_scale: float = 1.0,
+    planar: bool = False,
+    tol: float = MARGIN_TOL,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+) -> EpsilonResult:
+    """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
+
+    The grasp wrench space is, with the primitive wrenches :math:`w_{ij} = G_i e_{ij}` (torque rows
+    multiplied by ``torque_scale``),
+
+    .. math::
+
+        \\mathrm{GWS}_{L_1} = \\mathrm{conv} \\bigcup_i \\{w_{ij}\\}_j, \\qquad
+        \\mathrm{GWS}_{L_\\infty} = \\bigoplus_i \\mathrm{conv}(\\{0\\} \\cup \\{w_{ij}\\}_j),
+
+    (total normal force at most 1 N, or each normal force at most 1 N) and
+    :math:`\\epsilon = \\min_{\\text{facets}} \\operatorname{dist}(0, \\text{facet})`. Force closure is
+    decided first (:func:`~pingrasp.force_closure`): a grasp that is not (including every degenerate
+    grasp: one contact, a rank-deficient G, coplanar wrenches) has :math:`\\epsilon = 0` and qhull is
+    not called; otherwise the hull is full dimensional and qhull gives its facets.
+
+    Args:
+        contacts: the contacts.
+        cone_edges: edges of each friction pyramid (inscribed).
+        norm: ``"L1"`` or ``"Linf"``.
+        torque_scale: multiplies the torque rows [1/m] (see :func:`torque_scale_for`).
+        planar: use the planar wrench space :math:`(f_x, f_y, \\tau_z)` and the exact planar cones.
+        tol: closure margin tolerance, as in :func:`~pingrasp.force_closure`.
+        settings: proxsuite tolerances and limits for the closure test.
+
+    Returns:
+        An :class:`EpsilonResult`.
+    """
+    contacts = _check_contacts(contacts)
+    cone_edges = _check_edges(cone_edges)
+    torque_scale = _check_scale(torque_scale)
+    if norm not in NORMS:
+        raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
+    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    W = scale_torques(W, torque_scale, planar)
+    # The closure verdict does not depend on the (invertible) torque scaling.
+    outcome = gauge_outcome(W, settings, _check_tolerance(tol))
+    if outcome.status != "force_closure":
+        return EpsilonResult(0.0, outcome.separator, norm, torque_scale, 0)
+    if norm == "L1":
+        points = W.T
+    else:
+        sizes = np.cumsum([0] + [E.shape[1] for E in edges])
+        points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
+    epsilon, normal, facets = hull_epsilon(points)
+    return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+
+
+def _singular_values(contacts: Sequence[Contact], torque_scale: float, planar: bool) -> np.ndarray:
+    contacts = _check_contacts(contacts)
+    G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
+    G = scale_torques(G, _check_scale(torque_scale), planar)
+    sigma = np.linalg.svd(G, compute_uv=False)
+    return np.pad(sigma, (0, G.shape[0] - sigma.size))  # fewer columns than rows: zeros
+
+
+def min_singular_value(
+    contacts: Sequence[Contact], *, torque_scale: float = 1.0, planar: bool = False
+) -> float:
+    """:math:`\\sigma_{\\min}(G)` with scaled torque rows: 0 when G is rank deficient (MLS §5.5)."""
+    return float(_singular_values(contacts, torque_scale, planar)[-1])
+
+
+def isotropy(
+    contacts: Sequence[Contact], *, torque_scale: float = 1.0, planar: bool = False
+) -> float:
+    """:math:`\\sigma_{\\min}(G) / \\sigma_{\\max}(G)` in [0, 1], with scaled torque rows."""
+    sigma = _singular_values(contacts, torque_scale, planar)
+    return float(sigma[-1] / sigma[0]) if sigma[0] > 0 else 0.0
+
+
+# --- Optimal contact forces ----------------------------------------------------------------------
+
+
+def cone_halfspaces(edges: np.ndarray, model: ContactModel, torsion_mu: float) -> np.ndarray:
+    """Rows c with :math:`c^T f \\ge 0` describing the cone spanned by ``edges`` (m, k) of one contact.
+
+    Point contact: the facet between consecutive edges :math:`e_j, e_{j+1}` has inward normal
+    :math:`e_j \\times e_{j+1}`. Soft finger: those facets (torsion coefficient 0) and
+    :math:`\\gamma f_3 \\mp f_4 \\ge 0`. Planar edges :math:`e_3 \\pm \\mu t`: the two planar facets
+    :math:`\\mu f_3 \\pm t^T f \\ge 0` (the out-of-plane force is left free; it is 0 at the optimum).
+    Frictionless: :math:`f \\ge 0`.
+    """
+    if model is ContactModel.FRICTIONLESS:
+        return np.ones((1, 1))
+    force_edges = edges[:3]
+    k = force_edges.shape[1]
+    if k == 2:  # planar: e3 + mu t, e3 - mu t
+        mu_t = (force_edges[:, 0] - force_edges[:, 1]) / 2.0
+        mu = float(np.linalg.norm(mu_t))
+        t = mu_t / mu if mu > 0 else np.zeros(3)
+        rows = np.array([mu * np.eye(3)[2] - t, mu * np.eye(3)[2] + t])
+    else:
+        unique = force_edges[:, : k // 2] if model is ContactModel.SOFT_FINGER else force_edges
+        rows = np.cross(unique.T, np.roll(unique, -1, axis=1).T)
+        rows /= np.linalg.norm(rows, axis=1, keepdims=True)
+    if model is ContactModel.POINT_FRICTION:
+        return rows
+    rows = np.hstack([rows, np.zeros((rows.shape[0], 1))])
+    torsion = np.array([[0.0, 0.0, torsion_mu, -1.0], [0.0, 0.0, torsion_mu, 1.0]])
+    return np.vstack([rows, torsion])
+
+
+@dataclass(frozen=True, eq=False)
+class ForceResult:
+    """The outcome of :func:`optimal_contact_forces`.
+
+    Attributes:
+        feasible: whether contact forces in the (inscribed) cones balance the external wrench.
+        forces: the minimum-norm contact forces (contact coordinates, stacked in contact order) when
+            feasible, else the forces that come closest [N, N m].
+        norm: :math:`\\|f\\|_2` of the stacked forces [N] (when feasible).
+        residual: :math:`\\|G f + F_{ext}\\|` [N, N m]: at solver accuracy when feasible; the part of the
+            external wrench that cannot be balanced otherwise.
+        certificate: when infeasible, a unit wrench u with :math:`u^T G f \\ge 0` for every admissible
+            f and :math:`u^T F_{ext} = ` ``residual`` > 0: proof that no admissible f balances it.
+        solver_status: proxsuite's status of the deciding solve.
+        iterations: proxsuite iterations, summed.
+    """
+
+    feasible: bool
+    forces: np.ndarray
+    norm: float
+    residual: float
+    certificate: np.ndarray | None
+    solver_status: str
+    iterations: int
+
+
+def force_problems(
+    G: np.ndarray, halfspaces: np.ndarray, external_wrench: np.ndarray
+) -> tuple[DenseQP, DenseQP]:
+    """The minimum-norm force QP and its always-feasible companion (projection onto G(FC)).
+
+    .. math::
+
+        \\text{(forces)}\\ \\min_f \\tfrac12 \\|f\\|^2 \\ \\text{s.t.}\\ G f = -F_{ext},\\ C f \\ge 0;
+        \\qquad
+        \\text{(projection)}\\ \\min_f \\tfrac12 \\|G f + F_{ext}\\|^2 \\ \\text{s.t.}\\ C f \\ge 0.
+    """
+    m = G.shape[1]
+    inf = np.full(halfspaces.shape[0], np.inf)
+    zeros = np.zeros(halfspaces.shape[0])
+    forces = DenseQP(
+        H=np.eye(m),
+        g=np.zeros(m),
+        A=G,
+        b=-external_wrench,
+        C=halfspaces,
+        l=zeros,
+        u=inf,
+        name="minimum-norm contact force QP",
+        feasible_by_construction=False,
+    )
+    projection = DenseQP(
+        H=G.T @ G,
+        g=G.T @ external_wrench,
+        C=halfspaces,
+        l=zeros,
+        u=inf,
+        name="contact force projection QP",
+    )
+    return forces, projection
+
+
+def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution) -> ForceResult:
+    """The feasible :class:`ForceResult` from a solved force QP."""
+    f = solution.x
+    residual = float(np.linalg.norm(G @ f + external_wrench))
+    return ForceResult(
+        True, f, float(np.linalg.norm(f)), residual, None, solution.status, solution.iterations
+    )
+
+
+def projection_result(
+    G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution
+) -> ForceResult:
+    r"""The :class:`ForceResult` from a solved projection QP (infeasible when its residual is not ~0).
+
+    The projection :math:`p = G f^\star` of :math:`-F_{ext}` onto the cone :math:`G(FC)` leaves
+    :math:`r = G f^\star + F_{ext}` with :math:`r^T w \ge 0` for every w in the cone and
+    :math:`r^T F_{ext} = \|r\|^2`: so :math:`u = r / \|r\|` is the certificate.
+    """
+    f = solution.x
+    r = G @ f + external_wrench
+    residual = float(np.linalg.norm(r))
+    certificate = r / residual if residual > 0 else None
+    return ForceResult(
+        False,
+        f,
+        float(np.linalg.norm(f)),
+        residual,
+        certificate,
+        solution.status,
+        solution.iterations,
+    )
+
+
+#: The force QP gets this many iterations before the projection QP is asked whether it is feasible.
+FORCE_QP_ITERATIONS = 300
+
+
+def optimal_contact_forces(
+    contacts: Sequence[Contact],
+    external_wrench: np.ndarray,
+    *,
+    cone_edges: int = 8,
+    planar: bool = False,
+    feasibility_tol: float = 1e-7,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+) -> ForceResult:
+    """The smallest contact forces in the friction cones that balance an external wrench.
+
+    Solves, with proxsuite, :math:`\\min \\tfrac12 \\|f\\|_2^2` (the Euclidean norm of the stacked
+    contact forces, in contact coordinates) subject to :math:`G f + F_{ext} = 0` and each
+    :math:`f_i` in its inscribed friction pyramid (so inside the true cone). When no such forces exist,
+    the projection of :math:`-F_{ext}` onto :math:`G(FC)` gives the certificate (see
+    :class:`ForceResult`).
+
+    Args:
+        contacts: the contacts.
+        external_wrench: the wrench applied to the object by everything but the fingers (e.g.
+            gravity :math:`[0, 0, -m g, 0, 0, 0]`), object frame, shape (6,), or (3,) when planar
+            [N, N m].
+        cone_edges: edges of each friction pyramid.
+        planar: planar wrench space and exact planar cones.
+        feasibility_tol: residual :math:`\\|G f + F_{ext}\\|` above which the projection proves the
+            wrench cannot be balanced [N].
+        settings: proxsuite tolerances and limits.
+
+    Raises:
+        SolverError: a QP did not solve (never reported as "infeasible").
+    """
+    contacts = _check_contacts(contacts)
+    cone_edges = _check_edges(cone_edges)
+    d = 3 if planar else 6
+    external_wrench = as_array(external_wrench, (d,), "external_wrench")
+    G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
+    C = block_halfspaces(contacts, cone_edges, planar)
+    return solve_forces(G, C, external_wrench, feasibility_tol, settings)
+
+
+def block_halfspaces(contacts: list[Contact], cone_edges: int, planar: bool) -> np.ndarray:
+    """Block-diagonal halfspace matrix C (C f >= 0) of all the contacts' cones."""
+    return block_diagonal(
+        [
+            cone_halfspaces(contact_edges(c, cone_edges, planar=planar), c.model, c.torsion_mu)
+            for c in contacts
+        ]
+    )
+
+
+def block_diagonal(blocks: Sequence[np.ndarray]) -> np.ndarray:
+    """The block-diagonal matrix of 2-D ``blocks``."""
+    rows, cols = sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for block in blocks:
+        out[r : r + block.shape[0], c : c + block.shape[1]] = block
+        r, c = r + block.shape[0], c + block.shape[1]
+    return out
+
+
+def solve_forces(
+    G: np.ndarray,
+    C: np.ndarray,
+    external_wrench: np.ndarray,
+    feasibility_tol: float,
+    settings: SolverSettings,
+) -> ForceResult:
+    """Force QP first (a short run that may stop at proxsuite's infeasibility test); if it does not
+    solve, the projection QP decides: infeasible (with its certificate) or, if the wrench can be
+    balanced after all, the force QP again with the full iteration budget and no early stop."""
+    forces_qp, projection_qp = force_problems(G, C, external_wrench)
+    short = SolverSettings(
+        settings.eps_abs, settings.eps_rel, min(settings.max_iter, FORCE_QP_ITERATIONS)
+    )
+    try:
+        return forces_result(G, external_wrench, solve_qp(forces_qp, short))
+    except SolverError:
+        pass
+    result = projection_result(G, external_wrench, solve_qp(projection_qp, settings))
+    if result.residual > feasibility_tol:
+        return result
+    retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
+    return forces_result(G, external_wrench, solve_qp(retry, settings))
