@@ -41,7 +41,7 @@ from .quality import (
     _check_scale,
     block_diagonal,
     cone_halfspaces,
-    force_problems,
+    force_problem,
     forces_result,
     hull_epsilon,
     minkowski_vertices,
@@ -120,10 +120,10 @@ def interior_certified(
 ) -> np.ndarray:
     """Which wrench sets W (B, d, k), of full rank d, provably have the origin inside their hull.
 
-    Alternating projections between the affine set :math:`\\{W\alpha = 0, \\mathbf 1^T \alpha = 1\\}`
-    and :math:`\\{\alpha \\ge \\delta\\}` (:math:`\\delta = 0.2 / k`) look for a strictly positive
-    internal force. An iterate :math:`\alpha` is a proof when
-    :math:`\\min_j \alpha_j - \\|W\alpha\\| / \\sigma_{\\min}(W) > \\mathrm{tol} / k`: an exact null
+    Alternating projections between the affine set :math:`\\{W\\alpha = 0, \\mathbf 1^T \\alpha = 1\\}`
+    and :math:`\\{\\alpha \\ge \\delta\\}` (:math:`\\delta = 0.2 / k`) look for a strictly positive
+    internal force. An iterate :math:`\\alpha` is a proof when
+    :math:`\\min_j \\alpha_j - \\|W\\alpha\\| / \\sigma_{\\min}(W) > \\mathrm{tol} / k`: an exact null
     vector with all entries above tol/k then exists, so the closure margin exceeds ``tol`` and
     :func:`~pingrasp.force_closure` says force closure too. False proves nothing.
     """
@@ -309,19 +309,21 @@ def batch_optimal_contact_forces(
     if wrenches.shape != (num, d):
         raise ShapeError("external_wrenches", f"({d},) or ({num}, {d})", wrenches.shape)
     n = np.asarray(points).shape[1]
-    C_all = _batch_halfspaces(inward_normals, model, mu, cone_edges, torsion_mu, planar, n)
-    problems = [force_problems(G[b], C_all[b], wrenches[b])[0] for b in range(num)]
+    C_all, E_all = _batch_cones(inward_normals, model, mu, cone_edges, torsion_mu, planar, n)
+    problems = [force_problem(G[b], C_all[b], wrenches[b]) for b in range(num)]
     results = []
     for b, solution in enumerate(solve_qps(problems, settings)):
         if isinstance(solution, SolverError):
-            # Infeasible or hard: decide it alone, with the projection QP, as the one-grasp function.
-            results.append(solve_forces(G[b], C_all[b], wrenches[b], feasibility_tol, settings))
+            # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
+            results.append(
+                solve_forces(G[b], C_all[b], E_all[b], wrenches[b], feasibility_tol, settings)
+            )
         else:
             results.append(forces_result(G[b], wrenches[b], solution))
     return results
 
 
-def _batch_halfspaces(
+def _batch_cones(
     inward_normals: np.ndarray,
     model: ContactModel,
     mu: float,
@@ -329,27 +331,25 @@ def _batch_halfspaces(
     torsion_mu: float,
     planar: bool,
     n: int,
-) -> list[np.ndarray]:
-    """Block-diagonal cone halfspace matrices of each grasp (same frames as batch_grasp_map)."""
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Block-diagonal cone halfspaces C and edges E of each grasp (frames of batch_grasp_map)."""
+    num = np.asarray(inward_normals).shape[0]
     if not planar:
-        block = cone_halfspaces(
-            friction_cone_edges(model, mu, cone_edges, torsion_mu), model, torsion_mu
-        )
-        C = np.kron(np.eye(n), block)
-        return [C] * np.asarray(inward_normals).shape[0]
+        edges = friction_cone_edges(model, mu, cone_edges, torsion_mu)
+        C = block_diagonal([cone_halfspaces(edges, model, torsion_mu)] * n)
+        return [C] * num, [block_diagonal([edges] * n)] * num
     normals = np.asarray(inward_normals, dtype=np.float64)
     normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
     base, tangent = planar_edges(tangent_basis(normals), model)
-    out = []
-    for b in range(normals.shape[0]):
-        blocks = []
-        for i in range(n):
-            if model is ContactModel.FRICTIONLESS:
-                edges = base[b, i][:, None]
-            else:
-                edges = np.column_stack(
-                    [base[b, i] + mu * tangent[b, i], base[b, i] - mu * tangent[b, i]]
-                )
-            blocks.append(cone_halfspaces(edges, model, torsion_mu))
-        out.append(block_diagonal(blocks))
-    return out
+    halfspaces, edges = [], []
+    for b in range(num):
+        if model is ContactModel.FRICTIONLESS:
+            blocks = [base[b, i][:, None] for i in range(n)]
+        else:
+            blocks = [
+                np.column_stack([base[b, i] + mu * tangent[b, i], base[b, i] - mu * tangent[b, i]])
+                for i in range(n)
+            ]
+        halfspaces.append(block_diagonal([cone_halfspaces(E, model, torsion_mu) for E in blocks]))
+        edges.append(block_diagonal(blocks))
+    return halfspaces, edges

@@ -270,40 +270,46 @@ class ForceResult:
     iterations: int
 
 
-def force_problems(
-    G: np.ndarray, halfspaces: np.ndarray, external_wrench: np.ndarray
-) -> tuple[DenseQP, DenseQP]:
-    """The minimum-norm force QP and its always-feasible companion (projection onto G(FC)).
-
-    .. math::
-
-        \\text{(forces)}\\ \\min_f \\tfrac12 \\|f\\|^2 \\ \\text{s.t.}\\ G f = -F_{ext},\\ C f \\ge 0;
-        \\qquad
-        \\text{(projection)}\\ \\min_f \\tfrac12 \\|G f + F_{ext}\\|^2 \\ \\text{s.t.}\\ C f \\ge 0.
-    """
+def force_problem(G: np.ndarray, halfspaces: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
+    r"""The minimum-norm force QP, :math:`\min_f \tfrac12 \|f\|^2` s.t.
+    :math:`G f = -F_{ext}` and :math:`C f \ge 0`. It may be infeasible: proxsuite's own
+    infeasibility test is left on, to stop early."""
     m = G.shape[1]
-    inf = np.full(halfspaces.shape[0], np.inf)
-    zeros = np.zeros(halfspaces.shape[0])
-    forces = DenseQP(
+    return DenseQP(
         H=np.eye(m),
         g=np.zeros(m),
         A=G,
         b=-external_wrench,
         C=halfspaces,
-        l=zeros,
-        u=inf,
+        l=np.zeros(halfspaces.shape[0]),
+        u=np.full(halfspaces.shape[0], np.inf),
         name="minimum-norm contact force QP",
         feasible_by_construction=False,
     )
-    projection = DenseQP(
-        H=G.T @ G,
-        g=G.T @ external_wrench,
-        C=halfspaces,
-        l=zeros,
-        u=inf,
-        name="contact force projection QP",
+
+
+def certificate_problem(W: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
+    r"""The projection of :math:`F_{ext}` onto the dual cone :math:`K^* = \{u : W^T u \ge 0\}`.
+
+    .. math::
+
+        u^\star = \arg\min_u \tfrac12 \|u - F_{ext}\|^2 \quad \text{s.t.} \quad W^T u \ge 0.
+
+    By Moreau's decomposition :math:`F_{ext} = u^\star - W\alpha` with :math:`\alpha \ge 0` (the
+    multipliers), :math:`u^{\star T} W\alpha = 0`: so :math:`u^\star = 0` exactly when
+    :math:`-F_{ext} = W\alpha` can be balanced, and otherwise :math:`\|u^\star\|` is the distance from
+    :math:`-F_{ext}` to the cone :math:`G(FC)` and :math:`u^\star / \|u^\star\|` the certificate. A
+    strongly convex QP in d variables, always feasible (u = 0).
+    """
+    d, k = W.shape
+    return DenseQP(
+        H=np.eye(d),
+        g=-external_wrench,
+        C=W.T,
+        l=np.zeros(k),
+        u=np.full(k, np.inf),
+        name="contact force certificate QP",
     )
-    return forces, projection
 
 
 def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution) -> ForceResult:
@@ -315,31 +321,24 @@ def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSoluti
     )
 
 
-def projection_result(
-    G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution
-) -> ForceResult:
-    r"""The :class:`ForceResult` from a solved projection QP (infeasible when its residual is not ~0).
-
-    The projection :math:`p = G f^\star` of :math:`-F_{ext}` onto the cone :math:`G(FC)` leaves
-    :math:`r = G f^\star + F_{ext}` with :math:`r^T w \ge 0` for every w in the cone and
-    :math:`r^T F_{ext} = \|r\|^2`: so :math:`u = r / \|r\|` is the certificate.
-    """
-    f = solution.x
-    r = G @ f + external_wrench
-    residual = float(np.linalg.norm(r))
-    certificate = r / residual if residual > 0 else None
+def certificate_result(edges: np.ndarray, solution: QPSolution) -> ForceResult:
+    """The infeasible :class:`ForceResult` from a solved certificate QP (``edges``: block E)."""
+    u = solution.x
+    residual = float(np.linalg.norm(u))
+    alpha = np.maximum(-solution.z, 0.0)  # lower bounds are active: z <= 0
+    f = edges @ alpha
     return ForceResult(
         False,
         f,
         float(np.linalg.norm(f)),
         residual,
-        certificate,
+        u / residual,
         solution.status,
         solution.iterations,
     )
 
 
-#: The force QP gets this many iterations before the projection QP is asked whether it is feasible.
+#: The force QP gets this many iterations before the certificate QP is asked whether it is feasible.
 FORCE_QP_ITERATIONS = 300
 
 
@@ -379,16 +378,19 @@ def optimal_contact_forces(
     d = 3 if planar else 6
     external_wrench = as_array(external_wrench, (d,), "external_wrench")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    C = block_halfspaces(contacts, cone_edges, planar)
-    return solve_forces(G, C, external_wrench, feasibility_tol, settings)
+    edges = [contact_edges(c, cone_edges, planar=planar) for c in contacts]
+    C = block_diagonal(
+        [cone_halfspaces(E, c.model, c.torsion_mu) for E, c in zip(edges, contacts, strict=True)]
+    )
+    return solve_forces(G, C, block_diagonal(edges), external_wrench, feasibility_tol, settings)
 
 
-def block_halfspaces(contacts: list[Contact], cone_edges: int, planar: bool) -> np.ndarray:
+def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
     """Block-diagonal halfspace matrix C (C f >= 0) of all the contacts' cones."""
     return block_diagonal(
         [
             cone_halfspaces(contact_edges(c, cone_edges, planar=planar), c.model, c.torsion_mu)
-            for c in contacts
+            for c in _check_contacts(contacts)
         ]
     )
 
@@ -407,23 +409,26 @@ def block_diagonal(blocks: Sequence[np.ndarray]) -> np.ndarray:
 def solve_forces(
     G: np.ndarray,
     C: np.ndarray,
+    edges: np.ndarray,
     external_wrench: np.ndarray,
     feasibility_tol: float,
     settings: SolverSettings,
 ) -> ForceResult:
-    """Force QP first (a short run that may stop at proxsuite's infeasibility test); if it does not
-    solve, the projection QP decides: infeasible (with its certificate) or, if the wrench can be
-    balanced after all, the force QP again with the full iteration budget and no early stop."""
-    forces_qp, projection_qp = force_problems(G, C, external_wrench)
-    short = SolverSettings(
-        settings.eps_abs, settings.eps_rel, min(settings.max_iter, FORCE_QP_ITERATIONS)
-    )
+    """Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
+
+    The force QP runs first, for at most :data:`FORCE_QP_ITERATIONS` and with proxsuite's
+    infeasibility test on. If it does not solve, the certificate QP decides: infeasible (with its
+    certificate) or, if the wrench can be balanced after all, the force QP again with the full
+    iteration budget and no early stop.
+    """
+    short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
+    forces_qp = force_problem(G, C, external_wrench)
     try:
         return forces_result(G, external_wrench, solve_qp(forces_qp, short))
     except SolverError:
         pass
-    result = projection_result(G, external_wrench, solve_qp(projection_qp, settings))
-    if result.residual > feasibility_tol:
-        return result
+    certificate = solve_qp(certificate_problem(G @ edges, external_wrench), settings)
+    if np.linalg.norm(certificate.x) > feasibility_tol:
+        return certificate_result(edges, certificate)
     retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
     return forces_result(G, external_wrench, solve_qp(retry, settings))

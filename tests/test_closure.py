@@ -16,6 +16,7 @@ from scipy.optimize import linprog
 import pingrasp as pg
 from pingrasp.cases import box_seven_contacts, circle_contacts, rectangle_contacts
 
+from .grasps import planar, random_grasp, tilted_tripod
 from .strategies import poses
 
 
@@ -45,17 +46,6 @@ def balanceable(W: np.ndarray, wrench: np.ndarray) -> bool:
     k = W.shape[1]
     result = linprog(np.zeros(k), A_eq=W, b_eq=-wrench, bounds=[(0, None)] * k, method="highs")
     return result.status == 0
-
-
-def random_grasp(rng: np.random.Generator, n: int, model: str, mu: float = 0.5) -> list[pg.Contact]:
-    points = rng.normal(size=(n, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=1, keepdims=True)
-    normals = -points / 0.05 + 0.4 * rng.normal(size=(n, 3))
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    return [
-        pg.Contact.from_point_normal(p, m, model, mu, 0.002)
-        for p, m in zip(points, normals, strict=True)
-    ]
 
 
 def assert_strictly_inside(contacts: list[pg.Contact], forces: np.ndarray) -> None:
@@ -138,13 +128,6 @@ def test_six_frictionless_contacts_are_never_enough():
 # --- Problem 4.1: a gallery of planar frictionless grasps (the seed's figure is missing).
 
 
-def planar(points, normals, model="frictionless", mu=0.0):
-    return [
-        pg.Contact.from_point_normal([*p, 0.0], [*n, 0.0], model, mu)
-        for p, n in zip(points, normals, strict=True)
-    ]
-
-
 L = 0.1  # the rectangle is 2L x L
 
 
@@ -223,16 +206,6 @@ def test_planar_two_finger_threshold_is_exact(mu):
             mu,
         )
         assert pg.force_closure(contacts, planar=True).is_force_closure is expected
-
-
-def tilted_tripod(beta: float, mu: float) -> list[pg.Contact]:
-    """Three fingers at 120 degrees on a sphere's equator, normals tilted up by beta."""
-    contacts = []
-    for angle in (0.3, 0.3 + 2 * np.pi / 3, 0.3 + 4 * np.pi / 3):
-        radial = np.array([np.cos(angle), np.sin(angle), 0.0])
-        normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
-        contacts.append(pg.Contact.from_point_normal(0.05 * radial, normal, "point_friction", mu))
-    return contacts
 
 
 @pytest.mark.parametrize(("factor", "expected"), [(0.99, True), (1.01, False)])

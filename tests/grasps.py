@@ -1,0 +1,35 @@
+"""Grasps shared by the tests: random spatial grasps, planar grasps, the tilted tripod."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import pingrasp as pg
+
+
+def random_grasp(rng: np.random.Generator, n: int, model: str, mu: float = 0.5) -> list[pg.Contact]:
+    points = rng.normal(size=(n, 3))
+    points *= 0.05 / np.linalg.norm(points, axis=1, keepdims=True)
+    normals = -points / 0.05 + 0.4 * rng.normal(size=(n, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return [
+        pg.Contact.from_point_normal(p, m, model, mu, 0.002)
+        for p, m in zip(points, normals, strict=True)
+    ]
+
+
+def planar(points, normals, model="frictionless", mu=0.0):
+    return [
+        pg.Contact.from_point_normal([*p, 0.0], [*n, 0.0], model, mu)
+        for p, n in zip(points, normals, strict=True)
+    ]
+
+
+def tilted_tripod(beta: float, mu: float) -> list[pg.Contact]:
+    """Three fingers at 120 degrees on a sphere's equator, normals tilted up by beta."""
+    contacts = []
+    for angle in (0.3, 0.3 + 2 * np.pi / 3, 0.3 + 4 * np.pi / 3):
+        radial = np.array([np.cos(angle), np.sin(angle), 0.0])
+        normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
+        contacts.append(pg.Contact.from_point_normal(0.05 * radial, normal, "point_friction", mu))
+    return contacts

@@ -1,0 +1,129 @@
+"""Batch scoring equals the one-grasp functions, grasp by grasp; the shortcuts are sound."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pingrasp as pg
+from pingrasp.batch import batch_primitive_wrenches, interior_certified, separated
+
+from .test_closure import linprog_closure, linprog_margin
+
+
+def candidates(seed: int, num: int, n: int, planar: bool = False):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(num, n, 3))
+    if planar:
+        points[..., 2] = 0.0
+    points *= 0.05 / np.linalg.norm(points, axis=-1, keepdims=True)
+    normals = -points / 0.05 + 0.35 * rng.normal(size=(num, n, 3))
+    if planar:
+        normals[..., 2] = 0.0
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    return points, normals
+
+
+def contacts_of(points, normals, model, mu, torsion_mu=0.0):
+    return [
+        pg.Contact.from_point_normal(p, n, model, mu, torsion_mu)
+        for p, n in zip(points, normals, strict=True)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("model", "n", "planar"),
+    [
+        ("point_friction", 3, False),
+        ("point_friction", 4, False),
+        ("soft_finger", 3, False),
+        ("frictionless", 7, False),
+        ("point_friction", 2, True),
+        ("frictionless", 4, True),
+    ],
+)
+def test_score_grasps_equals_single_grasp_functions(model, n, planar):
+    points, normals = candidates(n, 80, n, planar)
+    scores = pg.score_grasps(
+        points, normals, mu=0.5, model=model, torque_scale=20.0, torsion_mu=0.003, planar=planar
+    )
+    assert scores.settled_by_rank + scores.settled_by_certificate + scores.solved == 80
+    for b in range(80):
+        contacts = contacts_of(points[b], normals[b], model, 0.5, 0.003)
+        single = pg.force_closure(contacts, planar=planar)
+        assert scores.is_force_closure[b] == single.is_force_closure
+        assert scores.margin[b] == pytest.approx(single.margin, abs=1e-6)
+        eps = pg.ferrari_canny(contacts, planar=planar, torque_scale=20.0).epsilon
+        assert scores.epsilon[b] == pytest.approx(eps, rel=1e-9, abs=1e-12)
+    assert scores.is_force_closure.any() and not scores.is_force_closure.all()
+
+
+def test_screening_mode_gives_the_same_verdicts():
+    points, normals = candidates(1, 200, 4)
+    full = pg.score_grasps(points, normals, mu=0.5, epsilon=False)
+    fast = pg.score_grasps(points, normals, mu=0.5, epsilon=False, margin=False)
+    np.testing.assert_array_equal(full.is_force_closure, fast.is_force_closure)
+    assert fast.solved < full.solved
+    known = ~np.isnan(fast.margin)
+    np.testing.assert_allclose(fast.margin[known], full.margin[known], atol=1e-9)
+    assert np.isnan(fast.margin[fast.is_force_closure]).any()
+    assert np.isnan(full.epsilon).all()
+
+
+def test_certificates_never_lie():
+    """Every grasp the shortcuts settle is settled the way linprog decides it."""
+    points, normals = candidates(2, 150, 4)
+    _, W = batch_primitive_wrenches(points, normals, mu=0.5)
+    outside = separated(W)
+    inside = interior_certified(W)
+    assert outside.any() and inside.any()
+    assert not (outside & inside).any()
+    for b in np.flatnonzero(outside | inside):
+        assert linprog_closure(W[b]) == bool(inside[b])
+        if inside[b]:
+            assert linprog_margin(W[b]) > 1e-6
+
+
+def test_batch_optimal_forces_equal_single():
+    points, normals = candidates(3, 40, 3)
+    gravity = np.array([0.0, 0.0, -2.0, 0.0, 0.0, 0.0])
+    results = pg.batch_optimal_contact_forces(points, normals, gravity, mu=0.6)
+    feasible = 0
+    for b, result in enumerate(results):
+        single = pg.optimal_contact_forces(
+            contacts_of(points[b], normals[b], "point_friction", 0.6), gravity
+        )
+        assert result.feasible == single.feasible
+        feasible += result.feasible
+        if result.feasible:
+            np.testing.assert_allclose(result.forces, single.forces, atol=1e-6)
+        else:
+            assert result.residual == pytest.approx(single.residual, rel=1e-5)
+    assert 0 < feasible < len(results)
+    per_grasp = np.tile(gravity, (40, 1))
+    again = pg.batch_optimal_contact_forces(points, normals, per_grasp, mu=0.6)
+    assert [r.feasible for r in again] == [r.feasible for r in results]
+
+
+def test_batch_planar_forces_and_errors():
+    points, normals = candidates(4, 10, 3, planar=True)
+    results = pg.batch_optimal_contact_forces(
+        points, normals, [0.0, -1.0, 0.0], mu=0.5, planar=True
+    )
+    for b, result in enumerate(results):
+        single = pg.optimal_contact_forces(
+            contacts_of(points[b], normals[b], "point_friction", 0.5), [0.0, -1.0, 0.0], planar=True
+        )
+        assert result.feasible == single.feasible
+    with pytest.raises(pg.ShapeError):
+        pg.batch_optimal_contact_forces(points, normals, np.zeros((3, 3)), mu=0.5, planar=True)
+    with pytest.raises(pg.InvalidFrictionError):
+        pg.score_grasps(points, normals, mu=-1.0)
+    with pytest.raises(pg.InvalidInputError):
+        pg.score_grasps(points, normals, mu=0.5, norm="L7")
+    with pytest.raises(pg.ShapeError):
+        pg.score_grasps(points[0], normals[0], mu=0.5)
+    bad = normals.copy()
+    bad[0, 0] = 0.0
+    with pytest.raises(pg.InvalidNormalError):
+        pg.score_grasps(points, bad, mu=0.5)
