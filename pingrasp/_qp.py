@@ -31,13 +31,13 @@ class SolverSettings:
 
     Attributes:
         eps_abs: absolute tolerance on the primal and dual residuals (infinity norm).
-        eps_rel: relative tolerance (0 means: absolute only).
+        eps_rel: relative tolerance, on the residuals scaled by the size of the problem data.
         max_iter: iteration limit; reaching it raises :class:`~pingrasp.errors.SolverError`.
         num_threads: threads for batches of QPs (``proxqp.dense.solve_in_parallel``).
     """
 
     eps_abs: float = 1e-9
-    eps_rel: float = 0.0
+    eps_rel: float = 1e-9
     max_iter: int = 10_000
     num_threads: int = 2
 

@@ -27,6 +27,7 @@ from .closure import (
     MARGIN_TOL,
     _check_edges,
     _check_tolerance,
+    conditioning_scale,
     degenerate_outcomes,
     gauge_problem,
     interpret_gauge,
@@ -34,7 +35,7 @@ from .closure import (
 )
 from .contact import ContactModel, friction_cone_edges, tangent_basis
 from .errors import InvalidInputError, ShapeError, SolverError
-from .grasp import batch_grasp_map
+from .grasp import batch_grasp_map, scale_torques
 from .quality import (
     NORMS,
     ForceResult,
@@ -45,7 +46,6 @@ from .quality import (
     forces_result,
     hull_epsilon,
     minkowski_vertices,
-    scale_torques,
     solve_forces,
 )
 
@@ -209,7 +209,8 @@ def score_grasps(
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     tol = _check_tolerance(tol)
-    _, W = batch_primitive_wrenches(
+    torque_scale = _check_scale(torque_scale)
+    _, raw = batch_primitive_wrenches(
         points,
         inward_normals,
         mu=mu,
@@ -218,7 +219,11 @@ def score_grasps(
         torsion_mu=torsion_mu,
         planar=planar,
     )
-    W = scale_torques(np.swapaxes(W, 0, 1), _check_scale(torque_scale), planar).swapaxes(0, 1)
+    # Closure is decided on conditioned wrenches (torques / max |p|, as the one-grasp functions do);
+    # epsilon is measured on the wrenches scaled by the caller's torque_scale.
+    lengths = np.linalg.norm(np.asarray(points, dtype=np.float64), axis=-1).max(axis=1)
+    conditioning = np.where(lengths > 0, 1.0 / np.where(lengths > 0, lengths, 1.0), 1.0)
+    W = scale_torques(np.swapaxes(raw, 0, 1), conditioning[:, None], planar).swapaxes(0, 1)
     num = W.shape[0]
     closure = np.zeros(num, dtype=bool)
     margins = np.zeros(num)
@@ -247,10 +252,11 @@ def score_grasps(
     if epsilon:
         n = np.asarray(points).shape[1]
         for b in np.flatnonzero(closure):
+            scaled = scale_torques(raw[b], torque_scale, planar)
             if norm == "L1":
-                hull_points = W[b].T
+                hull_points = scaled.T
             else:
-                hull_points = minkowski_vertices(np.split(W[b], n, axis=1))
+                hull_points = minkowski_vertices(np.split(scaled, n, axis=1))
             eps[b] = hull_epsilon(hull_points)[0]
     return GraspScores(
         is_force_closure=closure,
@@ -272,7 +278,7 @@ def batch_optimal_contact_forces(
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
-    feasibility_tol: float = 1e-7,
+    feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
 ) -> list[ForceResult]:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, the force QPs solved in parallel.
@@ -283,7 +289,7 @@ def batch_optimal_contact_forces(
         external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
             wrench for all, shape (6,) [N, N m].
         mu, model, cone_edges, torsion_mu, planar: as in :func:`score_grasps`.
-        feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [N].
+        feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
 
     Returns:
@@ -310,13 +316,30 @@ def batch_optimal_contact_forces(
         raise ShapeError("external_wrenches", f"({d},) or ({num}, {d})", wrenches.shape)
     n = np.asarray(points).shape[1]
     C_all, E_all = _batch_cones(inward_normals, model, mu, cone_edges, torsion_mu, planar, n)
-    problems = [force_problem(G[b], C_all[b], wrenches[b]) for b in range(num)]
+    scales = [conditioning_scale(p) for p in np.asarray(points, dtype=np.float64)]
+    problems = [
+        force_problem(
+            scale_torques(G[b], scales[b], planar),
+            C_all[b],
+            scale_torques(wrenches[b], scales[b], planar),
+        )
+        for b in range(num)
+    ]
     results = []
     for b, solution in enumerate(solve_qps(problems, settings)):
         if isinstance(solution, SolverError):
             # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
             results.append(
-                solve_forces(G[b], C_all[b], E_all[b], wrenches[b], feasibility_tol, settings)
+                solve_forces(
+                    G[b],
+                    C_all[b],
+                    E_all[b],
+                    wrenches[b],
+                    scales[b],
+                    planar,
+                    feasibility_tol,
+                    settings,
+                )
             )
         else:
             results.append(forces_result(G[b], wrenches[b], solution))

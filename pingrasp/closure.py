@@ -51,6 +51,7 @@ numerical precision and is reported as ``status="boundary"``, not force closure.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -60,7 +61,7 @@ from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
 from ._validation import as_array
 from .contact import Contact, ContactModel, friction_cone_edges
 from .errors import InvalidInputError
-from .grasp import _check_contacts, grasp_map, planar_grasp_map
+from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
 
 #: Margin below which a grasp counts as on the boundary of force closure [-].
 MARGIN_TOL = 1e-6
@@ -340,6 +341,34 @@ def _check_edges(cone_edges: int, name: str = "cone_edges") -> int:
     return int(cone_edges)
 
 
+def conditioning_scale(points: np.ndarray) -> float:
+    r""":math:`1 / \max_i \|p_i\|` [1/m] (1 when every point is at the origin).
+
+    The torque rows of the wrenches are multiplied by it before any solve: forces and torques then
+    have the same size, which conditions the problems; verdicts and margins do not change (an
+    invertible linear map of wrench space), and certificates are mapped back.
+    """
+    length = float(np.linalg.norm(np.atleast_2d(points), axis=-1).max()) if np.size(points) else 0.0
+    return 1.0 / length if length > 0.0 else 1.0
+
+
+def closure_outcome(
+    W: np.ndarray,
+    points: np.ndarray,
+    planar: bool,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+    tol: float = MARGIN_TOL,
+) -> GaugeOutcome:
+    """:func:`gauge_outcome` on the conditioned wrenches, with the separator mapped back to W's."""
+    scale = conditioning_scale(points)
+    outcome = gauge_outcome(scale_torques(W, scale, planar), settings, tol)
+    if outcome.separator is None:
+        return outcome
+    u = scale_torques(outcome.separator, scale, planar)
+    u /= np.linalg.norm(u)
+    return dataclasses.replace(outcome, separator=u, certificate=float((W.T @ u).min()))
+
+
 def _closure_with(
     contacts: list[Contact],
     cone_edges: int,
@@ -349,7 +378,8 @@ def _closure_with(
     tol: float,
 ) -> tuple[GaugeOutcome, list[np.ndarray]]:
     W, edges = _wrench_set(contacts, cone_edges, planar, outer)
-    return gauge_outcome(W, settings, tol), edges
+    points = np.array([c.oMc.translation for c in contacts])
+    return closure_outcome(W, points, planar, settings, tol), edges
 
 
 def _result(

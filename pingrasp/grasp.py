@@ -41,6 +41,23 @@ PLANAR_ROWS = (0, 1, 5)
 PLANAR_TOL = 1e-9
 
 
+def torque_rows(planar: bool) -> slice:
+    """The rows of a wrench that hold torques: 3-5 spatial, 2 planar."""
+    return slice(2, 3) if planar else slice(3, 6)
+
+
+def scale_torques(
+    wrenches: np.ndarray, torque_scale: float | np.ndarray, planar: bool
+) -> np.ndarray:
+    """A copy of wrenches (d, ...) with the torque rows multiplied by ``torque_scale`` [1/m].
+
+    ``torque_scale`` may also be an array broadcasting against the trailing axes (one per grasp).
+    """
+    scaled = np.array(wrenches, dtype=np.float64)
+    scaled[torque_rows(planar)] *= torque_scale
+    return scaled
+
+
 def _check_contacts(contacts: Sequence[Contact]) -> list[Contact]:
     if isinstance(contacts, Contact):
         raise InvalidTypeError(

@@ -26,12 +26,13 @@ from .closure import (
     _check_edges,
     _check_tolerance,
     _wrench_set,
+    closure_outcome,
+    conditioning_scale,
     contact_edges,
-    gauge_outcome,
 )
 from .contact import Contact, ContactModel
 from .errors import HullError, InvalidInputError, SolverError
-from .grasp import _check_contacts, grasp_map, planar_grasp_map
+from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
 
 #: Norms of :func:`ferrari_canny`.
 NORMS = ("L1", "Linf")
@@ -59,13 +60,6 @@ def _check_scale(torque_scale: float) -> float:
     if scale <= 0.0:
         raise InvalidInputError(f"torque_scale must be > 0 [1/m], got {scale!r}")
     return scale
-
-
-def scale_torques(wrenches: np.ndarray, torque_scale: float, planar: bool) -> np.ndarray:
-    """Multiply the torque rows of wrenches (d, ...) by ``torque_scale`` (row 2 planar, 3-5 spatial)."""
-    scaled = np.array(wrenches, dtype=np.float64)
-    scaled[slice(2, 3) if planar else slice(3, 6)] *= torque_scale
-    return scaled
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,11 +169,12 @@ def ferrari_canny(
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    points = np.array([c.oMc.translation for c in contacts])
+    outcome = closure_outcome(W, points, planar, settings, _check_tolerance(tol))
     W = scale_torques(W, torque_scale, planar)
-    # The closure verdict does not depend on the (invertible) torque scaling.
-    outcome = gauge_outcome(W, settings, _check_tolerance(tol))
     if outcome.status != "force_closure":
-        return EpsilonResult(0.0, outcome.separator, norm, torque_scale, 0)
+        separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
+        return EpsilonResult(0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0)
     if norm == "L1":
         points = W.T
     else:
@@ -251,12 +246,13 @@ class ForceResult:
     Attributes:
         feasible: whether contact forces in the (inscribed) cones balance the external wrench.
         forces: the minimum-norm contact forces (contact coordinates, stacked in contact order) when
-            feasible, else the forces that come closest [N, N m].
-        norm: :math:`\\|f\\|_2` of the stacked forces [N] (when feasible).
-        residual: :math:`\\|G f + F_{ext}\\|` [N, N m]: at solver accuracy when feasible; the part of the
-            external wrench that cannot be balanced otherwise.
+            feasible; otherwise the admissible forces that come closest to balancing it (closest
+            with torques scaled by :func:`~pingrasp.closure.conditioning_scale`) [N, N m].
+        norm: :math:`\\|f\\|_2` of the stacked forces [N].
+        residual: :math:`\\|G f + F_{ext}\\|` [N, N m]: at solver accuracy when feasible; otherwise the
+            part of the external wrench that those closest forces leave unbalanced.
         certificate: when infeasible, a unit wrench u with :math:`u^T G f \\ge 0` for every admissible
-            f and :math:`u^T F_{ext} = ` ``residual`` > 0: proof that no admissible f balances it.
+            f and :math:`u^T F_{ext} > 0`: proof that no admissible f balances :math:`F_{ext}`.
         solver_status: proxsuite's status of the deciding solve.
         iterations: proxsuite iterations, summed.
     """
@@ -285,6 +281,7 @@ def force_problem(G: np.ndarray, halfspaces: np.ndarray, external_wrench: np.nda
         u=np.full(halfspaces.shape[0], np.inf),
         name="minimum-norm contact force QP",
         feasible_by_construction=False,
+        precondition=False,
     )
 
 
@@ -313,7 +310,7 @@ def certificate_problem(W: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
 
 
 def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution) -> ForceResult:
-    """The feasible :class:`ForceResult` from a solved force QP."""
+    """The feasible :class:`ForceResult` from a solved force QP (original G and wrench)."""
     f = solution.x
     residual = float(np.linalg.norm(G @ f + external_wrench))
     return ForceResult(
@@ -321,22 +318,8 @@ def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSoluti
     )
 
 
-def certificate_result(edges: np.ndarray, solution: QPSolution) -> ForceResult:
-    """The infeasible :class:`ForceResult` from a solved certificate QP (``edges``: block E)."""
-    u = solution.x
-    residual = float(np.linalg.norm(u))
-    alpha = np.maximum(-solution.z, 0.0)  # lower bounds are active: z <= 0
-    f = edges @ alpha
-    return ForceResult(
-        False,
-        f,
-        float(np.linalg.norm(f)),
-        residual,
-        u / residual,
-        solution.status,
-        solution.iterations,
-    )
-
+#: Relative tolerance of an infeasibility certificate: :math:`w_j^T \hat u \ge -` tol :math:`\|w_j\|`.
+CERTIFICATE_TOL = 1e-6
 
 #: The force QP gets this many iterations before the certificate QP is asked whether it is feasible.
 FORCE_QP_ITERATIONS = 300
@@ -348,7 +331,7 @@ def optimal_contact_forces(
     *,
     cone_edges: int = 8,
     planar: bool = False,
-    feasibility_tol: float = 1e-7,
+    feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
 ) -> ForceResult:
     """The smallest contact forces in the friction cones that balance an external wrench.
@@ -356,8 +339,8 @@ def optimal_contact_forces(
     Solves, with proxsuite, :math:`\\min \\tfrac12 \\|f\\|_2^2` (the Euclidean norm of the stacked
     contact forces, in contact coordinates) subject to :math:`G f + F_{ext} = 0` and each
     :math:`f_i` in its inscribed friction pyramid (so inside the true cone). When no such forces exist,
-    the projection of :math:`-F_{ext}` onto :math:`G(FC)` gives the certificate (see
-    :class:`ForceResult`).
+    the projection of :math:`F_{ext}` onto the dual cone (:func:`certificate_problem`) gives the
+    certificate (see :class:`ForceResult` and :func:`solve_forces`).
 
     Args:
         contacts: the contacts.
@@ -366,8 +349,9 @@ def optimal_contact_forces(
             [N, N m].
         cone_edges: edges of each friction pyramid.
         planar: planar wrench space and exact planar cones.
-        feasibility_tol: residual :math:`\\|G f + F_{ext}\\|` above which the projection proves the
-            wrench cannot be balanced [N].
+        feasibility_tol: relative distance from :math:`-F_{ext}` to the cone :math:`G(FC)`
+            (divided by :math:`\\max(1, \\|F_{ext}\\|)`) above which the wrench counts as impossible
+            to balance [-].
         settings: proxsuite tolerances and limits.
 
     Raises:
@@ -382,7 +366,17 @@ def optimal_contact_forces(
     C = block_diagonal(
         [cone_halfspaces(E, c.model, c.torsion_mu) for E, c in zip(edges, contacts, strict=True)]
     )
-    return solve_forces(G, C, block_diagonal(edges), external_wrench, feasibility_tol, settings)
+    points = np.array([c.oMc.translation for c in contacts])
+    return solve_forces(
+        G,
+        C,
+        block_diagonal(edges),
+        external_wrench,
+        conditioning_scale(points),
+        planar,
+        feasibility_tol,
+        settings,
+    )
 
 
 def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
@@ -411,24 +405,53 @@ def solve_forces(
     C: np.ndarray,
     edges: np.ndarray,
     external_wrench: np.ndarray,
+    scale: float,
+    planar: bool,
     feasibility_tol: float,
     settings: SolverSettings,
 ) -> ForceResult:
-    """Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
+    r"""Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
 
-    The force QP runs first, for at most :data:`FORCE_QP_ITERATIONS` and with proxsuite's
-    infeasibility test on. If it does not solve, the certificate QP decides: infeasible (with its
-    certificate) or, if the wrench can be balanced after all, the force QP again with the full
-    iteration budget and no early stop.
+    The torque rows of G and F_ext are multiplied by ``scale`` (see
+    :func:`~pingrasp.closure.conditioning_scale`) for the solves. The force QP runs first, for at
+    most :data:`FORCE_QP_ITERATIONS` and with proxsuite's infeasibility test on. If it does not
+    solve, the certificate QP decides: the wrench is declared unbalanceable only when the distance
+    :math:`\|u^\star\|` from :math:`-F_{ext}` to the cone exceeds ``feasibility_tol``
+    :math:`\max(1, \|F_{ext}\|)` and :math:`\hat u` checks (:math:`w_j^T \hat u \ge`
+    -:data:`CERTIFICATE_TOL` :math:`\|w_j\|` for every primitive wrench); otherwise the force QP
+    runs again with the full budget and no early stop, and its failure is a
+    :class:`~pingrasp.errors.SolverError`.
     """
+    G_s = scale_torques(G, scale, planar)
+    F_s = scale_torques(external_wrench, scale, planar)
     short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
-    forces_qp = force_problem(G, C, external_wrench)
+    forces_qp = force_problem(G_s, C, F_s)
     try:
         return forces_result(G, external_wrench, solve_qp(forces_qp, short))
     except SolverError:
         pass
-    certificate = solve_qp(certificate_problem(G @ edges, external_wrench), settings)
-    if np.linalg.norm(certificate.x) > feasibility_tol:
-        return certificate_result(edges, certificate)
+    W_s = G_s @ edges
+    certificate = solve_qp(certificate_problem(W_s, F_s), settings)
+    distance = float(np.linalg.norm(certificate.x))
+    threshold = feasibility_tol * max(1.0, float(np.linalg.norm(F_s)))
+    if distance > threshold:
+        u_s = certificate.x / distance
+        # The certificate must hold to CERTIFICATE_TOL, relative: every admissible wrench has a
+        # component along u of at least -CERTIFICATE_TOL |w|.
+        slack = (W_s.T @ u_s) / np.maximum(np.linalg.norm(W_s, axis=0), 1e-300)
+        if slack.min() >= -CERTIFICATE_TOL and F_s @ u_s > threshold:
+            u = scale_torques(u_s, scale, planar)
+            u /= np.linalg.norm(u)
+            alpha = np.maximum(-certificate.z, 0.0)  # lower bounds are active: z <= 0
+            f = edges @ alpha
+            return ForceResult(
+                feasible=False,
+                forces=f,
+                norm=float(np.linalg.norm(f)),
+                residual=float(np.linalg.norm(G @ f + external_wrench)),
+                certificate=u,
+                solver_status=certificate.status,
+                iterations=certificate.iterations,
+            )
     retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
     return forces_result(G, external_wrench, solve_qp(retry, settings))

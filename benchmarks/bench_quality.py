@@ -1,0 +1,210 @@
+"""Throughput of pingrasp's batch grasp scoring against the per-grasp loops other tools use.
+
+Candidates: random 3- and 4-contact grasps with point contacts with friction (mu = 0.5, 8-edge
+pyramids): points uniform on a sphere of radius 5 cm, inward normals tilted by Gaussian noise
+(sigma 0.35 before normalisation), half with 3 contacts and half with 4. Every rate below is measured
+in this run, on this machine.
+
+- closure: ``score_grasps(..., margin=False, epsilon=False)`` (verdicts) and with ``margin=True``,
+  against a loop of scipy ``linprog`` (HiGHS) on max t s.t. W a = 0, sum a = 1, a >= t, plus a
+  rank check, per grasp.
+- epsilon: ``score_grasps(..., epsilon=True)`` against a loop of scipy ``ConvexHull`` per grasp
+  (QhullError read as epsilon = 0, the way existing tools do it).
+- forces: ``batch_optimal_contact_forces`` against a loop of cold proxsuite solves of the same QP
+  (one ``proxqp.dense.QP`` per grasp, default settings), on the force-closure grasps, holding 1 kg
+  against gravity.
+
+The baseline loops run on a subset (``--baseline``) to keep the run short; rates are per grasp.
+
+    python benchmarks/bench_quality.py            # the table
+    python benchmarks/bench_quality.py --json     # the table, then one JSON line
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+from proxsuite import proxqp
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, QhullError
+
+import pingrasp as pg
+from pingrasp.quality import block_halfspaces
+
+MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05
+
+
+def candidates(num: int, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    points = rng.normal(size=(num, n, 3))
+    points *= RADIUS / np.linalg.norm(points, axis=-1, keepdims=True)
+    normals = -points / RADIUS + 0.35 * rng.normal(size=(num, n, 3))
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    return points, normals
+
+
+def linprog_closure(points: np.ndarray, normals: np.ndarray) -> bool:
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", MU)
+        for p, n in zip(points, normals, strict=True)
+    ]
+    W = pg.primitive_wrenches(contacts, cone_edges=EDGES)
+    d, k = W.shape
+    if np.linalg.matrix_rank(W) < d:
+        return False
+    c = np.zeros(k + 1)
+    c[k] = -1.0
+    A_eq = np.vstack([np.hstack([W, np.zeros((d, 1))]), np.r_[np.ones(k), 0.0]])
+    A_ub = np.hstack([-np.eye(k), np.ones((k, 1))])
+    result = linprog(c, A_ub=A_ub, b_ub=np.zeros(k), A_eq=A_eq, b_eq=np.r_[np.zeros(d), 1.0],
+                     bounds=[(None, None)] * (k + 1), method="highs")  # fmt: skip
+    return result.status == 0 and -k * result.fun > 1e-6
+
+
+def hull_epsilon(points: np.ndarray, normals: np.ndarray) -> float:
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", MU)
+        for p, n in zip(points, normals, strict=True)
+    ]
+    W = pg.primitive_wrenches(contacts, cone_edges=EDGES)
+    W[3:] *= TORQUE_SCALE
+    try:
+        offsets = -ConvexHull(W.T).equations[:, -1]
+    except QhullError:
+        return 0.0
+    return float(offsets.min()) if (offsets > 0).all() else 0.0
+
+
+def cold_proxsuite_forces(points: np.ndarray, normals: np.ndarray, wrench: np.ndarray) -> float:
+    """Minimum force norm from one cold proxsuite solve (default settings); NaN if not solved."""
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", MU)
+        for p, n in zip(points, normals, strict=True)
+    ]
+    G = pg.grasp_map(contacts)
+    C = block_halfspaces(contacts, EDGES, False)
+    m = G.shape[1]
+    qp = proxqp.dense.QP(m, 6, C.shape[0])
+    qp.settings.eps_abs = 1e-9
+    qp.init(
+        np.eye(m), np.zeros(m), G, -wrench, C, np.zeros(C.shape[0]), np.full(C.shape[0], np.inf)
+    )
+    qp.solve()
+    solved = qp.results.info.status == proxqp.PROXQP_SOLVED
+    return float(np.linalg.norm(qp.results.x)) if solved else float("nan")
+
+
+def rate(seconds: float, count: int) -> float:
+    return count / seconds
+
+
+def loop(function, points: np.ndarray, normals: np.ndarray, indices: np.ndarray, *extra) -> list:
+    """The per-grasp baseline: ``function`` called on each grasp in turn."""
+    return [function(points[b], normals[b], *extra) for b in indices]
+
+
+def timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    value = function(*args, **kwargs)
+    return value, time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grasps", type=int, default=10_000, help="candidates scored by pingrasp")
+    parser.add_argument("--baseline", type=int, default=600, help="candidates per baseline loop")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true", help="end with one JSON line of the ratios")
+    args = parser.parse_args(argv)
+    if args.grasps < 2 or args.baseline < 2:
+        parser.error("--grasps and --baseline must be at least 2")
+
+    rng = np.random.default_rng(args.seed)
+    groups = [
+        candidates(args.grasps // 2, 3, rng),
+        candidates(args.grasps - args.grasps // 2, 4, rng),
+    ]
+    gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
+    agreement = {"closure": True, "epsilon": True, "forces": True}
+    baseline_failures = ours_failures = 0
+    totals = {"verdict": 0.0, "margin": 0.0, "epsilon": 0.0, "forces": 0.0}
+    base = {"linprog": 0.0, "hull": 0.0, "cold": 0.0}
+    counts = {"verdict": 0, "forces": 0, "linprog": 0, "hull": 0, "cold": 0}
+    for points, normals in groups:
+        num = len(points)
+        fast, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES,
+                        margin=False, epsilon=False)  # fmt: skip
+        totals["verdict"] += t
+        full, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+        totals["margin"] += t
+        eps, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES,
+                       torque_scale=TORQUE_SCALE, margin=False)  # fmt: skip
+        totals["epsilon"] += t
+        counts["verdict"] += num
+        closure = np.flatnonzero(fast.is_force_closure)
+        forces, t = timed(pg.batch_optimal_contact_forces, points[closure], normals[closure],
+                          gravity, mu=MU, cone_edges=EDGES)  # fmt: skip
+        totals["forces"] += t
+        counts["forces"] += len(closure)
+
+        subset = np.arange(min(args.baseline // 2, num))
+        verdicts, t = timed(loop, linprog_closure, points, normals, subset)
+        base["linprog"] += t
+        counts["linprog"] += len(subset)
+        agreement["closure"] &= bool(np.array_equal(verdicts, fast.is_force_closure[subset]))
+        agreement["closure"] &= bool(np.array_equal(fast.is_force_closure, full.is_force_closure))
+        epsilons, t = timed(loop, hull_epsilon, points, normals, subset)
+        base["hull"] += t
+        counts["hull"] += len(subset)
+        agreement["epsilon"] &= bool(
+            np.allclose(epsilons, eps.epsilon[subset], rtol=1e-7, atol=1e-12)
+        )
+        few = closure[: max(1, args.baseline // 4)]
+        norms, t = timed(loop, cold_proxsuite_forces, points, normals, few, gravity)
+        base["cold"] += t
+        counts["cold"] += len(few)
+        # Every force-closure grasp can hold any wrench: pingrasp must find forces for all, and the
+        # same smallest forces as the baseline wherever the baseline's solve succeeded.
+        norms = np.array(norms)
+        baseline_failures += int(np.isnan(norms).sum())
+        ours_failures += sum(not f.feasible for f in forces)
+        ours = np.array([forces[i].norm for i in range(len(few))])
+        agreement["forces"] &= all(f.feasible for f in forces) and bool(
+            np.allclose(ours[~np.isnan(norms)], norms[~np.isnan(norms)], rtol=1e-5)
+        )
+
+    ratios = {
+        "closure_speedup": rate(totals["verdict"], counts["verdict"])
+        / rate(base["linprog"], counts["linprog"]),
+        "margin_speedup": rate(totals["margin"], counts["verdict"])
+        / rate(base["linprog"], counts["linprog"]),
+        "epsilon_speedup": rate(totals["epsilon"], counts["verdict"])
+        / rate(base["hull"], counts["hull"]),
+        "forces_speedup": rate(totals["forces"], counts["forces"])
+        / rate(base["cold"], counts["cold"]),
+    }
+    rows = [
+        ("closure verdict", totals["verdict"], counts["verdict"], "linprog loop", base["linprog"], counts["linprog"]),
+        ("closure + margin", totals["margin"], counts["verdict"], "linprog loop", base["linprog"], counts["linprog"]),
+        ("closure + epsilon", totals["epsilon"], counts["verdict"], "ConvexHull loop", base["hull"], counts["hull"]),
+        ("optimal forces", totals["forces"], counts["forces"], "cold proxsuite loop", base["cold"], counts["cold"]),
+    ]  # fmt: skip
+    print(
+        f"{'task':<18} {'pingrasp [grasps/s]':>20} {'baseline':<20} {'[grasps/s]':>11} {'speed-up':>9}"
+    )
+    for (task, t, n, name, bt, bn), ratio in zip(rows, ratios.values(), strict=True):
+        print(f"{task:<18} {rate(t, n):>20,.0f} {name:<20} {rate(bt, bn):>11,.0f} {ratio:>8.1f}x")
+    agree = all(agreement.values())
+    print(f"verdicts agree: {agree} {agreement}  ({counts['verdict']} candidates, baselines on "
+          f"{counts['linprog']}; the cold proxsuite loop failed on {baseline_failures} of "
+          f"{counts['cold']} force problems, pingrasp on {ours_failures} of {counts['forces']})")  # fmt: skip
+    summary = {**{k: round(v, 2) for k, v in ratios.items()}, "verdicts_agree": agree}
+    if args.json:
+        print(json.dumps(summary))
+    return summary
+
+
+if __name__ == "__main__":
+    main()
