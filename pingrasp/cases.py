@@ -156,3 +156,57 @@ def box_seven_contacts(half_extents: Sequence[float] = (0.1, 0.05, 0.03)) -> lis
         Contact.from_point_normal(half * np.array(point), normal, ContactModel.FRICTIONLESS, 0.0)
         for point, normal in BOX_SEVEN_CONTACTS
     ]
+
+
+def _planar(points, normals, model=ContactModel.FRICTIONLESS, mu=0.0) -> list[Contact]:
+    return [
+        Contact.from_point_normal([x, y, 0.0], [nx, ny, 0.0], model, mu)
+        for (x, y), (nx, ny) in zip(points, normals, strict=True)
+    ]
+
+
+def planar_gallery(l: float = 0.1, r: float = 0.05) -> list[tuple[str, list[Contact], str]]:  # noqa: E741
+    """Planar grasps for seed problem 4.1 (its figure is missing): (name, contacts, why).
+
+    Rectangle 2l x l as in problem 2, circle B of radius r; every finger frictionless except the
+    last case, which shows what friction adds. Contacts lie in the object's x-y plane.
+    """
+    h = l / 2
+    return [
+        (
+            "rectangle, a finger at each side centre",
+            rectangle_contacts(l, ("left", "top", "right", "bottom"), model="frictionless", mu=0.0),
+            "every normal passes through the centre: no finger resists a torque",
+        ),
+        (
+            "rectangle, two opposite fingers",
+            rectangle_contacts(l, ("left", "right"), model="frictionless", mu=0.0),
+            "both push along x: a pull along y (or a torque) is unresisted",
+        ),
+        (
+            "rectangle, three fingers",
+            rectangle_contacts(l, ("left", "top", "right"), model="frictionless", mu=0.0),
+            "planar wrenches live in R^3: frictionless closure needs at least 4 fingers",
+        ),
+        (
+            "rectangle, four offset fingers",
+            _planar(
+                [(-l, h / 2), (l, -h / 2), (h, -h), (-h, h)],
+                [(1, 0), (-1, 0), (0, 1), (0, -1)],
+            ),
+            "side fingers make moments -l/4, top and bottom +l/2: w1 + w2 + (w3 + w4)/2 = 0",
+        ),
+        (
+            "circle B, three fingers at 120 degrees",
+            _planar(
+                [(r * np.cos(a), r * np.sin(a)) for a in (0.0, 2.0944, 4.1888)],
+                [(-np.cos(a), -np.sin(a)) for a in (0.0, 2.0944, 4.1888)],
+            ),
+            "a circle's normals all pass through its centre: a torque is never resisted",
+        ),
+        (
+            "circle B, two antipodal fingers with friction mu = 0.3",
+            _planar([(r, 0.0), (-r, 0.0)], [(-1, 0), (1, 0)], ContactModel.POINT_FRICTION, 0.3),
+            "friction lets the fingers push tangentially: they can now resist a torque",
+        ),
+    ]

@@ -71,3 +71,16 @@ def test_examples_reject_bad_arguments(script, args, message):
     )
     assert result.returncode == 2
     assert message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_problem4_example():
+    out = run("04_force_closure.py", "--trials", "30")
+    assert out.count("NOT force closure") == 4
+    assert "rectangle, four offset fingers: force closure" in out
+    assert "friction mu = 0.3: force closure" in out
+    assert "G of shape 6 x 5" in out
+    assert "that are force closure: 0 of 30" in out
+    assert "box grasp: force closure = True" in out
+    exact = re.findall(r"exact cones say (True|False)", out)
+    assert exact == ["True", "False"]
+    assert "holding 1 kg: feasible = True" in out

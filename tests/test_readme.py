@@ -21,7 +21,9 @@ def test_readme_tour_runs_and_balances():
     exec(compile(blocks[0], str(README), "exec"), namespace)
     # The tour's claim: equal normal forces at 120 degrees cancel.
     np.testing.assert_allclose(namespace["F_o"], np.zeros(6), atol=1e-15)
-    assert namespace["G"].shape == (6, 9) and namespace["Gp"].shape == (3, 9)
+    assert namespace["G"].shape == (6, 9)
+    assert namespace["closure"].is_force_closure and namespace["eps"] > 0
+    assert namespace["hold"].feasible
 
 
 def test_readme_quick_start_has_two_commands():
