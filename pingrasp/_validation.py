@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from .errors import (
     InvalidFrictionError,
+    InvalidInputError,
     InvalidNormalError,
     InvalidPoseError,
     InvalidTypeError,
@@ -111,3 +112,21 @@ def check_se3(value: object, name: str) -> pin.SE3:
     if orthogonality > ROTATION_TOL or abs(determinant - 1.0) > ROTATION_TOL:
         raise InvalidPoseError(name, orthogonality, determinant)
     return pin.SE3(value)
+
+
+def check_positive(value: object, name: str, unit: str = "") -> float:
+    """Return a finite scalar > 0 as float (``unit`` is named in the error, e.g. ``"[m]"``)."""
+    number = float(as_array(value, (), name))
+    if number <= 0.0:
+        suffix = f" {unit}" if unit else ""
+        raise InvalidInputError(f"{name} must be > 0{suffix}, got {number!r}")
+    return number
+
+
+def check_edge_count(value: object, name: str = "cone_edges") -> int:
+    """Return an integer number of pyramid edges >= 3."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 3:
+        raise InvalidInputError(
+            f"{name} must be an integer >= 3 (edges of a friction pyramid), got {value!r}"
+        )
+    return int(value)

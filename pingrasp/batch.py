@@ -22,11 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_qps
-from ._validation import as_array, check_friction
+from ._validation import as_array, check_edge_count, check_friction, check_positive
 from .closure import (
     MARGIN_TOL,
-    _check_edges,
-    _check_tolerance,
     conditioning_scale,
     degenerate_outcomes,
     gauge_problem,
@@ -39,7 +37,6 @@ from .grasp import batch_grasp_map, scale_torques
 from .quality import (
     NORMS,
     ForceResult,
-    _check_scale,
     block_diagonal,
     cone_halfspaces,
     force_problem,
@@ -72,7 +69,7 @@ def batch_primitive_wrenches(
     model = ContactModel.parse(model)
     mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
-    cone_edges = _check_edges(cone_edges)
+    cone_edges = check_edge_count(cone_edges)
     G = batch_grasp_map(points, inward_normals, model, planar=planar)
     num, d, _ = G.shape
     n, m = np.asarray(points).shape[1], model.m
@@ -208,8 +205,8 @@ def score_grasps(
     """
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
-    tol = _check_tolerance(tol)
-    torque_scale = _check_scale(torque_scale)
+    tol = check_positive(tol, "tol")
+    torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
     _, raw = batch_primitive_wrenches(
         points,
         inward_normals,

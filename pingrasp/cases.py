@@ -39,7 +39,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._validation import as_array, check_friction
+from ._validation import as_array, check_friction, check_positive
 from .contact import Contact, ContactModel
 from .errors import InvalidInputError
 
@@ -66,13 +66,6 @@ _OUT_OF_PAGE_RECTANGLE = np.array([0.0, 0.0, 1.0])
 _OUT_OF_PAGE_CIRCLE = np.array([1.0, 0.0, 0.0])
 
 
-def _check_length(value: float, name: str) -> float:
-    length = float(as_array(value, (), name))
-    if length <= 0.0:
-        raise InvalidInputError(f"{name} must be a length > 0 [m], got {length!r}")
-    return length
-
-
 def rectangle_contacts(
     l: float,  # noqa: E741 (the seed's name)
     sides: Sequence[str] = ("left", "top", "right"),
@@ -93,7 +86,7 @@ def rectangle_contacts(
     Returns:
         One :class:`~pingrasp.Contact` per side, frames in the object frame.
     """
-    l = _check_length(l, "l")  # noqa: E741
+    l = check_positive(l, "l", "[m]")  # noqa: E741
     check_friction(mu, "mu")
     contacts = []
     for side in sides:
@@ -130,7 +123,7 @@ def circle_contacts(
     Returns:
         One :class:`~pingrasp.Contact` per angle, frames in the object frame.
     """
-    r = _check_length(r, "r")
+    r = check_positive(r, "r", "[m]")
     thetas = as_array(np.atleast_1d(thetas), (None,), "thetas")
     contacts = []
     for theta in thetas:

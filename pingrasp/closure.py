@@ -58,7 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
-from ._validation import as_array
+from ._validation import as_array, check_edge_count, check_positive
 from .contact import Contact, ContactModel, friction_cone_edges
 from .errors import InvalidInputError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
@@ -324,23 +324,6 @@ class ClosureResult:
     wrench_dim: int
 
 
-def _check_tolerance(tol: float) -> float:
-    tol = float(as_array(tol, (), "tol"))
-    if tol <= 0:
-        raise InvalidInputError(f"tol must be > 0, got {tol!r}")
-    return tol
-
-
-def _check_edges(cone_edges: int, name: str = "cone_edges") -> int:
-    if (
-        isinstance(cone_edges, bool)
-        or not isinstance(cone_edges, int | np.integer)
-        or cone_edges < 3
-    ):
-        raise InvalidInputError(f"{name} must be an integer >= 3, got {cone_edges!r}")
-    return int(cone_edges)
-
-
 def conditioning_scale(points: np.ndarray) -> float:
     r""":math:`1 / \max_i \|p_i\|` [1/m] (1 when every point is at the origin).
 
@@ -454,8 +437,8 @@ def force_closure(
         SolverError: proxsuite did not solve a problem (never reported as "not force closure").
     """
     contacts = _check_contacts(contacts)
-    cone_edges = _check_edges(cone_edges)
-    tol = _check_tolerance(tol)
+    cone_edges = check_edge_count(cone_edges)
+    tol = check_positive(tol, "tol")
     if cone not in CONES:
         raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
     wrench_dim = 3 if planar else 6
@@ -471,7 +454,7 @@ def force_closure(
             wrench_dim=wrench_dim,
             iterations=outcome.iterations,
         )
-    max_cone_edges = _check_edges(max_cone_edges, "max_cone_edges")
+    max_cone_edges = check_edge_count(max_cone_edges, "max_cone_edges")
     iterations, k = 0, cone_edges
     while True:
         inner, edges = _closure_with(contacts, k, False, False, settings, tol)
@@ -516,4 +499,4 @@ def positively_spans(
     vectors = as_array(vectors, (None, None), "vectors")
     if vectors.shape[0] == 0 or vectors.shape[1] == 0:
         raise InvalidInputError(f"vectors must be a non-empty (k, n) array, got {vectors.shape}")
-    return gauge_outcome(vectors.T, settings, _check_tolerance(tol)).status == "force_closure"
+    return gauge_outcome(vectors.T, settings, check_positive(tol, "tol")).status == "force_closure"

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._validation import as_array, as_unit_vectors, check_friction, check_se3
-from .errors import InvalidInputError, InvalidNormalError, UnknownContactModelError
+from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction, check_se3
+from .errors import InvalidNormalError, UnknownContactModelError
 
 
 class ContactModel(enum.Enum):
@@ -181,10 +181,7 @@ def friction_cone_edges(
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     if model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
-    if isinstance(num_edges, bool) or not isinstance(num_edges, int | np.integer) or num_edges < 3:
-        raise InvalidInputError(
-            f"num_edges must be an integer >= 3 (edges of the friction pyramid), got {num_edges!r}"
-        )
+    num_edges = check_edge_count(num_edges, "num_edges")
     theta = 2.0 * np.pi * np.arange(num_edges) / num_edges
     radius = mu / np.cos(np.pi / num_edges) if outer else mu
     edges = np.stack([radius * np.cos(theta), radius * np.sin(theta), np.ones(num_edges)])

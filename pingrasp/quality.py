@@ -20,11 +20,9 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
-from ._validation import as_array
+from ._validation import as_array, check_edge_count, check_positive
 from .closure import (
     MARGIN_TOL,
-    _check_edges,
-    _check_tolerance,
     _wrench_set,
     closure_outcome,
     conditioning_scale,
@@ -53,13 +51,6 @@ def characteristic_length(contacts: Sequence[Contact]) -> float:
 def torque_scale_for(contacts: Sequence[Contact]) -> float:
     """``1 / characteristic_length(contacts)`` [1/m]: torques become forces at that lever arm."""
     return 1.0 / characteristic_length(contacts)
-
-
-def _check_scale(torque_scale: float) -> float:
-    scale = float(as_array(torque_scale, (), "torque_scale"))
-    if scale <= 0.0:
-        raise InvalidInputError(f"torque_scale must be > 0 [1/m], got {scale!r}")
-    return scale
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,13 +155,13 @@ def ferrari_canny(
         An :class:`EpsilonResult`.
     """
     contacts = _check_contacts(contacts)
-    cone_edges = _check_edges(cone_edges)
-    torque_scale = _check_scale(torque_scale)
+    cone_edges = check_edge_count(cone_edges)
+    torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     W, edges = _wrench_set(contacts, cone_edges, planar, False)
     points = np.array([c.oMc.translation for c in contacts])
-    outcome = closure_outcome(W, points, planar, settings, _check_tolerance(tol))
+    outcome = closure_outcome(W, points, planar, settings, check_positive(tol, "tol"))
     W = scale_torques(W, torque_scale, planar)
     if outcome.status != "force_closure":
         separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
@@ -187,7 +178,7 @@ def ferrari_canny(
 def _singular_values(contacts: Sequence[Contact], torque_scale: float, planar: bool) -> np.ndarray:
     contacts = _check_contacts(contacts)
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    G = scale_torques(G, _check_scale(torque_scale), planar)
+    G = scale_torques(G, check_positive(torque_scale, "torque_scale", "[1/m]"), planar)
     sigma = np.linalg.svd(G, compute_uv=False)
     return np.pad(sigma, (0, G.shape[0] - sigma.size))  # fewer columns than rows: zeros
 
@@ -358,7 +349,7 @@ def optimal_contact_forces(
         SolverError: a QP did not solve (never reported as "infeasible").
     """
     contacts = _check_contacts(contacts)
-    cone_edges = _check_edges(cone_edges)
+    cone_edges = check_edge_count(cone_edges)
     d = 3 if planar else 6
     external_wrench = as_array(external_wrench, (d,), "external_wrench")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)

@@ -12,14 +12,18 @@ import pytest
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-def run(name: str, *args: str) -> str:
-    result = subprocess.run(
+def launch(name: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
         [sys.executable, str(EXAMPLES / name), *args],
         capture_output=True,
         text=True,
         timeout=120,
         check=False,
     )
+
+
+def run(name: str, *args: str) -> str:
+    result = launch(name, *args)
     assert result.returncode == 0, result.stderr
     return result.stdout
 
@@ -57,18 +61,12 @@ def test_problem3_example():
     ("script", "args", "message"),
     [
         ("02_rectangle_grasp_map.py", ["--l", "abc"], "invalid float value"),
-        ("02_rectangle_grasp_map.py", ["--l", "-1"], "l must be a length > 0"),
-        ("03_circle_grasp_map.py", ["--r", "0"], "r must be a length > 0"),
+        ("02_rectangle_grasp_map.py", ["--l", "-1"], "l must be > 0 [m]"),
+        ("03_circle_grasp_map.py", ["--r", "0"], "r must be > 0 [m]"),
     ],
 )
 def test_examples_reject_bad_arguments(script, args, message):
-    result = subprocess.run(
-        [sys.executable, str(EXAMPLES / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+    result = launch(script, *args)
     assert result.returncode == 2
     assert message in result.stderr and "Traceback" not in result.stderr
 
