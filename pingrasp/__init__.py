@@ -27,14 +27,17 @@ from .contact import (
 )
 from .errors import (
     EmptyGraspError,
+    FrameNotFoundError,
     HullError,
     InvalidFrictionError,
     InvalidInputError,
     InvalidNormalError,
     InvalidPoseError,
     InvalidTypeError,
+    ModelError,
     NonFiniteError,
     NotPlanarError,
+    PenetrationError,
     PingraspError,
     ShapeError,
     SolverError,
@@ -51,6 +54,7 @@ from .quality import (
     optimal_contact_forces,
     torque_scale_for,
 )
+from .scene import HandGrasp, Scene, SceneContacts, load_scene
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
@@ -61,16 +65,22 @@ __all__ = [
     "EmptyGraspError",
     "EpsilonResult",
     "ForceResult",
+    "FrameNotFoundError",
     "GraspScores",
+    "HandGrasp",
     "HullError",
     "InvalidFrictionError",
     "InvalidInputError",
     "InvalidNormalError",
     "InvalidPoseError",
     "InvalidTypeError",
+    "ModelError",
     "NonFiniteError",
     "NotPlanarError",
+    "PenetrationError",
     "PingraspError",
+    "Scene",
+    "SceneContacts",
     "ShapeError",
     "SolverError",
     "SolverSettings",
@@ -88,6 +98,7 @@ __all__ = [
     "hat",
     "in_friction_cone",
     "isotropy",
+    "load_scene",
     "min_singular_value",
     "optimal_contact_forces",
     "planar_grasp_map",

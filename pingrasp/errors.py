@@ -201,3 +201,43 @@ class HullError(PingraspError, RuntimeError):
     def __init__(self, reason: str) -> None:
         self.reason = reason
         super().__init__(f"qhull could not build the grasp wrench space: {reason}")
+
+
+class FrameNotFoundError(PingraspError, KeyError):
+    """A frame (or link) name that the model does not have.
+
+    Attributes:
+        name: the name asked for.
+        valid: the model's frame names.
+    """
+
+    def __init__(self, name: object, valid: Sequence[str]) -> None:
+        self.name = name
+        self.valid = list(valid)
+        super().__init__(f"no frame named {name!r}; valid frames are: {', '.join(self.valid)}")
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class ModelError(PingraspError, ValueError):
+    """A model (URDF or mesh) that cannot be loaded or used: unknown, missing or malformed."""
+
+
+class PenetrationError(PingraspError, ValueError):
+    """A fingertip penetrates the object deeper than the contact tolerance.
+
+    Attributes:
+        finger: the finger.
+        depth: penetration depth [m].
+        tol: the tolerance [m].
+    """
+
+    def __init__(self, finger: str, depth: float, tol: float) -> None:
+        self.finger = finger
+        self.depth = float(depth)
+        self.tol = float(tol)
+        super().__init__(
+            f"fingertip {finger} penetrates the object by {depth * 1e3:.3g} mm, more than the "
+            f"tolerance {tol * 1e3:.3g} mm; open the finger, or pass on_penetration='report'"
+        )

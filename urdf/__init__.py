@@ -1,0 +1,1 @@
+"""The models shipped with pingrasp (installed as ``pingrasp.models``; see README.md here)."""
