@@ -171,6 +171,7 @@ class Scene:
         object_name: the object's name.
         object_frame: name of the object's frame.
         object_shape: the object's coal collision shape, in the object frame (convex hull for meshes).
+        object_inertia: the object's ``pin.Inertia`` in the object frame [kg, m, kg m^2].
         free_object: whether the object is on a free-flyer joint.
     """
 
@@ -183,8 +184,10 @@ class Scene:
         object_frame,
         free_object,
         object_pose,
+        object_inertia,
     ):
         self.model = model
+        self.object_inertia = object_inertia
         self.collision_model = collision_model
         self.visual_model = visual_model
         self.object_name = object_name
@@ -278,6 +281,25 @@ class Scene:
         pin.updateGeometryPlacements(
             self.model, self.data, self.collision_model, self.collision_data
         )
+
+    def gravity_wrench(self, q: np.ndarray, gravity: float = 9.81) -> np.ndarray:
+        """The weight of the object as a wrench in the object frame (torque about its origin).
+
+        .. math::
+
+            F = \\begin{bmatrix} f \\\\ c \\times f \\end{bmatrix}, \\quad
+            f = R_{wo}^T (0, 0, -m g), \\quad c: \\text{centre of mass in o}
+
+        Args:
+            q: configuration (it sets the object's orientation).
+            gravity: acceleration of gravity, along the palm frame's -z [m/s^2].
+
+        Returns:
+            Shape (6,) [N, N m].
+        """
+        rotation = self.object_placement(q).rotation
+        force = rotation.T @ np.array([0.0, 0.0, -self.object_inertia.mass * gravity])
+        return np.concatenate([force, np.cross(self.object_inertia.lever, force)])
 
     def object_placement(self, q: np.ndarray) -> pin.SE3:
         """``wMo``: the object frame in the world (palm) frame at q."""
@@ -538,7 +560,9 @@ def load_scene(
         raise ModelError(
             f"{path}: frame names {sorted(clashes)} clash with the hand's; rename them"
         )
+    frame = body.frames[body.getFrameId(links[0])]
+    inertia = frame.placement.actInv(body.inertias[frame.parentJoint])
     placement = pin.SE3.Identity() if free_object else pose
     model, collision = pin.appendModel(hand, body, hand_collision, body_collision, 0, placement)
     _, visual = pin.appendModel(hand, body, hand_visual, body_visual, 0, placement)
-    return Scene(model, collision, visual, name, links[0], free_object, pose)
+    return Scene(model, collision, visual, name, links[0], free_object, pose, inertia)

@@ -82,3 +82,13 @@ def test_problem4_example():
     exact = re.findall(r"exact cones say (True|False)", out)
     assert exact == ["True", "False"]
     assert "holding 1 kg: feasible = True" in out
+
+
+def test_hand_grasp_example():
+    out = run("hand_grasp.py")
+    for name in ("box", "cylinder", "sphere", "bottle"):
+        assert f"== {name}: fingers touching f1, f2, thumb" in out
+    assert out.count("force closure: True") == 4
+    assert out.count("holding its") == 4
+    bad = launch("hand_grasp.py", "--objects", "teapot")
+    assert bad.returncode == 2 and "unknown object" in bad.stderr and "Traceback" not in bad.stderr

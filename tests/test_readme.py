@@ -26,6 +26,13 @@ def test_readme_tour_runs_and_balances():
     assert namespace["hold"].feasible
 
 
+def test_readme_scene_example_runs():
+    namespace: dict = {}
+    exec(compile(python_blocks()[1], str(README), "exec"), namespace)
+    assert len(namespace["grasp"].contacts) == 3
+    assert namespace["J_h"].shape == (9, namespace["scene"].model.nv)
+
+
 def test_readme_quick_start_has_two_commands():
     quick = README.read_text().split("## Quick start", 1)[1].split("##", 1)[0]
     commands = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)[0].strip().splitlines()

@@ -302,3 +302,16 @@ def test_user_models(tmp_path):
     assert mesh.model.inertias[-1].mass > 0
     with pytest.raises(pg.ModelError):
         load_scene(tmp_path / "missing.urdf")
+
+
+def test_gravity_wrench_is_the_weight_at_the_centre_of_mass():
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([0.0, 0.0, 0.11]))
+    scene = load_scene("bottle", object_pose=pose)
+    inertia = scene.object_inertia
+    assert (
+        inertia.mass > 0 and np.linalg.norm(inertia.lever) > 1e-3
+    )  # the bottle's COM is off origin
+    weight_at_com = pin.Force(np.array([0.0, 0.0, -9.81 * inertia.mass]), np.zeros(3))  # world axes
+    oMcom = pin.SE3(pose.rotation.T, inertia.lever)  # COM frame with world-parallel axes, in o
+    expected = oMcom.act(weight_at_com).vector
+    np.testing.assert_allclose(scene.gravity_wrench(scene.neutral()), expected, atol=1e-12)
