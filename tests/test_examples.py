@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -92,3 +93,24 @@ def test_hand_grasp_example():
     assert out.count("holding its") == 4
     bad = launch("hand_grasp.py", "--objects", "teapot")
     assert bad.returncode == 2 and "unknown object" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_problem6_example():
+    out = run("06_parabola_lagrange.py", "--duration", "2")
+    table = out.split("|diff|", 1)[1].split("Simulation", 1)[0].split()
+    rows = np.array(table, dtype=float).reshape(
+        -1, 7
+    )  # x, xdot, lambda, Gamma_x, Gamma_y, ref, diff
+    assert rows.shape[0] == 5 and rows[:, 6].max() < 1e-9
+    # Gamma = A^T lambda = lambda (-2x, 1), as printed.
+    np.testing.assert_allclose(rows[:, 3], -2 * rows[:, 0] * rows[:, 2], atol=1e-4)
+    drift = re.search(r"max constraint drift (\S+) m \(bound 1e-8\), max energy error (\S+) J", out)
+    assert drift and float(drift.group(1)) < 1e-8 and float(drift.group(2)) < 1e-6
+
+
+def test_hand_object_dynamics_example():
+    out = run("hand_object_dynamics.py", "--trials", "2")
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert len(rows) == 2 and all(max(map(float, row[3:6])) < 1e-8 for row in rows)
+    static = re.search(r"hand (\S+), object (\S+); \|f - f\*\| = (\S+) N", out)
+    assert static and max(float(x.rstrip(",")) for x in static.groups()) < 1e-8
