@@ -12,6 +12,8 @@ Conventions (stated once, kept everywhere):
 The viewer (``pingrasp.viewer``) is optional and not imported here.
 """
 
+from . import cases as cases
+from . import surfaces as surfaces
 from ._qp import SolverSettings
 from ._version import __version__
 from .batch import GraspScores, batch_optimal_contact_forces, score_grasps

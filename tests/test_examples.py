@@ -114,3 +114,18 @@ def test_hand_object_dynamics_example():
     assert len(rows) == 2 and all(max(map(float, row[3:6])) < 1e-8 for row in rows)
     static = re.search(r"hand (\S+), object (\S+); \|f - f\*\| = (\S+) N", out)
     assert static and max(float(x.rstrip(",")) for x in static.groups()) < 1e-8
+
+
+def test_problem5_example():
+    out = run("05_surface_kinematics.py", "--rho", "0.3", "--u", "0.5")
+    assert "(orthogonal)" in out and "det 1.000" in out
+    assert "closed form diag(rho, rho cos u) = diag(0.30000, 0.26327)" in out
+    assert "closed form I / rho = 3.33333" in out
+    fd = [
+        float(line.split()[-1])
+        for line in out.splitlines()
+        if line.strip()[:4] in ("0.00", "0.50", "1.00", "1.50")
+    ]
+    assert len(fd) == 4 and max(fd) < 1e-8
+    gap = re.search(r"gap between the contact points (\S+) m", out)
+    assert gap and float(gap.group(1)) < 1e-5
