@@ -1,0 +1,391 @@
+"""The ``pingrasp`` command: ``demo``, ``analyze``, ``score`` and ``view``.
+
+Every error a user can cause (an unknown object, a missing file, malformed JSON, a field of the wrong
+type, a zero normal) ends with one line ``pingrasp: error: ...`` on stderr and exit status 2.
+
+**Grasp files** (``pingrasp score FILE``) are JSON::
+
+    {
+      "mu": 0.5,                      # friction coefficient [-]             (default 0.5)
+      "model": "point_friction",      # frictionless | point_friction | soft_finger
+      "torsion_mu": 0.0,              # soft-finger torsion coefficient [m]  (default 0)
+      "cone_edges": 8,                # edges of each friction pyramid       (default 8)
+      "torque_scale": 20.0,           # [1/m] for epsilon                    (default: 1 / max |p|)
+      "grasps": [                     # or, for one grasp, "contacts" at the top level
+        {"contacts": [{"point": [x, y, z], "normal": [nx, ny, nz]}, ...]},
+        ...
+      ]
+    }
+
+Points [m] and unit inward normals are in the object frame. Grasps with equally many contacts are
+scored together by :func:`~pingrasp.score_grasps`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from . import __version__
+from .batch import score_grasps
+from .closure import force_closure
+from .contact import ContactModel
+from .errors import PingraspError
+from .grasp import grasp_map
+from .quality import ferrari_canny, optimal_contact_forces, torque_scale_for
+from .scene import SHIPPED_OBJECTS, load_scene
+
+DEFAULT_OBJECT = "cylinder"
+
+
+class CommandError(Exception):
+    """A user error of the command line, reported in one line."""
+
+
+def _progress(enabled: bool, step: int, total: int, what: str) -> None:
+    if enabled:
+        print(f"[{step}/{total}] {what}", file=sys.stderr, flush=True)
+
+
+def _pose(values: list[float] | None) -> pin.SE3 | None:
+    if values is None:
+        return None
+    x, y, z, roll, pitch, yaw = values
+    return pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
+
+
+def analyze(
+    obj: str, *, pose=None, mu=0.5, model="point_friction", progress=False, total: int = 5
+) -> dict:
+    """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
+    start with ``_`` hold the scene, grasp and forces, for drawing)."""
+    _progress(progress, 1, total, f"loading the hand and {obj}")
+    scene = load_scene(obj, object_pose=pose, free_object=True)
+    _progress(progress, 2, total, "closing the hand (coal distance queries)")
+    grasp = scene.close_hand(mu=mu, model=model)
+    report: dict = {
+        "object": scene.object_name,
+        "q": grasp.q.tolist(),
+        "contacts": [
+            {
+                "finger": f,
+                "point": c.point.tolist(),
+                "normal": c.normal.tolist(),
+                "gap": grasp.scene_contacts.distances[f],
+            }
+            for f, c in zip(grasp.fingers, grasp.contacts, strict=True)
+        ],
+        "missed": list(grasp.missed),
+        "blocked": list(grasp.blocked),
+        "mu": mu,
+        "model": ContactModel.parse(model).value,
+        "_scene": scene,
+        "_grasp": grasp,
+        "_forces": None,
+    }
+    if not grasp.contacts:
+        report.update(force_closure=False, status="no contact")
+        return report
+    _progress(progress, 3, total, "grasp map and force closure (proxsuite)")
+    G = grasp_map(grasp.contacts)
+    closure = force_closure(grasp.contacts)
+    scale = torque_scale_for(grasp.contacts)
+    report.update(
+        grasp_map_shape=list(G.shape),
+        grasp_map_rank=int(np.linalg.matrix_rank(G)),
+        force_closure=closure.is_force_closure,
+        status=closure.status,
+        margin=closure.margin,
+        unresisted_wrench=None
+        if closure.unresisted_wrench is None
+        else closure.unresisted_wrench.tolist(),
+    )
+    _progress(progress, 4, total, "epsilon (qhull) and optimal forces against gravity")
+    report["epsilon"] = ferrari_canny(grasp.contacts, torque_scale=scale).epsilon
+    report["torque_scale"] = scale
+    weight = scene.gravity_wrench(grasp.q)
+    hold = optimal_contact_forces(grasp.contacts, weight)
+    report["object_mass"] = scene.object_inertia.mass
+    report["holds_weight"] = hold.feasible
+    report["forces"] = hold.forces.tolist() if hold.feasible else None
+    _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
+    if hold.feasible and all(c.m == 3 for c in grasp.contacts):
+        from .dynamics import pinocchio_contact_dynamics
+
+        nv = scene.model.nv
+        b = pin.nle(scene.model, scene.model.createData(), grasp.q, np.zeros(nv))
+        tau = b[:-6] + scene.hand_jacobian(grasp.q, grasp)[:, :-6].T @ hold.forces
+        still = pinocchio_contact_dynamics(scene, grasp.q, np.zeros(nv), tau, grasp)
+        report["static_check"] = {
+            "max_acceleration": float(
+                max(np.abs(still.qddot).max(), np.abs(still.object_acceleration).max())
+            ),
+            "max_force_difference": float(np.abs(still.forces - hold.forces).max()),
+        }
+    report["_forces"] = hold.forces if hold.feasible else None
+    return report
+
+
+def _public(report: dict) -> dict:
+    return {k: v for k, v in report.items() if not k.startswith("_")}
+
+
+def _print_report(report: dict) -> None:
+    print(f"pingrasp {__version__}: three-finger hand on the {report['object']}")
+    print(f"  contact model {report['model']}, mu = {report['mu']}")
+    print(f"  {'finger':>6}  {'point [m]':>28}  {'inward normal':>28}  {'gap [mm]':>8}")
+    for c in report["contacts"]:
+        point = np.array2string(np.array(c["point"]), precision=4, suppress_small=True)
+        normal = np.array2string(np.array(c["normal"]), precision=3, suppress_small=True)
+        print(f"  {c['finger']:>6}  {point:>28}  {normal:>28}  {c['gap'] * 1e3:8.3f}")
+    for key in ("missed", "blocked"):
+        if report[key]:
+            print(f"  {key}: {', '.join(report[key])}")
+    if "grasp_map_shape" not in report:
+        print("  no fingertip touches the object")
+        return
+    rows, cols = report["grasp_map_shape"]
+    print(f"  grasp map G: {rows} x {cols}, rank {report['grasp_map_rank']}")
+    verdict = "yes" if report["force_closure"] else "no"
+    print(f"  force closure: {verdict} ({report['status']}), margin {report['margin']:.4f}")
+    if report["unresisted_wrench"] is not None:
+        print(f"  unresisted wrench: {np.round(report['unresisted_wrench'], 4).tolist()}")
+    print(
+        f"  epsilon (L1, torque scale {report['torque_scale']:.1f} 1/m): {report['epsilon']:.4f} N"
+    )
+    mass = report["object_mass"] * 1e3
+    if report["holds_weight"]:
+        norm = float(np.linalg.norm(report["forces"]))
+        print(f"  optimal forces against gravity ({mass:.0f} g): |f| = {norm:.3f} N")
+    else:
+        print(f"  no forces in the cones hold the object's weight ({mass:.0f} g)")
+    if "static_check" in report:
+        check = report["static_check"]
+        print(f"  dynamics check (Pinocchio constraintDynamics with tau = C + J_h^T f*): max acceleration "
+              f"{check['max_acceleration']:.1e}, force difference {check['max_force_difference']:.1e} N")  # fmt: skip
+
+
+def _write_html(report: dict, path: Path, progress: bool) -> None:
+    from .viewer import GraspViewer
+
+    _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
+    with GraspViewer(report["_scene"]) as viewer:
+        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"])
+        html = viewer.static_html()
+    try:
+        path.write_text(html)
+    except OSError as exc:
+        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
+
+
+def cmd_demo(args) -> int:
+    report = analyze(args.object, progress=not args.quiet, total=5 if args.no_html else 6)
+    _print_report(report)
+    if not args.no_html:
+        _write_html(report, Path(args.html), not args.quiet)
+        print(f"  scene written to {Path(args.html).resolve()} (open it in a browser)")
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, model=args.contact_model,
+                     progress=not args.json)  # fmt: skip
+    if args.json:
+        print(json.dumps(_public(report)))
+    else:
+        _print_report(report)
+    return 0
+
+
+def _field(mapping: dict, key: str, kind, default, where: str):
+    value = mapping.get(key, default)
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise CommandError(
+            f"{where}: field '{key}' must be {kind.__name__}, got {type(value).__name__}"
+        )
+    return value
+
+
+def _contacts(grasp: object, where: str) -> tuple[np.ndarray, np.ndarray]:
+    if not isinstance(grasp, dict) or not isinstance(grasp.get("contacts"), list):
+        raise CommandError(f"{where}: expected an object with a list 'contacts'")
+    points, normals = [], []
+    for i, contact in enumerate(grasp["contacts"]):
+        here = f"{where}.contacts[{i}]"
+        if not isinstance(contact, dict):
+            raise CommandError(f"{here}: expected an object with 'point' and 'normal'")
+        for key, out in (("point", points), ("normal", normals)):
+            value = contact.get(key)
+            if (not isinstance(value, list) or len(value) != 3
+                    or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):  # fmt: skip
+                raise CommandError(
+                    f"{here}: '{key}' must be a list of 3 numbers, got {json.dumps(value)}"
+                )
+            out.append(value)
+        norm = float(np.linalg.norm(normals[-1]))
+        if abs(norm - 1.0) > 1e-6:
+            problem = "is the zero vector" if norm == 0 else f"has norm {norm:.6g}, not 1"
+            raise CommandError(f"{here}: 'normal' {problem}; give unit inward normals")
+    if not points:
+        raise CommandError(f"{where}: a grasp needs at least one contact")
+    return np.array(points, dtype=float), np.array(normals, dtype=float)
+
+
+def cmd_score(args) -> int:
+    path = Path(args.file)
+    try:
+        document = json.loads(path.read_text())
+    except FileNotFoundError as exc:
+        raise CommandError(f"no such file: {path}") from exc
+    except json.JSONDecodeError as exc:
+        raise CommandError(
+            f"{path}: malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
+        ) from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CommandError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(document, dict):
+        raise CommandError(f"{path}: expected a JSON object at the top level")
+    mu = _field(document, "mu", float, 0.5, str(path))
+    model = _field(document, "model", str, "point_friction", str(path))
+    torsion_mu = _field(document, "torsion_mu", float, 0.0, str(path))
+    cone_edges = _field(document, "cone_edges", int, 8, str(path))
+    grasps = document["grasps"] if "grasps" in document else [document]
+    if not isinstance(grasps, list) or not grasps:
+        raise CommandError(f"{path}: 'grasps' must be a non-empty list")
+    parsed = [
+        _contacts(g, f"grasps[{i}]" if "grasps" in document else "grasp")
+        for i, g in enumerate(grasps)
+    ]
+    scale = document.get("torque_scale")
+    if scale is not None:
+        scale = _field(document, "torque_scale", float, None, str(path))
+    results = [None] * len(parsed)
+    by_size: dict[int, list[int]] = {}
+    for i, (points, _) in enumerate(parsed):
+        by_size.setdefault(len(points), []).append(i)
+    done, chunk = 0, 1000
+    show = len(parsed) > chunk and not args.json
+    for indices in by_size.values():
+        for start in range(0, len(indices), chunk):
+            part = indices[start : start + chunk]
+            points = np.array([parsed[i][0] for i in part])
+            normals = np.array([parsed[i][1] for i in part])
+            lengths = np.linalg.norm(points, axis=-1).max(axis=1)
+            scales = (
+                np.full(len(part), scale)
+                if scale is not None
+                else 1.0 / np.where(lengths > 0, lengths, 1.0)
+            )
+            for value in np.unique(scales):  # epsilon needs one torque scale per call
+                sel = np.flatnonzero(scales == value)
+                scores = score_grasps(points[sel], normals[sel], mu=mu, model=model, cone_edges=cone_edges,
+                                      torsion_mu=torsion_mu, torque_scale=float(value))  # fmt: skip
+                for k, j in enumerate(sel):
+                    results[part[j]] = {
+                        "index": part[j],
+                        "contacts": len(points[j]),
+                        "force_closure": bool(scores.is_force_closure[k]),
+                        "margin": float(scores.margin[k]),
+                        "epsilon": float(scores.epsilon[k]),
+                        "torque_scale": float(value),
+                    }
+            done += len(part)
+            if show:
+                width = 30
+                filled = int(width * done / len(parsed))
+                print(f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{len(parsed)} grasps",
+                      end="", file=sys.stderr, flush=True)  # fmt: skip
+    if show:
+        print(file=sys.stderr)
+    if args.json:
+        print(json.dumps(results))
+    else:
+        print(f"{'grasp':>6} {'contacts':>8} {'closure':>8} {'margin':>9} {'epsilon [N]':>12}")
+        for r in results:
+            print(f"{r['index']:>6} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
+                  f"{r['margin']:9.4f} {r['epsilon']:12.5f}")  # fmt: skip
+    return 0
+
+
+def cmd_view(args) -> int:
+    from .viewer import GraspViewer
+
+    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True)
+    with GraspViewer(report["_scene"]) as viewer:
+        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"])
+        print(f"meshcat viewer at {viewer.url} (127.0.0.1 only); Ctrl-C to stop", flush=True)
+        try:
+            if args.seconds is None:
+                while True:
+                    time.sleep(1.0)
+            else:
+                time.sleep(args.seconds)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
+    parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
+
+    demo = sub.add_parser("demo", help="close the hand on an object, report, write an HTML view")
+    demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
+    demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
+    demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
+    demo.add_argument("--quiet", action="store_true", help="no progress lines")
+    demo.set_defaults(run=cmd_demo)
+
+    an = sub.add_parser("analyze", help="analyse the hand's grasp of an object")
+    an.add_argument("--object", required=True, help=objects)
+    an.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                    help="object pose in the palm frame [m, rad]")  # fmt: skip
+    an.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    an.add_argument("--contact-model", default="point_friction",
+                    help="frictionless, point_friction or soft_finger")  # fmt: skip
+    an.add_argument("--json", action="store_true", help="machine-readable output")
+    an.set_defaults(run=cmd_analyze)
+
+    score = sub.add_parser("score", help="score grasps from a JSON file (see 'pingrasp score --help')",
+                           description=__doc__.split("**Grasp files**", 1)[1],
+                           formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    score.add_argument("file", help="the JSON grasp file")
+    score.add_argument("--json", action="store_true", help="machine-readable output")
+    score.set_defaults(run=cmd_score)
+
+    view = sub.add_parser("view", help="open the live meshcat viewer on a grasp (127.0.0.1)")
+    view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
+    view.add_argument(
+        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW")
+    )
+    view.add_argument("--mu", type=float, default=0.5)
+    view.add_argument(
+        "--seconds", type=float, default=None, help="stop after this long (default: Ctrl-C)"
+    )
+    view.set_defaults(run=cmd_view)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (PingraspError, CommandError) as exc:
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"pingrasp: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

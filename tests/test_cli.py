@@ -1,0 +1,164 @@
+"""The ``pingrasp`` command, run as a user runs it: in a subprocess, from a temporary folder."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import time
+
+import psutil
+import pytest
+
+COMMAND = shutil.which("pingrasp")
+BASE = [COMMAND] if COMMAND else [sys.executable, "-m", "pingrasp.cli"]
+
+
+def pingrasp(*args: str, cwd, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [*BASE, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd, check=False
+    )
+
+
+def test_help_on_every_subcommand(tmp_path):
+    result = pingrasp("--help", cwd=tmp_path)
+    assert result.returncode == 0
+    for sub in ("demo", "analyze", "score", "view"):
+        assert sub in result.stdout
+        help_ = pingrasp(sub, "--help", cwd=tmp_path)
+        assert help_.returncode == 0 and "usage: pingrasp " + sub in help_.stdout
+    assert '"grasps"' in pingrasp("score", "--help", cwd=tmp_path).stdout  # the file format
+
+
+def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
+    result = pingrasp("demo", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    assert "force closure: yes" in out and "grasp map G: 6 x 9, rank 6" in out
+    assert "optimal forces against gravity" in out and "dynamics check" in out
+    assert "[6/6]" in result.stderr  # progress lines go to stderr
+    html = (tmp_path / "pingrasp_demo.html").read_text()
+    assert "MeshCat" in html and len(html) > 100_000
+
+
+def test_analyze_json(tmp_path):
+    result = pingrasp("analyze", "--object", "box", "--mu", "0.4", "--json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["object"] == "box" and report["mu"] == 0.4
+    assert report["force_closure"] is True and len(report["contacts"]) == 3
+    assert report["static_check"]["max_acceleration"] < 1e-8
+
+
+def test_score_file(tmp_path):
+    ring = [
+        {"point": [0.05, 0, 0], "normal": [-1, 0, 0]},
+        {"point": [-0.025, 0.0433, 0], "normal": [0.5, -0.866025403784, 0]},
+        {"point": [-0.025, -0.0433, 0], "normal": [0.5, 0.866025403784, 0]},
+    ]
+    document = {
+        "mu": 0.5,
+        "grasps": [{"contacts": ring}, {"contacts": ring[:2]}, {"contacts": ring}],
+    }
+    path = tmp_path / "grasps.json"
+    path.write_text(json.dumps(document))
+    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    scores = json.loads(result.stdout)
+    assert [s["force_closure"] for s in scores] == [True, False, True]
+    assert scores[0]["epsilon"] > 0 and scores[1]["epsilon"] == 0.0
+    single = tmp_path / "one.json"
+    single.write_text(json.dumps({"contacts": ring, "model": "soft_finger", "torsion_mu": 0.001}))
+    table = pingrasp("score", str(single), cwd=tmp_path)
+    assert table.returncode == 0 and "yes" in table.stdout
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("{", "malformed JSON"),
+        ('{"mu": "high", "contacts": []}', "field 'mu' must be float"),
+        ('{"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}', "is the zero vector"),
+        (
+            '{"contacts": [{"point": [0, 0], "normal": [0, 0, 1]}]}',
+            "'point' must be a list of 3 numbers",
+        ),
+        ('{"contacts": [{"point": [0, 0, 1], "normal": [0, 0, 2]}]}', "has norm 2, not 1"),
+        (
+            '{"mu": -1, "contacts": [{"point": [0, 0, 1], "normal": [0, 0, 1]}]}',
+            "friction coefficient >= 0",
+        ),
+        ('{"grasps": []}', "non-empty list"),
+        ("[1, 2]", "JSON object at the top level"),
+    ],
+)
+def test_bad_grasp_files_end_in_one_line(tmp_path, content, message):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    result = pingrasp("score", str(path), cwd=tmp_path)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().count("\n") == 0 and result.stderr.startswith("pingrasp: error:")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("score", "missing.json"), "no such file"),
+        (("analyze", "--object", "teapot"), "unknown object 'teapot'"),
+        (("demo", "--object", "nowhere.urdf"), "unknown object"),
+        (("analyze", "--object", "box", "--contact-model", "glue"), "unknown contact model"),
+        (("analyze", "--object", "box", "--mu", "-0.5"), "friction coefficient >= 0"),
+    ],
+)
+def test_bad_arguments_end_in_one_line(tmp_path, args, message):
+    result = pingrasp(*args, cwd=tmp_path)
+    assert result.returncode == 2 and message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert [line for line in result.stderr.splitlines() if line.startswith("pingrasp: error:")]
+
+
+def listening(process: psutil.Process) -> list:
+    sockets = []
+    for proc in [process, *process.children(recursive=True)]:
+        try:
+            sockets += [
+                c for c in proc.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN
+            ]
+        except psutil.NoSuchProcess:
+            pass
+    return sockets
+
+
+def test_view_serves_on_loopback_only_and_stops(tmp_path):
+    process = subprocess.Popen(
+        [*BASE, "view", "--object", "sphere", "--seconds", "60"],
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    try:
+        line = process.stdout.readline()
+        assert "meshcat viewer at http://127.0.0.1:" in line
+        parent = psutil.Process(process.pid)
+        servers = parent.children(recursive=True)
+        assert servers, "the meshcat server runs as a child process"
+        deadline = time.monotonic() + 10
+        sockets = listening(parent)
+        while len(sockets) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+            sockets = listening(parent)
+        assert len(sockets) >= 2  # HTTP and ZeroMQ
+        assert all(s.laddr.ip in ("127.0.0.1", "::1") for s in sockets), sockets
+    finally:
+        process.send_signal(2)  # Ctrl-C
+        process.wait(timeout=20)
+        process.stdout.close()
+    assert process.returncode == 0
+    for server in servers:
+        assert not server.is_running() or server.status() == psutil.STATUS_ZOMBIE
+
+
+def test_installed_console_script_exists():
+    """pip install . puts the pingrasp command on the PATH (the tests above may fall back on -m)."""
+    assert COMMAND is not None, "install the package: python3 -m pip install '.[test]'"
