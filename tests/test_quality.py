@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from hypothesis import given
-from scipy.optimize import linprog, minimize
+from scipy.optimize import linprog, lsq_linear, minimize
 
 import pingrasp as pg
 from pingrasp.cases import box_seven_contacts, circle_contacts, rectangle_contacts
@@ -209,8 +209,15 @@ def test_optimal_forces_hold_the_object_and_match_slsqp(model):
     reference = slsqp_forces(G, C, F)
     assert result.norm == pytest.approx(np.linalg.norm(reference), rel=1e-5)
     np.testing.assert_allclose(result.forces, reference, atol=1e-5)
-    # KKT: f = -G^T y - C^T z with z >= 0 complementary to C f (proxsuite's sign convention).
-    assert (C @ result.forces).min() >= -1e-7
+    # KKT of min 1/2 |f|^2 s.t. G f = -F, C f >= 0: f = G^T y + C^T z with z >= 0 and z = 0 off the
+    # active constraints. Find such multipliers with a bounded least-squares solve (scipy).
+    f = result.forces
+    assert (C @ f).min() >= -1e-7
+    active = np.flatnonzero(C @ f < 1e-7)
+    basis = np.hstack([G.T, C[active].T])
+    bounds = ([-np.inf] * G.shape[0] + [0.0] * len(active), [np.inf] * basis.shape[1])
+    multipliers = lsq_linear(basis, f, bounds=bounds)
+    assert np.linalg.norm(basis @ multipliers.x - f) < 1e-6
 
 
 def test_optimal_forces_frictionless_tripod_cannot_hold_gravity():

@@ -163,12 +163,13 @@ def test_approach_poses():
         ("box", pin.SE3(pin.rpy.rpyToMatrix(0, 0, 0.3), np.array([0.0, 0.0, 0.11]))),
         ("cylinder", pin.SE3(pin.rpy.rpyToMatrix(0.4, 0, 0), np.array([0.0, 0.005, 0.11]))),
         ("sphere", pin.SE3(np.eye(3), np.array([0.01, -0.005, 0.105]))),
+        ("bottle", pin.SE3(pin.rpy.rpyToMatrix(0.2, 0, 0.15), np.array([0.015, 0.0, 0.112]))),
     ]:
         scene = load_scene(name, object_pose=pose)
         result = scene.close_hand()
         assert len(result.contacts) >= 2, name
         for c in result.contacts:
-            if name != "box":
+            if name in ("cylinder", "sphere"):
                 distance, _normal = analytic(name, c.point)
                 assert abs(distance) < 1e-9
 
