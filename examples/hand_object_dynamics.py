@@ -15,10 +15,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.dynamics import grasp_dynamics, pinocchio_contact_dynamics
+from pingrasp.dynamics import grasp_dynamics, holding_torques, pinocchio_contact_dynamics
 from pingrasp.scene import SHIPPED_OBJECTS
 
 
@@ -51,8 +50,7 @@ def main(argv: list[str] | None = None) -> None:
 
     weight = scene.gravity_wrench(q)
     hold = pg.optimal_contact_forces(grasp.contacts, weight)
-    b = pin.nle(scene.model, scene.model.createData(), q, np.zeros(nv))
-    tau = b[:-6] + scene.hand_jacobian(q, grasp)[:, :-6].T @ hold.forces
+    tau = holding_torques(scene, q, grasp, hold.forces)
     still = pinocchio_contact_dynamics(scene, q, np.zeros(nv), tau, grasp)
     print(f"\nstatic hold of {scene.object_inertia.mass * 1e3:.0f} g: tau = {tau.round(4)} N m")
     print(f"  Pinocchio accelerations: hand {np.abs(still.qddot).max():.1e}, "

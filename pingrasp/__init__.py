@@ -13,6 +13,7 @@ The viewer (``pingrasp.viewer``) is optional and not imported here.
 """
 
 from . import cases as cases
+from . import dynamics as dynamics
 from . import surfaces as surfaces
 from ._qp import SolverSettings
 from ._version import __version__

@@ -77,14 +77,15 @@ def batch_primitive_wrenches(
     if not planar:
         E = friction_cone_edges(model, mu, cone_edges, torsion_mu)
         return G, (blocks @ E).reshape(num, d, -1)
+    E = _planar_edge_blocks(inward_normals, model, mu)
+    return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, -1)
+
+
+def _planar_edge_blocks(inward_normals: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:
+    """Planar cone edges (B, n, m, k) in the contact frames of :func:`~pingrasp.batch_grasp_map`."""
     normals = np.asarray(inward_normals, dtype=np.float64)
     normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
-    base, tangent = planar_edges(tangent_basis(normals), model)
-    if model is ContactModel.FRICTIONLESS:
-        E = base[..., None]
-    else:
-        E = np.stack([base + mu * tangent, base - mu * tangent], axis=-1)
-    return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, -1)
+    return planar_edges(tangent_basis(normals), model, mu)
 
 
 def separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
@@ -358,18 +359,10 @@ def _batch_cones(
         edges = friction_cone_edges(model, mu, cone_edges, torsion_mu)
         C = block_diagonal([cone_halfspaces(edges, model, torsion_mu)] * n)
         return [C] * num, [block_diagonal([edges] * n)] * num
-    normals = np.asarray(inward_normals, dtype=np.float64)
-    normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
-    base, tangent = planar_edges(tangent_basis(normals), model)
+    E = _planar_edge_blocks(inward_normals, model, mu)
     halfspaces, edges = [], []
     for b in range(num):
-        if model is ContactModel.FRICTIONLESS:
-            blocks = [base[b, i][:, None] for i in range(n)]
-        else:
-            blocks = [
-                np.column_stack([base[b, i] + mu * tangent[b, i], base[b, i] - mu * tangent[b, i]])
-                for i in range(n)
-            ]
-        halfspaces.append(block_diagonal([cone_halfspaces(E, model, torsion_mu) for E in blocks]))
+        blocks = [E[b, i] for i in range(n)]
+        halfspaces.append(block_diagonal([cone_halfspaces(e, model, torsion_mu) for e in blocks]))
         edges.append(block_diagonal(blocks))
     return halfspaces, edges

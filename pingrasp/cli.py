@@ -116,11 +116,10 @@ def analyze(
     report["forces"] = hold.forces.tolist() if hold.feasible else None
     _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
     if hold.feasible and all(c.m == 3 for c in grasp.contacts):
-        from .dynamics import pinocchio_contact_dynamics
+        from .dynamics import holding_torques, pinocchio_contact_dynamics
 
         nv = scene.model.nv
-        b = pin.nle(scene.model, scene.model.createData(), grasp.q, np.zeros(nv))
-        tau = b[:-6] + scene.hand_jacobian(grasp.q, grasp)[:, :-6].T @ hold.forces
+        tau = holding_torques(scene, grasp.q, grasp, hold.forces)
         still = pinocchio_contact_dynamics(scene, grasp.q, np.zeros(nv), tau, grasp)
         report["static_check"] = {
             "max_acceleration": float(

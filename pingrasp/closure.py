@@ -73,34 +73,33 @@ RANK_TOL = 1e-9
 CONES = ("pyramid", "exact")
 
 
-def planar_edges(rotations: np.ndarray, model: ContactModel) -> np.ndarray:
+def planar_edges(rotations: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:
     """Edges of the exact planar friction cone, in contact-frame coordinates, for unit normal force.
 
     In a planar grasp the in-plane tangent of a contact with inward normal n is
     :math:`t = e_z \\times n`, and the planar Coulomb cone :math:`|f_t| \\le \\mu f_n` has the two
     edges :math:`n \\pm \\mu t`, exactly. Expressed in the contact frame they are
     :math:`e_3 \\pm \\mu R^T t`; a soft finger's moment about an in-plane normal does no planar work
-    and gets 0. The coefficient ``mu`` multiplies the returned tangent part by the caller.
+    and gets 0.
 
     Args:
         rotations: contact-frame rotations, shape (..., 3, 3).
         model: the contact model (all contacts alike).
+        mu: Coulomb friction coefficient [-].
 
     Returns:
-        ``(base, tangent)``: the normal part ``e_3`` and the unit tangent part :math:`R^T t`, each of
-        shape (..., m) (FRICTIONLESS: the single edge, tangent 0).
+        Shape (..., m, 2), the edges as columns (FRICTIONLESS: (..., 1, 1), the normal force).
     """
-    normal = rotations[..., :, 2]
-    tangent_o = np.stack([-normal[..., 1], normal[..., 0], np.zeros_like(normal[..., 0])], axis=-1)
-    tangent_c = np.einsum("...ji,...j->...i", rotations, tangent_o)
     shape = rotations.shape[:-2]
     if model is ContactModel.FRICTIONLESS:
-        return np.ones((*shape, 1)), np.zeros((*shape, 1))
+        return np.ones((*shape, 1, 1))
+    normal = rotations[..., :, 2]
+    tangent_o = np.stack([-normal[..., 1], normal[..., 0], np.zeros_like(normal[..., 0])], axis=-1)
+    tangent = np.zeros((*shape, model.m))
+    tangent[..., :3] = np.einsum("...ji,...j->...i", rotations, tangent_o)
     base = np.zeros((*shape, model.m))
     base[..., 2] = 1.0
-    tangent = np.zeros((*shape, model.m))
-    tangent[..., :3] = tangent_c
-    return base, tangent
+    return np.stack([base + mu * tangent, base - mu * tangent], axis=-1)
 
 
 def contact_edges(
@@ -111,10 +110,7 @@ def contact_edges(
         return friction_cone_edges(
             contact.model, contact.mu, cone_edges, contact.torsion_mu, outer=outer
         )
-    base, tangent = planar_edges(contact.oMc.rotation, contact.model)
-    if contact.model is ContactModel.FRICTIONLESS:
-        return base[:, None]
-    return np.column_stack([base + contact.mu * tangent, base - contact.mu * tangent])
+    return planar_edges(contact.oMc.rotation, contact.model, contact.mu)
 
 
 def _wrench_set(

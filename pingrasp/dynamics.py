@@ -395,3 +395,30 @@ def pinocchio_contact_dynamics(
     )
     forces = -np.concatenate([d.contact_force.linear for d in datas])
     return GraspDynamics(np.array(a[:-6]), np.array(a[-6:]), forces)
+
+
+def holding_torques(scene, q: np.ndarray, contacts, forces: np.ndarray) -> np.ndarray:
+    """The hand torques that hold a grasp still with contact forces f (static case of MLS §6.2).
+
+    .. math::
+
+        \\tau = C_h(q, 0) + J_h^T f,
+
+    with :math:`C_h(q, 0)` the hand's gravity torques (Pinocchio's ``nle`` at zero velocity). With f
+    balancing the object's weight (:func:`~pingrasp.optimal_contact_forces` of
+    :meth:`~pingrasp.scene.Scene.gravity_wrench`), nothing accelerates.
+
+    Returns:
+        Shape (nv - 6,) for a free object (nv otherwise) [N m].
+    """
+    from .scene import HandGrasp
+
+    if isinstance(contacts, HandGrasp):
+        contacts = contacts.scene_contacts
+    model = scene.model
+    q = as_array(q, (model.nq,), "q")
+    hand = model.nv - (6 if scene.free_object else 0)
+    J = scene.hand_jacobian(q, contacts)
+    forces = as_array(forces, (J.shape[0],), "forces")
+    gravity = pin.nle(model, model.createData(), q, np.zeros(model.nv))
+    return (gravity + J.T @ forces)[:hand]

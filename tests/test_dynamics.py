@@ -13,6 +13,7 @@ from pingrasp.dynamics import (
     ParticleOnParabola,
     constrained_dynamics,
     grasp_dynamics,
+    holding_torques,
     pinocchio_contact_dynamics,
 )
 
@@ -161,6 +162,7 @@ def test_static_grasp_holds_the_object(held):
     np.testing.assert_allclose(b[-6:], -weight, atol=1e-12)  # Pinocchio's gravity = our wrench
     J = scene.hand_jacobian(q, grasp)
     tau = b[:-6] + J[:, :-6].T @ hold.forces
+    np.testing.assert_allclose(holding_torques(scene, q, grasp, hold.forces), tau, atol=1e-12)
     result = pinocchio_contact_dynamics(scene, q, np.zeros(scene.model.nv), tau, grasp)
     np.testing.assert_allclose(result.qddot, 0.0, atol=1e-8)
     np.testing.assert_allclose(result.object_acceleration, 0.0, atol=1e-8)
