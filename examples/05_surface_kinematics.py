@@ -9,11 +9,14 @@ finite difference of the frame's placement with pin.log6. Last, a fingertip sphe
 sphere (Montana's equations): the gap between the two contact points after the roll.
 
     python examples/05_surface_kinematics.py --rho 0.05 --wu 0.4 --wv 1.3
+    python examples/05_surface_kinematics.py --html path.html   # also draw the path (meshcat)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +32,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--v", type=float, default=0.8, help="longitude of the point [rad]")
     parser.add_argument("--wu", type=float, default=0.4, help="omega_u of the path [rad/s]")
     parser.add_argument("--wv", type=float, default=1.3, help="omega_v of the path [rad/s]")
+    parser.add_argument(
+        "--html", help="write the sphere, the path and its Gauss frames to this file"
+    )
     args = parser.parse_args(argv)
     np.set_printoptions(precision=5, suppress=True)
     try:
@@ -99,6 +105,36 @@ def main(argv: list[str] | None = None) -> None:
     gap = np.linalg.norm(sphere.chart(*alpha_o) - oMf.act(finger.chart(*alpha_f)))
     print(f"\nRolling a fingertip of radius {0.2 * args.rho} for 1 s: contact moved to alpha_o = {alpha_o}, "
           f"gap between the contact points {gap:.1e} m")  # fmt: skip
+
+    if args.html:
+        draw(sphere, args.wu, args.wv, args.html)
+        print(f"path drawn in {args.html}")
+
+
+def draw(sphere: Sphere, wu: float, wv: float, path: str) -> None:
+    """The sphere, the path of eq. (32) for t in [0, 2] and the Gauss frame every 0.25 s, in meshcat."""
+    import meshcat
+    import meshcat.geometry as mg
+
+    from pingrasp.viewer import LocalMeshcatServer
+
+    times = np.linspace(0.0, 2.0, 200)
+    points = np.array([sphere.chart(wu * t, wv * t) for t in times]).T
+    with LocalMeshcatServer() as server, contextlib.redirect_stdout(io.StringIO()):
+        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
+        vis["sphere"].set_object(
+            mg.Sphere(sphere.radius),
+            mg.MeshLambertMaterial(color=0x88AACC, opacity=0.5, transparent=True),
+        )
+        vis["path"].set_object(
+            mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=0xCC2222))
+        )
+        for i, t in enumerate(np.arange(0.0, 2.01, 0.25)):
+            frame = sphere.geometry(wu * t, wv * t).frame
+            vis[f"frames/{i}"].set_object(mg.triad(0.3 * sphere.radius))
+            vis[f"frames/{i}"].set_transform(frame.homogeneous)
+        with open(path, "w") as out:
+            out.write(vis.static_html())
 
 
 if __name__ == "__main__":

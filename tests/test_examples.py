@@ -116,8 +116,10 @@ def test_hand_object_dynamics_example():
     assert static and max(float(x.rstrip(",")) for x in static.groups()) < 1e-8
 
 
-def test_problem5_example():
-    out = run("05_surface_kinematics.py", "--rho", "0.3", "--u", "0.5")
+def test_problem5_example(tmp_path):
+    html = tmp_path / "path.html"
+    out = run("05_surface_kinematics.py", "--rho", "0.3", "--u", "0.5", "--html", str(html))
+    assert "MeshCat" in html.read_text() and f"path drawn in {html}" in out
     assert "(orthogonal)" in out and "det 1.000" in out
     assert "closed form diag(rho, rho cos u) = diag(0.30000, 0.26327)" in out
     assert "closed form I / rho = 3.33333" in out
