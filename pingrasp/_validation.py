@@ -130,3 +130,12 @@ def check_edge_count(value: object, name: str = "cone_edges") -> int:
             f"{name} must be an integer >= 3 (edges of a friction pyramid), got {value!r}"
         )
     return int(value)
+
+
+def check_nonnegative(value: object, name: str, unit: str = "") -> float:
+    """Return a finite scalar >= 0 as float (``unit`` is named in the error, e.g. ``"[N]"``)."""
+    number = float(as_array(value, (), name))
+    if number < 0.0:
+        suffix = f" {unit}" if unit else ""
+        raise InvalidInputError(f"{name} must be >= 0{suffix}, got {number!r}")
+    return number

@@ -76,9 +76,9 @@ def batch_primitive_wrenches(
     blocks = G.reshape(num, d, n, m)
     if not planar:
         E = friction_cone_edges(model, mu, cone_edges, torsion_mu)
-        return G, (blocks @ E).reshape(num, d, -1)
+        return G, (blocks @ E).reshape(num, d, n * E.shape[1])
     E = _planar_edge_blocks(inward_normals, model, mu)
-    return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, -1)
+    return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
 
 
 def _planar_edge_blocks(inward_normals: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:

@@ -31,7 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction, check_se3
+from ._validation import (
+    as_array,
+    as_unit_vectors,
+    check_edge_count,
+    check_friction,
+    check_nonnegative,
+    check_se3,
+)
 from .errors import InvalidNormalError, UnknownContactModelError
 
 
@@ -130,7 +137,7 @@ def in_friction_cone(
     model = ContactModel.parse(model)
     mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
-    tol = check_friction(tol, "tol")
+    tol = check_nonnegative(tol, "tol", "[N]")
     f = np.asarray(f, dtype=np.float64)
     single = f.ndim == 1
     f = as_array(np.atleast_2d(f), (None, model.m), "f")

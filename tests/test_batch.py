@@ -127,3 +127,11 @@ def test_batch_planar_forces_and_errors():
     bad[0, 0] = 0.0
     with pytest.raises(pg.InvalidNormalError):
         pg.score_grasps(points, bad, mu=0.5)
+
+
+def test_empty_batches_give_empty_results():
+    empty = np.zeros((0, 3, 3))
+    for planar in (False, True):
+        scores = pg.score_grasps(empty, empty, mu=0.5, planar=planar)
+        assert scores.is_force_closure.shape == scores.margin.shape == scores.epsilon.shape == (0,)
+    assert pg.batch_optimal_contact_forces(empty, empty, np.zeros(6), mu=0.5) == []

@@ -206,3 +206,5 @@ def test_negative_mu_is_rejected_by_every_cone_function():
         pg.friction_cone_edges(SOFT, 0.5, 8, torsion_mu=-0.5)
     with pytest.raises(pg.ShapeError):
         pg.in_friction_cone([0, 0, 1.0], SOFT, 0.5)
+    with pytest.raises(pg.InvalidInputError, match="tol must be >= 0"):
+        pg.in_friction_cone([0, 0, 1.0], POINT, 0.5, tol=-1e-3)
