@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -41,3 +42,14 @@ def test_readme_quick_start_has_two_commands():
     # CI runs the README's test command verbatim.
     ci = (Path(__file__).resolve().parents[1] / ".ci" / "run").read_text().splitlines()
     assert commands[1] in ci
+
+
+def test_readme_grasp_file_is_valid(tmp_path, capsys):
+    from pingrasp.cli import main
+
+    block = re.findall(r"```json\n(.*?)```", README.read_text(), flags=re.S)[0]
+    path = tmp_path / "grasps.json"
+    path.write_text(block)
+    assert main(["score", str(path), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)
+    assert len(scores) == 1 and scores[0]["force_closure"] is True
