@@ -219,8 +219,7 @@ def score_grasps(
     )
     # Closure is decided on conditioned wrenches (torques / max |p|, as the one-grasp functions do);
     # epsilon is measured on the wrenches scaled by the caller's torque_scale.
-    lengths = np.linalg.norm(np.asarray(points, dtype=np.float64), axis=-1).max(axis=1)
-    conditioning = np.where(lengths > 0, 1.0 / np.where(lengths > 0, lengths, 1.0), 1.0)
+    conditioning = conditioning_scale(points)
     W = scale_torques(np.swapaxes(raw, 0, 1), conditioning[:, None], planar).swapaxes(0, 1)
     num = W.shape[0]
     closure = np.zeros(num, dtype=bool)
@@ -314,7 +313,7 @@ def batch_optimal_contact_forces(
         raise ShapeError("external_wrenches", f"({d},) or ({num}, {d})", wrenches.shape)
     n = np.asarray(points).shape[1]
     C_all, E_all = _batch_cones(inward_normals, model, mu, cone_edges, torsion_mu, planar, n)
-    scales = [conditioning_scale(p) for p in np.asarray(points, dtype=np.float64)]
+    scales = conditioning_scale(points)
     problems = [
         force_problem(
             scale_torques(G[b], scales[b], planar),

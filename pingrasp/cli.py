@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from . import __version__
 from .batch import score_grasps
-from .closure import force_closure
+from .closure import conditioning_scale, force_closure
 from .contact import ContactModel
 from .errors import PingraspError
 from .grasp import grasp_map
@@ -277,12 +277,7 @@ def cmd_score(args) -> int:
             part = indices[start : start + chunk]
             points = np.array([parsed[i][0] for i in part])
             normals = np.array([parsed[i][1] for i in part])
-            lengths = np.linalg.norm(points, axis=-1).max(axis=1)
-            scales = (
-                np.full(len(part), scale)
-                if scale is not None
-                else 1.0 / np.where(lengths > 0, lengths, 1.0)
-            )
+            scales = np.full(len(part), scale) if scale is not None else conditioning_scale(points)
             for value in np.unique(scales):  # epsilon needs one torque scale per call
                 sel = np.flatnonzero(scales == value)
                 scores = score_grasps(points[sel], normals[sel], mu=mu, model=model, cone_edges=cone_edges,

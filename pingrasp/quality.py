@@ -353,15 +353,12 @@ def optimal_contact_forces(
     d = 3 if planar else 6
     external_wrench = as_array(external_wrench, (d,), "external_wrench")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    edges = [contact_edges(c, cone_edges, planar=planar) for c in contacts]
-    C = block_diagonal(
-        [cone_halfspaces(E, c.model, c.torsion_mu) for E, c in zip(edges, contacts, strict=True)]
-    )
+    C, E = cone_matrices(contacts, cone_edges, planar)
     points = np.array([c.oMc.translation for c in contacts])
     return solve_forces(
         G,
         C,
-        block_diagonal(edges),
+        E,
         external_wrench,
         conditioning_scale(points),
         planar,
@@ -370,14 +367,22 @@ def optimal_contact_forces(
     )
 
 
+def cone_matrices(
+    contacts: Sequence[Contact], cone_edges: int, planar: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Block-diagonal halfspaces C (:math:`C f \\ge 0`) and edges E (:math:`f = E\\alpha`) of the
+    contacts' (inscribed or planar) friction cones."""
+    contacts = _check_contacts(contacts)
+    edges = [contact_edges(c, cone_edges, planar=planar) for c in contacts]
+    halfspaces = [
+        cone_halfspaces(E, c.model, c.torsion_mu) for E, c in zip(edges, contacts, strict=True)
+    ]
+    return block_diagonal(halfspaces), block_diagonal(edges)
+
+
 def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
     """Block-diagonal halfspace matrix C (C f >= 0) of all the contacts' cones."""
-    return block_diagonal(
-        [
-            cone_halfspaces(contact_edges(c, cone_edges, planar=planar), c.model, c.torsion_mu)
-            for c in _check_contacts(contacts)
-        ]
-    )
+    return cone_matrices(contacts, cone_edges, planar)[0]
 
 
 def block_diagonal(blocks: Sequence[np.ndarray]) -> np.ndarray:
