@@ -146,14 +146,20 @@ def _outcome(qp, problem: DenseQP) -> QPSolution | SolverError:
     status = info.status.name
     if info.status != proxqp.PROXQP_SOLVED:
         return SolverError(
-            problem.name, status, info.iter, info.pri_res, info.dua_res, data=problem.arrays()
+            problem.name,
+            status,
+            info.iter_ext,
+            info.pri_res,
+            info.dua_res,
+            data=problem.arrays(),
+            inner_iterations=info.iter,
         )
     return QPSolution(
         x=np.array(qp.results.x),
         y=np.array(qp.results.y),
         z=np.array(qp.results.z),
         status=status,
-        iterations=int(info.iter),
+        iterations=int(info.iter_ext),
         primal_residual=float(info.pri_res),
         dual_residual=float(info.dua_res),
     )
@@ -196,3 +202,51 @@ def solve_qps(
         _init(qp, problem)
     proxqp.dense.solve_in_parallel(batch, num_threads=settings.num_threads)
     return [_outcome(batch.get(i), problem) for i, problem in enumerate(problems)]
+
+
+def solve_lp_highs(problem: DenseQP, failure: SolverError | None = None) -> QPSolution:
+    """Solve an LP (``H`` zero or ``None``; ``A x = b``, ``C x <= u``, ``l = -inf``) with HiGHS.
+
+    HiGHS (through ``scipy.optimize.linprog``) runs an exact simplex: it ends in finitely many
+    pivots. Its multipliers are returned in proxsuite's convention (:math:`g + A^T y + C^T z = 0`,
+    :math:`z \\ge 0` on active upper bounds), so callers read them as they read proxsuite's.
+
+    Args:
+        problem: the LP.
+        failure: the proxsuite error that led here, re-raised (with HiGHS's status) if HiGHS fails too.
+
+    Raises:
+        SolverError: HiGHS did not find an optimum.
+    """
+    from scipy.optimize import linprog
+
+    if problem.H is not None and np.any(problem.H):
+        raise InvalidInputError(f"{problem.name} is a QP, not an LP; HiGHS is used for LPs only")
+    if problem.C is not None and problem.l is not None and np.isfinite(problem.l).any():
+        raise InvalidInputError(f"{problem.name} has lower bounds on C x; not supported here")
+    n = problem.g.shape[0]
+    result = linprog(
+        problem.g,
+        A_ub=problem.C,
+        b_ub=problem.u,
+        A_eq=problem.A,
+        b_eq=problem.b,
+        bounds=[(None, None)] * n,
+        method="highs",
+    )
+    if result.status != 0:
+        error = failure or SolverError(problem.name, "not run", 0, np.nan, np.nan)
+        error.add_note(f"HiGHS did not solve it either: {result.message}")
+        error.fallback_status = f"HIGHS_{result.status}"
+        raise error
+    y = -np.asarray(result.eqlin.marginals) if problem.A is not None else np.zeros(0)
+    z = -np.asarray(result.ineqlin.marginals) if problem.C is not None else np.zeros(0)
+    return QPSolution(
+        x=np.asarray(result.x, dtype=np.float64),
+        y=y,
+        z=z,
+        status="HIGHS_OPTIMAL",
+        iterations=int(result.nit),
+        primal_residual=0.0,
+        dual_residual=0.0,
+    )

@@ -6,12 +6,10 @@ shape comparison, one ``np.isfinite`` over the array.
 
 from __future__ import annotations
 
-import math
-from numbers import Real
-
 import numpy as np
 import pinocchio as pin
 
+from ._qp import SolverSettings
 from .errors import (
     InvalidFrictionError,
     InvalidInputError,
@@ -28,14 +26,52 @@ ROTATION_TOL = 1e-6
 #: Tolerance on :math:`|\|n\| - 1|` for a unit normal.
 UNIT_NORMAL_TOL = 1e-6
 
+#: Most edges of a friction pyramid: 256 edges approximate the Coulomb cone to 1 - cos(pi/256) =
+#: 7.5e-5; more only cost memory and time (and 10,000 abort proxsuite).
+MAX_CONE_EDGES = 256
+
+#: Largest accepted coordinate of a contact point [m]: 1000 km, far beyond any object a hand holds,
+#: and far below where squares of lengths overflow.
+MAX_COORDINATE = 1e6
+
 
 def as_float_array(value: object, name: str) -> np.ndarray:
-    """Convert to a float64 array, raising a pingrasp error when that is impossible."""
+    """Convert real numbers or a real array to float64, raising a pingrasp error otherwise.
+
+    This is the one coercion rule of pingrasp for numeric input: Python and NumPy integers and
+    floats, and arrays of them (0-d arrays included), are accepted; strings, bytes, booleans,
+    complex numbers, ``None`` and objects are refused (``np.asarray`` would read ``"1"`` as 1, a bool
+    as 0 or 1, and would drop an imaginary part).
+    """
+    if isinstance(value, str | bytes):
+        raise InvalidTypeError(
+            name, "a real number or an array of real numbers (not a string)", value
+        )
     try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidTypeError(name, "an array of real numbers", value) from exc
-    return array
+        array = np.asarray(value)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidTypeError(
+            name, "an array of real numbers (a regular, non-ragged array)", value
+        ) from exc
+    kind = array.dtype.kind
+    if kind == "b":
+        raise InvalidTypeError(name, "real numbers (not booleans)", value)
+    if kind == "c":
+        raise InvalidTypeError(name, "real numbers (not complex numbers)", value)
+    if kind not in "iuf":
+        what = (
+            "real numbers (integers too large for a float are refused)"
+            if kind == "O"
+            else "real numbers"
+        )
+        raise InvalidTypeError(name, what, value)
+    with np.errstate(over="ignore"):
+        return array.astype(np.float64, copy=False)
+
+
+def as_real(value: object, name: str) -> float:
+    """A finite real scalar (a Python or NumPy number, or a 0-d array) as float."""
+    return float(as_array(value, (), name))
 
 
 def check_finite(array: np.ndarray, name: str) -> np.ndarray:
@@ -91,13 +127,14 @@ def as_unit_vectors(value: object, name: str, tol: float = UNIT_NORMAL_TOL) -> n
 
 
 def check_friction(value: object, name: str) -> float:
-    """Return a friction coefficient as float after checking it is finite and >= 0."""
-    if isinstance(value, bool) or not isinstance(value, Real):
+    """Return a friction coefficient as float after checking it is a finite real number >= 0."""
+    try:
+        number = as_real(value, name)
+    except (InvalidTypeError, InvalidInputError) as exc:
+        raise InvalidFrictionError(name, value) from exc
+    if number < 0.0:
         raise InvalidFrictionError(name, value)
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0:
-        raise InvalidFrictionError(name, value)
-    return value
+    return number
 
 
 def check_se3(value: object, name: str) -> pin.SE3:
@@ -123,13 +160,58 @@ def check_positive(value: object, name: str, unit: str = "") -> float:
     return number
 
 
+def check_int(value: object, name: str, low: int, high: int | None = None, what: str = "") -> int:
+    """An integer in ``[low, high]`` (a Python or NumPy integer, or a 0-d integer array).
+
+    Floats, even integral ones, strings and booleans are refused.
+    """
+    array = np.asarray(value) if isinstance(value, np.ndarray | np.integer) else None
+    integral = isinstance(value, int | np.integer) or (
+        array is not None and array.ndim == 0 and array.dtype.kind in "iu"
+    )
+    bound = f">= {low}" if high is None else f"from {low} to {high}"
+    suffix = f" ({what})" if what else ""
+    if isinstance(value, bool | np.bool_) or not integral:
+        raise InvalidInputError(f"{name} must be an integer {bound}{suffix}, got {value!r}")
+    number = int(value)  # type: ignore[call-overload]
+    if number < low or (high is not None and number > high):
+        raise InvalidInputError(f"{name} must be an integer {bound}{suffix}, got {number}")
+    return number
+
+
 def check_edge_count(value: object, name: str = "cone_edges") -> int:
-    """Return an integer number of pyramid edges >= 3."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 3:
+    """Return an integer number of pyramid edges, from 3 to :data:`MAX_CONE_EDGES`."""
+    return check_int(value, name, 3, MAX_CONE_EDGES, "edges of a friction pyramid")
+
+
+def check_bool(value: object, name: str) -> bool:
+    """A boolean flag (``True``/``False`` or a NumPy bool); ``"yes"``, 1 or None are refused."""
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidTypeError(name, "True or False", value)
+    return bool(value)
+
+
+def check_tolerance(value: object, name: str = "tol") -> float:
+    """A relative tolerance in (0, 1): a margin or distance below it counts as zero [-]."""
+    number = as_real(value, name)
+    if not 0.0 < number < 1.0:
         raise InvalidInputError(
-            f"{name} must be an integer >= 3 (edges of a friction pyramid), got {value!r}"
+            f"{name} must be in (0, 1), got {number!r}: it is relative, and a tolerance of 1 or "
+            "more would call every grasp a boundary case"
         )
-    return int(value)
+    return number
+
+
+def check_points(value: object, shape: tuple[int | None, ...], name: str = "points") -> np.ndarray:
+    """Contact points [m] of the given shape, each coordinate at most :data:`MAX_COORDINATE`."""
+    points = as_array(value, shape, name)
+    if points.size and np.abs(points).max() > MAX_COORDINATE:
+        index = tuple(int(i) for i in np.unravel_index(np.abs(points).argmax(), points.shape))
+        raise InvalidInputError(
+            f"{name}{list(index)} = {points[index]:.3g} m is farther than {MAX_COORDINATE:g} m from "
+            "the object origin; express the points in metres in the object's frame"
+        )
+    return points
 
 
 def check_nonnegative(value: object, name: str, unit: str = "") -> float:
@@ -139,3 +221,12 @@ def check_nonnegative(value: object, name: str, unit: str = "") -> float:
         suffix = f" {unit}" if unit else ""
         raise InvalidInputError(f"{name} must be >= 0{suffix}, got {number!r}")
     return number
+
+
+def check_settings(value: object) -> SolverSettings:
+    """A :class:`~pingrasp.SolverSettings` (``settings="fast"`` and dicts are refused)."""
+    if not isinstance(value, SolverSettings):
+        raise InvalidTypeError(
+            "settings", "a pingrasp.SolverSettings (e.g. SolverSettings(max_iter=20_000))", value
+        )
+    return value

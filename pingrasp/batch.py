@@ -20,25 +20,36 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import block_diag
 
-from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_qps
-from ._validation import as_array, check_edge_count, check_friction, check_positive
+from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
+from ._validation import (
+    as_array,
+    check_bool,
+    check_edge_count,
+    check_friction,
+    check_positive,
+    check_settings,
+    check_tolerance,
+)
+from ._wrench import condition, conditioning
 from .closure import (
     MARGIN_TOL,
-    conditioning_scale,
     degenerate_outcomes,
     gauge_problem,
     interpret_gauge,
     planar_edges,
+    planar_tangents,
 )
-from .contact import ContactModel, friction_cone_edges, tangent_basis
+from .contact import ContactModel, friction_cone_edges
 from .errors import InvalidInputError, ShapeError, SolverError
-from .grasp import batch_grasp_map, scale_torques
+from .grasp import batch_contact_rotations, batch_grasp_map, scale_torques
 from .quality import (
     NORMS,
     ForceResult,
-    block_diagonal,
+    check_hull_size,
     cone_halfspaces,
+    failed_forces,
     force_problem,
     forces_result,
     hull_epsilon,
@@ -59,33 +70,30 @@ def batch_primitive_wrenches(
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
+    x_axes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Grasp maps (B, d, n m) and primitive wrenches (B, d, n k) of many grasps of one contact model.
 
     Equal, grasp by grasp, to :func:`~pingrasp.grasp_map` and
     :func:`~pingrasp.closure.primitive_wrenches` of the contacts
-    ``Contact.from_point_normal(points[b, i], inward_normals[b, i], model, mu, torsion_mu)``.
+    ``Contact.from_point_normal(points[b, i], inward_normals[b, i], model, mu, torsion_mu,
+    x_axis=x_axes[b, i])``.
     """
     model = ContactModel.parse(model)
     mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     cone_edges = check_edge_count(cone_edges)
-    G = batch_grasp_map(points, inward_normals, model, planar=planar)
+    planar = check_bool(planar, "planar")
+    G = batch_grasp_map(points, inward_normals, model, planar=planar, x_axes=x_axes)
     num, d, _ = G.shape
     n, m = np.asarray(points).shape[1], model.m
     blocks = G.reshape(num, d, n, m)
     if not planar:
         E = friction_cone_edges(model, mu, cone_edges, torsion_mu)
         return G, (blocks @ E).reshape(num, d, n * E.shape[1])
-    E = _planar_edge_blocks(inward_normals, model, mu)
+    rotations = batch_contact_rotations(inward_normals, x_axes)
+    E = planar_edges(rotations, model, mu)
     return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
-
-
-def _planar_edge_blocks(inward_normals: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:
-    """Planar cone edges (B, n, m, k) in the contact frames of :func:`~pingrasp.batch_grasp_map`."""
-    normals = np.asarray(inward_normals, dtype=np.float64)
-    normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
-    return planar_edges(tangent_basis(normals), model, mu)
 
 
 def separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
@@ -141,6 +149,10 @@ def interior_certified(
     return proven
 
 
+#: Per-grasp statuses of :class:`GraspScores`.
+STATUSES = ("force_closure", "not_force_closure", "boundary", "degenerate", "failed")
+
+
 @dataclass(frozen=True, eq=False)
 class GraspScores:
     r"""Scores of a batch of grasps, one entry per grasp.
@@ -148,19 +160,26 @@ class GraspScores:
     Attributes:
         is_force_closure: the verdicts, as :func:`~pingrasp.force_closure` gives them (B,).
         margin: the closure margins :math:`1 - \gamma`, 0 when not force closure, NaN where not
-            computed (``margin=False`` and certified force closure) (B,) [-].
-        epsilon: Ferrari-Canny epsilon, 0 when not force closure, NaN if not asked for (B,) [N].
+            computed (``margin=False`` and certified force closure, or ``status="failed"``) (B,) [-].
+        epsilon: Ferrari-Canny epsilon, 0 when not force closure, NaN if not asked for or failed
+            (B,) [N].
+        status: per grasp, one of :data:`STATUSES`: as :class:`~pingrasp.ClosureResult.status`, or
+            ``"failed"`` when neither proxsuite nor HiGHS solved its LP (its verdict is then
+            ``False`` and means nothing; the other grasps are unaffected) (B,).
         settled_by_rank: grasps settled by the rank check (no solve).
         settled_by_certificate: grasps settled by a separation or interior certificate (no solve).
         solved: grasps that went to proxsuite.
+        failed: grasps whose LP no solver solved.
     """
 
     is_force_closure: np.ndarray
     margin: np.ndarray
     epsilon: np.ndarray
+    status: np.ndarray
     settled_by_rank: int
     settled_by_certificate: int
     solved: int
+    failed: int
 
 
 def score_grasps(
@@ -178,6 +197,7 @@ def score_grasps(
     epsilon: bool = True,
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
+    x_axes: np.ndarray | None = None,
 ) -> GraspScores:
     """Closure, margin and epsilon of many grasps of one contact model.
 
@@ -195,19 +215,23 @@ def score_grasps(
             grasps whose closure an interior certificate proves get no LP and a NaN margin: the
             fastest screening of candidates.
         epsilon: compute epsilon (qhull, for the force-closure grasps only).
-        tol: closure margin tolerance [-].
+        tol: closure margin tolerance, in (0, 1) [-].
         settings: proxsuite tolerances, limits and threads.
+        x_axes: optional x-axis hints of the contact frames, shape (B, n, 3) (see
+            :func:`~pingrasp.contact_frame`); give them (e.g. rotated with the object) when the
+            pyramids must turn with the object.
 
     Returns:
-        A :class:`GraspScores`.
-
-    Raises:
-        SolverError: a gauge LP did not solve.
+        A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
+        ``status="failed"``; it never raises for the whole batch.
     """
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
-    tol = check_positive(tol, "tol")
+    tol = check_tolerance(tol)
     torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
+    margin = check_bool(margin, "margin")
+    epsilon = check_bool(epsilon, "epsilon")
+    settings = check_settings(settings)
     _, raw = batch_primitive_wrenches(
         points,
         inward_normals,
@@ -216,17 +240,23 @@ def score_grasps(
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,
         planar=planar,
+        x_axes=x_axes,
     )
-    # Closure is decided on conditioned wrenches (torques / max |p|, as the one-grasp functions do);
-    # epsilon is measured on the wrenches scaled by the caller's torque_scale.
-    conditioning = conditioning_scale(points)
-    W = scale_torques(np.swapaxes(raw, 0, 1), conditioning[:, None], planar).swapaxes(0, 1)
-    num = W.shape[0]
+    points = np.asarray(points, dtype=np.float64)
+    num, n = points.shape[:2]
+    if epsilon:
+        check_hull_size([raw.shape[2] // max(n, 1)] * n, norm)
+    # Closure is decided on conditioned wrenches (as the one-grasp functions do); epsilon is
+    # measured on the wrenches scaled by the caller's torque_scale.
+    centre, scale = conditioning(points)
+    W = condition(raw, centre, scale, planar)
     closure = np.zeros(num, dtype=bool)
     margins = np.zeros(num)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
+    status = np.full(num, "not_force_closure", dtype=f"<U{max(map(len, STATUSES))}")
 
     flat = np.array([o is not None for o in degenerate_outcomes(W)], dtype=bool)
+    status[flat] = "degenerate"
     candidates = np.flatnonzero(~flat)
     outside = separated(W[candidates])
     candidates = candidates[~outside]
@@ -235,19 +265,27 @@ def score_grasps(
         inside = interior_certified(W[candidates], tol=tol)
         closure[candidates[inside]] = True
         margins[candidates[inside]] = np.nan
+        status[candidates[inside]] = "force_closure"
         candidates = candidates[~inside]
         settled += int(inside.sum())
-    solutions = solve_qps([gauge_problem(W[b]) for b in candidates], settings)
+    problems = [gauge_problem(W[b]) for b in candidates]
+    solutions = solve_qps(problems, settings)
     sigma_min = np.linalg.svd(W[candidates], compute_uv=False)[:, -1] if len(candidates) else []
-    for b, solution, sigma in zip(candidates, solutions, sigma_min, strict=True):
+    failed = 0
+    for b, problem, solution, sigma in zip(candidates, problems, solutions, sigma_min, strict=True):
         if isinstance(solution, SolverError):
-            raise solution
+            try:
+                solution = solve_lp_highs(problem, solution)
+            except SolverError:
+                status[b], margins[b], eps[b] = "failed", np.nan, np.nan
+                failed += 1
+                continue
         outcome = interpret_gauge(W[b], solution, tol, sigma)
+        status[b] = outcome.status
         if outcome.status == "force_closure":
             closure[b] = True
             margins[b] = 1.0 - outcome.gauge
     if epsilon:
-        n = np.asarray(points).shape[1]
         for b in np.flatnonzero(closure):
             scaled = scale_torques(raw[b], torque_scale, planar)
             if norm == "L1":
@@ -259,9 +297,11 @@ def score_grasps(
         is_force_closure=closure,
         margin=margins,
         epsilon=eps,
+        status=status,
         settled_by_rank=int(flat.sum()),
         settled_by_certificate=settled,
         solved=len(candidates),
+        failed=failed,
     )
 
 
@@ -277,6 +317,7 @@ def batch_optimal_contact_forces(
     planar: bool = False,
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
+    x_axes: np.ndarray | None = None,
 ) -> list[ForceResult]:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, the force QPs solved in parallel.
 
@@ -285,15 +326,18 @@ def batch_optimal_contact_forces(
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
             wrench for all, shape (6,) [N, N m].
-        mu, model, cone_edges, torsion_mu, planar: as in :func:`score_grasps`.
+        mu, model, cone_edges, torsion_mu, planar, x_axes: as in :func:`score_grasps`.
         feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
 
     Returns:
         One :class:`~pingrasp.quality.ForceResult` per grasp. Grasps whose force QP does not solve in
-        the parallel pass are decided one by one as in the one-grasp function.
+        the parallel pass are decided one by one as in the one-grasp function; one that no solve
+        decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
     """
     model = ContactModel.parse(model)
+    feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
+    settings = check_settings(settings)
     G, _ = batch_primitive_wrenches(
         points,
         inward_normals,
@@ -302,6 +346,7 @@ def batch_optimal_contact_forces(
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,
         planar=planar,
+        x_axes=x_axes,
     )
     num, d, _ = G.shape
     wrenches = as_array(
@@ -311,40 +356,35 @@ def batch_optimal_contact_forces(
         wrenches = np.broadcast_to(wrenches, (num, d))
     if wrenches.shape != (num, d):
         raise ShapeError("external_wrenches", f"({d},) or ({num}, {d})", wrenches.shape)
-    n = np.asarray(points).shape[1]
-    C_all, E_all = _batch_cones(inward_normals, model, mu, cone_edges, torsion_mu, planar, n)
-    scales = conditioning_scale(points)
-    problems = [
-        force_problem(
-            scale_torques(G[b], scales[b], planar),
-            C_all[b],
-            scale_torques(wrenches[b], scales[b], planar),
-        )
-        for b in range(num)
-    ]
+    points = np.asarray(points, dtype=np.float64)
+    n = points.shape[1]
+    C_all, E_all = _batch_cones(
+        inward_normals, x_axes, model, mu, cone_edges, torsion_mu, planar, n
+    )
+    centre, scale = conditioning(points)
+    magnitude = np.abs(wrenches).max(axis=1) if num else np.zeros(0)
+    unit = wrenches / np.where(magnitude > 0, magnitude, 1.0)[:, None]
+    G_s = condition(G, centre, scale, planar)
+    F_s = condition(unit, centre, scale, planar)
+    problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
     results = []
     for b, solution in enumerate(solve_qps(problems, settings)):
-        if isinstance(solution, SolverError):
+        if magnitude[b] == 0.0 or isinstance(solution, SolverError):
             # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
-            results.append(
-                solve_forces(
-                    G[b],
-                    C_all[b],
-                    E_all[b],
-                    wrenches[b],
-                    scales[b],
-                    planar,
-                    feasibility_tol,
-                    settings,
-                )
-            )
+            try:
+                result = solve_forces(G[b], C_all[b], E_all[b], wrenches[b], points[b], planar,
+                                      feasibility_tol, settings)  # fmt: skip
+            except SolverError as error:
+                result = failed_forces(G.shape[2], error)
+            results.append(result)
         else:
-            results.append(forces_result(G[b], wrenches[b], solution))
+            results.append(forces_result(G[b], wrenches[b], solution, float(magnitude[b])))
     return results
 
 
 def _batch_cones(
     inward_normals: np.ndarray,
+    x_axes: np.ndarray | None,
     model: ContactModel,
     mu: float,
     cone_edges: int,
@@ -356,12 +396,20 @@ def _batch_cones(
     num = np.asarray(inward_normals).shape[0]
     if not planar:
         edges = friction_cone_edges(model, mu, cone_edges, torsion_mu)
-        C = block_diagonal([cone_halfspaces(edges, model, torsion_mu)] * n)
-        return [C] * num, [block_diagonal([edges] * n)] * num
-    E = _planar_edge_blocks(inward_normals, model, mu)
+        C = block_diag(*[cone_halfspaces(model, mu, cone_edges, torsion_mu)] * n)
+        return [C] * num, [block_diag(*[edges] * n)] * num
+    rotations = batch_contact_rotations(inward_normals, x_axes)
+    E = planar_edges(rotations, model, mu)
+    tangents = planar_tangents(rotations)
     halfspaces, edges = [], []
     for b in range(num):
-        blocks = [E[b, i] for i in range(n)]
-        halfspaces.append(block_diagonal([cone_halfspaces(e, model, torsion_mu) for e in blocks]))
-        edges.append(block_diagonal(blocks))
+        halfspaces.append(
+            block_diag(
+                *[
+                    cone_halfspaces(model, mu, cone_edges, torsion_mu, tangent=tangents[b, i])
+                    for i in range(n)
+                ]
+            )
+        )
+        edges.append(block_diag(*[E[b, i] for i in range(n)]))
     return halfspaces, edges

@@ -57,11 +57,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
-from ._validation import as_array, check_edge_count, check_positive
+from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_lp_highs, solve_qp
+from ._validation import as_array, check_bool, check_edge_count, check_settings, check_tolerance
+from ._wrench import condition, condition_dual, conditioning
 from .contact import Contact, ContactModel, friction_cone_edges
-from .errors import InvalidInputError
-from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
+from .errors import InvalidInputError, SolverError
+from .grasp import _check_contacts, grasp_map, planar_grasp_map
 
 #: Margin below which a grasp counts as on the boundary of force closure [-].
 MARGIN_TOL = 1e-6
@@ -93,13 +94,19 @@ def planar_edges(rotations: np.ndarray, model: ContactModel, mu: float) -> np.nd
     shape = rotations.shape[:-2]
     if model is ContactModel.FRICTIONLESS:
         return np.ones((*shape, 1, 1))
-    normal = rotations[..., :, 2]
-    tangent_o = np.stack([-normal[..., 1], normal[..., 0], np.zeros_like(normal[..., 0])], axis=-1)
     tangent = np.zeros((*shape, model.m))
-    tangent[..., :3] = np.einsum("...ji,...j->...i", rotations, tangent_o)
+    tangent[..., :3] = planar_tangents(rotations)
     base = np.zeros((*shape, model.m))
     base[..., 2] = 1.0
     return np.stack([base + mu * tangent, base - mu * tangent], axis=-1)
+
+
+def planar_tangents(rotations: np.ndarray) -> np.ndarray:
+    """The in-plane unit tangent :math:`t = e_z \\times n` of contact frames (..., 3, 3), in contact
+    coordinates :math:`R^T t`, shape (..., 3)."""
+    normal = rotations[..., :, 2]
+    tangent_o = np.stack([-normal[..., 1], normal[..., 0], np.zeros_like(normal[..., 0])], axis=-1)
+    return np.einsum("...ji,...j->...i", rotations, tangent_o)
 
 
 def contact_edges(
@@ -192,7 +199,7 @@ def degenerate_outcomes(W: np.ndarray, rank_tol: float = RANK_TOL) -> list[Gauge
     """For wrench sets W (B, d, k): the outcome of those whose hull is not full dimensional.
 
     The hull of the :math:`w_j` is full dimensional iff the centred wrenches :math:`w_j - \\bar c` have
-    rank d. When they do not, a unit u with :math:`(w_j - \\bar c)^T u = 0` exists; oriented so that
+    rank d, tested as :math:`\\sigma_d > ` ``rank_tol`` :math:`\\sigma_1` (scale invariant). When they do not, a unit u with :math:`(w_j - \\bar c)^T u = 0` exists; oriented so that
     :math:`\\bar c^T u \\ge 0`, every :math:`w_j^T u = \\bar c^T u \\ge 0`: u cannot be resisted.
 
     Returns:
@@ -208,7 +215,9 @@ def degenerate_outcomes(W: np.ndarray, rank_tol: float = RANK_TOL) -> list[Gauge
         normals = left[:, :, -1]
     else:
         left, sigma, _ = np.linalg.svd(centred, full_matrices=False)
-        flat = sigma[:, -1] <= rank_tol * np.maximum(1.0, sigma[:, 0])
+        # Relative to the largest singular value, so that the test does not depend on the wrenches'
+        # unit or size (a zero set is flat too).
+        flat = sigma[:, -1] <= rank_tol * sigma[:, 0]
         normals = left[:, :, -1]
     outcomes: list[GaugeOutcome | None] = [None] * num
     for b in np.flatnonzero(flat):
@@ -275,7 +284,23 @@ def gauge_outcome(
     degenerate = degenerate_outcomes(W[None], rank_tol)[0]
     if degenerate is not None:
         return degenerate
-    return interpret_gauge(W, solve_qp(gauge_problem(W), settings), tol)
+    return interpret_gauge(W, solve_gauge(gauge_problem(W), settings), tol)
+
+
+def solve_gauge(problem: DenseQP, settings: SolverSettings) -> QPSolution:
+    """Solve a gauge LP with proxsuite; if proxsuite does not converge, with HiGHS's simplex.
+
+    The LP always has a solution (see the module docstring), so a proxsuite failure (seen near the
+    boundary of force closure, where the LP is degenerate) says nothing about the grasp: HiGHS, an
+    exact simplex, then solves it, and the verdict is certified afterwards exactly as for proxsuite.
+
+    Raises:
+        SolverError: neither solver solved it (the error is proxsuite's, with HiGHS's status added).
+    """
+    try:
+        return solve_qp(problem, settings)
+    except SolverError as error:
+        return solve_lp_highs(problem, error)
 
 
 @dataclass(frozen=True, eq=False)
@@ -349,12 +374,13 @@ def closure_outcome(
     settings: SolverSettings = DEFAULT_SETTINGS,
     tol: float = MARGIN_TOL,
 ) -> GaugeOutcome:
-    """:func:`gauge_outcome` on the conditioned wrenches, with the separator mapped back to W's."""
-    scale = conditioning_scale(points)
-    outcome = gauge_outcome(scale_torques(W, scale, planar), settings, tol)
+    """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp._wrench`: torques about
+    the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
+    centre, scale = conditioning(points)
+    outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol)
     if outcome.separator is None:
         return outcome
-    u = scale_torques(outcome.separator, scale, planar)
+    u = condition_dual(outcome.separator, centre, scale, planar)
     u /= np.linalg.norm(u)
     return dataclasses.replace(outcome, separator=u, certificate=float((W.T @ u).min()))
 
@@ -445,7 +471,9 @@ def force_closure(
     """
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
-    tol = check_positive(tol, "tol")
+    tol = check_tolerance(tol)
+    planar = check_bool(planar, "planar")
+    settings = check_settings(settings)
     if cone not in CONES:
         raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
     wrench_dim = 3 if planar else 6
@@ -496,7 +524,9 @@ def positively_spans(
 
     That is, every :math:`v \\in \\mathbb{R}^n` is :math:`\\sum_i \\beta_i v_i` with
     :math:`\\beta_i \\ge 0`. Decided like :func:`force_closure` (rank, then the gauge LP). It needs
-    :math:`k \\ge n + 1` (seed problem 4.4): fewer vectors have a hull of dimension < n.
+    :math:`k \\ge n + 1` (seed problem 4.4): fewer vectors have a hull of dimension < n. A positive
+    span does not change when a vector is multiplied by a positive number, so the vectors are made
+    unit first (zero vectors add nothing and are dropped): the answer is the same at any scale.
 
     Args:
         vectors: array of shape (k, n), one vector per row.
@@ -506,4 +536,12 @@ def positively_spans(
     vectors = as_array(vectors, (None, None), "vectors")
     if vectors.shape[0] == 0 or vectors.shape[1] == 0:
         raise InvalidInputError(f"vectors must be a non-empty (k, n) array, got {vectors.shape}")
-    return gauge_outcome(vectors.T, settings, check_positive(tol, "tol")).status == "force_closure"
+    tol = check_tolerance(tol)
+    settings = check_settings(settings)
+    # Max-norm first, so that neither tiny nor huge vectors under- or overflow in the 2-norm.
+    largest = np.abs(vectors).max(axis=1)
+    vectors = vectors[largest > 0.0] / largest[largest > 0.0, None]
+    if vectors.shape[0] == 0:
+        return False
+    vectors /= np.linalg.norm(vectors, axis=1, keepdims=True)
+    return gauge_outcome(vectors.T, settings, tol).status == "force_closure"

@@ -162,7 +162,8 @@ class SolverError(PingraspError, RuntimeError):
     Attributes:
         status: the solver's status name (e.g. ``"PROXQP_MAX_ITER_REACHED"``).
         problem: what was being solved (a short name such as ``"closure gauge LP"``).
-        iterations: iterations run.
+        iterations: outer iterations run (the ones ``max_iter`` bounds).
+        inner_iterations: inner (linear-system) iterations run, summed over the outer ones.
         primal_residual: the solver's primal residual at exit.
         dual_residual: the solver's dual residual at exit.
         data: the problem matrices (``H, g, A, b, C, l, u``), to reproduce the failure.
@@ -176,16 +177,21 @@ class SolverError(PingraspError, RuntimeError):
         primal_residual: float,
         dual_residual: float,
         data: dict | None = None,
+        inner_iterations: int | None = None,
     ) -> None:
         self.problem = problem
         self.status = status
         self.iterations = int(iterations)
+        self.inner_iterations = None if inner_iterations is None else int(inner_iterations)
+        #: the status of the fallback solver (HiGHS) when it was tried too, else None.
+        self.fallback_status: str | None = None
         self.primal_residual = float(primal_residual)
         self.dual_residual = float(dual_residual)
         self.data = data or {}
+        inner = "" if inner_iterations is None else f", {inner_iterations} inner"
         super().__init__(
             f"proxsuite did not solve the {problem}: status {status} after {iterations} "
-            f"iterations (primal residual {primal_residual:.3g}, dual residual "
+            f"iterations{inner} (primal residual {primal_residual:.3g}, dual residual "
             f"{dual_residual:.3g}); loosen eps_abs or raise max_iter in SolverSettings, and "
             "report the problem data kept in this error's .data if it persists"
         )

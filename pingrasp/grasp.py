@@ -30,9 +30,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._validation import as_array, as_unit_vectors
+from ._validation import as_array, as_unit_vectors, check_points
 from .contact import Contact, ContactModel, basis_rows, tangent_basis
-from .errors import EmptyGraspError, InvalidTypeError, NotPlanarError, ShapeError
+from .errors import (
+    EmptyGraspError,
+    InvalidNormalError,
+    InvalidTypeError,
+    NotPlanarError,
+    ShapeError,
+)
 
 #: Rows of the spatial wrench :math:`[f_x, f_y, f_z, \tau_x, \tau_y, \tau_z]` kept for a planar grasp.
 PLANAR_ROWS = (0, 1, 5)
@@ -83,6 +89,36 @@ def _check_planar(points: np.ndarray, normals: np.ndarray, tol: float) -> None:
         raise NotPlanarError(index[-1], points[index][2], normals[index][2], tol)
 
 
+def batch_contact_rotations(
+    inward_normals: np.ndarray, x_axes: np.ndarray | None = None
+) -> np.ndarray:
+    """Contact-frame rotations (..., 3, 3) ``[x, y, n]`` for unit normals (..., 3).
+
+    Without ``x_axes``: :func:`~pingrasp.tangent_basis`. With them: x is the hint projected onto the
+    tangent plane and normalised, :math:`y = n \\times x` (as :func:`~pingrasp.contact_frame`).
+
+    Raises:
+        InvalidNormalError: a hint is parallel to its normal (or zero).
+    """
+    normals = np.asarray(inward_normals, dtype=np.float64)
+    normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
+    if x_axes is None:
+        return tangent_basis(normals)
+    x = x_axes - normals * np.einsum("...i,...i->...", normals, x_axes)[..., None]
+    norms = np.linalg.norm(x, axis=-1)
+    bad = norms <= 1e-9 * np.maximum(1.0, np.linalg.norm(x_axes, axis=-1))
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InvalidNormalError(
+            f"x_axes{list(index)} is parallel to its inward normal (or zero); give a direction with "
+            "a component in the tangent plane",
+            normal=normals[index],
+            norm=1.0,
+        )
+    x = x / norms[..., None]
+    return np.stack([x, np.cross(normals, x), normals], axis=-1)
+
+
 def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
     """The grasp map :math:`G` of a list of contacts (seed eq. 13), for any mix of contact models.
 
@@ -130,12 +166,20 @@ def batch_grasp_map(
     *,
     planar: bool = False,
     tol: float = PLANAR_TOL,
+    x_axes: np.ndarray | None = None,
 ) -> np.ndarray:
     """Grasp maps of many grasps at once, from contact points and inward normals.
 
     Grasp b has contacts ``points[b, i]`` with normals ``inward_normals[b, i]``; its contact frames are
-    those of :func:`~pingrasp.contact_frame` without ``x_axis``, so ``batch_grasp_map(...)[b]`` equals
-    ``grasp_map([Contact.from_point_normal(p, n, model, mu) ...])``. For each contact,
+    those of :func:`~pingrasp.contact_frame` (with ``x_axis=x_axes[b, i]`` when given), so
+    ``batch_grasp_map(...)[b]`` equals ``grasp_map([Contact.from_point_normal(p, n, model, mu,
+    x_axis=a) ...])``.
+
+    Without ``x_axes`` the tangent axes come from :func:`~pingrasp.tangent_basis`, a fixed function of
+    the normal: they do not turn with the object when points and normals are rotated, so pyramid
+    edges (and, near the closure boundary, verdicts) can change under a rigid motion. Give x axes
+    that move with the object (e.g. ``R @ a`` for a fixed a) to make rebuilt frames follow it.
+    For each contact,
 
     .. math::
 
@@ -149,11 +193,12 @@ def batch_grasp_map(
             the same in every grasp).
         planar: keep only rows :data:`PLANAR_ROWS` (the contacts must then be planar).
         tol: planarity tolerance, as in :func:`planar_grasp_map`.
+        x_axes: optional x-axis hints, shape (B, n, 3), projected onto each tangent plane.
 
     Returns:
         Array of shape (B, 6, sum of m_i), or (B, 3, sum of m_i) when ``planar``.
     """
-    points = as_array(points, (None, None, 3), "points")
+    points = check_points(points, (None, None, 3), "points")
     normals = as_array(inward_normals, (None, None, 3), "inward_normals")
     if normals.shape != points.shape:
         raise ShapeError("inward_normals", f"{points.shape} (the shape of points)", normals.shape)
@@ -170,7 +215,9 @@ def batch_grasp_map(
     if planar:
         _check_planar(points, normals, tol)
 
-    rotations = tangent_basis(normals)  # (B, n, 3, 3)
+    if x_axes is not None:
+        x_axes = as_array(x_axes, points.shape, "x_axes")
+    rotations = batch_contact_rotations(normals, x_axes)  # (B, n, 3, 3)
     # Wrench transform [[R, 0], [p^ R, R]]: column j of p^ R is p x R e_j.
     transforms = np.zeros((num_grasps, num_contacts, 6, 6))
     transforms[..., :3, :3] = rotations

@@ -13,20 +13,30 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import block_diag
 from scipy.spatial import ConvexHull, QhullError
 
 from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
-from ._validation import as_array, check_edge_count, check_positive
+from ._validation import (
+    as_array,
+    check_bool,
+    check_edge_count,
+    check_positive,
+    check_settings,
+    check_tolerance,
+)
+from ._wrench import condition, condition_dual, conditioning
 from .closure import (
     MARGIN_TOL,
     _wrench_set,
     closure_outcome,
-    conditioning_scale,
     contact_edges,
+    planar_tangents,
 )
 from .contact import Contact, ContactModel
 from .errors import HullError, InvalidInputError, SolverError
@@ -116,6 +126,36 @@ def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
     return points
 
 
+#: Most primitive wrenches of an L1 grasp wrench space: qhull's 6-D hull of 1,024 points (128
+#: contacts of 8 edges) takes about 3 s here; 8,000 points took 6 minutes.
+MAX_L1_WRENCHES = 1024
+
+#: Most vertex sums of an Linf grasp wrench space, :math:`\\prod_i (k_i + 1)`: 4 contacts of 8
+#: edges (6,561) take about 16 s.
+MAX_LINF_SUMS = 9**4
+
+
+def check_hull_size(edge_counts: Sequence[int], norm: str) -> None:
+    """Refuse, before any work, a grasp wrench space too large for qhull in reasonable time.
+
+    Raises:
+        InvalidInputError: the L1 hull has more than :data:`MAX_L1_WRENCHES` points, or the Linf
+            Minkowski sum more than :data:`MAX_LINF_SUMS` candidate vertices.
+    """
+    if norm == "L1" and sum(edge_counts) > MAX_L1_WRENCHES:
+        raise InvalidInputError(
+            f"the L1 grasp wrench space would have {sum(edge_counts)} primitive wrenches, more than "
+            f"{MAX_L1_WRENCHES} (about 3 s of qhull); use fewer contacts or cone_edges"
+        )
+    sums = math.prod(k + 1 for k in edge_counts)
+    if norm == "Linf" and sums > MAX_LINF_SUMS:
+        raise InvalidInputError(
+            f"the Linf grasp wrench space is a Minkowski sum of {len(edge_counts)} contacts' cones with "
+            f"{sums} candidate vertices, more than {MAX_LINF_SUMS} (4 contacts of 8 edges, about 16 s); "
+            "use norm='L1', fewer contacts or fewer cone_edges"
+        )
+
+
 def ferrari_canny(
     contacts: Sequence[Contact],
     *,
@@ -157,11 +197,15 @@ def ferrari_canny(
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
+    planar = check_bool(planar, "planar")
+    tol = check_tolerance(tol)
+    settings = check_settings(settings)
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    check_hull_size([E.shape[1] for E in edges], norm)
     points = np.array([c.oMc.translation for c in contacts])
-    outcome = closure_outcome(W, points, planar, settings, check_positive(tol, "tol"))
+    outcome = closure_outcome(W, points, planar, settings, tol)
     W = scale_torques(W, torque_scale, planar)
     if outcome.status != "force_closure":
         separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
@@ -201,33 +245,61 @@ def isotropy(
 # --- Optimal contact forces ----------------------------------------------------------------------
 
 
-def cone_halfspaces(edges: np.ndarray, model: ContactModel, torsion_mu: float) -> np.ndarray:
-    """Rows c with :math:`c^T f \\ge 0` describing the cone spanned by ``edges`` (m, k) of one contact.
+def cone_halfspaces(
+    model: ContactModel,
+    mu: float,
+    num_edges: int,
+    torsion_mu: float = 0.0,
+    *,
+    tangent: np.ndarray | None = None,
+) -> np.ndarray:
+    """Unit rows c with :math:`c^T f \\ge 0` describing one contact's inscribed friction cone.
 
-    Point contact: the facet between consecutive edges :math:`e_j, e_{j+1}` has inward normal
-    :math:`e_j \\times e_{j+1}`. Soft finger: those facets (torsion coefficient 0) and
-    :math:`\\gamma f_3 \\mp f_4 \\ge 0`. Planar edges :math:`e_3 \\pm \\mu t`: the two planar facets
-    :math:`\\mu f_3 \\pm t^T f \\ge 0` (the out-of-plane force is left free; it is 0 at the optimum).
-    Frictionless: :math:`f \\ge 0`.
+    Built from the cone's parameters, not from its edges, so that it stays exact at :math:`\\mu = 0`:
+
+    - point contact, pyramid with k edges :math:`e_j = [\\mu\\cos\\theta_j, \\mu\\sin\\theta_j, 1]`: the
+      facet between :math:`e_j` and :math:`e_{j+1}` has the inward normal
+      :math:`(e_j \\times e_{j+1}) / \\mu = [\\sin\\theta_j - \\sin\\theta_{j+1},\\
+      \\cos\\theta_{j+1} - \\cos\\theta_j,\\ \\mu \\sin(2\\pi/k)]`;
+    - planar cone (``tangent`` t given, in contact coordinates): :math:`\\mu f_3 \\mp t^T f \\ge 0` (the
+      out-of-plane force is left free; it does no planar work and is 0 at the optimum);
+    - at :math:`\\mu = 0` those rows only force the tangential force to 0, so :math:`f_3 \\ge 0` is
+      added (for :math:`\\mu > 0` it is implied);
+    - soft finger: those rows and :math:`\\gamma f_3 \\mp f_4 \\ge 0`; frictionless: :math:`f \\ge 0`.
+
+    Args:
+        model: the contact model.
+        mu: Coulomb friction coefficient [-].
+        num_edges: edges k of the pyramid (unused for the planar cone).
+        torsion_mu: torsional friction coefficient [m] (soft finger).
+        tangent: the planar tangent (3,), for the planar cone; ``None`` for the spatial pyramid.
+
+    Returns:
+        Shape (r, m).
     """
     if model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
-    force_edges = edges[:3]
-    k = force_edges.shape[1]
-    if k == 2:  # planar: e3 + mu t, e3 - mu t
-        mu_t = (force_edges[:, 0] - force_edges[:, 1]) / 2.0
-        mu = float(np.linalg.norm(mu_t))
-        t = mu_t / mu if mu > 0 else np.zeros(3)
-        rows = np.array([mu * np.eye(3)[2] - t, mu * np.eye(3)[2] + t])
+    e3 = np.array([0.0, 0.0, 1.0])
+    if tangent is None:
+        theta = 2.0 * np.pi * np.arange(num_edges) / num_edges
+        step = 2.0 * np.pi / num_edges
+        rows = np.column_stack(
+            [
+                np.sin(theta) - np.sin(theta + step),
+                np.cos(theta + step) - np.cos(theta),
+                np.full(num_edges, mu * np.sin(step)),
+            ]
+        )
     else:
-        unique = force_edges[:, : k // 2] if model is ContactModel.SOFT_FINGER else force_edges
-        rows = np.cross(unique.T, np.roll(unique, -1, axis=1).T)
-        rows /= np.linalg.norm(rows, axis=1, keepdims=True)
+        rows = np.array([mu * e3 - tangent, mu * e3 + tangent])
+    if mu == 0.0:
+        rows = np.vstack([rows, e3])
+    rows /= np.linalg.norm(rows, axis=1, keepdims=True)
     if model is ContactModel.POINT_FRICTION:
         return rows
     rows = np.hstack([rows, np.zeros((rows.shape[0], 1))])
     torsion = np.array([[0.0, 0.0, torsion_mu, -1.0], [0.0, 0.0, torsion_mu, 1.0]])
-    return np.vstack([rows, torsion])
+    return np.vstack([rows, torsion / np.linalg.norm(torsion, axis=1, keepdims=True)])
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,7 +310,7 @@ class ForceResult:
         feasible: whether contact forces in the (inscribed) cones balance the external wrench.
         forces: the minimum-norm contact forces (contact coordinates, stacked in contact order) when
             feasible; otherwise the admissible forces that come closest to balancing it (closest
-            with torques scaled by :func:`~pingrasp.closure.conditioning_scale`) [N, N m].
+            in the conditioned wrench coordinates of :mod:`pingrasp._wrench`) [N, N m].
         norm: :math:`\\|f\\|_2` of the stacked forces [N].
         residual: :math:`\\|G f + F_{ext}\\|` [N, N m]: at solver accuracy when feasible; otherwise the
             part of the external wrench that those closest forces leave unbalanced.
@@ -246,6 +318,10 @@ class ForceResult:
             f and :math:`u^T F_{ext} > 0`: proof that no admissible f balances :math:`F_{ext}`.
         solver_status: proxsuite's status of the deciding solve.
         iterations: proxsuite iterations, summed.
+        status: ``"feasible"``, ``"infeasible"`` (with a certificate), or, in a batch only,
+            ``"failed"``: no solve decided this grasp (``feasible`` is then False and means nothing,
+            ``forces`` are NaN, and ``error`` says why).
+        error: the solver's message when ``status="failed"``.
     """
 
     feasible: bool
@@ -255,6 +331,20 @@ class ForceResult:
     certificate: np.ndarray | None
     solver_status: str
     iterations: int
+    error: str | None = None
+
+    @property
+    def status(self) -> str:
+        """``"feasible"``, ``"infeasible"`` or ``"failed"``."""
+        if self.error is not None:
+            return "failed"
+        return "feasible" if self.feasible else "infeasible"
+
+
+def failed_forces(num_forces: int, error: SolverError) -> ForceResult:
+    """The :class:`ForceResult` of a batch grasp that no solve decided (NaN forces, the error)."""
+    nan = np.full(num_forces, np.nan)
+    return ForceResult(False, nan, np.nan, np.nan, None, error.status, error.iterations, str(error))
 
 
 def force_problem(G: np.ndarray, halfspaces: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
@@ -300,9 +390,15 @@ def certificate_problem(W: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
     )
 
 
-def forces_result(G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution) -> ForceResult:
-    """The feasible :class:`ForceResult` from a solved force QP (original G and wrench)."""
-    f = solution.x
+def forces_result(
+    G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution, magnitude: float = 1.0
+) -> ForceResult:
+    """The feasible :class:`ForceResult` from a force QP solved for ``F_ext / magnitude`` (original G
+    and wrench; the forces are scaled back by ``magnitude``)."""
+    f = magnitude * solution.x
+    # Polish onto {G f = -F_ext} by the least-norm correction, of the size of the solver's
+    # residual: the forces then balance to rounding (the cones hold to that residual's size).
+    f = f - np.linalg.lstsq(G, G @ f + external_wrench, rcond=None)[0]
     residual = float(np.linalg.norm(G @ f + external_wrench))
     return ForceResult(
         True, f, float(np.linalg.norm(f)), residual, None, solution.status, solution.iterations
@@ -341,8 +437,8 @@ def optimal_contact_forces(
         cone_edges: edges of each friction pyramid.
         planar: planar wrench space and exact planar cones.
         feasibility_tol: relative distance from :math:`-F_{ext}` to the cone :math:`G(FC)`
-            (divided by :math:`\\max(1, \\|F_{ext}\\|)`) above which the wrench counts as impossible
-            to balance [-].
+            (divided by :math:`\\|F_{ext}\\|`, in conditioned coordinates) above which the wrench
+            counts as impossible to balance, in (0, 1) [-].
         settings: proxsuite tolerances and limits.
 
     Raises:
@@ -350,21 +446,15 @@ def optimal_contact_forces(
     """
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
+    planar = check_bool(planar, "planar")
+    feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
+    settings = check_settings(settings)
     d = 3 if planar else 6
     external_wrench = as_array(external_wrench, (d,), "external_wrench")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
     C, E = cone_matrices(contacts, cone_edges, planar)
     points = np.array([c.oMc.translation for c in contacts])
-    return solve_forces(
-        G,
-        C,
-        E,
-        external_wrench,
-        conditioning_scale(points),
-        planar,
-        feasibility_tol,
-        settings,
-    )
+    return solve_forces(G, C, E, external_wrench, points, planar, feasibility_tol, settings)
 
 
 def cone_matrices(
@@ -375,9 +465,16 @@ def cone_matrices(
     contacts = _check_contacts(contacts)
     edges = [contact_edges(c, cone_edges, planar=planar) for c in contacts]
     halfspaces = [
-        cone_halfspaces(E, c.model, c.torsion_mu) for E, c in zip(edges, contacts, strict=True)
+        cone_halfspaces(
+            c.model,
+            c.mu,
+            cone_edges,
+            c.torsion_mu,
+            tangent=planar_tangents(c.oMc.rotation) if planar else None,
+        )
+        for c in contacts
     ]
-    return block_diagonal(halfspaces), block_diagonal(edges)
+    return block_diag(*halfspaces), block_diag(*edges)
 
 
 def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
@@ -385,61 +482,58 @@ def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool)
     return cone_matrices(contacts, cone_edges, planar)[0]
 
 
-def block_diagonal(blocks: Sequence[np.ndarray]) -> np.ndarray:
-    """The block-diagonal matrix of 2-D ``blocks``."""
-    rows, cols = sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)
-    out = np.zeros((rows, cols))
-    r = c = 0
-    for block in blocks:
-        out[r : r + block.shape[0], c : c + block.shape[1]] = block
-        r, c = r + block.shape[0], c + block.shape[1]
-    return out
-
-
 def solve_forces(
     G: np.ndarray,
     C: np.ndarray,
     edges: np.ndarray,
     external_wrench: np.ndarray,
-    scale: float,
+    points: np.ndarray,
     planar: bool,
     feasibility_tol: float,
     settings: SolverSettings,
 ) -> ForceResult:
     r"""Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
 
-    The torque rows of G and F_ext are multiplied by ``scale`` (see
-    :func:`~pingrasp.closure.conditioning_scale`) for the solves. The force QP runs first, for at
-    most :data:`FORCE_QP_ITERATIONS` and with proxsuite's infeasibility test on. If it does not
-    solve, the certificate QP decides: the wrench is declared unbalanceable only when the distance
-    :math:`\|u^\star\|` from :math:`-F_{ext}` to the cone exceeds ``feasibility_tol``
-    :math:`\max(1, \|F_{ext}\|)` and :math:`\hat u` checks (:math:`w_j^T \hat u \ge`
-    -:data:`CERTIFICATE_TOL` :math:`\|w_j\|` for every primitive wrench); otherwise the force QP
-    runs again with the full budget and no early stop, and its failure is a
-    :class:`~pingrasp.errors.SolverError`.
+    G and F_ext are conditioned (:mod:`pingrasp._wrench`: torques about the contacts' centroid,
+    scaled by their spread) and F_ext is divided by :math:`\|F_{ext}\|_\infty`: the cones are cones,
+    so the optimal forces for :math:`\lambda F` are :math:`\lambda f^\star`, and a wrench of 1e300 N
+    is solved as one of 1 N, then scaled back. A zero wrench needs no forces.
+
+    The force QP runs first, for at most :data:`FORCE_QP_ITERATIONS` and with proxsuite's
+    infeasibility test on. If it does not solve, the certificate QP decides: the wrench is declared
+    unbalanceable only when the distance :math:`\|u^\star\|` from :math:`-F_{ext}` to the cone exceeds
+    ``feasibility_tol`` :math:`\|F_{ext}\|` (in the normalised problem) and :math:`\hat u` checks
+    (:math:`w_j^T \hat u \ge` -:data:`CERTIFICATE_TOL` :math:`\|w_j\|` for every primitive
+    wrench); otherwise the force QP runs again with the full budget and no early stop, and its
+    failure is a :class:`~pingrasp.errors.SolverError`.
     """
-    G_s = scale_torques(G, scale, planar)
-    F_s = scale_torques(external_wrench, scale, planar)
+    magnitude = float(np.abs(external_wrench).max())
+    if magnitude == 0.0:
+        f = np.zeros(G.shape[1])
+        return ForceResult(True, f, 0.0, 0.0, None, "not run (zero wrench)", 0)
+    centre, scale = conditioning(points)
+    G_s = condition(G, centre, scale, planar)
+    F_s = condition(external_wrench / magnitude, centre, scale, planar)
     short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
     forces_qp = force_problem(G_s, C, F_s)
     try:
-        return forces_result(G, external_wrench, solve_qp(forces_qp, short))
+        return forces_result(G, external_wrench, solve_qp(forces_qp, short), magnitude)
     except SolverError:
         pass
     W_s = G_s @ edges
     certificate = solve_qp(certificate_problem(W_s, F_s), settings)
     distance = float(np.linalg.norm(certificate.x))
-    threshold = feasibility_tol * max(1.0, float(np.linalg.norm(F_s)))
+    threshold = feasibility_tol * float(np.linalg.norm(F_s))
     if distance > threshold:
         u_s = certificate.x / distance
         # The certificate must hold to CERTIFICATE_TOL, relative: every admissible wrench has a
         # component along u of at least -CERTIFICATE_TOL |w|.
         slack = (W_s.T @ u_s) / np.maximum(np.linalg.norm(W_s, axis=0), 1e-300)
         if slack.min() >= -CERTIFICATE_TOL and F_s @ u_s > threshold:
-            u = scale_torques(u_s, scale, planar)
+            u = condition_dual(u_s, centre, scale, planar)
             u /= np.linalg.norm(u)
             alpha = np.maximum(-certificate.z, 0.0)  # lower bounds are active: z <= 0
-            f = edges @ alpha
+            f = magnitude * (edges @ alpha)
             return ForceResult(
                 feasible=False,
                 forces=f,
@@ -450,4 +544,4 @@ def solve_forces(
                 iterations=certificate.iterations,
             )
     retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
-    return forces_result(G, external_wrench, solve_qp(retry, settings))
+    return forces_result(G, external_wrench, solve_qp(retry, settings), magnitude)

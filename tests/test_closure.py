@@ -271,12 +271,29 @@ def test_symmetric_tripod_has_margin_one():
     assert result.is_force_closure and result.margin == pytest.approx(1.0, abs=1e-9)
 
 
-def test_solver_failure_is_an_error_not_a_verdict():
+def test_proxsuite_failure_falls_back_on_highs_with_the_same_verdict():
+    contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
+    reference = pg.force_closure(contacts)
+    starved = pg.force_closure(contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1))
+    assert starved.solver_status == "HIGHS_OPTIMAL" and reference.solver_status == "PROXQP_SOLVED"
+    assert starved.is_force_closure == reference.is_force_closure
+    assert starved.margin == pytest.approx(reference.margin, abs=1e-7)
+
+
+def test_solver_failure_is_an_error_not_a_verdict(monkeypatch):
+    import scipy.optimize
+
+    def failing_linprog(*args, **kwargs):
+        return scipy.optimize.OptimizeResult(status=4, message="numerical difficulties (forced)")
+
+    monkeypatch.setattr(scipy.optimize, "linprog", failing_linprog)
     contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
     with pytest.raises(pg.SolverError) as info:
         pg.force_closure(contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1))
-    assert info.value.status == "PROXQP_MAX_ITER_REACHED"
+    assert info.value.status == "PROXQP_MAX_ITER_REACHED" and info.value.iterations == 1
+    assert info.value.fallback_status == "HIGHS_4"
     assert "gauge LP" in str(info.value) and "H" in info.value.data
+    assert any("HiGHS" in note for note in info.value.__notes__)
 
 
 @pytest.mark.parametrize(
