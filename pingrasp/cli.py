@@ -3,28 +3,16 @@
 Every error a user can cause (an unknown object, a missing file, malformed JSON, a field of the wrong
 type, a zero normal) ends with one line ``pingrasp: error: ...`` on stderr and exit status 2.
 
-**Grasp files** (``pingrasp score FILE``) are JSON::
-
-    {
-      "mu": 0.5,                      # friction coefficient [-]             (default 0.5)
-      "model": "point_friction",      # frictionless | point_friction | soft_finger
-      "torsion_mu": 0.0,              # soft-finger torsion coefficient [m]  (default 0)
-      "cone_edges": 8,                # edges of each friction pyramid       (default 8)
-      "torque_scale": 20.0,           # [1/m] for epsilon                    (default: 1 / max |p|)
-      "grasps": [                     # or, for one grasp, "contacts" at the top level
-        {"contacts": [{"point": [x, y, z], "normal": [nx, ny, nz]}, ...]},
-        ...
-      ]
-    }
-
-Points [m] and unit inward normals are in the object frame. Grasps with equally many contacts are
-scored together by :func:`~pingrasp.score_grasps`.
+Grasp files (``pingrasp score FILE``) are JSON, described and validated in :mod:`pingrasp.grasp_file`
+(schema: ``pingrasp/grasp_file.schema.json``). With ``--json``, an error is also printed on stdout as
+one JSON object ``{"error": ..., "type": ..., "exit_status": 2}``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -33,19 +21,44 @@ import numpy as np
 import pinocchio as pin
 
 from . import __version__
+from . import grasp_file as grasp_file_module
 from .batch import score_grasps
 from .closure import conditioning_scale, force_closure
 from .contact import ContactModel
 from .errors import PingraspError
 from .grasp import grasp_map
+from .grasp_file import load_grasp_file
 from .quality import ferrari_canny, optimal_contact_forces, torque_scale_for
 from .scene import SHIPPED_OBJECTS, load_scene
 
 DEFAULT_OBJECT = "cylinder"
 
 
-class CommandError(Exception):
+class CommandError(PingraspError):
     """A user error of the command line, reported in one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors in pingrasp's one-line form (status 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise CommandError(f"{message} (see '{self.prog} --help')")
+
+
+#: The longest a viewer may stay open with --seconds [s] (a year; without it, until Ctrl-C).
+MAX_VIEW_SECONDS = 365 * 86400.0
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value <= MAX_VIEW_SECONDS):
+        raise argparse.ArgumentTypeError(
+            f"must be a number of seconds in (0, {MAX_VIEW_SECONDS:.0f}], got {text!r}"
+        )
+    return value
 
 
 def _progress(enabled: bool, step: int, total: int, what: str) -> None:
@@ -202,71 +215,10 @@ def cmd_analyze(args) -> int:
     return 0
 
 
-def _field(mapping: dict, key: str, kind, default, where: str):
-    value = mapping.get(key, default)
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if not isinstance(value, kind) or isinstance(value, bool):
-        raise CommandError(
-            f"{where}: field '{key}' must be {kind.__name__}, got {type(value).__name__}"
-        )
-    return value
-
-
-def _contacts(grasp: object, where: str) -> tuple[np.ndarray, np.ndarray]:
-    if not isinstance(grasp, dict) or not isinstance(grasp.get("contacts"), list):
-        raise CommandError(f"{where}: expected an object with a list 'contacts'")
-    points, normals = [], []
-    for i, contact in enumerate(grasp["contacts"]):
-        here = f"{where}.contacts[{i}]"
-        if not isinstance(contact, dict):
-            raise CommandError(f"{here}: expected an object with 'point' and 'normal'")
-        for key, out in (("point", points), ("normal", normals)):
-            value = contact.get(key)
-            if (not isinstance(value, list) or len(value) != 3
-                    or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):  # fmt: skip
-                raise CommandError(
-                    f"{here}: '{key}' must be a list of 3 numbers, got {json.dumps(value)}"
-                )
-            out.append(value)
-        norm = float(np.linalg.norm(normals[-1]))
-        if abs(norm - 1.0) > 1e-6:
-            problem = "is the zero vector" if norm == 0 else f"has norm {norm:.6g}, not 1"
-            raise CommandError(f"{here}: 'normal' {problem}; give unit inward normals")
-    if not points:
-        raise CommandError(f"{where}: a grasp needs at least one contact")
-    return np.array(points, dtype=float), np.array(normals, dtype=float)
-
-
 def cmd_score(args) -> int:
-    path = Path(args.file)
-    try:
-        document = json.loads(path.read_text())
-    except FileNotFoundError as exc:
-        raise CommandError(f"no such file: {path}") from exc
-    except json.JSONDecodeError as exc:
-        raise CommandError(
-            f"{path}: malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
-        ) from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CommandError(f"cannot read {path}: {exc}") from exc
-    if not isinstance(document, dict):
-        raise CommandError(f"{path}: expected a JSON object at the top level")
-    mu = _field(document, "mu", float, 0.5, str(path))
-    model = _field(document, "model", str, "point_friction", str(path))
-    torsion_mu = _field(document, "torsion_mu", float, 0.0, str(path))
-    cone_edges = _field(document, "cone_edges", int, 8, str(path))
-    grasps = document["grasps"] if "grasps" in document else [document]
-    if not isinstance(grasps, list) or not grasps:
-        raise CommandError(f"{path}: 'grasps' must be a non-empty list")
-    parsed = [
-        _contacts(g, f"grasps[{i}]" if "grasps" in document else "grasp")
-        for i, g in enumerate(grasps)
-    ]
-    scale = document.get("torque_scale")
-    if scale is not None:
-        scale = _field(document, "torque_scale", float, None, str(path))
-    results = [None] * len(parsed)
+    grasp_file = load_grasp_file(args.file)
+    parsed = list(zip(grasp_file.points, grasp_file.normals, strict=True))
+    results: list[dict | None] = [None] * len(parsed)
     by_size: dict[int, list[int]] = {}
     for i, (points, _) in enumerate(parsed):
         by_size.setdefault(len(points), []).append(i)
@@ -277,18 +229,24 @@ def cmd_score(args) -> int:
             part = indices[start : start + chunk]
             points = np.array([parsed[i][0] for i in part])
             normals = np.array([parsed[i][1] for i in part])
-            scales = np.full(len(part), scale) if scale is not None else conditioning_scale(points)
+            if grasp_file.torque_scale is not None:
+                scales = np.full(len(part), grasp_file.torque_scale)
+            else:
+                scales = np.atleast_1d(conditioning_scale(points))
             for value in np.unique(scales):  # epsilon needs one torque scale per call
                 sel = np.flatnonzero(scales == value)
-                scores = score_grasps(points[sel], normals[sel], mu=mu, model=model, cone_edges=cone_edges,
-                                      torsion_mu=torsion_mu, torque_scale=float(value))  # fmt: skip
+                scores = score_grasps(points[sel], normals[sel], mu=grasp_file.mu,
+                                      model=grasp_file.model, cone_edges=grasp_file.cone_edges,
+                                      torsion_mu=grasp_file.torsion_mu, torque_scale=float(value))  # fmt: skip
                 for k, j in enumerate(sel):
                     results[part[j]] = {
                         "index": part[j],
+                        "id": grasp_file.ids[part[j]],
                         "contacts": len(points[j]),
                         "force_closure": bool(scores.is_force_closure[k]),
-                        "margin": float(scores.margin[k]),
-                        "epsilon": float(scores.epsilon[k]),
+                        "status": str(scores.status[k]),
+                        "margin": _number(scores.margin[k]),
+                        "epsilon": _number(scores.epsilon[k]),
                         "torque_scale": float(value),
                     }
             done += len(part)
@@ -302,11 +260,21 @@ def cmd_score(args) -> int:
     if args.json:
         print(json.dumps(results))
     else:
-        print(f"{'grasp':>6} {'contacts':>8} {'closure':>8} {'margin':>9} {'epsilon [N]':>12}")
+        print(
+            f"{'grasp':>8} {'contacts':>8} {'closure':>8} {'margin':>9} {'epsilon [N]':>12}  status"
+        )
         for r in results:
-            print(f"{r['index']:>6} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
-                  f"{r['margin']:9.4f} {r['epsilon']:12.5f}")  # fmt: skip
+            assert r is not None  # every grasp was scored above
+            margin = "-" if r["margin"] is None else f"{r['margin']:.4f}"
+            eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.5f}"
+            print(f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
+                  f"{margin:>9} {eps:>12}  {r['status']}")  # fmt: skip
     return 0
+
+
+def _number(value: float) -> float | None:
+    """A float for JSON: NaN (not computed, or failed) becomes null."""
+    return None if np.isnan(value) else float(value)
 
 
 def cmd_view(args) -> int:
@@ -328,7 +296,7 @@ def cmd_view(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
+    parser = _Parser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
@@ -351,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     an.set_defaults(run=cmd_analyze)
 
     score = sub.add_parser("score", help="score grasps from a JSON file (see 'pingrasp score --help')",
-                           description=__doc__.split("**Grasp files**", 1)[1],
+                           description="Score grasps given as contact points and inward normals.\n\n"
+                           + grasp_file_module.__doc__.split("\n\n", 1)[1],
                            formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     score.add_argument("file", help="the JSON grasp file")
     score.add_argument("--json", action="store_true", help="machine-readable output")
@@ -364,7 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     view.add_argument("--mu", type=float, default=0.5)
     view.add_argument(
-        "--seconds", type=float, default=None, help="stop after this long (default: Ctrl-C)"
+        "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"
     )
     view.set_defaults(run=cmd_view)
     return parser
@@ -372,12 +341,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = None
     try:
+        args = parser.parse_args(argv)
         return args.run(args)
-    except (PingraspError, CommandError) as exc:
+    except PingraspError as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"pingrasp: error: {message}", file=sys.stderr)
+        if getattr(args, "json", False):
+            print(json.dumps({"error": message, "type": type(exc).__name__, "exit_status": 2}))
         return 2
 
 

@@ -156,6 +156,21 @@ class NotPlanarError(InvalidInputError):
         )
 
 
+class GraspFileError(InvalidInputError):
+    """A grasp file that cannot be used: missing, not a regular file, too large, not JSON, or not
+    following the schema (``pingrasp/grasp_file.schema.json``).
+
+    Attributes:
+        path: the file.
+        reason: what is wrong, and where in the file.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
 class SolverError(PingraspError, RuntimeError):
     """A QP did not solve to the requested accuracy; its outcome says nothing about the grasp.
 

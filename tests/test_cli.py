@@ -78,18 +78,18 @@ def test_score_file(tmp_path):
     ("content", "message"),
     [
         ("{", "malformed JSON"),
-        ('{"mu": "high", "contacts": []}', "field 'mu' must be float"),
+        ('{"mu": "high", "contacts": []}', "mu: must be a number, got \"high\""),
         ('{"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}', "is the zero vector"),
         (
             '{"contacts": [{"point": [0, 0], "normal": [0, 0, 1]}]}',
-            "'point' must be a list of 3 numbers",
+            "contacts[0].point: must be a list of 3 numbers",
         ),
         ('{"contacts": [{"point": [0, 0, 1], "normal": [0, 0, 2]}]}', "has norm 2, not 1"),
         (
             '{"mu": -1, "contacts": [{"point": [0, 0, 1], "normal": [0, 0, 1]}]}',
-            "friction coefficient >= 0",
+            "mu: must be >= 0 (Coulomb friction coefficient [-])",
         ),
-        ('{"grasps": []}', "non-empty list"),
+        ('{"grasps": []}', "grasps: must have at least 1 item(s)"),
         ("[1, 2]", "JSON object at the top level"),
     ],
 )

@@ -1,0 +1,364 @@
+"""Grasp files: JSON documents of contact points and normals, checked against a published schema.
+
+A grasp file (read by ``pingrasp score``) is one JSON object::
+
+    {
+      "mu": 0.5,                      # friction coefficient [-]             (default 0.5)
+      "model": "point_friction",      # frictionless | point_friction | soft_finger
+      "torsion_mu": 0.0,              # soft-finger torsion coefficient [m]  (default 0)
+      "cone_edges": 8,                # edges of each friction pyramid, 3-256 (default 8)
+      "torque_scale": 20.0,           # [1/m] for epsilon                    (default: 1 / max |p|)
+      "grasps": [                     # or, for one grasp, "contacts" at the top level
+        {"id": "pinch-1", "contacts": [{"point": [x, y, z], "normal": [nx, ny, nz]}, ...]},
+        ...
+      ]
+    }
+
+Points [m] and unit inward normals are in the object frame; ``id`` (a string or an integer) is
+optional and carried to the output (default: the grasp's index). The schema is
+``pingrasp/grasp_file.schema.json`` (:data:`SCHEMA_PATH`), and every file is validated against it
+before anything is computed: an unknown key (``"mu "``, ``"torque-scale"``, a ``mu`` inside one grasp)
+is an error that names it and the nearest valid key, never silently ignored. Before parsing, a file
+that is not a regular file (a FIFO, a device, a directory) or is larger than :data:`MAX_FILE_BYTES`
+is refused; NaN, Infinity, numbers that overflow a float and nesting deeper than Python can parse are
+refused too.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import json
+import os
+import stat
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ._validation import (
+    as_unit_vectors,
+    check_finite,
+    check_friction,
+    check_points,
+    check_positive,
+)
+from .contact import ContactModel
+from .errors import GraspFileError, InvalidInputError
+
+__all__ = [
+    "MAX_FILE_BYTES",
+    "SCHEMA_PATH",
+    "GraspFile",
+    "grasp_file_schema",
+    "load_grasp_file",
+    "parse_grasp_document",
+]
+
+#: The JSON Schema (draft 2020-12) of grasp files.
+SCHEMA_PATH = Path(__file__).with_name("grasp_file.schema.json")
+
+#: Largest grasp file read [bytes] (1 GiB: about 5 million 3-contact grasps).
+MAX_FILE_BYTES = 1 << 30
+
+
+@dataclass(frozen=True, eq=False)
+class GraspFile:
+    """A validated grasp file.
+
+    Attributes:
+        mu: friction coefficient [-].
+        model: the contact model of every contact.
+        torsion_mu: torsional friction coefficient [m].
+        cone_edges: edges of each friction pyramid.
+        torque_scale: the file's torque scale [1/m], or None (then 1 / max |p| per grasp).
+        ids: one id per grasp (the file's ``id``, or the grasp's index).
+        points: per grasp, contact points of shape (n_i, 3) [m].
+        normals: per grasp, unit inward normals of shape (n_i, 3) [-].
+    """
+
+    mu: float
+    model: ContactModel
+    torsion_mu: float
+    cone_edges: int
+    torque_scale: float | None
+    ids: list[str | int]
+    points: list[np.ndarray]
+    normals: list[np.ndarray]
+
+
+@cache
+def grasp_file_schema() -> dict:
+    """The grasp-file JSON Schema, as a dict."""
+    return json.loads(SCHEMA_PATH.read_text())
+
+
+def _location(path: object) -> str:
+    """``grasps[3].contacts[1].point`` from a JSON path (a deque of keys and indices)."""
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "top level"
+
+
+def _valid_keys(error) -> list[str]:
+    return sorted(error.schema.get("properties", {}))
+
+
+def _nearest(key: str, valid: list[str]) -> str | None:
+    normal = key.strip().lower().replace("-", "_").replace(" ", "_")
+    if normal in valid:
+        return normal
+    close = difflib.get_close_matches(normal, valid, n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def _message(error, schema: dict) -> str:
+    """One line for a jsonschema error: where, what is wrong, and how to fix it."""
+    where = _location(error.absolute_path)
+    instance, validator = error.instance, error.validator
+    if validator == "additionalProperties":
+        valid = _valid_keys(error)
+        unknown = sorted(set(instance) - set(valid))
+        key = unknown[0]
+        hint = ""
+        nearest = _nearest(key, valid)
+        if nearest is not None:
+            hint = f"; did you mean {nearest!r}?"
+        elif key in schema["properties"]:
+            hint = f"; {key!r} is a file-level setting: give it once, at the top level"
+        return f"{where}: unknown key {key!r}{hint} (valid keys: {', '.join(valid)})"
+    if validator == "oneOf" and not error.absolute_path:
+        both = "grasps" in instance and "contacts" in instance
+        return "top level: give either 'grasps' (a list of grasps) or 'contacts' (one grasp), " + (
+            "not both" if both else "and neither is there"
+        )
+    if validator == "required":
+        return f"{where}: {error.message}"
+    if validator == "type":
+        expected = error.validator_value
+        expected = " or ".join(expected) if isinstance(expected, list) else expected
+        article = "an" if expected[0] in "aeiou" else "a"
+        return f"{where}: must be {article} {expected}, got {json.dumps(instance)[:60]}"
+    if validator in ("minItems", "maxItems") and error.schema.get(
+        "minItems"
+    ) == 3 == error.schema.get("maxItems"):
+        return f"{where}: must be a list of 3 numbers, got {json.dumps(instance)[:60]}"
+    if validator == "minItems":
+        return f"{where}: must have at least {error.validator_value} item(s), got {len(instance)}"
+    if validator == "maxItems":
+        return f"{where}: must have at most {error.validator_value} items, got {len(instance)}"
+    if validator == "enum":
+        valid = ", ".join(map(str, error.validator_value))
+        return f"{where}: {json.dumps(instance)[:60]} is not one of: {valid}"
+    if validator in ("minimum", "maximum", "exclusiveMinimum"):
+        word = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">"}[validator]
+        what = error.schema.get("description", "").split(" (default")[0]
+        return f"{where}: must be {word} {error.validator_value} ({what}), got {instance!r}"
+    return f"{where}: {error.message}"
+
+
+_TOP_KEYS = frozenset(
+    ("mu", "model", "torsion_mu", "cone_edges", "torque_scale", "grasps", "contacts", "id")
+)
+_GRASP_KEYS = frozenset(("contacts", "id"))
+_CONTACT_KEYS = frozenset(("point", "normal"))
+_MODELS = ("frictionless", "point_friction", "soft_finger")
+
+
+_NUMBER_TYPES = (int, float)  # exactly: bool is not a number in JSON Schema
+
+
+def _is_number(value: object) -> bool:
+    return type(value) in _NUMBER_TYPES
+
+
+def _is_vector(value: object) -> bool:
+    return (
+        type(value) is list
+        and len(value) == 3
+        and type(value[0]) in _NUMBER_TYPES
+        and type(value[1]) in _NUMBER_TYPES
+        and type(value[2]) in _NUMBER_TYPES
+    )
+
+
+def _conforms_contacts(contacts: object) -> bool:
+    if type(contacts) is not list or not 1 <= len(contacts) <= 128:
+        return False
+    for contact in contacts:
+        if type(contact) is not dict or contact.keys() != _CONTACT_KEYS:
+            return False
+        if not (_is_vector(contact["point"]) and _is_vector(contact["normal"])):
+            return False
+    return True
+
+
+def _is_id(value: object) -> bool:
+    return isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool))
+
+
+def _conforms(document: dict) -> bool:
+    """Whether a document follows the schema: the same rules as ``grasp_file.schema.json``, checked
+    in one pass (jsonschema takes about 0.4 ms a grasp; the tests check that both agree)."""
+    if not document.keys() <= _TOP_KEYS or ("grasps" in document) == ("contacts" in document):
+        return False
+    for key in ("mu", "torsion_mu"):
+        if key in document and not (_is_number(document[key]) and document[key] >= 0):
+            return False
+    if "model" in document and document["model"] not in _MODELS:
+        return False
+    if "cone_edges" in document:
+        edges = document["cone_edges"]
+        if not (_is_number(edges) and float(edges).is_integer() and 3 <= edges <= 256):
+            return False
+    if "torque_scale" in document:
+        if not (_is_number(document["torque_scale"]) and document["torque_scale"] > 0):
+            return False
+    if "id" in document and not _is_id(document["id"]):
+        return False
+    if "contacts" in document:
+        return _conforms_contacts(document["contacts"])
+    grasps = document["grasps"]
+    if type(grasps) is not list or not grasps:
+        return False
+    for grasp in grasps:
+        if type(grasp) is not dict or "contacts" not in grasp or not grasp.keys() <= _GRASP_KEYS:
+            return False
+        if "id" in grasp and not _is_id(grasp["id"]):
+            return False
+        if not _conforms_contacts(grasp["contacts"]):
+            return False
+    return True
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number JSON allows; give a finite number")
+
+
+def _read_text(path: Path) -> str:
+    try:
+        info = os.stat(path)
+    except FileNotFoundError as exc:
+        raise GraspFileError(str(path), "no such file") from exc
+    except OSError as exc:
+        raise GraspFileError(str(path), f"cannot read it: {exc.strerror}") from exc
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "a FIFO, socket or device"
+        raise GraspFileError(str(path), f"is {kind}, not a regular file; give a JSON file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise GraspFileError(
+            str(path),
+            f"is {info.st_size / 2**30:.1f} GiB, larger than the {MAX_FILE_BYTES / 2**30:.0f} GiB "
+            "that pingrasp reads; split it into several files",
+        )
+    try:
+        with open(path, "rb") as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise GraspFileError(str(path), f"cannot read it: {exc.strerror}") from exc
+    if len(data) > MAX_FILE_BYTES:  # pragma: no cover - it grew between stat and read
+        raise GraspFileError(str(path), "grew larger than the limit while being read")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GraspFileError(
+            str(path), f"is not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from exc
+
+
+def load_grasp_file(path: str | os.PathLike) -> GraspFile:
+    """Read and validate a grasp file (see the module docstring).
+
+    Raises:
+        GraspFileError: the file is missing, not a regular file, too large, not JSON, or does not
+            follow the schema; the message says where and how to fix it.
+        InvalidNormalError, InvalidInputError: a normal is not a unit vector, a point is absurd.
+    """
+    path = Path(path)
+    text = _read_text(path)
+    try:
+        # Numbers parse natively: 1e400 becomes inf and a 400-digit integer stays an int; both are
+        # refused when the numbers are converted below.
+        document = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise GraspFileError(
+            str(path), f"malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
+        ) from exc
+    except ValueError as exc:
+        raise GraspFileError(str(path), str(exc)) from exc
+    except RecursionError as exc:
+        raise GraspFileError(str(path), "is nested too deeply to be a grasp file") from exc
+    return parse_grasp_document(document, str(path))
+
+
+def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFile:
+    """Validate a decoded grasp document against the schema and convert it to arrays.
+
+    Args:
+        document: the decoded JSON.
+        where: the file's name, for the messages.
+
+    Raises:
+        GraspFileError: the document does not follow the schema.
+    """
+    import jsonschema
+
+    schema = grasp_file_schema()
+    if not isinstance(document, dict):
+        raise GraspFileError(where, "expected a JSON object at the top level")
+    if not _conforms(document):
+        # The schema is the authority: jsonschema says what is wrong, and where.
+        validator = jsonschema.Draft202012Validator(schema)
+        try:
+            error = jsonschema.exceptions.best_match(validator.iter_errors(document))
+        except RecursionError as exc:  # pragma: no cover - json.loads refuses such depth first
+            raise GraspFileError(where, "is nested too deeply to be a grasp file") from exc
+        if error is None:  # pragma: no cover - _conforms and the schema agree (tested)
+            raise GraspFileError(where, "does not follow the grasp-file schema")
+        raise GraspFileError(where, _message(error, schema))
+    grasps = document["grasps"] if "grasps" in document else [document]
+    counts = [len(grasp["contacts"]) for grasp in grasps]
+    try:
+        p = np.array([c["point"] for grasp in grasps for c in grasp["contacts"]], dtype=np.float64)
+        n = np.array([c["normal"] for grasp in grasps for c in grasp["contacts"]], dtype=np.float64)
+        for key in ("mu", "torsion_mu", "torque_scale", "cone_edges"):
+            if key in document:
+                float(document[key])
+    except OverflowError as exc:
+        raise GraspFileError(
+            where, "a number is too large for a float (an integer of hundreds of digits?)"
+        ) from exc
+    try:
+        try:
+            check_points(p, (None, 3))
+            n = as_unit_vectors(check_finite(n, "normal"), "normal")
+        except InvalidInputError:  # say which contact of which grasp: check them one by one
+            starts = np.cumsum([0, *counts])
+            for i, j in itertools.product(range(len(grasps)), range(max(counts))):
+                if j < counts[i]:
+                    here = f"grasps[{i}]" if "grasps" in document else "contacts"
+                    here = f"{here}.contacts[{j}]" if "grasps" in document else f"{here}[{j}]"
+                    check_points(p[starts[i] + j], (3,), f"{here}.point")
+                    as_unit_vectors(
+                        check_finite(n[starts[i] + j], f"{here}.normal"), f"{here}.normal"
+                    )
+            raise  # pragma: no cover - one of them fails
+        mu = check_friction(document.get("mu", 0.5), "mu")
+        torsion_mu = check_friction(document.get("torsion_mu", 0.0), "torsion_mu")
+        scale = document.get("torque_scale")
+        scale = None if scale is None else check_positive(scale, "torque_scale", "[1/m]")
+    except InvalidInputError as exc:
+        raise GraspFileError(where, str(exc)) from exc
+    splits = np.cumsum(counts)[:-1]
+    return GraspFile(
+        mu=mu,
+        model=ContactModel.parse(document.get("model", "point_friction")),
+        torsion_mu=torsion_mu,
+        cone_edges=int(document.get("cone_edges", 8)),
+        torque_scale=scale,
+        ids=[grasp.get("id", i) for i, grasp in enumerate(grasps)],
+        points=np.split(p, splits),
+        normals=np.split(n, splits),
+    )
