@@ -37,6 +37,7 @@ from ._validation import (
     check_edge_count,
     check_friction,
     check_nonnegative,
+    check_points,
     check_se3,
 )
 from .errors import InvalidNormalError, UnknownContactModelError
@@ -238,7 +239,7 @@ def contact_frame(
     Raises:
         InvalidNormalError: the normal is zero or not of unit length, or ``x_axis`` is parallel to it.
     """
-    point = as_array(point, (3,), "point")
+    point = check_points(point, (3,), "point")
     normal = as_unit_vectors(as_array(inward_normal, (3,), "inward_normal"), "inward_normal")
     if x_axis is None:
         return pin.SE3(tangent_basis(normal), point)
@@ -275,6 +276,7 @@ class Contact:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "oMc", check_se3(self.oMc, "oMc"))
+        check_points(self.oMc.translation, (3,), "oMc.translation")
         object.__setattr__(self, "model", ContactModel.parse(self.model))
         object.__setattr__(self, "mu", check_friction(self.mu, "mu"))
         object.__setattr__(self, "torsion_mu", check_friction(self.torsion_mu, "torsion_mu"))

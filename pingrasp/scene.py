@@ -11,7 +11,12 @@ of the contact frame; contact frames are expressed in the object frame, ready fo
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import io
+import os
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,9 +25,23 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ._validation import as_array, check_friction, check_positive, check_se3
+from ._validation import (
+    as_array,
+    check_bool,
+    check_friction,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_se3,
+)
 from .contact import Contact, ContactModel, basis_rows
-from .errors import FrameNotFoundError, InvalidInputError, ModelError, PenetrationError
+from .errors import (
+    FrameNotFoundError,
+    InvalidInputError,
+    InvalidTypeError,
+    ModelError,
+    PenetrationError,
+)
 
 #: Objects shipped in ``urdf/objects`` (the bottle is a mesh, ``urdf/meshes/bottle.stl``).
 SHIPPED_OBJECTS = ("box", "cylinder", "sphere", "bottle")
@@ -62,7 +81,42 @@ def models_dir() -> Path:
     )
 
 
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[io.StringIO]:
+    """Capture what C++ libraries (urdfdom, coal) write to file descriptor 2, for an error message.
+
+    urdfdom prints its parse errors on stderr and pinocchio then builds what it could: the messages
+    belong in pingrasp's error, not on the user's terminal as loose lines.
+    """
+    captured = io.StringIO()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            captured.write(sink.read().decode("utf-8", "replace"))
+
+
+def _first_error(text: str) -> str:
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    errors = [line.removeprefix("Error:").strip() for line in lines if line.startswith("Error")]
+    return (errors or lines or [""])[0]
+
+
 def _load_urdf(path: Path, free: bool, package_dirs: list[str]):
+    with _captured_stderr() as messages:
+        model, collision, visual = _build_urdf(path, free, package_dirs)
+    if "Error" in messages.getvalue():
+        raise ModelError(f"could not parse the URDF {path}: {_first_error(messages.getvalue())}")
+    return model, collision, visual
+
+
+def _build_urdf(path: Path, free: bool, package_dirs: list[str]):
     try:
         if free:
             model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
@@ -80,7 +134,8 @@ def _load_urdf(path: Path, free: bool, package_dirs: list[str]):
 def _mesh_object(path: Path, free: bool):
     """A one-body model for a bare mesh file, inertia from its volume at MESH_DENSITY."""
     try:
-        mesh = coal.MeshLoader().load(str(path))
+        with _captured_stderr():
+            mesh = coal.MeshLoader().load(str(path))
     except Exception as exc:  # coal raises plain RuntimeError/ValueError subclasses
         raise ModelError(f"could not load the mesh {path}: {exc}") from exc
     volume = float(mesh.computeVolume())
@@ -95,7 +150,8 @@ def _mesh_object(path: Path, free: bool):
     if free:
         joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
     model.appendBodyToJoint(joint, pin.Inertia(mass, com, inertia), pin.SE3.Identity())
-    frame = model.addBodyFrame("object", joint, pin.SE3.Identity(), -1)
+    parent = model.addJointFrame(joint, 0) if free else 0
+    frame = model.addBodyFrame("object", joint, pin.SE3.Identity(), parent)
     geometries = []
     for _ in ("collision", "visual"):
         gmodel = pin.GeometryModel()
@@ -105,7 +161,58 @@ def _mesh_object(path: Path, free: bool):
     return model, geometries[0], geometries[1]
 
 
+def _shape_sizes(shape: coal.CollisionGeometry) -> dict[str, np.ndarray]:
+    """The size parameters of a coal primitive [m] (empty for meshes and convex hulls)."""
+    if isinstance(shape, coal.Box):
+        return {"box half sides": np.asarray(shape.halfSide)}
+    if isinstance(shape, coal.Sphere):
+        return {"sphere radius": np.array([shape.radius])}
+    if isinstance(shape, coal.Ellipsoid):
+        return {"ellipsoid radii": np.asarray(shape.radii)}
+    if isinstance(shape, coal.Cylinder | coal.Cone):
+        return {"radius": np.array([shape.radius]), "half length": np.array([shape.halfLength])}
+    if isinstance(shape, coal.Capsule):
+        return {"radius": np.array([shape.radius]), "half length": np.array([shape.halfLength]) + 1}
+    return {}
+
+
+def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry) -> None:
+    """Refuse a physically impossible object: non-positive mass, size or volume, or an inertia that
+    is not that of a rigid body (positive definite, principal moments obeying the triangle
+    inequality :math:`I_1 + I_2 \\ge I_3`).
+
+    Raises:
+        ModelError: what is wrong, with the value and how to fix it.
+    """
+    mass = float(inertia.mass)
+    if not np.isfinite(mass) or mass <= 0.0:
+        missing = " (a URDF link without <inertial> has mass 0)" if mass == 0.0 else ""
+        raise ModelError(
+            f"the object {name!r} has mass {mass:g} kg{missing}; give it a positive mass and inertia"
+        )
+    for what, sizes in _shape_sizes(shape).items():
+        if not np.all(np.isfinite(sizes)) or np.any(sizes <= 0.0):
+            raise ModelError(
+                f"the object {name!r} has a {what} of {np.round(sizes, 6).tolist()} m; sizes must be > 0"
+            )
+    volume = float(shape.computeVolume()) if hasattr(shape, "computeVolume") else np.nan
+    if np.isfinite(volume) and volume <= 0.0:
+        raise ModelError(f"the object {name!r} encloses no volume ({volume:.3g} m^3)")
+    moments = np.linalg.eigvalsh(0.5 * (inertia.inertia + inertia.inertia.T))
+    largest = float(moments.max())
+    triangle = moments[0] + moments[1] >= moments[2] - 1e-9 * largest
+    if not np.all(np.isfinite(moments)) or moments.min() <= 0.0 or not triangle:
+        raise ModelError(
+            f"the object {name!r} has principal moments of inertia {moments.tolist()} kg m^2; a rigid "
+            "body's are > 0 and each at most the sum of the other two"
+        )
+
+
 def _object_files(obj: str | Path) -> tuple[Path, str]:
+    if not isinstance(obj, str | os.PathLike):
+        raise InvalidTypeError(
+            "obj", f"a shipped object's name ({', '.join(SHIPPED_OBJECTS)}) or a path", obj
+        )
     if isinstance(obj, str) and obj in SHIPPED_OBJECTS:
         return models_dir() / "objects" / f"{obj}.urdf", obj
     path = Path(obj)
@@ -208,10 +315,18 @@ class Scene:
         self._object_geom = object_geoms[0]
         gobj = collision_model.geometryObjects[self._object_geom]
         if isinstance(gobj.geometry, coal.BVHModelBase):
-            gobj.geometry.buildConvexRepresentation(False)
+            try:
+                with _captured_stderr():
+                    gobj.geometry.buildConvexRepresentation(False)
+            except RuntimeError as exc:  # e.g. "Too many neighbors" (a vertex with > 255)
+                raise ModelError(
+                    f"coal cannot use the mesh of {object_name!r}: {exc}; simplify or remesh it "
+                    "(a vertex may have at most 255 neighbours)"
+                ) from exc
             gobj.geometry = gobj.geometry.convex
         self.object_shape = gobj.geometry
         self._object_geom_placement = gobj.placement
+        check_object(object_name, object_inertia, self.object_shape)
         # Collision pairs: every finger geometry against the object, the fingertip first.
         names = [g.name for g in collision_model.geometryObjects]
         links = ("tip", "distal", "proximal", "knuckle")
@@ -225,6 +340,7 @@ class Scene:
             for pair in pairs:
                 collision_model.addCollisionPair(pair)
         # Pairs are stored in Pinocchio's own order: look each one up once they are all in.
+        self._pair_list = wanted
         self._pairs = {
             f: [collision_model.findCollisionPair(pair) for pair in pairs]
             for f, pairs in wanted.items()
@@ -241,6 +357,27 @@ class Scene:
         }
         self._tip_frames = {f: self.frame_id(f"{f}_tip") for f in FINGERS}
         self._tip_joints = {f: model.frames[self._tip_frames[f]].parentJoint for f in FINGERS}
+        self._check_clear_of_palm()
+
+    def _check_clear_of_palm(self) -> None:
+        """Refuse an object placed through the palm (coal's signed distance at the open hand)."""
+        names = [g.name for g in self.collision_model.geometryObjects]
+        pair = pin.CollisionPair(names.index("palm_0"), self._object_geom)
+        self.collision_model.addCollisionPair(pair)
+        self.collision_data = pin.GeometryData(self.collision_model)
+        index = self.collision_model.findCollisionPair(pair)
+        self._pairs = {
+            f: [self.collision_model.findCollisionPair(p) for p in self._pair_list[f]]
+            for f in FINGERS
+        }
+        self.update(self.neutral())
+        distance = float(self._distance(index).min_distance)
+        if distance < 0.0:
+            raise ModelError(
+                f"the object {self.object_name!r} penetrates the palm by {-distance * 1e3:.3g} mm at "
+                f"its pose {np.round(self._object_pose.translation, 4).tolist()} m; place it above "
+                "the palm (object_pose, in the palm frame: z up, the palm's surface at z = 0)"
+            )
 
     # --- names and configurations ------------------------------------------------------------
 
@@ -263,6 +400,13 @@ class Scene:
 
     def _check_q(self, q: np.ndarray) -> np.ndarray:
         q = as_array(q, (self.model.nq,), "q")
+        if self.free_object:
+            norm = float(np.linalg.norm(q[-4:]))
+            if abs(norm - 1.0) > 1e-6:
+                raise InvalidInputError(
+                    f"q[-4:], the object's orientation quaternion (x, y, z, w), has norm {norm:.6g}, "
+                    "not 1; normalise it (pin.Quaternion(...).normalized())"
+                )
         hand = slice(0, self.model.nq - (7 if self.free_object else 0))
         low, high = self.model.lowerPositionLimit[hand], self.model.upperPositionLimit[hand]
         outside = (q[hand] < low - 1e-12) | (q[hand] > high + 1e-12)
@@ -297,6 +441,7 @@ class Scene:
         Returns:
             Shape (6,) [N, N m].
         """
+        gravity = check_nonnegative(gravity, "gravity", "[m/s^2]")
         rotation = self.object_placement(q).rotation
         force = rotation.T @ np.array([0.0, 0.0, -self.object_inertia.mass * gravity])
         return np.concatenate([force, np.cross(self.object_inertia.lever, force)])
@@ -411,15 +556,18 @@ class Scene:
         left open before the touch); one that reaches its limits untouched has ``missed``. The
         fingers close one after the other; they do not collide with one another here.
         """
-        q = self.neutral() if q_open is None else self._check_q(np.array(q_open, dtype=float))
+        q = self.neutral() if q_open is None else self._check_q(q_open).copy()
         tol = check_positive(tol, "tol", "[m]")
+        if isinstance(fingers, str):
+            raise InvalidTypeError(
+                "fingers", f"a sequence of finger names from {list(FINGERS)}", fingers
+            )
         unknown = [f for f in fingers if f not in FINGERS]
         if unknown:
             raise InvalidInputError(
                 f"unknown fingers {unknown}; the hand's fingers are {list(FINGERS)}"
             )
-        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
-            raise InvalidInputError(f"steps must be an integer >= 2, got {steps!r}")
+        steps = check_int(steps, "steps", 2, 100_000)
         rates = as_array(closing_rates, (2,), "closing_rates")
         if (rates < 0).any() or not rates.any():
             raise InvalidInputError(
@@ -502,6 +650,13 @@ class Scene:
         """
         if isinstance(contacts, HandGrasp):
             contacts = contacts.scene_contacts
+        if not isinstance(contacts, SceneContacts):
+            raise InvalidTypeError(
+                "contacts",
+                "the SceneContacts or HandGrasp of this scene (it says which finger each contact "
+                "belongs to; a list of Contact does not)",
+                contacts,
+            )
         q = self._check_q(q)
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
@@ -538,6 +693,7 @@ def load_scene(
     Raises:
         ModelError: unknown object, unreadable or malformed file.
     """
+    free_object = check_bool(free_object, "free_object")
     if object_pose is None:
         pose = DEFAULT_OBJECT_POSES.get(str(obj), DEFAULT_OBJECT_POSE)
     else:
