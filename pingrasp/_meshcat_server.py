@@ -1,23 +1,95 @@
 """A meshcat server that listens on 127.0.0.1 only (run as ``python -m pingrasp._meshcat_server``).
 
 meshcat's own server binds its HTTP port on every interface, with no option to change it. This one is
-meshcat's ``ZMQWebSocketBridge`` with the HTTP listener bound to the loopback address; its ZeroMQ
-socket already binds 127.0.0.1. It prints ``zmq_url=...`` and ``web_url=...`` like meshcat's server,
-then serves until it is terminated.
+meshcat's ``ZMQWebSocketBridge`` with three changes:
+
+1. its HTTP listener is bound to the loopback address (its ZeroMQ socket already binds 127.0.0.1);
+2. every HTTP and websocket request whose ``Host`` (or, for the websocket, ``Origin``) is not a
+   loopback name (127.0.0.1, localhost, [::1]) is refused with 403: a page on another site cannot
+   reach the viewer through DNS rebinding;
+3. it ends when its parent ends, whatever the signal (SIGKILL included): a watchdog thread waits for
+   end-of-file on stdin, a pipe whose write end only the parent holds, and also polls the parent's
+   pid; on Linux the kernel is asked for SIGTERM on the parent's death as well
+   (``PR_SET_PDEATHSIG``).
+
+It prints ``zmq_url=...`` and ``web_url=...`` like meshcat's server, then serves until it is
+terminated or orphaned.
 """
 
 from __future__ import annotations
 
-from meshcat.servers.zmqserver import ZMQWebSocketBridge
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
+from urllib.parse import urlsplit
+
+import tornado.web
+from meshcat.servers.zmqserver import (
+    VIEWER_HTML,
+    VIEWER_ROOT,
+    StaticFileHandlerNoCache,
+    WebSocketHandler,
+    ZMQWebSocketBridge,
+)
+
+__all__ = ["LOOPBACK", "LoopbackBridge", "is_loopback_host", "main"]
 
 LOOPBACK = "127.0.0.1"
 
+#: Host names a request may carry (without port).
+LOOPBACK_NAMES = frozenset(("127.0.0.1", "localhost", "::1", "[::1]"))
+
+#: How often the watchdog checks that the parent is alive [s].
+PARENT_POLL = 0.5
+
+
+def is_loopback_host(value: str | None) -> bool:
+    """Whether a Host header (``name[:port]``) or an Origin (``scheme://name[:port]``) is loopback."""
+    if not value:
+        return False
+    try:
+        host = urlsplit(value if "//" in value else f"//{value}").hostname
+    except ValueError:
+        return False
+    return host is not None and host.lower() in LOOPBACK_NAMES
+
+
+class _LoopbackOnly:
+    """Refuses requests whose Host is not a loopback name (mixed into tornado handlers)."""
+
+    def prepare(self):  # tornado calls it before get()
+        if not is_loopback_host(self.request.host):  # type: ignore[attr-defined]
+            raise tornado.web.HTTPError(403, "Host must be 127.0.0.1, localhost or [::1]")
+
+
+class LoopbackWebSocketHandler(_LoopbackOnly, WebSocketHandler):
+    """meshcat's websocket, for loopback Hosts and Origins only."""
+
+    def check_origin(self, origin: str) -> bool:
+        return is_loopback_host(origin)
+
+
+class LoopbackStaticHandler(_LoopbackOnly, StaticFileHandlerNoCache):
+    """meshcat's static files, for loopback Hosts only."""
+
 
 class LoopbackBridge(ZMQWebSocketBridge):
-    """meshcat's bridge, its tornado application listening on the loopback address only."""
+    """meshcat's bridge, its tornado application on the loopback address, for loopback names only."""
 
     def make_app(self):
-        app = super().make_app()
+        app = tornado.web.Application(
+            [
+                (
+                    r"/static/(.*)",
+                    LoopbackStaticHandler,
+                    {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML},
+                ),
+                (r"/", LoopbackWebSocketHandler, {"bridge": self}),
+            ]
+        )
         listen = app.listen
 
         def listen_on_loopback(port, **kwargs):
@@ -28,7 +100,37 @@ class LoopbackBridge(ZMQWebSocketBridge):
         return app
 
 
+def _die_with_parent(parent: int) -> None:
+    """End this process as soon as the parent ``parent`` is gone (see the module docstring)."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):  # pragma: no cover - not glibc
+            pass
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(0)
+
+    def stdin_closed() -> None:
+        try:
+            while sys.stdin.buffer.read(4096):
+                pass
+        except (OSError, ValueError):
+            pass
+        os._exit(0)
+
+    def parent_gone() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(0)
+
+    threading.Thread(target=stdin_closed, daemon=True).start()
+    threading.Thread(target=parent_gone, daemon=True).start()
+
+
 def main() -> None:
+    parent = int(os.environ.get("PINGRASP_PARENT_PID", os.getppid()))
+    _die_with_parent(parent)
     bridge = LoopbackBridge(host=LOOPBACK)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)

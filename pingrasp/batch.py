@@ -362,10 +362,13 @@ def batch_optimal_contact_forces(
         inward_normals, x_axes, model, mu, cone_edges, torsion_mu, planar, n
     )
     centre, scale = conditioning(points)
-    magnitude = np.abs(wrenches).max(axis=1) if num else np.zeros(0)
-    unit = wrenches / np.where(magnitude > 0, magnitude, 1.0)[:, None]
+    # Normalised as in the one-grasp function: in the original, then the conditioned coordinates.
+    first = np.abs(wrenches).max(axis=1) if num else np.zeros(0)
     G_s = condition(G, centre, scale, planar)
-    F_s = condition(unit, centre, scale, planar)
+    F_s = condition(wrenches / np.where(first > 0, first, 1.0)[:, None], centre, scale, planar)
+    second = np.abs(F_s).max(axis=1) if num else np.zeros(0)
+    F_s /= np.where(second > 0, second, 1.0)[:, None]
+    magnitude = first * second
     problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
     results = []
     for b, solution in enumerate(solve_qps(problems, settings)):
@@ -378,7 +381,9 @@ def batch_optimal_contact_forces(
                 result = failed_forces(G.shape[2], error)
             results.append(result)
         else:
-            results.append(forces_result(G[b], wrenches[b], solution, float(magnitude[b])))
+            results.append(
+                forces_result(G[b], wrenches[b], solution, float(magnitude[b]), problems[b])
+            )
     return results
 
 

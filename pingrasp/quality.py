@@ -391,18 +391,33 @@ def certificate_problem(W: np.ndarray, external_wrench: np.ndarray) -> DenseQP:
 
 
 def forces_result(
-    G: np.ndarray, external_wrench: np.ndarray, solution: QPSolution, magnitude: float = 1.0
+    G: np.ndarray,
+    external_wrench: np.ndarray,
+    solution: QPSolution,
+    magnitude: float,
+    problem: DenseQP,
 ) -> ForceResult:
-    """The feasible :class:`ForceResult` from a force QP solved for ``F_ext / magnitude`` (original G
-    and wrench; the forces are scaled back by ``magnitude``)."""
-    f = magnitude * solution.x
-    # Polish onto {G f = -F_ext} by the least-norm correction, of the size of the solver's
-    # residual: the forces then balance to rounding (the cones hold to that residual's size).
-    f = f - np.linalg.lstsq(G, G @ f + external_wrench, rcond=None)[0]
-    residual = float(np.linalg.norm(G @ f + external_wrench))
+    """The feasible :class:`ForceResult` from the force QP ``problem`` (conditioned G and F_ext /
+    magnitude) and its solution; the forces are scaled back by ``magnitude``, and the result is
+    measured with the original G and wrench."""
+    # Polish onto {G_s f = -F_s} by the least-norm correction in the conditioned coordinates (of the
+    # size of the solver's residual): the forces then balance to rounding, and the cones hold to
+    # that residual's size. (In the original coordinates G can be ill-conditioned far from the
+    # object origin, and the correction would be amplified.)
+    x = solution.x - np.linalg.lstsq(problem.A, problem.A @ solution.x - problem.b, rcond=None)[0]
+    f = magnitude * x
+    residual = _scaled_norm(G @ f + external_wrench)
     return ForceResult(
-        True, f, float(np.linalg.norm(f)), residual, None, solution.status, solution.iterations
+        True, f, _scaled_norm(f), residual, None, solution.status, solution.iterations
     )
+
+
+def _scaled_norm(v: np.ndarray) -> float:
+    """:math:`\\|v\\|_2` without overflow or underflow of the squares (v of any size)."""
+    largest = float(np.abs(v).max()) if v.size else 0.0
+    if largest == 0.0 or not np.isfinite(largest):
+        return largest
+    return largest * float(np.linalg.norm(v / largest))
 
 
 #: Relative tolerance of an infeasibility certificate: :math:`w_j^T \hat u \ge -` tol :math:`\|w_j\|`.
@@ -507,17 +522,22 @@ def solve_forces(
     wrench); otherwise the force QP runs again with the full budget and no early stop, and its
     failure is a :class:`~pingrasp.errors.SolverError`.
     """
-    magnitude = float(np.abs(external_wrench).max())
-    if magnitude == 0.0:
+    first = float(np.abs(external_wrench).max())
+    if first == 0.0:
         f = np.zeros(G.shape[1])
         return ForceResult(True, f, 0.0, 0.0, None, "not run (zero wrench)", 0)
     centre, scale = conditioning(points)
     G_s = condition(G, centre, scale, planar)
-    F_s = condition(external_wrench / magnitude, centre, scale, planar)
+    # Normalised in the conditioned coordinates, where the solver's tolerances apply (first in the
+    # original ones, so that conditioning a wrench of 1e300 cannot overflow).
+    F_s = condition(external_wrench / first, centre, scale, planar)
+    second = float(np.abs(F_s).max())
+    F_s /= second
+    magnitude = first * second
     short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
     forces_qp = force_problem(G_s, C, F_s)
     try:
-        return forces_result(G, external_wrench, solve_qp(forces_qp, short), magnitude)
+        return forces_result(G, external_wrench, solve_qp(forces_qp, short), magnitude, forces_qp)
     except SolverError:
         pass
     W_s = G_s @ edges
@@ -537,11 +557,11 @@ def solve_forces(
             return ForceResult(
                 feasible=False,
                 forces=f,
-                norm=float(np.linalg.norm(f)),
-                residual=float(np.linalg.norm(G @ f + external_wrench)),
+                norm=_scaled_norm(f),
+                residual=_scaled_norm(G @ f + external_wrench),
                 certificate=u,
                 solver_status=certificate.status,
                 iterations=certificate.iterations,
             )
     retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
-    return forces_result(G, external_wrench, solve_qp(retry, settings), magnitude)
+    return forces_result(G, external_wrench, solve_qp(retry, settings), magnitude, retry)

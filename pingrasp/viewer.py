@@ -14,10 +14,14 @@ object's origin (``hull_scale`` [m/N]).
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import io
+import os
+import queue
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Sequence
 
@@ -29,6 +33,7 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
+from ._validation import check_positive
 from .closure import primitive_wrenches
 from .contact import Contact, ContactModel
 from .errors import PingraspError
@@ -49,30 +54,57 @@ class LocalMeshcatServer:
         process: the server's ``subprocess.Popen``.
     """
 
+    #: The server's command line (a test may point it at a server that fails).
+    command: tuple[str, ...] = (sys.executable, "-u", "-m", "pingrasp._meshcat_server")
+
     def __init__(self, timeout: float = SERVER_START_TIMEOUT) -> None:
+        timeout = check_positive(timeout, "timeout", "[s]")
+        # stdin is a pipe whose write end only this process holds: when it ends, however it ends,
+        # the server reads end-of-file and exits (see pingrasp._meshcat_server).
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "pingrasp._meshcat_server"],
+            list(self.command),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
-            stdin=subprocess.DEVNULL,
-            text=True,
+            stdin=subprocess.PIPE,
+            env={**os.environ, "PINGRASP_PARENT_PID": str(os.getpid())},
         )
-        urls = {}
+        self._lines: queue.Queue[str | None] = queue.Queue()
+        self._errors: collections.deque[str] = collections.deque(maxlen=20)
+        # Both pipes are drained for the server's whole life, so that it never blocks on a full pipe.
+        threading.Thread(
+            target=self._drain, args=(self.process.stdout, self._lines), daemon=True
+        ).start()
+        threading.Thread(target=self._drain, args=(self.process.stderr, None), daemon=True).start()
+        urls: dict[str, str] = {}
         deadline = time.monotonic() + timeout
         while len(urls) < 2:
-            line = self.process.stdout.readline()
-            if not line:
-                if self.process.poll() is not None or time.monotonic() > deadline:
-                    error = self.process.stderr.read() if self.process.poll() is not None else ""
-                    self.close()
-                    raise ViewerError(
-                        f"the meshcat server did not start: {error.strip() or 'no output'}"
-                    )
-                continue
+            remaining = deadline - time.monotonic()
+            try:
+                line = self._lines.get(timeout=max(remaining, 0.0)) if remaining > 0 else None
+            except queue.Empty:
+                line = None
+            if line is None:  # end of output, or the deadline
+                self.close()
+                why = "its output ended" if remaining > 0 else f"no address within {timeout:g} s"
+                detail = " | ".join(self._errors) or "no error output"
+                raise ViewerError(f"the meshcat server did not start ({why}): {detail}")
             key, _, value = line.strip().partition("=")
             if key in ("zmq_url", "web_url"):
                 urls[key] = value
         self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
+
+    def _drain(self, stream, lines: queue.Queue[str | None] | None) -> None:
+        try:
+            for raw in iter(stream.readline, b""):
+                text = raw.decode("utf-8", "replace").rstrip()
+                if lines is not None:
+                    lines.put(text)
+                elif text:
+                    self._errors.append(text)
+        except (OSError, ValueError):  # the stream was closed
+            pass
+        if lines is not None:
+            lines.put(None)
 
     def close(self) -> None:
         """Stop the server and wait for it."""
@@ -83,9 +115,12 @@ class LocalMeshcatServer:
             except subprocess.TimeoutExpired:  # pragma: no cover - a stuck server
                 self.process.kill()
                 self.process.wait()
-        for stream in (self.process.stdout, self.process.stderr):
+        for thread in self._drains:
+            thread.join(timeout=2.0)
+        for stream in (self.process.stdin, self.process.stdout, self.process.stderr):
             if stream is not None:
-                stream.close()
+                with contextlib.suppress(OSError):
+                    stream.close()
 
     def __enter__(self) -> LocalMeshcatServer:
         return self

@@ -78,7 +78,7 @@ def test_score_file(tmp_path):
     ("content", "message"),
     [
         ("{", "malformed JSON"),
-        ('{"mu": "high", "contacts": []}', "mu: must be a number, got \"high\""),
+        ('{"mu": "high", "contacts": []}', 'mu: must be a number, got "high"'),
         ('{"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}', "is the zero vector"),
         (
             '{"contacts": [{"point": [0, 0], "normal": [0, 0, 1]}]}',
