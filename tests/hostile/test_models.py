@@ -157,7 +157,7 @@ def test_garbage_mesh_files_are_refused(tmp_path):
     path.write_bytes(np.random.default_rng(0).bytes(300))
     with pytest.raises(pg.ModelError):
         pg.load_scene(path)
-    with pytest.raises(pg.ModelError, match="expected a .urdf file or a mesh"):
+    with pytest.raises(pg.ModelError, match=r"expected a \.urdf file or a mesh"):
         pg.load_scene(__file__)
 
 
