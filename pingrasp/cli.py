@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -277,10 +278,18 @@ def _number(value: float) -> float | None:
     return None if np.isnan(value) else float(value)
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def cmd_view(args) -> int:
     from .viewer import GraspViewer
 
     report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True)
+    # SIGTERM and SIGHUP stop the viewer as Ctrl-C does (the server also ends by itself when this
+    # process dies of anything, SIGKILL included: see pingrasp._meshcat_server).
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _interrupt)
     with GraspViewer(report["_scene"]) as viewer:
         viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"])
         print(f"meshcat viewer at {viewer.url} (127.0.0.1 only); Ctrl-C to stop", flush=True)

@@ -71,21 +71,25 @@ class LocalMeshcatServer:
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._errors: collections.deque[str] = collections.deque(maxlen=20)
         # Both pipes are drained for the server's whole life, so that it never blocks on a full pipe.
-        threading.Thread(
-            target=self._drain, args=(self.process.stdout, self._lines), daemon=True
-        ).start()
-        threading.Thread(target=self._drain, args=(self.process.stderr, None), daemon=True).start()
+        self._drains = [
+            threading.Thread(target=self._drain, args=(stream, lines), daemon=True)
+            for stream, lines in ((self.process.stdout, self._lines), (self.process.stderr, None))
+        ]
+        for thread in self._drains:
+            thread.start()
         urls: dict[str, str] = {}
         deadline = time.monotonic() + timeout
         while len(urls) < 2:
             remaining = deadline - time.monotonic()
+            why = f"no address within {timeout:g} s"
             try:
-                line = self._lines.get(timeout=max(remaining, 0.0)) if remaining > 0 else None
+                line = self._lines.get(timeout=remaining) if remaining > 0 else None
             except queue.Empty:
                 line = None
+            else:
+                why = "its output ended" if line is None else why
             if line is None:  # end of output, or the deadline
                 self.close()
-                why = "its output ended" if remaining > 0 else f"no address within {timeout:g} s"
                 detail = " | ".join(self._errors) or "no error output"
                 raise ViewerError(f"the meshcat server did not start ({why}): {detail}")
             key, _, value = line.strip().partition("=")
