@@ -254,6 +254,10 @@ def contact_frame(
             norm=1.0,
         )
     x /= norm
+    # A second Gram-Schmidt pass: when the hint is nearly along the normal, the first leaves an
+    # error of rounding / norm in x . n.
+    x -= normal * (normal @ x)
+    x /= np.linalg.norm(x)
     return pin.SE3(np.column_stack([x, np.cross(normal, x), normal]), point)
 
 

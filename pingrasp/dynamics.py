@@ -278,22 +278,20 @@ class GraspDynamics:
 
 
 def _contact_placements(scene, q, contacts):
-    """For each contact: (finger joint, finger-joint placement, object joint, object-joint placement)
+    """For each contact: (link joint, link-joint placement, object joint, object-joint placement)
     of the contact frame (both coincide with wMc at q)."""
     model = scene.model
-    scene.update(q)
-    wMo = scene.object_placement(q)
+    state = scene.at(q)
     object_joint = model.frames[scene.frame_id(scene.object_frame)].parentJoint
     out = []
-    for finger, contact in zip(contacts.fingers, contacts.contacts, strict=True):
-        finger_joint = model.frames[scene.frame_id(f"{finger}_tip")].parentJoint
-        wMc = wMo * contact.oMc
+    for link_joint, contact in zip(contacts.joints, contacts.contacts, strict=True):
+        wMc = state.wMo * contact.oMc
         out.append(
             (
-                finger_joint,
-                scene.data.oMi[finger_joint].inverse() * wMc,
+                link_joint,
+                state.data.oMi[link_joint].inverse() * wMc,
                 object_joint,
-                scene.data.oMi[object_joint].inverse() * wMc,
+                state.data.oMi[object_joint].inverse() * wMc,
             )
         )
     return out

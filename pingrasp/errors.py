@@ -246,19 +246,22 @@ class ModelError(PingraspError, ValueError):
 
 
 class PenetrationError(PingraspError, ValueError):
-    """A fingertip penetrates the object deeper than the contact tolerance.
+    """A finger link penetrates the object deeper than the contact tolerance.
 
     Attributes:
         finger: the finger.
         depth: penetration depth [m].
         tol: the tolerance [m].
+        link: the penetrating link (None: the fingertip).
     """
 
-    def __init__(self, finger: str, depth: float, tol: float) -> None:
+    def __init__(self, finger: str, depth: float, tol: float, link: str | None = None) -> None:
         self.finger = finger
         self.depth = float(depth)
         self.tol = float(tol)
+        self.link = link
+        where = f"finger {finger}" + (f" ({link})" if link else "")
         super().__init__(
-            f"fingertip {finger} penetrates the object by {depth * 1e3:.3g} mm, more than the "
-            f"tolerance {tol * 1e3:.3g} mm; open the finger, or pass on_penetration='report'"
+            f"{where} penetrates the object by {depth * 1e3:.3g} mm, more than the tolerance "
+            f"{tol * 1e3:.3g} mm; open the finger, or pass on_penetration='report'"
         )

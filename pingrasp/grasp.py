@@ -116,6 +116,8 @@ def batch_contact_rotations(
             norm=1.0,
         )
     x = x / norms[..., None]
+    x = x - normals * np.einsum("...i,...i->...", normals, x)[..., None]  # second pass, as one
+    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
     return np.stack([x, np.cross(normals, x), normals], axis=-1)
 
 

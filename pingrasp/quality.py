@@ -89,19 +89,31 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
 
     Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
-    distance from the origin is :math:`-b`; the radius is the smallest.
+    distance from the origin is :math:`-b`; the radius is the smallest. Repeated points are merged
+    first. Wrench sets of many coplanar contacts (a pad along a face, several phalanges on one
+    cylinder) can be too degenerate for qhull's exact merging ("wide merge" errors): then the hull is
+    built from joggled input (``QJ``) and each of its facet normals a is measured against the
+    *original* points, :math:`h(a) = \\max_j a^T w_j`: every h(a) bounds epsilon from above and the
+    smallest is exact to the joggle's size (about 1e-11 relative).
 
     Returns:
         ``(epsilon, unit normal of the nearest facet, number of facets)``.
 
     Raises:
-        HullError: qhull failed.
+        HullError: qhull failed even on joggled input.
     """
+    points = np.unique(points, axis=0)
     try:
         hull = ConvexHull(points)
-    except QhullError as exc:  # pragma: no cover - the callers establish a full-dimensional hull
-        raise HullError(str(exc).strip().splitlines()[0]) from exc
-    offsets = -hull.equations[:, -1]
+        offsets = -hull.equations[:, -1]
+    except QhullError:
+        try:
+            hull = ConvexHull(points, qhull_options="QJ")
+        except (
+            QhullError
+        ) as exc:  # pragma: no cover - the callers establish a full-dimensional hull
+            raise HullError(str(exc).strip().splitlines()[0]) from exc
+        offsets = (points @ hull.equations[:, :-1].T).max(axis=0)
     nearest = int(np.argmin(offsets))
     return float(offsets[nearest]), hull.equations[nearest, :-1].copy(), len(offsets)
 

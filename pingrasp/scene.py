@@ -1,30 +1,40 @@
-"""A three-finger hand and an object in Pinocchio, with contact frames from coal (MLS §5.4).
+"""A hand and an object in Pinocchio, with contacts from coal (MLS §5.4).
 
-The world frame is the hand's palm frame (the hand is fixed there; see ``urdf/README.md``). The
-object is appended to the hand's model, fixed at a placement or on a free-flyer joint, and its frame
-is named ``"object"`` for the shipped models. Contacts come from coal distance queries between each
-fingertip sphere and the object's collision geometry: the witness point on the object is the contact
-point, and coal's normal (from the fingertip to the object) is the inward surface normal, the z axis
-of the contact frame; contact frames are expressed in the object frame, ready for
-:func:`~pingrasp.grasp_map`. Meshes are used through their convex hull (exact for convex objects).
+The world frame w is the hand's root frame (the hand is fixed there). The object is appended to the
+hand's model, fixed at a placement ``wMo`` or on a free-flyer joint, and its frame is ``"object"`` for
+the shipped models. Contacts come from coal distance queries between every collision geometry of
+every finger (phalanges and fingertips) and the object's collision geometry: the witness point on
+the object is the contact point, and coal's normal (from the finger to the object) is the inward
+surface normal, the z axis of the contact frame; contact frames are expressed in the object frame
+(``oMc``), ready for :func:`~pingrasp.grasp_map`.
+
+**Objects as they are.** A mesh is used as a mesh (a coal BVH): contact points lie on the real
+surface, also of non-convex objects. ``convex=True`` uses its true convex hull instead (coal's
+``buildConvexHull``), and the scene says so (``Scene.object_geometry``). Physically impossible
+objects are refused (:func:`~pingrasp.scene.check_object`); an open mesh gets a warning and the mass
+of its convex hull; a mesh whose extent is above 2 m or below 5 mm gets a warning that names
+``scale``.
+
+**Compute once, then read.** :meth:`Scene.at` returns a frozen :class:`SceneState`: one
+forward-kinematics pass and one distance pass at q, read by every query (contacts, hand Jacobian,
+gravity wrench, dynamics). The :class:`Scene` itself is not changed by queries.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
+import dataclasses
 import os
-import sys
-import tempfile
-from collections.abc import Iterator, Sequence
+import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from importlib import resources
+from functools import cached_property
 from pathlib import Path
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from ._urdf import captured_stderr, load_urdf
 from ._validation import (
     as_array,
     check_bool,
@@ -42,123 +52,44 @@ from .errors import (
     ModelError,
     PenetrationError,
 )
+from .hands import Hand, finger_sequence, load_hand, models_dir
+
+__all__ = [
+    "CONTACT_TOL",
+    "SHIPPED_OBJECTS",
+    "HandGrasp",
+    "Scene",
+    "SceneContacts",
+    "SceneState",
+    "check_object",
+    "load_scene",
+    "models_dir",
+]
 
 #: Objects shipped in ``urdf/objects`` (the bottle is a mesh, ``urdf/meshes/bottle.stl``).
 SHIPPED_OBJECTS = ("box", "cylinder", "sphere", "bottle")
 
-#: The fingers of the hand, and their flexion joints (proximal, distal), closed together.
-FINGERS = ("f1", "f2", "thumb")
+#: Where a hand holds a shipped object (in the hand's root frame), when it differs from the hand's
+#: default: the three-finger hand holds the bottle 2 cm along x, so that the fingers meet its body;
+#: the Allegro holds the sphere a little farther out and higher.
+_OBJECT_OFFSETS = {
+    ("three_finger", "bottle"): np.array([0.02, 0.0, 0.0]),
+    ("allegro", "sphere"): np.array([0.015, 0.0, 0.015]),
+    ("allegro", "box"): np.array([-0.005, 0.0, -0.005]),
+}
 
-#: Where an object sits in the palm frame unless told otherwise [m]: 11 cm above the palm, between
-#: the fingers (the bottle 2 cm along x, so that the fingers meet its body, not its shoulder).
-DEFAULT_OBJECT_POSE = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.11]))
-DEFAULT_OBJECT_POSES = {"bottle": pin.SE3(np.eye(3), np.array([0.02, 0.0, 0.11]))}
-
-#: How fast (proximal, distal) flex while closing, relative to each other: the distal phalanx curls
-#: faster, so that the fingertips, not the inner sides of the fingers, meet the object.
-CLOSING_RATES = (0.3, 1.0)
-
-#: Default contact tolerance: a fingertip within this distance of the surface touches it [m].
+#: Default contact tolerance: a link within this distance of the surface touches it [m].
 CONTACT_TOL = 1e-3
 
 #: Density used for the inertia of a bare mesh object [kg/m^3].
 MESH_DENSITY = 1000.0
 
+#: Extents [m] outside which a mesh probably is in the wrong unit (a warning names ``scale``).
+MESH_EXTENT_WARNING = (0.005, 2.0)
 
-def models_dir() -> Path:
-    """The folder of the shipped models (``urdf/`` of the repository, installed as pingrasp/models)."""
-    try:
-        installed = Path(str(resources.files("pingrasp.models")))
-        if (installed / "three_finger_hand.urdf").is_file():
-            return installed
-    except ModuleNotFoundError:
-        pass
-    checkout = Path(__file__).resolve().parents[1] / "urdf"
-    if (checkout / "three_finger_hand.urdf").is_file():
-        return checkout
-    raise ModelError(  # pragma: no cover - a broken install
-        "the shipped models were not found; reinstall pingrasp (pip install .)"
-    )
-
-
-@contextlib.contextmanager
-def _captured_stderr() -> Iterator[io.StringIO]:
-    """Capture what C++ libraries (urdfdom, coal) write to file descriptor 2, for an error message.
-
-    urdfdom prints its parse errors on stderr and pinocchio then builds what it could: the messages
-    belong in pingrasp's error, not on the user's terminal as loose lines.
-    """
-    captured = io.StringIO()
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile(mode="w+b") as sink:
-        os.dup2(sink.fileno(), 2)
-        try:
-            yield captured
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            captured.write(sink.read().decode("utf-8", "replace"))
-
-
-def _first_error(text: str) -> str:
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    errors = [line.removeprefix("Error:").strip() for line in lines if line.startswith("Error")]
-    return (errors or lines or [""])[0]
-
-
-def _load_urdf(path: Path, free: bool, package_dirs: list[str]):
-    with _captured_stderr() as messages:
-        model, collision, visual = _build_urdf(path, free, package_dirs)
-    if "Error" in messages.getvalue():
-        raise ModelError(f"could not parse the URDF {path}: {_first_error(messages.getvalue())}")
-    return model, collision, visual
-
-
-def _build_urdf(path: Path, free: bool, package_dirs: list[str]):
-    try:
-        if free:
-            model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-        else:
-            model = pin.buildModelFromUrdf(str(path))
-        collision = pin.buildGeomFromUrdf(
-            model, str(path), pin.COLLISION, package_dirs=package_dirs
-        )
-        visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=package_dirs)
-    except (RuntimeError, ValueError) as exc:
-        raise ModelError(f"could not load the URDF {path}: {exc}") from exc
-    return model, collision, visual
-
-
-def _mesh_object(path: Path, free: bool):
-    """A one-body model for a bare mesh file, inertia from its volume at MESH_DENSITY."""
-    try:
-        with _captured_stderr():
-            mesh = coal.MeshLoader().load(str(path))
-    except Exception as exc:  # coal raises plain RuntimeError/ValueError subclasses
-        raise ModelError(f"could not load the mesh {path}: {exc}") from exc
-    volume = float(mesh.computeVolume())
-    if not np.isfinite(volume) or volume <= 0:
-        raise ModelError(f"the mesh {path} encloses no volume (is it closed and outward-facing?)")
-    mass = MESH_DENSITY * volume
-    com = np.array(mesh.computeCOM())
-    inertia = MESH_DENSITY * np.array(mesh.computeMomentofInertiaRelatedToCOM())
-    model = pin.Model()
-    model.name = path.stem
-    joint = 0
-    if free:
-        joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
-    model.appendBodyToJoint(joint, pin.Inertia(mass, com, inertia), pin.SE3.Identity())
-    parent = model.addJointFrame(joint, 0) if free else 0
-    frame = model.addBodyFrame("object", joint, pin.SE3.Identity(), parent)
-    geometries = []
-    for _ in ("collision", "visual"):
-        gmodel = pin.GeometryModel()
-        gobj = pin.GeometryObject("object_0", joint, frame, pin.SE3.Identity(), mesh, str(path))
-        gmodel.addGeometryObject(gobj)
-        geometries.append(gmodel)
-    return model, geometries[0], geometries[1]
+#: Contacts of one link closer than this are merged [m]; at most this many per link.
+CONTACT_SPACING = 0.004
+CONTACTS_PER_LINK = 4
 
 
 def _shape_sizes(shape: coal.CollisionGeometry) -> dict[str, np.ndarray]:
@@ -197,7 +128,10 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
             )
     volume = float(shape.computeVolume()) if hasattr(shape, "computeVolume") else np.nan
     if np.isfinite(volume) and volume <= 0.0:
-        raise ModelError(f"the object {name!r} encloses no volume ({volume:.3g} m^3)")
+        raise ModelError(
+            f"the object {name!r} encloses no volume ({volume:.3g} m^3): is the mesh closed, with "
+            "outward-facing triangles?"
+        )
     moments = np.linalg.eigvalsh(0.5 * (inertia.inertia + inertia.inertia.T))
     largest = float(moments.max())
     triangle = moments[0] + moments[1] >= moments[2] - 1e-9 * largest
@@ -208,7 +142,81 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
         )
 
 
-def _object_files(obj: str | Path) -> tuple[Path, str]:
+def _open_edges(mesh: coal.BVHModelBase) -> int:
+    """Edges used by one triangle only (0 for a closed, watertight mesh)."""
+    triples = (mesh.tri_indices(i) for i in range(mesh.num_tris))
+    triangles = np.array([[t[0], t[1], t[2]] for t in triples], dtype=np.int64)
+    if triangles.size == 0:
+        return 0
+    edges = np.sort(
+        np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1
+    )
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int((counts == 1).sum())
+
+
+def _load_mesh(path: Path, scale: float) -> coal.BVHModelBase:
+    try:
+        with captured_stderr():
+            mesh = coal.MeshLoader().load(str(path), np.full(3, scale))
+    except Exception as exc:  # coal raises plain RuntimeError/ValueError subclasses
+        raise ModelError(f"could not load the mesh {path}: {exc}") from exc
+    if mesh.num_tris == 0:
+        raise ModelError(f"the mesh {path} has no triangles")
+    return mesh
+
+
+def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
+    try:
+        with captured_stderr():
+            mesh.buildConvexHull(True, "Qt")
+    except RuntimeError as exc:  # e.g. "Too many neighbors" (a vertex with > 255)
+        raise ModelError(
+            f"coal cannot build the convex hull of {name!r}: {exc}; simplify or remesh it (a hull "
+            "vertex may have at most 255 neighbours)"
+        ) from exc
+    return mesh.convex
+
+
+def _mesh_inertia(mesh: coal.CollisionGeometry) -> pin.Inertia:
+    """The inertia at :data:`MESH_DENSITY` from coal's exact mesh moments."""
+    volume = float(mesh.computeVolume())
+    com = np.array(mesh.computeCOM())
+    inertia = MESH_DENSITY * np.array(mesh.computeMomentofInertiaRelatedToCOM())
+    return pin.Inertia(MESH_DENSITY * volume, com, inertia)
+
+
+def _mesh_object(path: Path, free: bool, scale: float):
+    """A one-body model for a bare mesh file, inertia from its volume at MESH_DENSITY."""
+    mesh = _load_mesh(path, scale)
+    if _open_edges(mesh):  # an open mesh encloses no defined volume: use its hull's (Scene warns)
+        inertia = _mesh_inertia(_convex_hull(mesh, path.stem))
+    elif mesh.computeVolume() <= 0.0:
+        raise ModelError(
+            f"the mesh {path} encloses no volume ({mesh.computeVolume():.3g} m^3): is it closed, "
+            "with outward-facing triangles?"
+        )
+    else:
+        inertia = _mesh_inertia(mesh)
+    model = pin.Model()
+    model.name = path.stem
+    joint = 0
+    if free:
+        joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+    model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    parent = model.addJointFrame(joint, 0) if free else 0
+    frame = model.addBodyFrame("object", joint, pin.SE3.Identity(), parent)
+    geometries = []
+    for _ in ("collision", "visual"):
+        gmodel = pin.GeometryModel()
+        gobj = pin.GeometryObject("object_0", joint, frame, pin.SE3.Identity(), mesh, str(path))
+        gobj.meshScale = np.full(3, scale)
+        gmodel.addGeometryObject(gobj)
+        geometries.append(gmodel)
+    return model, geometries[0], geometries[1]
+
+
+def _object_files(obj: str | os.PathLike) -> tuple[Path, str]:
     if not isinstance(obj, str | os.PathLike):
         raise InvalidTypeError(
             "obj", f"a shipped object's name ({', '.join(SHIPPED_OBJECTS)}) or a path", obj
@@ -228,19 +236,23 @@ def _object_files(obj: str | Path) -> tuple[Path, str]:
 
 @dataclass(frozen=True, eq=False)
 class SceneContacts:
-    """Contacts of the fingertips with the object at one configuration.
+    """Contacts of the hand with the object at one configuration.
 
     Attributes:
-        contacts: one :class:`~pingrasp.Contact` per touching fingertip, frames in the object frame.
-        fingers: the touching fingers, in the order of ``contacts``.
+        contacts: one :class:`~pingrasp.Contact` per contact point, frames in the object frame.
+        fingers: the finger of each contact (a finger may give several: phalanges and fingertip).
+        links: the link (body frame name) of each contact.
+        joints: the Pinocchio joint that moves each contact's link.
         distances: signed fingertip-object distance per finger [m] (negative: penetration).
-        separated: fingers farther from the object than the tolerance.
-        penetrating: fingers deeper in the object than the tolerance (reported, no contact made).
-        link_collisions: fingers whose other links touch or penetrate the object.
+        separated: fingers none of whose links is within the tolerance of the object.
+        penetrating: fingers with a link deeper in the object than the tolerance (no contact made).
+        link_collisions: fingers whose links other than the fingertip touch or penetrate the object.
     """
 
     contacts: list[Contact]
     fingers: tuple[str, ...]
+    links: tuple[str, ...]
+    joints: tuple[int, ...]
     distances: dict[str, float]
     separated: tuple[str, ...]
     penetrating: tuple[str, ...]
@@ -253,133 +265,244 @@ class HandGrasp:
 
     Attributes:
         q: the configuration reached [rad, m].
-        contacts: contacts of the fingertips that touch the object (object frame).
-        fingers: those fingers, in the order of ``contacts``.
-        missed: fingers that closed to their joint limits without touching the object.
-        blocked: fingers stopped by a link other than the fingertip touching the object.
+        contacts: contacts of the links that touch the object (object frame).
+        fingers: the finger of each contact, in the order of ``contacts``.
+        finger_status: per finger, ``"touched"`` (a link touches the object), ``"missed"`` (its
+            joints reached their limits untouched) or ``"blocked"`` (stopped by another finger before
+            touching the object).
+        blocked_by: per blocked finger, what stopped it (``"finger f2"``).
+        missed: the fingers that missed.
+        blocked: the fingers that were blocked.
         scene_contacts: the full :class:`SceneContacts` at ``q``.
     """
 
     q: np.ndarray
     contacts: list[Contact]
     fingers: tuple[str, ...]
+    finger_status: dict[str, str]
+    blocked_by: dict[str, str]
     missed: tuple[str, ...]
     blocked: tuple[str, ...]
     scene_contacts: SceneContacts = field(repr=False)
 
 
-class Scene:
-    """The hand and an object, loaded into Pinocchio and coal. Build it with :func:`load_scene`.
+@dataclass(frozen=True, eq=False)
+class _Link:
+    """A collision geometry of a finger: which finger, which link, which joint moves it."""
+
+    geometry: int
+    finger: str
+    link: str
+    joint: int
+    chain_position: int  # index of its joint in the finger's joints
+    is_tip: bool
+
+
+@dataclass(frozen=True, eq=False)
+class SceneState:
+    """The scene at one configuration, computed once by :meth:`Scene.at`; every query reads it.
 
     Attributes:
+        scene: the scene.
+        q: the configuration [rad, m] (a read-only copy).
+        data: Pinocchio's data after forward kinematics (frames placed; treat as read-only).
+        geometry_data: coal placements and distance results of every pair (treat as read-only).
+        wMo: the object frame in the world (the hand's root frame).
+        link_distances: signed distance of each finger geometry to the object [m], by geometry name.
+    """
+
+    scene: Scene
+    q: np.ndarray
+    data: pin.Data = field(repr=False)
+    geometry_data: pin.GeometryData = field(repr=False)
+    wMo: pin.SE3
+    link_distances: dict[str, float]
+
+    def wMf(self, name: str) -> pin.SE3:
+        """A frame's placement in the world at q."""
+        return pin.SE3(self.data.oMf[self.scene.frame_id(name)])
+
+    def oMf(self, name: str) -> pin.SE3:
+        """A frame's placement in the object frame at q."""
+        return self.wMo.actInv(self.wMf(name))
+
+    @cached_property
+    def _jacobians(self) -> pin.Data:
+        data = self.scene.model.createData()
+        pin.computeJointJacobians(self.scene.model, data, self.q)
+        return data
+
+    def joint_jacobian(self, joint: int) -> np.ndarray:
+        """The spatial Jacobian of a joint's body in the world frame (Pinocchio's WORLD), (6, nv)."""
+        return pin.getJointJacobian(self.scene.model, self._jacobians, joint, pin.WORLD)
+
+    def distance_result(self, geometry: int) -> coal.DistanceResult:
+        return self.geometry_data.distanceResults[self.scene._object_pair[geometry]]
+
+
+class Scene:
+    """A hand and an object, loaded into Pinocchio and coal. Build it with :func:`load_scene`.
+
+    Attributes:
+        hand: the :class:`~pingrasp.hands.Hand`.
         model: the Pinocchio model (hand joints first, then the object's free-flyer if any).
         collision_model: coal collision geometry of hand and object.
         visual_model: visual geometry of hand and object.
         object_name: the object's name.
         object_frame: name of the object's frame.
-        object_shape: the object's coal collision shape, in the object frame (convex hull for meshes).
+        object_shape: the object's coal collision shape, in its geometry frame (:attr:`oMg` in the
+            object frame: the URDF's collision origin).
+        oMg: the collision geometry's frame in the object frame.
+        object_geometry: ``"primitive"``, ``"mesh"`` (used as it is) or ``"convex hull"``.
         object_inertia: the object's ``pin.Inertia`` in the object frame [kg, m, kg m^2].
         free_object: whether the object is on a free-flyer joint.
     """
 
     def __init__(
         self,
-        model,
-        collision_model,
-        visual_model,
-        object_name,
-        object_frame,
-        free_object,
-        object_pose,
-        object_inertia,
-    ):
+        hand: Hand,
+        model: pin.Model,
+        collision_model: pin.GeometryModel,
+        visual_model: pin.GeometryModel,
+        object_name: str,
+        object_frame: str,
+        free_object: bool,
+        object_pose: pin.SE3,
+        object_inertia: pin.Inertia,
+        convex: bool,
+    ) -> None:
+        self.hand = hand
         self.model = model
-        self.object_inertia = object_inertia
         self.collision_model = collision_model
         self.visual_model = visual_model
         self.object_name = object_name
         self.object_frame = object_frame
         self.free_object = free_object
         self._object_pose = object_pose
-        self.data = model.createData()
-        self.collision_data = pin.GeometryData(collision_model)
         self._object_frame_id = self.frame_id(object_frame)
         object_geoms = [
-            i for i, g in enumerate(collision_model.geometryObjects)
+            i
+            for i, g in enumerate(collision_model.geometryObjects)
             if g.parentFrame == self._object_frame_id or g.name.startswith(object_frame + "_")
-        ]  # fmt: skip
+        ]
         if len(object_geoms) != 1:
             raise ModelError(
                 f"the object must have exactly one collision geometry, found {len(object_geoms)}"
             )
         self._object_geom = object_geoms[0]
         gobj = collision_model.geometryObjects[self._object_geom]
+        self.object_geometry = "primitive"
         if isinstance(gobj.geometry, coal.BVHModelBase):
-            try:
-                with _captured_stderr():
-                    gobj.geometry.buildConvexRepresentation(False)
-            except RuntimeError as exc:  # e.g. "Too many neighbors" (a vertex with > 255)
-                raise ModelError(
-                    f"coal cannot use the mesh of {object_name!r}: {exc}; simplify or remesh it "
-                    "(a vertex may have at most 255 neighbours)"
-                ) from exc
-            gobj.geometry = gobj.geometry.convex
+            mesh = gobj.geometry
+            open_edges = _open_edges(mesh)
+            if open_edges:
+                warnings.warn(
+                    f"the mesh of {object_name!r} is open ({open_edges} edges on one triangle "
+                    "only): a bare mesh gets the mass and inertia of its convex hull, and contacts "
+                    "may be found on either side of its surface",
+                    stacklevel=3,
+                )
+            if convex:
+                gobj.geometry = _convex_hull(mesh, object_name)
+                self.object_geometry = "convex hull"
+            else:
+                self.object_geometry = "mesh"
+            self._warn_extent(gobj.geometry)
+        self.object_inertia = object_inertia
         self.object_shape = gobj.geometry
-        self._object_geom_placement = gobj.placement
+        self.oMg = pin.SE3(gobj.placement)
         check_object(object_name, object_inertia, self.object_shape)
-        # Collision pairs: every finger geometry against the object, the fingertip first.
-        names = [g.name for g in collision_model.geometryObjects]
-        links = ("tip", "distal", "proximal", "knuckle")
-        wanted = {
-            f: [
-                pin.CollisionPair(names.index(f"{f}_{link}_0"), self._object_geom) for link in links
-            ]
-            for f in FINGERS
-        }
-        for pairs in wanted.values():
-            for pair in pairs:
-                collision_model.addCollisionPair(pair)
-        # Pairs are stored in Pinocchio's own order: look each one up once they are all in.
-        self._pair_list = wanted
-        self._pairs = {
-            f: [collision_model.findCollisionPair(pair) for pair in pairs]
-            for f, pairs in wanted.items()
-        }
-        self.collision_data = pin.GeometryData(
-            collision_model
-        )  # coal 3 always fills nearest points
-        self._flexion = {
-            f: [
-                model.joints[model.getJointId(f"{f}_{j}_joint")].idx_q
-                for j in ("proximal", "distal")
-            ]
-            for f in FINGERS
-        }
-        self._tip_frames = {f: self.frame_id(f"{f}_tip") for f in FINGERS}
-        self._tip_joints = {f: model.frames[self._tip_frames[f]].parentJoint for f in FINGERS}
+        self._setup_pairs()
         self._check_clear_of_palm()
+
+    def _warn_extent(self, shape: coal.CollisionGeometry) -> None:
+        shape.computeLocalAABB()
+        extent = float(
+            np.max(np.asarray(shape.aabb_local.max_) - np.asarray(shape.aabb_local.min_))
+        )
+        low, high = MESH_EXTENT_WARNING
+        if not low <= extent <= high:
+            warnings.warn(
+                f"the mesh of {self.object_name!r} is {extent:.4g} m across: is it in another unit? "
+                "Pass scale= to load_scene (e.g. scale=0.001 for millimetres)",
+                stacklevel=4,
+            )
+
+    def _setup_pairs(self) -> None:
+        """Collision pairs: every finger geometry against the object and against other fingers."""
+        cm = self.collision_model
+        finger_of = self.hand.finger_of_joint()
+        self._links: list[_Link] = []
+        tips = {f.name: self.model.getFrameId(f.tip_frame) for f in self.hand.fingers}
+        for i, g in enumerate(cm.geometryObjects):
+            finger = finger_of.get(g.parentJoint)
+            if finger is None:
+                continue
+            spec = self.hand.finger(finger)
+            frame = self.model.frames[g.parentFrame]
+            self._links.append(
+                _Link(
+                    i,
+                    finger,
+                    frame.name,
+                    g.parentJoint,
+                    spec.joint_ids.index(g.parentJoint),
+                    g.parentFrame == tips[finger],
+                )
+            )
+        for f in self.hand.fingers:  # a tip frame without its own geometry: the last link's
+            mine = [link for link in self._links if link.finger == f.name]
+            if not mine:
+                raise ModelError(f"finger {f.name!r} has no collision geometry")
+            if not any(link.is_tip for link in mine):
+                last = max(link.chain_position for link in mine)
+                self._links = [
+                    dataclasses.replace(link, is_tip=True)
+                    if link.finger == f.name and link.chain_position == last
+                    else link
+                    for link in self._links
+                ]
+        self._palm = [
+            i
+            for i, g in enumerate(cm.geometryObjects)
+            if i != self._object_geom and g.parentJoint not in finger_of and g.parentJoint == 0
+        ]
+        pairs = [pin.CollisionPair(link.geometry, self._object_geom) for link in self._links]
+        pairs += [pin.CollisionPair(p, self._object_geom) for p in self._palm]
+        self._finger_pairs = [
+            (a, b) for a in self._links for b in self._links if a.finger < b.finger
+        ]
+        pairs += [pin.CollisionPair(a.geometry, b.geometry) for a, b in self._finger_pairs]
+        for pair in pairs:
+            cm.addCollisionPair(pair)
+        find = cm.findCollisionPair
+        self._object_pair = {
+            link.geometry: find(pin.CollisionPair(link.geometry, self._object_geom))
+            for link in self._links
+        }
+        self._palm_pairs = [find(pin.CollisionPair(p, self._object_geom)) for p in self._palm]
+        self._finger_pair_index = [
+            find(pin.CollisionPair(a.geometry, b.geometry)) for a, b in self._finger_pairs
+        ]
 
     def _check_clear_of_palm(self) -> None:
         """Refuse an object placed through the palm (coal's signed distance at the open hand)."""
-        names = [g.name for g in self.collision_model.geometryObjects]
-        pair = pin.CollisionPair(names.index("palm_0"), self._object_geom)
-        self.collision_model.addCollisionPair(pair)
-        self.collision_data = pin.GeometryData(self.collision_model)
-        index = self.collision_model.findCollisionPair(pair)
-        self._pairs = {
-            f: [self.collision_model.findCollisionPair(p) for p in self._pair_list[f]]
-            for f in FINGERS
-        }
-        self.update(self.neutral())
-        distance = float(self._distance(index).min_distance)
-        if distance < 0.0:
-            raise ModelError(
-                f"the object {self.object_name!r} penetrates the palm by {-distance * 1e3:.3g} mm at "
-                f"its pose {np.round(self._object_pose.translation, 4).tolist()} m; place it above "
-                "the palm (object_pose, in the palm frame: z up, the palm's surface at z = 0)"
-            )
+        state = self.at(self.neutral())
+        for index in self._palm_pairs:
+            distance = float(state.geometry_data.distanceResults[index].min_distance)
+            if distance < 0.0:
+                raise ModelError(
+                    f"the object {self.object_name!r} penetrates the palm by {-distance * 1e3:.3g} mm "
+                    f"at its pose {np.round(self._object_pose.translation, 4).tolist()} m; place it "
+                    "clear of the palm (object_pose, in the hand's root frame)"
+                )
 
     # --- names and configurations ------------------------------------------------------------
+
+    @property
+    def fingers(self) -> tuple[str, ...]:
+        """The hand's finger names."""
+        return tuple(self.hand.finger_names)
 
     def frame_id(self, name: str) -> int:
         """The index of a frame, by name.
@@ -392,13 +515,13 @@ class Scene:
         return self.model.getFrameId(name)
 
     def neutral(self) -> np.ndarray:
-        """The open hand (every joint at 0) with the object at its initial placement."""
-        q = pin.neutral(self.model)
+        """The open hand with the object at its initial placement."""
+        q = np.concatenate([self.hand.q_open, np.zeros(7 if self.free_object else 0)])
         if self.free_object:
             q[-7:] = pin.SE3ToXYZQUAT(self._object_pose)
         return q
 
-    def _check_q(self, q: np.ndarray) -> np.ndarray:
+    def _check_q(self, q: object) -> np.ndarray:
         q = as_array(q, (self.model.nq,), "q")
         if self.free_object:
             norm = float(np.linalg.norm(q[-4:]))
@@ -414,19 +537,49 @@ class Scene:
             index = int(np.flatnonzero(outside)[0])
             raise InvalidInputError(
                 f"q[{index}] = {q[index]:.4g} is outside its joint limits "
-                f"[{low[index]:.4g}, {high[index]:.4g}] rad"
+                f"[{low[index]:.4g}, {high[index]:.4g}]"
             )
         return q
 
-    def update(self, q: np.ndarray) -> None:
-        """Kinematics, frames and geometry placements at q."""
-        q = self._check_q(q)
-        pin.framesForwardKinematics(self.model, self.data, q)
-        pin.updateGeometryPlacements(
-            self.model, self.data, self.collision_model, self.collision_data
-        )
+    def at(self, q: object) -> SceneState:
+        """The scene at q: one forward-kinematics and one distance pass, frozen.
 
-    def gravity_wrench(self, q: np.ndarray, gravity: float = 9.81) -> np.ndarray:
+        Raises:
+            InvalidInputError: q has the wrong size, is outside the joint limits, or its object
+                quaternion is not a unit one.
+        """
+        q = self._check_q(q).copy()
+        q.setflags(write=False)
+        return self._state(q)
+
+    def _state(self, q: np.ndarray) -> SceneState:
+        data = self.model.createData()
+        geometry_data = pin.GeometryData(self.collision_model)
+        pin.framesForwardKinematics(self.model, data, q)
+        pin.updateGeometryPlacements(self.model, data, self.collision_model, geometry_data)
+        pin.computeDistances(self.collision_model, geometry_data)
+        names = [g.name for g in self.collision_model.geometryObjects]
+        link_distances = {
+            names[link.geometry]: float(
+                geometry_data.distanceResults[self._object_pair[link.geometry]].min_distance
+            )
+            for link in self._links
+        }
+        wMo = pin.SE3(data.oMf[self._object_frame_id])
+        return SceneState(self, q, data, geometry_data, wMo, link_distances)
+
+    def _as_state(self, q_or_state: object) -> SceneState:
+        if isinstance(q_or_state, SceneState):
+            if q_or_state.scene is not self:
+                raise InvalidInputError("that SceneState belongs to another scene")
+            return q_or_state
+        return self.at(q_or_state)
+
+    def update(self, q: np.ndarray) -> SceneState:  # pragma: no cover - kept for old callers
+        """The :class:`SceneState` at q (the scene itself is no longer changed: use :meth:`at`)."""
+        return self.at(q)
+
+    def gravity_wrench(self, q: object, gravity: float = 9.81) -> np.ndarray:
         """The weight of the object as a wrench in the object frame (torque about its origin).
 
         .. math::
@@ -435,37 +588,26 @@ class Scene:
             f = R_{wo}^T (0, 0, -m g), \\quad c: \\text{centre of mass in o}
 
         Args:
-            q: configuration (it sets the object's orientation).
-            gravity: acceleration of gravity, along the palm frame's -z [m/s^2].
+            q: configuration (it sets the object's orientation), or a :class:`SceneState`.
+            gravity: acceleration of gravity, along the world frame's -z [m/s^2].
 
         Returns:
             Shape (6,) [N, N m].
         """
         gravity = check_nonnegative(gravity, "gravity", "[m/s^2]")
-        rotation = self.object_placement(q).rotation
+        rotation = self._as_state(q).wMo.rotation
         force = rotation.T @ np.array([0.0, 0.0, -self.object_inertia.mass * gravity])
         return np.concatenate([force, np.cross(self.object_inertia.lever, force)])
 
-    def object_placement(self, q: np.ndarray) -> pin.SE3:
-        """``wMo``: the object frame in the world (palm) frame at q."""
-        self.update(q)
-        return pin.SE3(self.data.oMf[self._object_frame_id])
+    def object_placement(self, q: object) -> pin.SE3:
+        """``wMo``: the object frame in the world at q (or a :class:`SceneState`)."""
+        return self._as_state(q).wMo
 
     # --- contacts ------------------------------------------------------------------------------
 
-    def _distance(self, pair: int) -> coal.DistanceResult:
-        return pin.computeDistance(self.collision_model, self.collision_data, pair)
-
-    def _finger_distances(self, finger: str) -> tuple[float, float]:
-        """(signed fingertip distance, smallest distance of the finger's other links) [m]."""
-        pairs = self._pairs[finger]
-        tip = self._distance(pairs[0]).min_distance
-        links = min(self._distance(p).min_distance for p in pairs[1:])
-        return float(tip), float(links)
-
     def contacts(
         self,
-        q: np.ndarray,
+        q: object,
         *,
         model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
@@ -473,177 +615,256 @@ class Scene:
         tol: float = CONTACT_TOL,
         on_penetration: str = "raise",
     ) -> SceneContacts:
-        """The fingertip contacts at q, from coal distance queries.
+        """The contacts at q (or a :class:`SceneState`), from coal distance queries.
 
-        A fingertip whose signed distance d to the object has :math:`|d| \\le` ``tol`` makes a
-        contact at the witness point on the object's surface, with z along coal's normal (the
-        inward normal).
+        Every finger geometry whose signed distance d to the object has :math:`|d| \\le` ``tol``
+        makes a contact at the witness point on the object's surface, with z along coal's normal
+        (the inward normal: the face normal, or at an edge or vertex the direction from the finger
+        to the nearest point). A box-shaped phalanx lying along a face gives up to
+        :data:`CONTACTS_PER_LINK` contacts: the witness point and the points of its surface (corners,
+        edge and face centres) that are also within ``tol``, at least :data:`CONTACT_SPACING` apart.
 
         Args:
-            q: configuration [rad, m].
+            q: configuration [rad, m], or a :class:`SceneState`.
             model: contact model of every contact.
             mu: Coulomb friction coefficient [-].
             torsion_mu: torsional friction coefficient [m].
             tol: contact tolerance [m].
             on_penetration: ``"raise"`` (a :class:`~pingrasp.errors.PenetrationError`) or
-                ``"report"`` (listed in ``penetrating``) for a fingertip deeper than ``tol``.
+                ``"report"`` (listed in ``penetrating``) for a link deeper than ``tol``.
         """
         model = ContactModel.parse(model)
-        check_friction(mu, "mu")
+        mu = check_friction(mu, "mu")
+        torsion_mu = check_friction(torsion_mu, "torsion_mu")
         tol = check_positive(tol, "tol", "[m]")
         if on_penetration not in ("raise", "report"):
             raise InvalidInputError(
                 f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"
             )
-        self.update(q)
-        wMo = pin.SE3(self.data.oMf[self._object_frame_id])
-        contacts, fingers, separated, penetrating, colliding = [], [], [], [], []
-        distances = {}
-        for finger in FINGERS:
-            tip, links = self._finger_distances(finger)
-            distances[finger] = tip
-            if links <= tol:
-                colliding.append(finger)
-            if tip > tol:
-                separated.append(finger)
+        state = self._as_state(q)
+        names = [g.name for g in self.collision_model.geometryObjects]
+        contacts, fingers, links, joints = [], [], [], []
+        penetrating, colliding, touching = set(), set(), set()
+        tip_distance: dict[str, float] = {}
+        for link in self._links:
+            d = state.link_distances[names[link.geometry]]
+            if link.is_tip:
+                tip_distance[link.finger] = min(d, tip_distance.get(link.finger, np.inf))
+            if d > tol:
                 continue
-            if tip < -tol:
+            if not link.is_tip:
+                colliding.add(link.finger)
+            if d < -tol:
                 if on_penetration == "raise":
-                    raise PenetrationError(finger, -tip, tol)
-                penetrating.append(finger)
+                    raise PenetrationError(link.finger, -d, tol, link.link)
+                penetrating.add(link.finger)
                 continue
-            result = self._distance(self._pairs[finger][0])
-            point = wMo.actInv(np.array(result.getNearestPoint2()))
-            normal = wMo.rotation.T @ np.array(result.normal)
-            contacts.append(
-                Contact.from_point_normal(
-                    point, normal / np.linalg.norm(normal), model, mu, torsion_mu
-                )
-            )
-            fingers.append(finger)
+            touching.add(link.finger)
+            for point, normal in self._link_contacts(state, link, tol):
+                contacts.append(Contact.from_point_normal(point, normal, model, mu, torsion_mu))
+                fingers.append(link.finger)
+                links.append(link.link)
+                joints.append(link.joint)
+        order = list(self.hand.finger_names)
         return SceneContacts(
             contacts,
             tuple(fingers),
-            distances,
-            tuple(separated),
-            tuple(penetrating),
-            tuple(colliding),
+            tuple(links),
+            tuple(joints),
+            {f: tip_distance.get(f, np.inf) for f in order},
+            tuple(f for f in order if f not in touching and f not in penetrating),
+            tuple(f for f in order if f in penetrating),
+            tuple(f for f in order if f in colliding),
         )
+
+    def _link_contacts(
+        self, state: SceneState, link: _Link, tol: float
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(point, inward normal) in the object frame of one touching link's contacts."""
+        result = state.distance_result(link.geometry)
+        found = [self._witness(state, result)]
+        gobj = self.collision_model.geometryObjects[link.geometry]
+        if isinstance(gobj.geometry, coal.Box):
+            wMg = pin.SE3(state.geometry_data.oMg[link.geometry])
+            wMs = pin.SE3(state.geometry_data.oMg[self._object_geom])
+            half = np.asarray(gobj.geometry.halfSide)
+            grid = np.array(np.meshgrid(*[(-1.0, 0.0, 1.0)] * 3)).reshape(3, -1).T
+            surface = grid[np.abs(grid).max(axis=1) == 1.0] * half  # 26 points on the box
+            probe = coal.Sphere(1e-7)
+            request, shape = coal.DistanceRequest(), self.object_shape
+            for local in surface:
+                answer = coal.DistanceResult()
+                point = wMg.act(local)
+                d = coal.distance(probe, coal.Transform3s(np.eye(3), point), shape,
+                                  coal.Transform3s(wMs.rotation, wMs.translation), request, answer)  # fmt: skip
+                if 0.0 <= d <= tol:
+                    found.append(self._witness(state, answer))
+        chosen: list[tuple[np.ndarray, np.ndarray]] = []
+        for point, normal in found:  # the witness first, then farthest-apart points
+            if len(chosen) >= CONTACTS_PER_LINK:
+                break
+            if all(np.linalg.norm(point - p) >= CONTACT_SPACING for p, _ in chosen):
+                chosen.append((point, normal))
+        return chosen
+
+    @staticmethod
+    def _witness(state: SceneState, result: coal.DistanceResult) -> tuple[np.ndarray, np.ndarray]:
+        point = state.wMo.actInv(np.array(result.getNearestPoint2()))
+        normal = state.wMo.rotation.T @ np.array(result.normal)
+        norm = float(np.linalg.norm(normal))
+        if norm == 0.0:  # pragma: no cover - coal always gives a normal for a touching pair
+            raise ModelError("coal gave no normal for a touching pair")
+        return point, normal / norm
 
     # --- closing the hand ----------------------------------------------------------------------
 
     def close_hand(
         self,
-        q_open: np.ndarray | None = None,
+        q_open: object = None,
         *,
-        fingers: Sequence[str] = FINGERS,
+        fingers: Sequence[str] | None = None,
         model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
         torsion_mu: float = 0.0,
         tol: float = CONTACT_TOL,
         steps: int = 64,
-        closing_rates: Sequence[float] = CLOSING_RATES,
     ) -> HandGrasp:
-        """Close each finger from ``q_open`` until its fingertip touches the object.
+        """Close the fingers along their synergies until they touch (GraspIt!'s autoGrasp).
 
-        Each finger's proximal and distal joints move together, linearly from their open values,
-        :math:`q(s) = q_{open} + s\\,\\sigma r`, :math:`s \\in [0, 1]`, with the rates r =
-        ``closing_rates`` (proximal, distal) and :math:`\\sigma` the largest step that keeps both
-        joints within their upper limits.
-        The first sample where the finger reaches the object is found on a grid of ``steps``; then
-        bisection on the fingertip's signed coal distance puts the tip within ``tol / 2`` of the
-        surface (outside it). A finger whose other links reach the object first is ``blocked`` (and
-        left open before the touch); one that reaches its limits untouched has ``missed``. The
-        fingers close one after the other; they do not collide with one another here.
+        All fingers move together, each joint as :math:`q_j \\leftarrow q_j + h\\,\\sigma_j`, with
+        h = 1/``steps`` of the finger's range. When a link comes within ``tol / 2`` of the object
+        (found by bisection of the step, so that nothing penetrates), the joints that move that link
+        (its own and those before it on the finger) stop; the joints beyond it keep closing, so the
+        proximal phalanx and the fingertip can both hold (a power grasp). A joint at its limit
+        stops; two fingers that meet stop the joints that move the meeting links. A finger ends
+        ``touched``, ``missed`` (its joints at their limits, nothing touched) or ``blocked`` (by
+        another finger), never in mid-air unreported.
+
+        Args:
+            q_open: the starting configuration (default :meth:`neutral`).
+            fingers: the fingers to close (default all); the others stay at ``q_open``.
+            model, mu, torsion_mu: the contact model of the contacts made.
+            tol: contact tolerance [m].
+            steps: steps over each finger's range (the bisection refines within a step).
+
+        Raises:
+            InvalidInputError: a finger already touches the object in ``q_open``.
         """
-        q = self.neutral() if q_open is None else self._check_q(q_open).copy()
+        q = self._check_q(self.neutral() if q_open is None else q_open).copy()
         tol = check_positive(tol, "tol", "[m]")
-        if isinstance(fingers, str):
-            raise InvalidTypeError(
-                "fingers", f"a sequence of finger names from {list(FINGERS)}", fingers
-            )
-        unknown = [f for f in fingers if f not in FINGERS]
-        if unknown:
-            raise InvalidInputError(
-                f"unknown fingers {unknown}; the hand's fingers are {list(FINGERS)}"
-            )
         steps = check_int(steps, "steps", 2, 100_000)
-        rates = as_array(closing_rates, (2,), "closing_rates")
-        if (rates < 0).any() or not rates.any():
-            raise InvalidInputError(
-                f"closing_rates must be >= 0 and not both 0, got {rates.tolist()}"
-            )
-        missed, blocked = [], []
-        for finger in fingers:
-            idx = self._flexion[finger]
-            start = q[idx].copy()
-            upper = self.model.upperPositionLimit[idx]
-            # The path reaches the first upper limit at s = 1; every joint stays within its limits.
-            span = float(np.min((upper - start)[rates > 0] / rates[rates > 0]))
-
-            def at(s: float, idx=idx, start=start, span=span, finger=finger) -> tuple[float, float]:
-                q[idx] = start + s * span * rates
-                self.update(q)
-                return self._finger_distances(finger)
-
-            tip, links = at(0.0)
-            if tip <= tol or links <= 0.0:
+        chosen = finger_sequence(self.hand, fingers)
+        start = self._state(q)
+        for link in self._links:
+            d = start.link_distances[self.collision_model.geometryObjects[link.geometry].name]
+            if link.finger in {f.name for f in chosen} and d <= tol:
                 raise InvalidInputError(
-                    f"finger {finger} already touches the object in q_open (distance {min(tip, links):.3g} m); "
-                    "open the hand further or move the object"
+                    f"finger {link.finger} ({link.link}) already touches the object in q_open "
+                    f"(distance {d:.3g} m); open the hand further or move the object"
                 )
-            previous, hit = 0.0, None
-            for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
-                tip, links = at(s)
-                if links <= 0.0 and tip > tol / 2:
-                    hit = "link"
-                    break
-                if tip <= tol / 2:
-                    hit = "tip"
-                    break
-                previous = s
-            if hit is None:
-                missed.append(finger)
-                continue
-            if hit == "link":
-                blocked.append(finger)
-                at(previous)
-                continue
-            low, high = previous, s  # tip > tol/2 at low, <= tol/2 at high
-            for _ in range(60):
-                mid = 0.5 * (low + high)
-                tip, _links = at(mid)
-                if 0.0 <= tip <= tol / 2:
-                    break
-                if tip > tol / 2:
-                    low = mid
+        low, high = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        velocity = np.zeros(self.model.nq)
+        for finger in chosen:
+            velocity[list(finger.q_indices)] = finger.synergy
+            # A common step for the finger: its slowest joint crosses its range in `steps` steps.
+            ranges = [
+                ((high[i] - low[i]) / abs(finger.synergy[k])) for k, i in enumerate(finger.q_indices)
+                if finger.synergy[k] != 0 and np.isfinite(high[i] - low[i])
+            ]  # fmt: skip
+            span = min(ranges) if ranges else 1.0
+            velocity[list(finger.q_indices)] *= span / steps
+        active = velocity != 0.0
+        touched: set[str] = set()
+        blocked_by: dict[str, str] = {}
+        names = [g.name for g in self.collision_model.geometryObjects]
+        for _ in range(20 * steps):
+            if not active.any():
+                break
+            step = np.where(active, velocity, 0.0)
+            state = self._state(np.clip(q + step, low, high))
+            if self._event(state, names, tol):
+                t_low, t_high = 0.0, 1.0
+                for _ in range(50):
+                    mid = 0.5 * (t_low + t_high)
+                    trial = self._state(np.clip(q + mid * step, low, high))
+                    if self._event(trial, names, 0.0):  # something penetrates: back off
+                        t_high = mid
+                    elif self._event(trial, names, tol):  # within tol/2 and not penetrating
+                        state = trial
+                        break
+                    else:
+                        t_low = mid
                 else:
-                    high = mid
-            else:  # pragma: no cover - 60 halvings of [0, 1] always end within tol
-                at(low)
+                    state = self._state(np.clip(q + t_low * step, low, high))
+            q = np.array(state.q)
+            # Joints at their limits stop.
+            at_limit = ((velocity > 0) & (q >= high - 1e-12)) | (
+                (velocity < 0) & (q <= low + 1e-12)
+            )
+            active &= ~at_limit
+            # A link that touches the object stops the joints that move it.
+            for link in self._links:
+                if state.link_distances[names[link.geometry]] <= tol / 2 + 1e-12:
+                    touched.add(link.finger)
+                    self._stop(active, link)
+            for (a, b), index in zip(self._finger_pairs, self._finger_pair_index, strict=True):
+                if state.geometry_data.distanceResults[index].min_distance <= tol / 2 + 1e-12:
+                    for x, y in ((a, b), (b, a)):
+                        self._stop(active, x)
+                        if x.finger not in touched:
+                            blocked_by.setdefault(x.finger, f"finger {y.finger}")
         scene_contacts = self.contacts(q, model=model, mu=mu, torsion_mu=torsion_mu, tol=tol)
+        status: dict[str, str] = {}
+        for finger in self.hand.fingers:
+            if finger.name in set(scene_contacts.fingers):
+                status[finger.name] = "touched"
+            elif finger.name in blocked_by:
+                status[finger.name] = "blocked"
+            elif finger in chosen:
+                status[finger.name] = "missed"
+            else:
+                status[finger.name] = "not closed"
         return HandGrasp(
             q.copy(),
             scene_contacts.contacts,
             scene_contacts.fingers,
-            tuple(missed),
-            tuple(blocked),
+            status,
+            {f: why for f, why in blocked_by.items() if status[f] == "blocked"},
+            tuple(f for f, s in status.items() if s == "missed"),
+            tuple(f for f, s in status.items() if s == "blocked"),
             scene_contacts,
         )
 
+    def _event(self, state: SceneState, names: list[str], tol: float) -> bool:
+        """Whether a finger link is within tol/2 of the object or of another finger."""
+        if min(state.link_distances.values()) <= tol / 2:
+            return True
+        results = state.geometry_data.distanceResults
+        return any(results[i].min_distance <= tol / 2 for i in self._finger_pair_index)
+
+    def _stop(self, active: np.ndarray, link: _Link) -> None:
+        """Stop the joints of the link's finger up to and including the link's own joint."""
+        finger = self.hand.finger(link.finger)
+        for index in finger.q_indices[: link.chain_position + 1]:
+            active[index] = False
+
     # --- the hand Jacobian ---------------------------------------------------------------------
 
-    def hand_jacobian(self, q: np.ndarray, contacts: SceneContacts | HandGrasp) -> np.ndarray:
-        """The hand Jacobian :math:`J_h` (MLS eq. 5.14): contact-frame velocities of the fingertips.
+    def hand_jacobian(self, q: object, contacts: SceneContacts | HandGrasp) -> np.ndarray:
+        """The hand Jacobian :math:`J_h` (MLS eq. 5.14): contact-frame velocities of the links.
 
         .. math::
 
-            J_h = \\begin{bmatrix} B_{c_1}^T \\mathrm{Ad}^{-1}_{g_{w c_1}} J^s_{f_1} \\\\ \\vdots
-            \\end{bmatrix}, \\qquad J^s_{f_i}: \\text{Pinocchio's frame Jacobian in WORLD},
+            J_h = \\begin{bmatrix} B_{c_1}^T \\mathrm{Ad}^{-1}_{g_{w c_1}} J^s_{l_1} \\\\ \\vdots
+            \\end{bmatrix}, \\qquad J^s_{l_i}: \\text{Pinocchio's joint Jacobian in WORLD},
 
         so that :math:`J_h \\dot q` stacks, for each contact, the components (selected by its wrench
-        basis) of the twist of the finger-fixed frame that coincides with the contact frame, in
+        basis) of the twist of the link-fixed frame that coincides with the contact frame, in
         contact coordinates. The grasp constraint of a rigid grasp is :math:`J_h \\dot q = G^T V_o`.
+
+        Args:
+            q: configuration, or a :class:`SceneState`.
+            contacts: the :class:`SceneContacts` or :class:`HandGrasp` of this scene.
 
         Returns:
             Array of shape (sum of m_i, nv); the columns of the object's free-flyer, if any, are zero.
@@ -653,19 +874,15 @@ class Scene:
         if not isinstance(contacts, SceneContacts):
             raise InvalidTypeError(
                 "contacts",
-                "the SceneContacts or HandGrasp of this scene (it says which finger each contact "
+                "the SceneContacts or HandGrasp of this scene (it says which link each contact "
                 "belongs to; a list of Contact does not)",
                 contacts,
             )
-        q = self._check_q(q)
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        wMo = pin.SE3(self.data.oMf[self._object_frame_id])
+        state = self._as_state(q)
         rows = []
-        for finger, contact in zip(contacts.fingers, contacts.contacts, strict=True):
-            J = pin.getFrameJacobian(self.model, self.data, self._tip_frames[finger], pin.WORLD)
-            wMc = wMo * contact.oMc
-            J_c = wMc.toActionMatrixInverse() @ J
+        for joint, contact in zip(contacts.joints, contacts.contacts, strict=True):
+            wMc = state.wMo * contact.oMc
+            J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
             if self.free_object:
                 J_c[:, -6:] = 0.0
             rows.append(J_c[list(basis_rows(contact.model))])
@@ -674,44 +891,74 @@ class Scene:
         return np.vstack(rows)
 
 
+def _default_pose(hand: Hand, name: str) -> pin.SE3:
+    offset = _OBJECT_OFFSETS.get((hand.name, name))
+    pose = pin.SE3(hand.object_pose)
+    if offset is not None:
+        pose.translation = pose.translation + offset
+    return pose
+
+
 def load_scene(
-    obj: str | Path,
+    obj: str | os.PathLike,
     *,
+    hand: str | os.PathLike | Hand = "three_finger",
     object_pose: pin.SE3 | None = None,
+    palm_pose: pin.SE3 | None = None,
     free_object: bool = False,
+    convex: bool = False,
+    scale: float = 1.0,
+    hand_description: object = None,
 ) -> Scene:
-    """Load the three-finger hand and an object into Pinocchio and coal.
+    """Load a hand and an object into Pinocchio and coal.
 
     Args:
         obj: a shipped object's name (``"box"``, ``"cylinder"``, ``"sphere"``, ``"bottle"``), or the
-            path to a URDF with a single collision geometry, or to a mesh (.stl, .obj, .dae, .ply).
-        object_pose: the object frame in the palm frame (default :data:`DEFAULT_OBJECT_POSE`, or
-            :data:`DEFAULT_OBJECT_POSES` for a shipped object listed there).
+            path to a URDF with a single link and collision geometry, or to a mesh (.stl, .obj, .dae,
+            .ply).
+        hand: a shipped hand's name (:data:`~pingrasp.hands.SHIPPED_HANDS`), a hand URDF's path, or
+            a :class:`~pingrasp.hands.Hand`.
+        object_pose: the object frame in the hand's root frame, ``wMo`` (default: the hand's
+            default object placement).
+        palm_pose: the hand's root frame in the object frame, ``oMw`` (the inverse of
+            ``object_pose``: give one or the other), so that a planner can move the hand.
         free_object: put the object on a free-flyer joint (its configuration is then the last 7
-            entries of q, and starts at ``object_pose``).
+            entries of q, and starts at the object's pose).
+        convex: use a mesh through its convex hull instead of as it is.
+        scale: multiply a mesh's coordinates by this (e.g. 0.001 for a mesh in millimetres) [-].
+        hand_description: a description for a hand URDF (see :mod:`pingrasp.hands`).
 
     Raises:
-        ModelError: unknown object, unreadable or malformed file.
+        ModelError: unknown object or hand, unreadable or malformed file, impossible object.
     """
     free_object = check_bool(free_object, "free_object")
-    if object_pose is None:
-        pose = DEFAULT_OBJECT_POSES.get(str(obj), DEFAULT_OBJECT_POSE)
-    else:
-        pose = check_se3(object_pose, "object_pose")
-    root = models_dir()
-    hand, hand_collision, hand_visual = _load_urdf(
-        root / "three_finger_hand.urdf", False, [str(root)]
-    )
+    convex = check_bool(convex, "convex")
+    scale = check_positive(scale, "scale")
+    hand = load_hand(hand, hand_description)
     path, name = _object_files(obj)
-    if path.suffix.lower() == ".urdf":
-        package_dirs = [str(root), str(path.parent), str(path.parent.parent)]
-        body, body_collision, body_visual = _load_urdf(path, free_object, package_dirs)
+    if object_pose is not None and palm_pose is not None:
+        raise InvalidInputError("give object_pose or palm_pose (its inverse), not both")
+    if palm_pose is not None:
+        pose = check_se3(palm_pose, "palm_pose").inverse()
+    elif object_pose is not None:
+        pose = check_se3(object_pose, "object_pose")
     else:
-        body, body_collision, body_visual = _mesh_object(path, free_object)
+        pose = _default_pose(hand, str(obj))
+    if path.suffix.lower() == ".urdf":
+        package_dirs = [str(models_dir()), str(path.parent), str(path.parent.parent)]
+        body, body_collision, body_visual = load_urdf(path, free_object, package_dirs)
+        if scale != 1.0:
+            for gmodel in (body_collision, body_visual):
+                for g in gmodel.geometryObjects:
+                    if isinstance(g.geometry, coal.BVHModelBase):
+                        g.geometry = _load_mesh(Path(g.meshPath), scale * float(g.meshScale[0]))
+                        g.meshScale = np.full(3, scale * float(g.meshScale[0]))
+    else:
+        body, body_collision, body_visual = _mesh_object(path, free_object, scale)
     links = [f.name for f in body.frames if f.type == pin.FrameType.BODY]
     if len(links) != 1:
         raise ModelError(f"{path}: an object URDF must have exactly one link, found {links}")
-    clashes = {f.name for f in body.frames} & {f.name for f in hand.frames} - {"universe"}
+    clashes = {f.name for f in body.frames} & {f.name for f in hand.model.frames} - {"universe"}
     if clashes:
         raise ModelError(
             f"{path}: frame names {sorted(clashes)} clash with the hand's; rename them"
@@ -719,6 +966,10 @@ def load_scene(
     frame = body.frames[body.getFrameId(links[0])]
     inertia = frame.placement.actInv(body.inertias[frame.parentJoint])
     placement = pin.SE3.Identity() if free_object else pose
-    model, collision = pin.appendModel(hand, body, hand_collision, body_collision, 0, placement)
-    _, visual = pin.appendModel(hand, body, hand_visual, body_visual, 0, placement)
-    return Scene(model, collision, visual, name, links[0], free_object, pose, inertia)
+    model, collision = pin.appendModel(
+        hand.model, body, hand.collision_model.copy(), body_collision, 0, placement
+    )
+    _, visual = pin.appendModel(
+        hand.model, body, hand.visual_model.copy(), body_visual, 0, placement
+    )
+    return Scene(hand, model, collision, visual, name, links[0], free_object, pose, inertia, convex)

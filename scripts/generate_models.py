@@ -130,6 +130,38 @@ def hand() -> str:
     return out + "</robot>\n"
 
 
+# Parallel-jaw gripper dimensions [m].
+GRIPPER_PALM = (0.06, 0.16, 0.03)  # below z = 0, like the hand's palm
+JAW_OPENING = 0.05  # each pad's inner face at y = +-0.05 when open
+JAW_TRAVEL = 0.045  # each jaw closes by up to this much
+PAD = (0.03, 0.012, 0.07)  # x, y (thickness), z (height, from z = 0.01)
+
+
+def gripper() -> str:
+    """A parallel-jaw gripper: a palm and two prismatic jaws that close towards y = 0."""
+    grey, pad_colour = "0.7 0.7 0.75 1", "0.9 0.5 0.2 1"
+    x, y, z = GRIPPER_PALM
+    palm_mass = ALUMINIUM * x * y * z * 0.4
+    out = '<?xml version="1.0"?>\n<robot name="parallel_jaw_gripper">\n'
+    out += primitive_link(
+        "palm", f'<box size="{x} {y} {z}"/>', palm_mass, box_inertia(palm_mass, x, y, z),
+        (0.0, 0.0, -z / 2), grey,
+    )  # fmt: skip
+    px, py, pz = PAD
+    pad_mass = ALUMINIUM * px * py * pz
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        # The jaw frame sits on the pad's inner face, at mid-height; the pad extends outwards.
+        centre = (0.0, side * py / 2, 0.0)
+        out += primitive_link(
+            f"{name}_jaw", f'<box size="{px} {py} {pz}"/>', pad_mass,
+            box_inertia(pad_mass, px, py, pz), centre, pad_colour,
+        )  # fmt: skip
+        out += joint(f"{name}_jaw_joint", "prismatic", "palm", f"{name}_jaw",
+                     (0.0, side * JAW_OPENING, 0.01 + pz / 2), axis=(0, -side, 0),
+                     limits=(0.0, JAW_TRAVEL, 50.0, 0.1))  # fmt: skip
+    return out + "</robot>\n"
+
+
 def object_urdf(name, geometry, mass, diag, rgba="0.2 0.5 0.8 1") -> str:
     return (
         f'<?xml version="1.0"?>\n<robot name="{name}">\n'
@@ -171,6 +203,7 @@ def main() -> None:
     (ROOT / "objects").mkdir(parents=True, exist_ok=True)
     (ROOT / "meshes").mkdir(parents=True, exist_ok=True)
     (ROOT / "three_finger_hand.urdf").write_text(hand())
+    (ROOT / "parallel_jaw_gripper.urdf").write_text(gripper())
     l, depth = 0.05, 0.04  # noqa: E741 - the seed's rectangle: sides 2l (x) and l (y), extruded along z
     mass = PLASTIC * 2 * l * l * depth
     (ROOT / "objects" / "box.urdf").write_text(

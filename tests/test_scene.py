@@ -11,7 +11,9 @@ import pytest
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp.scene import FINGERS, SHIPPED_OBJECTS, load_scene, models_dir
+from pingrasp.scene import SHIPPED_OBJECTS, load_scene, models_dir
+
+FINGERS = ("f1", "f2", "thumb")
 
 BOX_HALF = np.array([0.05, 0.025, 0.02])  # the seed's rectangle 2l x l with l = 5 cm, depth 4 cm
 CYLINDER = (0.035, 0.12)  # radius, length, axis along x
@@ -105,13 +107,13 @@ def test_contacts_lie_on_the_surface_with_analytic_normals(grasp):
         # The mesh (convex): the contact point p is on the hull, and it is the hull point nearest
         # the fingertip centre s, so (s - p) . (x - p) <= 0 for every vertex x; the inward normal
         # points from s to p (the fingertip is a sphere).
-        vertices = np.array(_scene.object_shape.points())
+        vertices = np.asarray(_scene.object_shape.vertices())  # the mesh, used as it is
         offsets_of = ConvexHull(vertices).equations
-        _scene.update(result.q)
+        state = _scene.at(result.q)
         oMw = _scene.object_placement(result.q).inverse()
         for finger, c in zip(result.fingers, result.contacts, strict=True):
             assert abs((offsets_of[:, :3] @ c.point + offsets_of[:, 3]).max()) < 1e-9
-            centre = oMw.act(_scene.data.oMf[_scene.frame_id(f"{finger}_tip")].translation)
+            centre = oMw.act(state.data.oMf[_scene.frame_id(f"{finger}_tip")].translation)
             assert ((vertices - c.point) @ (centre - c.point)).max() < 1e-12
             np.testing.assert_allclose(
                 c.normal, (c.point - centre) / np.linalg.norm(c.point - centre), atol=1e-9
@@ -128,11 +130,11 @@ def test_grasp_map_equals_the_one_written_from_the_fingertip_centres(name):
     """The contact of a fingertip sphere (centre s) is the surface point nearest s: derived by hand."""
     scene = load_scene(name)
     result = scene.close_hand()
-    scene.update(result.q)
+    state = scene.at(result.q)
     oMw = scene.object_placement(result.q).inverse()
     contacts = []
     for finger in result.fingers:
-        s = oMw.act(scene.data.oMf[scene.frame_id(f"{finger}_tip")].translation)
+        s = oMw.act(state.data.oMf[scene.frame_id(f"{finger}_tip")].translation)
         if name == "sphere":
             point, normal = SPHERE * s / np.linalg.norm(s), -s / np.linalg.norm(s)
         elif name == "cylinder":
@@ -204,17 +206,17 @@ def test_hand_jacobian_against_finite_differences():
     v = rng.normal(size=scene.model.nv)
     v[-6:] = 0.0
     h = 1e-6
-    scene.update(q)
+    state = scene.at(q)
     wMo = scene.object_placement(q)
     finite = []
     for finger, contact in zip(result.fingers, result.contacts, strict=True):
         fid = scene.frame_id(f"{finger}_tip")
         wMc = wMo * contact.oMc
-        fMc = pin.SE3(scene.data.oMf[fid]).inverse() * wMc  # the finger-fixed contact frame
+        fMc = pin.SE3(state.data.oMf[fid]).inverse() * wMc  # the finger-fixed contact frame
         moved = []
         for sign in (1.0, -1.0):
-            scene.update(pin.integrate(scene.model, q, sign * h * v))
-            moved.append(pin.SE3(scene.data.oMf[fid]) * fMc)
+            state = scene.at(pin.integrate(scene.model, q, sign * h * v))
+            moved.append(pin.SE3(state.data.oMf[fid]) * fMc)
         twist = (
             pin.log6(wMc.inverse() * moved[0]).vector - pin.log6(wMc.inverse() * moved[1]).vector
         ) / (2 * h)
@@ -228,7 +230,7 @@ def test_grasp_constraint_against_pinocchio_contact_constraints():
     scene = load_scene("sphere", free_object=True)
     result = scene.close_hand()
     q = result.q
-    scene.update(q)
+    state = scene.at(q)
     wMo = scene.object_placement(q)
     model, data = scene.model, scene.model.createData()
     object_joint = model.frames[scene.frame_id(scene.object_frame)].parentJoint
@@ -239,8 +241,8 @@ def test_grasp_constraint_against_pinocchio_contact_constraints():
         constraints.append(
             pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_3D, model,
-                finger_joint, scene.data.oMi[finger_joint].inverse() * wMc,
-                object_joint, scene.data.oMi[object_joint].inverse() * wMc,
+                finger_joint, state.data.oMi[finger_joint].inverse() * wMc,
+                object_joint, state.data.oMi[object_joint].inverse() * wMc,
                 pin.LOCAL,
             )
         )  # fmt: skip

@@ -141,15 +141,24 @@ def test_a_closed_mesh_loads_free_and_fixed_with_its_exact_mass(tmp_path):
     [
         (cube(0.025)[:, ::-1], "encloses no volume"),  # inside out
         (cube(0.025) * np.array([1.0, 1.0, 0.0]), "encloses no volume"),  # flat
-        (fan_cone(300), "at most 255 neighbours"),
     ],
-    ids=["inverted", "flat", "fan"],
+    ids=["inverted", "flat"],
 )
 def test_impossible_meshes_are_refused(tmp_path, triangles, message):
     path = tmp_path / "bad.stl"
     path.write_text(stl(triangles))
     with pytest.raises(pg.ModelError, match=message):
         pg.load_scene(path)
+
+
+def test_a_vertex_with_300_neighbours_works_as_a_mesh_not_as_coal_hull(tmp_path):
+    # coal's convex hulls allow at most 255 neighbours per vertex ("Too many neighbors"); the mesh
+    # itself (a BVH) has no such limit.
+    path = tmp_path / "fan.stl"
+    path.write_text(stl(fan_cone(300)))
+    assert pg.load_scene(path).object_geometry == "mesh"
+    with pytest.raises(pg.ModelError, match="at most 255 neighbours"):
+        pg.load_scene(path, convex=True)
 
 
 def test_garbage_mesh_files_are_refused(tmp_path):

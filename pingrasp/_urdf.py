@@ -1,0 +1,65 @@
+"""Loading URDF files into Pinocchio, with urdfdom's messages turned into one pingrasp error."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import pinocchio as pin
+
+from .errors import ModelError
+
+__all__ = ["captured_stderr", "load_urdf"]
+
+
+@contextlib.contextmanager
+def captured_stderr() -> Iterator[io.StringIO]:
+    """Capture what C++ libraries (urdfdom, coal) write to file descriptor 2, for an error message.
+
+    urdfdom prints its parse errors on stderr and pinocchio then builds what it could: the messages
+    belong in pingrasp's error, not on the user's terminal as loose lines.
+    """
+    captured = io.StringIO()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            captured.write(sink.read().decode("utf-8", "replace"))
+
+
+def _first_error(text: str) -> str:
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    errors = [line.removeprefix("Error:").strip() for line in lines if line.startswith("Error")]
+    return (errors or lines or [""])[0]
+
+
+def load_urdf(path: Path, free: bool, package_dirs: list[str]):
+    """(model, collision model, visual model) of a URDF, on a free-flyer root joint if ``free``.
+
+    Raises:
+        ModelError: urdfdom or Pinocchio could not parse it (with urdfdom's first message).
+    """
+    with captured_stderr() as messages:
+        try:
+            root = [pin.JointModelFreeFlyer()] if free else []
+            model = pin.buildModelFromUrdf(str(path), *root)
+            collision = pin.buildGeomFromUrdf(
+                model, str(path), pin.COLLISION, package_dirs=package_dirs
+            )
+            visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=package_dirs)
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"could not load the URDF {path}: {exc}") from exc
+    if "Error" in messages.getvalue():
+        raise ModelError(f"could not parse the URDF {path}: {_first_error(messages.getvalue())}")
+    return model, collision, visual

@@ -1,0 +1,375 @@
+"""Hands: a Pinocchio model with its fingers, the joints that close them, and a closing synergy.
+
+A :class:`Hand` is loaded by :func:`load_hand` from a shipped name or a user's URDF:
+
+- ``"three_finger"``: pingrasp's own hand (``urdf/three_finger_hand.urdf``: two spreading fingers
+  and a thumb, rounded fingertips), the default;
+- ``"allegro"``: the Allegro right hand (4 fingers, 16 revolute joints, box phalanges and sphere
+  fingertips) from the ``example-robot-data`` package (the Pinocchio team's model set, installed
+  from PyPI: pingrasp reads its URDF where pip put it, it ships no copy);
+- ``"parallel_jaw"``: a parallel-jaw gripper of pingrasp's own (``urdf/parallel_jaw_gripper.urdf``:
+  two prismatic jaws with flat pads). example-robot-data has the Franka gripper only inside the
+  Panda arm's URDF, where it cannot stand alone.
+
+A **hand description** (a dict, or a JSON file) says what the kinematic tree alone cannot::
+
+    {
+      "fingers": {                       # each finger: its joints (proximal first) and tip frame
+        "index": {"joints": ["j0", "j1", "j2"], "tip": "index_tip", "synergy": [0, 1, 1]}
+      },
+      "open": {"thumb_rotation": 1.2},   # the open configuration (default: 0 within the limits)
+      "object_pose": [0, 0, 0.1, 0, 0, 0, 1]  # where an object sits in the root frame [m], xyz+quat
+    }
+
+Without a description, fingers are found from the tree: each chain of one-degree-of-freedom joints
+from a branch point (or the root) to a leaf is a finger, its tip frame is the last frame on the leaf
+joint, and it closes along every joint's positive direction (synergy all ones). The **synergy** is a
+joint-velocity direction per finger (in the spirit of GraspIt!'s eigengrasps): closing moves each
+finger's joints as :math:`q \\leftarrow q + s\\,\\sigma`, joints with :math:`\\sigma = 0` stay.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ._urdf import load_urdf
+from ._validation import as_array
+from .errors import InvalidTypeError, ModelError
+
+__all__ = ["SHIPPED_HANDS", "Finger", "Hand", "load_hand", "models_dir"]
+
+
+def models_dir() -> Path:
+    """The folder of the shipped models (``urdf/`` of the repository, installed as pingrasp/models)."""
+    from importlib import resources
+
+    try:
+        installed = Path(str(resources.files("pingrasp.models")))
+        if (installed / "three_finger_hand.urdf").is_file():
+            return installed
+    except ModuleNotFoundError:  # pragma: no cover - a checkout without install
+        pass
+    checkout = Path(__file__).resolve().parents[1] / "urdf"
+    if (checkout / "three_finger_hand.urdf").is_file():
+        return checkout
+    raise ModelError(  # pragma: no cover - a broken install
+        "the shipped models were not found; reinstall pingrasp (pip install .)"
+    )
+
+
+def _example_robot_data(relative: str) -> tuple[Path, Path]:
+    """(a file of example-robot-data, the folder that ``package://`` URIs resolve from)."""
+    try:
+        distribution = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise ModelError(
+            "the Allegro hand comes from the example-robot-data package: pip install example-robot-data"
+        ) from exc
+    for entry in distribution.files or ():
+        if str(entry).endswith(relative):
+            path = Path(str(distribution.locate_file(entry)))
+            # .../cmeel.prefix/share/example-robot-data/robots/<robot>/urdf/<file>
+            return path, path.parents[4]
+    raise ModelError(f"example-robot-data has no {relative}; upgrade it")  # pragma: no cover
+
+
+#: Where the shipped hands come from, and their descriptions.
+_SHIPPED: dict[str, dict] = {
+    "three_finger": {
+        "urdf": "three_finger_hand.urdf",
+        "fingers": {
+            finger: {
+                "joints": ([f"{finger}_spread_joint"] if finger != "thumb" else [])
+                + [f"{finger}_proximal_joint", f"{finger}_distal_joint"],
+                "tip": f"{finger}_tip",
+                # The distal phalanx curls faster, so that fingertips, not the inner sides of the
+                # fingers, meet the objects (the rates of the first release).
+                "synergy": ([0.0] if finger != "thumb" else []) + [0.3, 1.0],
+            }
+            for finger in ("f1", "f2", "thumb")
+        },
+        "object_pose": [0.0, 0.0, 0.11, 0.0, 0.0, 0.0, 1.0],
+    },
+    "allegro": {
+        "example_robot_data": "allegro_hand_description/urdf/allegro_right_hand.urdf",
+        "fingers": {
+            name: {
+                "joints": [f"joint_{4 * i + k}.0" for k in range(4)],
+                "tip": f"link_{4 * i + 3}.0_tip",
+                "synergy": [0.0, 1.0, 1.0, 1.0] if name != "thumb" else [0.0, 0.6, 1.0, 1.0],
+            }
+            for i, name in enumerate(("index", "middle", "ring", "thumb"))
+        },
+        # The thumb turned to oppose the fingers; the fingers' bases straight.
+        "open": {"joint_12.0": 1.35, "joint_13.0": 0.2},
+        # An object in front of the palm (+x), between the fingers and the thumb, turned by 90
+        # degrees about z (a cylinder's axis along the row of fingers) [m].
+        "object_pose": [0.055, 0.0, 0.025, 0.0, 0.0, 0.7071067811865476, 0.7071067811865476],
+    },
+    "parallel_jaw": {
+        "urdf": "parallel_jaw_gripper.urdf",
+        "fingers": {
+            "left": {"joints": ["left_jaw_joint"], "tip": "left_jaw", "synergy": [1.0]},
+            "right": {"joints": ["right_jaw_joint"], "tip": "right_jaw", "synergy": [1.0]},
+        },
+        "object_pose": [0.0, 0.0, 0.045, 0.0, 0.0, 0.0, 1.0],
+    },
+}
+
+#: Names of the shipped hands.
+SHIPPED_HANDS = tuple(_SHIPPED)
+
+_DESCRIPTION_KEYS = {"urdf", "example_robot_data", "fingers", "open", "object_pose"}
+_FINGER_KEYS = {"joints", "tip", "synergy"}
+
+
+@dataclass(frozen=True, eq=False)
+class Finger:
+    """One finger of a hand.
+
+    Attributes:
+        name: the finger's name.
+        joints: its joints, proximal first (Pinocchio joint names).
+        joint_ids: their Pinocchio joint indices.
+        q_indices: their indices in q.
+        links: the bodies it moves (frame names of the links on its joints), proximal first.
+        tip_frame: the fingertip frame's name.
+        synergy: the closing direction of its joints (same order as ``joints``) [rad/s or m/s].
+    """
+
+    name: str
+    joints: tuple[str, ...]
+    joint_ids: tuple[int, ...]
+    q_indices: tuple[int, ...]
+    links: tuple[str, ...]
+    tip_frame: str
+    synergy: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Hand:
+    """A hand: its Pinocchio models, fingers, open configuration and default object placement.
+
+    Attributes:
+        name: the hand's name (the shipped name, or the URDF's stem).
+        model: the Pinocchio model; its root (universe) frame is the hand's root frame.
+        collision_model: coal collision geometry.
+        visual_model: visual geometry.
+        fingers: the fingers.
+        q_open: the open configuration [rad, m].
+        object_pose: where an object sits by default, in the root frame (``rMo``).
+        source: the URDF the hand was loaded from.
+    """
+
+    name: str
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel
+    fingers: tuple[Finger, ...]
+    q_open: np.ndarray
+    object_pose: pin.SE3
+    source: Path
+
+    def finger(self, name: str) -> Finger:
+        """The finger called ``name``.
+
+        Raises:
+            ModelError: no finger has that name (the error lists them).
+        """
+        for finger in self.fingers:
+            if finger.name == name:
+                return finger
+        raise ModelError(f"no finger {name!r}; the hand's fingers are {self.finger_names}")
+
+    @property
+    def finger_names(self) -> list[str]:
+        """The fingers' names, in order."""
+        return [f.name for f in self.fingers]
+
+    def finger_of_joint(self) -> dict[int, str]:
+        """Pinocchio joint index -> name of the finger it belongs to."""
+        return {j: f.name for f in self.fingers for j in f.joint_ids}
+
+
+def _read_description(description: object) -> dict:
+    if description is None:
+        return {}
+    if isinstance(description, str | Path):
+        path = Path(description)
+        try:
+            description = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ModelError(f"cannot read the hand description {path}: {exc}") from exc
+        except json.JSONDecodeError as exc:
+            raise ModelError(f"the hand description {path} is not JSON: {exc.msg}") from exc
+    if not isinstance(description, Mapping):
+        raise InvalidTypeError("description", "a dict or the path of a JSON file", description)
+    unknown = set(description) - _DESCRIPTION_KEYS
+    if unknown:
+        raise ModelError(
+            f"unknown keys {sorted(unknown)} in the hand description; valid keys: "
+            f"{sorted(_DESCRIPTION_KEYS - {'urdf', 'example_robot_data'})}"
+        )
+    return dict(description)
+
+
+def _children(model: pin.Model) -> dict[int, list[int]]:
+    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
+    for j in range(1, model.njoints):
+        children[model.parents[j]].append(j)
+    return children
+
+
+def _discover_fingers(model: pin.Model) -> dict[str, dict]:
+    """Fingers from the tree: chains of 1-DoF joints from a branch point (or the root) to a leaf."""
+    children = _children(model)
+    fingers = {}
+    for leaf in range(1, model.njoints):
+        if children[leaf]:
+            continue
+        chain = [leaf]
+        while model.parents[chain[-1]] != 0 and len(children[model.parents[chain[-1]]]) == 1:
+            chain.append(model.parents[chain[-1]])
+        chain.reverse()
+        if any(model.joints[j].nq != 1 for j in chain):
+            continue  # a free-flyer or spherical joint is no finger joint
+        frames = [f for f in model.frames if f.parentJoint == leaf]
+        tip = [f.name for f in frames if "tip" in f.name.lower()] or [frames[-1].name]
+        fingers[model.names[chain[0]]] = {
+            "joints": [model.names[j] for j in chain],
+            "tip": tip[0],
+            "synergy": [1.0] * len(chain),
+        }
+    if not fingers:
+        raise ModelError(
+            "no fingers found in the hand's kinematic tree (no chain of revolute or prismatic joints "
+            'ends in a leaf); give a description: {"fingers": {"name": {"joints": [...], '
+            '"tip": "frame", "synergy": [...]}}}'
+        )
+    return fingers
+
+
+def _finger(model: pin.Model, name: str, spec: object) -> Finger:
+    if not isinstance(spec, Mapping) or not {"joints", "tip"} <= set(spec):
+        raise ModelError(
+            f"finger {name!r}: give 'joints' (a list of joint names) and 'tip' (a frame)"
+        )
+    unknown = set(spec) - _FINGER_KEYS
+    if unknown:
+        raise ModelError(
+            f"finger {name!r}: unknown keys {sorted(unknown)}; valid: {sorted(_FINGER_KEYS)}"
+        )
+    joints = list(spec["joints"])
+    valid = list(model.names)[1:]
+    ids = []
+    for joint in joints:
+        if not isinstance(joint, str) or not model.existJointName(joint):
+            raise ModelError(f"finger {name!r}: no joint {joint!r}; the hand's joints are {valid}")
+        index = model.getJointId(joint)
+        if model.joints[index].nq != 1:
+            raise ModelError(f"finger {name!r}: joint {joint!r} is not revolute or prismatic")
+        ids.append(index)
+    tip = spec["tip"]
+    if not isinstance(tip, str) or not model.existFrame(tip):
+        raise ModelError(f"finger {name!r}: no frame {tip!r} for its tip")
+    synergy = as_array(spec.get("synergy", [1.0] * len(joints)), (len(joints),), f"{name} synergy")
+    if not synergy.any():
+        raise ModelError(f"finger {name!r}: the synergy is zero, so the finger would never close")
+    links = tuple(
+        f.name
+        for j in ids
+        for f in model.frames
+        if f.parentJoint == j and f.type == pin.FrameType.BODY
+    )
+    return Finger(
+        name=name,
+        joints=tuple(joints),
+        joint_ids=tuple(ids),
+        q_indices=tuple(model.joints[j].idx_q for j in ids),
+        links=links,
+        tip_frame=tip,
+        synergy=synergy,
+    )
+
+
+def _pose(values: object) -> pin.SE3:
+    array = as_array(values, (7,), "object_pose")
+    quaternion = array[3:]
+    if abs(np.linalg.norm(quaternion) - 1.0) > 1e-6:
+        raise ModelError("object_pose: the quaternion (x, y, z, w) must have norm 1")
+    return pin.XYZQUATToSE3(array)
+
+
+def load_hand(spec: str | Path | Hand = "three_finger", description: object = None) -> Hand:
+    """Load a hand (see the module docstring).
+
+    Args:
+        spec: a shipped name (:data:`SHIPPED_HANDS`), the path of a hand URDF, or a :class:`Hand`
+            (returned as it is).
+        description: a hand description (dict or JSON path) for a URDF; shipped hands have theirs.
+
+    Raises:
+        ModelError: an unknown name, an unreadable URDF, or a description that does not fit it.
+    """
+    if isinstance(spec, Hand):
+        return spec
+    if not isinstance(spec, str | Path):
+        raise InvalidTypeError(
+            "hand", f"a shipped hand ({', '.join(SHIPPED_HANDS)}), a URDF path or a Hand", spec
+        )
+    if isinstance(spec, str) and spec in _SHIPPED:
+        shipped = _SHIPPED[spec]
+        desc = {**shipped, **_read_description(description)}
+        if "example_robot_data" in shipped:
+            path, package = _example_robot_data(shipped["example_robot_data"])
+        else:
+            path, package = models_dir() / shipped["urdf"], models_dir()
+        name = spec
+    else:
+        path = Path(spec)
+        if not path.is_file() or path.suffix.lower() != ".urdf":
+            raise ModelError(
+                f"unknown hand {str(spec)!r}: not a shipped hand ({', '.join(SHIPPED_HANDS)}) and "
+                "not a .urdf file"
+            )
+        desc, package, name = _read_description(description), path.parent, path.stem
+    model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
+    specs = desc.get("fingers") or _discover_fingers(model)
+    if not isinstance(specs, Mapping):
+        raise ModelError(
+            "the description's 'fingers' must map finger names to their joints and tip"
+        )
+    fingers = tuple(_finger(model, name, spec) for name, spec in specs.items())
+    q_open = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+    for joint, value in dict(desc.get("open", {})).items():
+        if not model.existJointName(joint):
+            raise ModelError(f"'open' names no joint {joint!r}")
+        index = model.joints[model.getJointId(joint)].idx_q
+        q_open[index] = float(as_array(value, (), f"open[{joint}]"))
+    pose = _pose(desc.get("object_pose", [0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0]))
+    return Hand(name, model, collision, visual, fingers, q_open, pose, path)
+
+
+def finger_sequence(hand: Hand, fingers: Sequence[str] | None) -> list[Finger]:
+    """The fingers named (all when None), checked."""
+    if fingers is None:
+        return list(hand.fingers)
+    if isinstance(fingers, str):
+        raise InvalidTypeError(
+            "fingers", f"a sequence of finger names from {hand.finger_names}", fingers
+        )
+    unknown = [f for f in fingers if f not in hand.finger_names]
+    if unknown:
+        from .errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"unknown fingers {unknown}; the hand's fingers are {hand.finger_names}"
+        )
+    return [hand.finger(f) for f in fingers]
