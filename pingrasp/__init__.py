@@ -31,6 +31,7 @@ from .contact import (
 from .errors import (
     EmptyGraspError,
     FrameNotFoundError,
+    GraspFileError,
     HullError,
     InvalidFrictionError,
     InvalidInputError,
@@ -47,6 +48,7 @@ from .errors import (
     UnknownContactModelError,
 )
 from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
+from .hands import SHIPPED_HANDS, Finger, Hand, load_hand
 from .quality import (
     EpsilonResult,
     ForceResult,
@@ -57,19 +59,23 @@ from .quality import (
     optimal_contact_forces,
     torque_scale_for,
 )
-from .scene import HandGrasp, Scene, SceneContacts, load_scene
+from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
     "PLANAR_ROWS",
+    "SHIPPED_HANDS",
     "ClosureResult",
     "Contact",
     "ContactModel",
     "EmptyGraspError",
     "EpsilonResult",
+    "Finger",
     "ForceResult",
     "FrameNotFoundError",
+    "GraspFileError",
     "GraspScores",
+    "Hand",
     "HandGrasp",
     "HullError",
     "InvalidFrictionError",
@@ -84,6 +90,7 @@ __all__ = [
     "PingraspError",
     "Scene",
     "SceneContacts",
+    "SceneState",
     "ShapeError",
     "SolverError",
     "SolverSettings",
@@ -101,6 +108,7 @@ __all__ = [
     "hat",
     "in_friction_cone",
     "isotropy",
+    "load_hand",
     "load_scene",
     "min_singular_value",
     "optimal_contact_forces",

@@ -29,6 +29,7 @@ from .contact import ContactModel
 from .errors import PingraspError
 from .grasp import grasp_map
 from .grasp_file import load_grasp_file
+from .hands import SHIPPED_HANDS
 from .quality import ferrari_canny, optimal_contact_forces, torque_scale_for
 from .scene import SHIPPED_OBJECTS, load_scene
 
@@ -75,26 +76,36 @@ def _pose(values: list[float] | None) -> pin.SE3 | None:
 
 
 def analyze(
-    obj: str, *, pose=None, mu=0.5, model="point_friction", progress=False, total: int = 5
+    obj: str,
+    *,
+    pose=None,
+    mu=0.5,
+    model="point_friction",
+    progress=False,
+    total: int = 5,
+    hand: str = "three_finger",
+    convex: bool = False,
+    scale: float = 1.0,
 ) -> dict:
     """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
     start with ``_`` hold the scene, grasp and forces, for drawing)."""
-    _progress(progress, 1, total, f"loading the hand and {obj}")
-    scene = load_scene(obj, object_pose=pose, free_object=True)
+    _progress(progress, 1, total, f"loading the {hand} hand and {obj}")
+    scene = load_scene(
+        obj, hand=hand, object_pose=pose, free_object=True, convex=convex, scale=scale
+    )
     _progress(progress, 2, total, "closing the hand (coal distance queries)")
     grasp = scene.close_hand(mu=mu, model=model)
+    sc = grasp.scene_contacts
     report: dict = {
         "object": scene.object_name,
+        "hand": scene.hand.name,
+        "object_geometry": scene.object_geometry,
         "q": grasp.q.tolist(),
         "contacts": [
-            {
-                "finger": f,
-                "point": c.point.tolist(),
-                "normal": c.normal.tolist(),
-                "gap": grasp.scene_contacts.distances[f],
-            }
-            for f, c in zip(grasp.fingers, grasp.contacts, strict=True)
+            {"finger": f, "link": link, "point": c.point.tolist(), "normal": c.normal.tolist()}
+            for f, link, c in zip(sc.fingers, sc.links, grasp.contacts, strict=True)
         ],
+        "fingers": grasp.finger_status,
         "missed": list(grasp.missed),
         "blocked": list(grasp.blocked),
         "mu": mu,
@@ -129,7 +140,13 @@ def analyze(
     report["holds_weight"] = hold.feasible
     report["forces"] = hold.forces.tolist() if hold.feasible else None
     _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
-    if hold.feasible and all(c.m == 3 for c in grasp.contacts):
+    constraints = np.hstack([scene.hand_jacobian(grasp.q, grasp), -grasp_map(grasp.contacts).T])
+    determinate = np.linalg.matrix_rank(constraints) == constraints.shape[0]
+    if hold.feasible and not determinate:
+        # More contact constraints than the hand and object can move against: the contact forces
+        # are statically indeterminate, and rigid contact dynamics has no unique solution.
+        report["static_check"] = {"skipped": "statically indeterminate contacts"}
+    elif hold.feasible and all(c.m == 3 for c in grasp.contacts):
         from .dynamics import holding_torques, pinocchio_contact_dynamics
 
         nv = scene.model.nv
@@ -150,13 +167,15 @@ def _public(report: dict) -> dict:
 
 
 def _print_report(report: dict) -> None:
-    print(f"pingrasp {__version__}: three-finger hand on the {report['object']}")
+    print(
+        f"pingrasp {__version__}: {report['hand']} hand on the {report['object']} ({report['object_geometry']})"
+    )
     print(f"  contact model {report['model']}, mu = {report['mu']}")
-    print(f"  {'finger':>6}  {'point [m]':>28}  {'inward normal':>28}  {'gap [mm]':>8}")
+    print(f"  {'finger':>6}  {'link':>14}  {'point [m]':>28}  {'inward normal':>28}")
     for c in report["contacts"]:
         point = np.array2string(np.array(c["point"]), precision=4, suppress_small=True)
         normal = np.array2string(np.array(c["normal"]), precision=3, suppress_small=True)
-        print(f"  {c['finger']:>6}  {point:>28}  {normal:>28}  {c['gap'] * 1e3:8.3f}")
+        print(f"  {c['finger']:>6}  {c['link']:>14}  {point:>28}  {normal:>28}")
     for key in ("missed", "blocked"):
         if report[key]:
             print(f"  {key}: {', '.join(report[key])}")
@@ -178,7 +197,9 @@ def _print_report(report: dict) -> None:
         print(f"  optimal forces against gravity ({mass:.0f} g): |f| = {norm:.3f} N")
     else:
         print(f"  no forces in the cones hold the object's weight ({mass:.0f} g)")
-    if "static_check" in report:
+    if "skipped" in report.get("static_check", {}):
+        print(f"  dynamics check skipped: {report['static_check']['skipped']}")
+    elif "static_check" in report:
         check = report["static_check"]
         print(f"  dynamics check (Pinocchio constraintDynamics with tau = C + J_h^T f*): max acceleration "
               f"{check['max_acceleration']:.1e}, force difference {check['max_force_difference']:.1e} N")  # fmt: skip
@@ -198,7 +219,8 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
 
 
 def cmd_demo(args) -> int:
-    report = analyze(args.object, progress=not args.quiet, total=5 if args.no_html else 6)
+    report = analyze(args.object, progress=not args.quiet, total=5 if args.no_html else 6,
+                     hand=args.hand)  # fmt: skip
     _print_report(report)
     if not args.no_html:
         _write_html(report, Path(args.html), not args.quiet)
@@ -208,7 +230,7 @@ def cmd_demo(args) -> int:
 
 def cmd_analyze(args) -> int:
     report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, model=args.contact_model,
-                     progress=not args.json)  # fmt: skip
+                     progress=not args.json, hand=args.hand, convex=args.convex, scale=args.scale)  # fmt: skip
     if args.json:
         print(json.dumps(_public(report)))
     else:
@@ -285,7 +307,7 @@ def _interrupt(signum, frame) -> None:
 def cmd_view(args) -> int:
     from .viewer import GraspViewer
 
-    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True)
+    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True, hand=args.hand)
     # SIGTERM and SIGHUP stop the viewer as Ctrl-C does (the server also ends by itself when this
     # process dies of anything, SIGKILL included: see pingrasp._meshcat_server).
     for signum in (signal.SIGTERM, signal.SIGHUP):
@@ -309,9 +331,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
+    hands = f"a shipped hand ({', '.join(SHIPPED_HANDS)}) or a hand URDF path"
 
     demo = sub.add_parser("demo", help="close the hand on an object, report, write an HTML view")
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
+    demo.add_argument("--hand", default="three_finger", help=hands)
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
     demo.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -319,6 +343,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     an = sub.add_parser("analyze", help="analyse the hand's grasp of an object")
     an.add_argument("--object", required=True, help=objects)
+    an.add_argument("--hand", default="three_finger", help=hands)
+    an.add_argument("--convex", action="store_true", help="use a mesh through its convex hull")
+    an.add_argument("--scale", type=float, default=1.0,
+                    help="multiply a mesh's coordinates by this (0.001 for millimetres)")  # fmt: skip
     an.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                     help="object pose in the palm frame [m, rad]")  # fmt: skip
     an.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
@@ -337,6 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open the live meshcat viewer on a grasp (127.0.0.1)")
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
+    view.add_argument("--hand", default="three_finger", help=hands)
     view.add_argument(
         "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW")
     )

@@ -131,3 +131,14 @@ def test_problem5_example(tmp_path):
     assert len(fd) == 4 and max(fd) < 1e-8
     gap = re.search(r"gap between the contact points (\S+) m", out)
     assert gap and float(gap.group(1)) < 1e-5
+
+
+def test_allegro_grasp_example(capsys):
+    """In-process: every shipped object is held in force closure by the Allegro, whole-hand."""
+    import runpy
+
+    module = runpy.run_path(str(EXAMPLES / "allegro_grasp.py"))
+    module["main"]([])
+    out = capsys.readouterr().out
+    assert out.count("force closure: yes") == 4
+    assert "link_1.0, link_3.0_tip" in out  # a proximal phalanx and the fingertip of one finger

@@ -30,8 +30,10 @@ def test_readme_tour_runs_and_balances():
 def test_readme_scene_example_runs():
     namespace: dict = {}
     exec(compile(python_blocks()[1], str(README), "exec"), namespace)
-    assert len(namespace["grasp"].contacts) == 3
-    assert namespace["J_h"].shape == (9, namespace["scene"].model.nv)
+    grasp = namespace["grasp"]
+    assert set(grasp.finger_status.values()) == {"touched"}  # as the comment in the README says
+    assert len(grasp.contacts) > 4  # whole hand: phalanges and fingertips
+    assert namespace["J_h"].shape == (3 * len(grasp.contacts), namespace["scene"].model.nv)
 
 
 def test_readme_quick_start_has_two_commands():
