@@ -774,6 +774,13 @@ class Scene:
             span = min(ranges) if ranges else 1.0
             velocity[list(finger.q_indices)] *= span / steps
         active = velocity != 0.0
+        # Fingers already touching each other in q_open (adjacent phalanges) do not stop each other.
+        results = start.geometry_data.distanceResults
+        pairs = [
+            (pair, index)
+            for pair, index in zip(self._finger_pairs, self._finger_pair_index, strict=True)
+            if results[index].min_distance > tol / 2
+        ]
         touched: set[str] = set()
         blocked_by: dict[str, str] = {}
         names = [g.name for g in self.collision_model.geometryObjects]
@@ -781,15 +788,22 @@ class Scene:
             if not active.any():
                 break
             step = np.where(active, velocity, 0.0)
+            # Only links that still move can start a new touch.
+            moving = {names[link.geometry] for link in self._links if self._moves(active, link)}
+            watched = [
+                (p, i)
+                for p, i in pairs
+                if names[p[0].geometry] in moving or names[p[1].geometry] in moving
+            ]
             state = self._state(np.clip(q + step, low, high))
-            if self._event(state, names, tol):
+            if self._event(state, moving, watched, tol):
                 t_low, t_high = 0.0, 1.0
                 for _ in range(50):
                     mid = 0.5 * (t_low + t_high)
                     trial = self._state(np.clip(q + mid * step, low, high))
-                    if self._event(trial, names, 0.0):  # something penetrates: back off
+                    if self._event(trial, moving, watched, 0.0):  # something penetrates: back off
                         t_high = mid
-                    elif self._event(trial, names, tol):  # within tol/2 and not penetrating
+                    elif self._event(trial, moving, watched, tol):  # within tol/2, not penetrating
                         state = trial
                         break
                     else:
@@ -807,7 +821,7 @@ class Scene:
                 if state.link_distances[names[link.geometry]] <= tol / 2 + 1e-12:
                     touched.add(link.finger)
                     self._stop(active, link)
-            for (a, b), index in zip(self._finger_pairs, self._finger_pair_index, strict=True):
+            for (a, b), index in pairs:
                 if state.geometry_data.distanceResults[index].min_distance <= tol / 2 + 1e-12:
                     for x, y in ((a, b), (b, a)):
                         self._stop(active, x)
@@ -835,12 +849,18 @@ class Scene:
             scene_contacts,
         )
 
-    def _event(self, state: SceneState, names: list[str], tol: float) -> bool:
-        """Whether a finger link is within tol/2 of the object or of another finger."""
-        if min(state.link_distances.values()) <= tol / 2:
+    @staticmethod
+    def _event(state: SceneState, moving: set[str], pairs: list, tol: float) -> bool:
+        """Whether a moving link is within tol/2 of the object, or a pair of fingers of each other."""
+        if any(state.link_distances[name] <= tol / 2 for name in moving):
             return True
         results = state.geometry_data.distanceResults
-        return any(results[i].min_distance <= tol / 2 for i in self._finger_pair_index)
+        return any(results[index].min_distance <= tol / 2 for _, index in pairs)
+
+    def _moves(self, active: np.ndarray, link: _Link) -> bool:
+        """Whether a joint that moves the link (its own or one before it) is still closing."""
+        finger = self.hand.finger(link.finger)
+        return bool(active[list(finger.q_indices[: link.chain_position + 1])].any())
 
     def _stop(self, active: np.ndarray, link: _Link) -> None:
         """Stop the joints of the link's finger up to and including the link's own joint."""
