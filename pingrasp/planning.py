@@ -1,0 +1,425 @@
+"""Grasp synthesis: sample approach poses, close the hand, score in batches, refine by annealing.
+
+:func:`plan_grasps` works on a scene whose object is free (so a candidate is a configuration: the
+hand's preshape and the object's placement in the hand's root frame, never a new model):
+
+1. **Sample** approach poses. A candidate is an approach direction a (a unit vector in the object
+   frame: the hand's approach axis is turned onto it), a roll about a, a standoff offset along a
+   (about the hand's default grasp centre) and, where the hand has joints that do not close (a
+   spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere.
+2. **Close** the hand at each candidate (:meth:`~pingrasp.Scene.close_hand`: whole-hand closing);
+   candidates where the open hand already touches the object are skipped and counted.
+3. **Score** every closed grasp: closure verdict, margin and epsilon in one batch per contact count
+   (:func:`~pingrasp.score_grasps`), epsilon with the torque scale of the object
+   (1 / the radius of its bounding sphere about its frame origin, :func:`object_torque_scale`).
+4. **Refine** the best ones by simulated annealing (as GraspIt!'s planner) over the same parameters:
+   Gaussian steps whose size shrinks with the temperature, Metropolis acceptance on epsilon.
+
+Grasps that touch with fewer contacts than closure needs, or that penetrate the object by more than
+:data:`MAX_PENETRATION`, are never ranked as good; the plan is reproducible from its seed, and
+``time_budget`` stops it cleanly with what it has.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import check_friction, check_int, check_positive
+from .batch import score_grasps
+from .contact import Contact
+from .errors import InvalidInputError, PingraspError
+from .quality import ForceResult, optimal_contact_forces
+from .scene import HandGrasp, Scene, load_scene
+
+__all__ = [
+    "MAX_PENETRATION",
+    "METRICS",
+    "GraspPlan",
+    "PlannedGrasp",
+    "object_torque_scale",
+    "plan_grasps",
+]
+
+#: Deepest accepted penetration of a planned grasp [m].
+MAX_PENETRATION = 1e-3
+
+#: Ranking metrics.
+METRICS = ("epsilon", "margin")
+
+#: Two planned grasps are the same when their palm poses differ by less than this [m, rad].
+DISTINCT_TRANSLATION = 0.005
+DISTINCT_ROTATION = 0.1
+
+
+def object_torque_scale(scene: Scene) -> float:
+    """1 / the radius of the object's bounding sphere about its frame origin [1/m].
+
+    The radius is the largest distance from the object origin of its collision geometry's
+    axis-aligned bounding box corners (in the geometry frame, mapped to the object frame).
+    """
+    shape = scene.object_shape
+    shape.computeLocalAABB()
+    low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    corners = np.array(np.meshgrid(*zip(low, high, strict=True))).reshape(3, -1).T
+    radius = float(
+        np.linalg.norm(corners @ scene.oMg.rotation.T + scene.oMg.translation, axis=1).max()
+    )
+    return 1.0 / radius
+
+
+@dataclass(frozen=True, eq=False)
+class PlannedGrasp:
+    """One planned grasp.
+
+    Attributes:
+        palm_pose: the hand's root frame in the object frame, ``oMw``.
+        q: the hand's joint configuration [rad, m].
+        contacts: the contacts (object frame).
+        fingers: the finger of each contact.
+        is_force_closure: the closure verdict (inscribed pyramids).
+        status: the closure status (as :class:`~pingrasp.GraspScores.status`).
+        margin: the closure margin [-].
+        epsilon: Ferrari-Canny epsilon (L1) with ``torque_scale`` [N].
+        torque_scale: the object's torque scale [1/m].
+        holding: the smallest forces that hold the object against gravity along the hand's -z
+            (:func:`~pingrasp.optimal_contact_forces`), or None when not force closure.
+        penetration: the deepest link penetration at q [m] (0 when none).
+        finger_status: per finger, touched / missed / blocked.
+        parameters: the approach parameters (direction, roll, offset, preshape).
+    """
+
+    palm_pose: pin.SE3
+    q: np.ndarray
+    contacts: list[Contact]
+    fingers: tuple[str, ...]
+    is_force_closure: bool
+    status: str
+    margin: float
+    epsilon: float
+    torque_scale: float
+    holding: ForceResult | None
+    penetration: float
+    finger_status: dict[str, str]
+    parameters: dict = field(repr=False)
+
+
+@dataclass(frozen=True, eq=False)
+class GraspPlan:
+    """The result of :func:`plan_grasps`.
+
+    Attributes:
+        grasps: distinct good grasps (force closure, no penetration beyond the limit), best first.
+        closed: how many candidates were closed.
+        force_closure: how many closed candidates were force closure (before removing duplicates).
+        skipped: candidates skipped because the open hand already touched the object.
+        elapsed: wall time [s].
+        stopped_by_budget: whether ``time_budget`` ended the search.
+        timings: where the time went [s]: ``close``, ``score``, ``other``.
+        reason: when ``grasps`` is empty, why.
+    """
+
+    grasps: list[PlannedGrasp]
+    closed: int
+    force_closure: int
+    skipped: int
+    elapsed: float
+    stopped_by_budget: bool
+    timings: dict[str, float]
+    reason: str | None = None
+
+
+@dataclass
+class _Candidate:
+    direction: np.ndarray
+    roll: float
+    offset: float
+    preshape: np.ndarray
+    grasp: HandGrasp | None = None
+    score: float = -np.inf
+    status: str = ""
+    margin: float = 0.0
+    epsilon: float = 0.0
+
+
+def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return pin.Quaternion.FromTwoVectors(a, b).matrix()
+
+
+class _Planner:
+    def __init__(
+        self, scene: Scene, mu: float, metric: str, rng: np.random.Generator, deadline: float
+    ):
+        self.scene, self.mu, self.metric, self.rng, self.deadline = scene, mu, metric, rng, deadline
+        hand = scene.hand
+        centre = hand.object_pose.translation
+        self.axis = centre / np.linalg.norm(centre)  # the hand's approach axis, in the root frame
+        self.centre = centre
+        self.torque_scale = object_torque_scale(scene)
+        self.radius = 1.0 / self.torque_scale
+        shape = scene.object_shape
+        shape.computeLocalAABB()
+        self.object_centre = scene.oMg.act(
+            0.5 * (np.asarray(shape.aabb_local.min_) + np.asarray(shape.aabb_local.max_))
+        )
+        # Preshape joints: finger joints that do not close (synergy 0), sampled within +-30 % of
+        # their range about the open value.
+        low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
+        self.preshape = [
+            i for f in hand.fingers for k, i in enumerate(f.q_indices) if f.synergy[k] == 0
+        ]
+        self.preshape_low = np.array([low[i] for i in self.preshape])
+        self.preshape_high = np.array([high[i] for i in self.preshape])
+        self.closed = self.skipped = 0
+        self.timings = {"close": 0.0, "score": 0.0}
+
+    def out_of_time(self) -> bool:
+        return time.monotonic() > self.deadline
+
+    def random(self) -> _Candidate:
+        d = self.rng.normal(size=3)
+        q_open = self.scene.hand.q_open
+        span = self.preshape_high - self.preshape_low
+        pre = np.array([q_open[i] for i in self.preshape]) + 0.3 * span * self.rng.uniform(
+            -1, 1, len(self.preshape)
+        )
+        return _Candidate(
+            d / np.linalg.norm(d),
+            float(self.rng.uniform(-np.pi, np.pi)),
+            float(self.rng.uniform(-0.3, 0.3) * self.radius),
+            np.clip(pre, self.preshape_low, self.preshape_high),
+        )
+
+    def neighbour(self, c: _Candidate, temperature: float) -> _Candidate:
+        step = 0.5 * temperature
+        d = c.direction + step * self.rng.normal(size=3)
+        span = self.preshape_high - self.preshape_low
+        pre = c.preshape + step * 0.2 * span * self.rng.normal(size=len(self.preshape))
+        return _Candidate(
+            d / np.linalg.norm(d),
+            float(c.roll + step * self.rng.normal()),
+            float(
+                np.clip(
+                    c.offset + step * 0.2 * self.radius * self.rng.normal(),
+                    -0.5 * self.radius,
+                    0.5 * self.radius,
+                )
+            ),
+            np.clip(pre, self.preshape_low, self.preshape_high),
+        )
+
+    def wMo(self, c: _Candidate) -> pin.SE3:
+        """The object in the hand's root frame: its direction c.direction turned onto the axis."""
+        R = pin.AngleAxis(c.roll, self.axis).matrix() @ _rotation_onto(c.direction, self.axis)
+        target = self.centre + c.offset * self.axis
+        return pin.SE3(R, target - R @ self.object_centre)
+
+    def close(self, c: _Candidate) -> None:
+        scene = self.scene
+        q = scene.neutral()
+        q[self.preshape] = c.preshape
+        q[-7:] = pin.SE3ToXYZQUAT(self.wMo(c))
+        start = time.perf_counter()
+        try:
+            c.grasp = scene.close_hand(q, mu=self.mu)
+            self.closed += 1
+        except PingraspError:  # the open hand already touches the object here
+            self.skipped += 1
+            c.grasp = None
+        self.timings["close"] += time.perf_counter() - start
+
+    def score(self, candidates: list[_Candidate]) -> None:
+        start = time.perf_counter()
+        groups: dict[int, list[_Candidate]] = {}
+        for c in candidates:
+            if c.grasp is not None and len(c.grasp.contacts) >= 2:
+                groups.setdefault(len(c.grasp.contacts), []).append(c)
+            else:
+                c.score, c.status = -np.inf, "too few contacts"
+        for members in groups.values():
+            points = np.array([[k.point for k in c.grasp.contacts] for c in members])
+            normals = np.array([[k.normal for k in c.grasp.contacts] for c in members])
+            scores = score_grasps(points, normals, mu=self.mu, torque_scale=self.torque_scale)
+            for k, c in enumerate(members):
+                c.status = str(scores.status[k])
+                c.margin, c.epsilon = float(scores.margin[k]), float(scores.epsilon[k])
+                value = c.epsilon if self.metric == "epsilon" else c.margin
+                c.score = (
+                    value
+                    if scores.is_force_closure[k] and self.penetration(c) <= MAX_PENETRATION
+                    else -np.inf
+                )
+        self.timings["score"] += time.perf_counter() - start
+
+    def penetration(self, c: _Candidate) -> float:
+        """The deepest penetration of a finger link or of the palm into the object [m]."""
+        state = self.scene.at(c.grasp.q)
+        results = state.geometry_data.distanceResults
+        distances = [*state.link_distances.values()]
+        distances += [results[i].min_distance for i in self.scene._palm_pairs]
+        return max(0.0, -min(distances))
+
+    def planned(self, c: _Candidate) -> PlannedGrasp:
+        scene = self.scene
+        state = scene.at(c.grasp.q)
+        holding = None
+        if c.status == "force_closure":
+            holding = optimal_contact_forces(c.grasp.contacts, scene.gravity_wrench(state))
+        hand_q = np.array(c.grasp.q[: scene.model.nq - 7])
+        return PlannedGrasp(
+            palm_pose=state.wMo.inverse(),
+            q=hand_q,
+            contacts=c.grasp.contacts,
+            fingers=c.grasp.fingers,
+            is_force_closure=c.status == "force_closure",
+            status=c.status,
+            margin=c.margin,
+            epsilon=c.epsilon,
+            torque_scale=self.torque_scale,
+            holding=holding,
+            penetration=self.penetration(c),
+            finger_status=c.grasp.finger_status,
+            parameters={
+                "direction": c.direction,
+                "roll": c.roll,
+                "offset": c.offset,
+                "preshape": c.preshape,
+            },
+        )
+
+
+def _distinct(grasps: list[_Candidate], planner: _Planner) -> list[_Candidate]:
+    kept: list[tuple[_Candidate, pin.SE3]] = []
+    for c in grasps:
+        pose = planner.wMo(c)
+        same = any(
+            np.linalg.norm(pose.translation - other.translation) < DISTINCT_TRANSLATION
+            and np.linalg.norm(pin.log3(pose.rotation.T @ other.rotation)) < DISTINCT_ROTATION
+            for _, other in kept
+        )
+        if not same:
+            kept.append((c, pose))
+    return [c for c, _ in kept]
+
+
+def plan_grasps(
+    scene_or_object: Scene | str,
+    *,
+    hand: str = "three_finger",
+    n_samples: int = 200,
+    metric: str = "epsilon",
+    seed: int = 0,
+    time_budget: float | None = None,
+    mu: float = 0.5,
+    refine: int | None = None,
+    top: int = 10,
+    random_only: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> GraspPlan:
+    """Find good grasps of an object with a hand, and rank them (see the module docstring).
+
+    Args:
+        scene_or_object: a :class:`~pingrasp.Scene` with a free object, or an object (a shipped
+            name or a path; loaded with ``hand`` and ``free_object=True``).
+        hand: the hand, when an object is given.
+        n_samples: random approach poses closed in the sampling phase.
+        metric: ``"epsilon"`` (Ferrari-Canny L1 at the object's torque scale) or ``"margin"``.
+        seed: the random seed; the same seed gives the same plan (without a time budget).
+        time_budget: stop after this long [s], with what has been found.
+        mu: Coulomb friction coefficient [-].
+        refine: annealing steps after sampling (default ``n_samples``; 0 for none).
+        top: how many of the best sampled grasps the annealing starts from.
+        random_only: skip the annealing and spend its budget on more random samples (the baseline).
+        progress: called as ``progress(done, total)`` after each closed candidate.
+
+    Returns:
+        A :class:`GraspPlan`; an empty one says why (``reason``).
+
+    Raises:
+        InvalidInputError: n_samples <= 0, a time budget <= 0, an unknown metric, a fixed object.
+    """
+    n_samples = check_int(n_samples, "n_samples", 1, 10_000_000)
+    refine = n_samples if refine is None else check_int(refine, "refine", 0, 10_000_000)
+    top = check_int(top, "top", 1, 10_000)
+    mu = check_friction(mu, "mu")
+    if metric not in METRICS:
+        raise InvalidInputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    if time_budget is not None:
+        time_budget = check_positive(time_budget, "time_budget", "[s]")
+    if isinstance(scene_or_object, Scene):
+        scene = scene_or_object
+        if not scene.free_object:
+            raise InvalidInputError(
+                "plan_grasps needs a free object: load_scene(..., free_object=True)"
+            )
+    else:
+        scene = load_scene(scene_or_object, hand=hand, free_object=True)
+    start = time.monotonic()
+    deadline = start + (time_budget if time_budget is not None else math.inf)
+    planner = _Planner(scene, mu, metric, np.random.default_rng(seed), deadline)
+    total = n_samples + refine
+    done = 0
+    samples: list[_Candidate] = []
+    budget = total if random_only else n_samples
+    for _ in range(budget):
+        if planner.out_of_time():
+            break
+        candidate = planner.random()
+        planner.close(candidate)
+        samples.append(candidate)
+        done += 1
+        if progress is not None:
+            progress(done, total)
+    planner.score(samples)
+    found = [c for c in samples if np.isfinite(c.score)]
+    if not random_only and refine and found:
+        ranked = sorted(found, key=lambda c: -c.score)[:top]
+        per_chain = max(1, refine // len(ranked))
+        for chain_start in ranked:
+            current = chain_start
+            for step in range(per_chain):
+                if planner.out_of_time():
+                    break
+                temperature = 1.0 - step / per_chain
+                candidate = planner.neighbour(current, max(temperature, 0.05))
+                planner.close(candidate)
+                planner.score([candidate])
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+                if not np.isfinite(candidate.score):
+                    continue
+                found.append(candidate)
+                gain = candidate.score - current.score
+                scale = max(current.score, 1e-9) * 0.05 * max(temperature, 1e-3)
+                if gain > 0 or planner.rng.uniform() < math.exp(gain / scale):
+                    current = candidate
+    ranked = _distinct(sorted(found, key=lambda c: -c.score), planner)
+    elapsed = time.monotonic() - start
+    timings = {**planner.timings, "other": max(0.0, elapsed - sum(planner.timings.values()))}
+    reason = None
+    if not ranked:
+        reason = (
+            f"no force-closure grasp among {planner.closed} closed candidates"
+            + (
+                f" ({planner.skipped} skipped: the open hand touched the object)"
+                if planner.skipped
+                else ""
+            )
+            + ("; the time budget ran out" if planner.out_of_time() else "")
+        )
+    return GraspPlan(
+        grasps=[planner.planned(c) for c in ranked],
+        closed=planner.closed,
+        force_closure=len(found),
+        skipped=planner.skipped,
+        elapsed=elapsed,
+        stopped_by_budget=planner.out_of_time(),
+        timings=timings,
+        reason=reason,
+    )
