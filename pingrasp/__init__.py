@@ -49,6 +49,7 @@ from .errors import (
 )
 from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
 from .hands import SHIPPED_HANDS, Finger, Hand, load_hand
+from .planning import GraspPlan, PlannedGrasp, plan_grasps
 from .quality import (
     EpsilonResult,
     ForceResult,
@@ -59,6 +60,7 @@ from .quality import (
     optimal_contact_forces,
     torque_scale_for,
 )
+from .sampling import sample_contacts, surface_samples
 from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
@@ -74,6 +76,7 @@ __all__ = [
     "ForceResult",
     "FrameNotFoundError",
     "GraspFileError",
+    "GraspPlan",
     "GraspScores",
     "Hand",
     "HandGrasp",
@@ -88,6 +91,7 @@ __all__ = [
     "NotPlanarError",
     "PenetrationError",
     "PingraspError",
+    "PlannedGrasp",
     "Scene",
     "SceneContacts",
     "SceneState",
@@ -112,10 +116,13 @@ __all__ = [
     "load_scene",
     "min_singular_value",
     "optimal_contact_forces",
+    "plan_grasps",
     "planar_grasp_map",
     "positively_spans",
     "primitive_wrenches",
+    "sample_contacts",
     "score_grasps",
+    "surface_samples",
     "tangent_basis",
     "torque_scale_for",
     "transform_wrench",

@@ -300,6 +300,97 @@ def _number(value: float) -> float | None:
     return None if np.isnan(value) else float(value)
 
 
+def _bar(stream_enabled: bool):
+    """A progress bar on stderr, redrawn at most every 0.2 s (and at the end)."""
+    last = [0.0]
+
+    def draw(done: int, total: int) -> None:
+        now = time.monotonic()
+        if not stream_enabled or (now - last[0] < 0.2 and done < total):
+            return
+        last[0] = now
+        width = 30
+        filled = int(width * done / max(total, 1))
+        print(f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} candidates",
+              end="", file=sys.stderr, flush=True)  # fmt: skip
+
+    return draw
+
+
+def cmd_plan(args) -> int:
+    from .grasp_file import grasp_document
+    from .planning import plan_grasps
+
+    if args.n <= 0:
+        raise CommandError(f"-n must be >= 1, got {args.n}")
+    scene = load_scene(args.object, hand=args.hand, free_object=True)
+    plan = plan_grasps(scene, n_samples=args.n, seed=args.seed, time_budget=args.time_budget,
+                       mu=args.mu, progress=_bar(True))  # fmt: skip
+    print(file=sys.stderr)
+    top = plan.grasps[: args.top]
+    ids = [f"plan-{k}" for k in range(len(top))]
+    document = grasp_document([np.array([c.point for c in g.contacts]) for g in top],
+                              [np.array([c.normal for c in g.contacts]) for g in top],
+                              mu=args.mu, torque_scale=top[0].torque_scale if top else None,
+                              ids=ids)  # fmt: skip
+    if top:
+        try:
+            Path(args.out).write_text(json.dumps(document, indent=1))
+        except OSError as exc:
+            raise CommandError(f"cannot write {args.out}: {exc.strerror}") from exc
+    rows = [
+        {
+            "id": ids[k],
+            "epsilon": g.epsilon,
+            "margin": g.margin,
+            "contacts": len(g.contacts),
+            "torque_scale": g.torque_scale,
+            "holding_force_norm": None
+            if g.holding is None or not g.holding.feasible
+            else g.holding.norm,
+            "palm_position": g.palm_pose.translation.tolist(),
+            "palm_quaternion": pin.SE3ToXYZQUAT(g.palm_pose)[3:].tolist(),
+            "q": g.q.tolist(),
+            "fingers": g.finger_status,
+        }
+        for k, g in enumerate(top)
+    ]
+    summary = {"object": scene.object_name, "hand": scene.hand.name, "closed": plan.closed,
+               "skipped": plan.skipped, "distinct_force_closure": len(plan.grasps),
+               "elapsed": plan.elapsed, "timings": plan.timings, "reason": plan.reason,
+               "grasp_file": str(args.out) if top else None, "grasps": rows}  # fmt: skip
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"pingrasp plan: {scene.hand.name} hand on the {scene.object_name}: {plan.closed} "
+              f"candidates closed ({plan.skipped} skipped) in {plan.elapsed:.1f} s, "
+              f"{len(plan.grasps)} distinct force-closure grasps")  # fmt: skip
+        if plan.reason:
+            print(f"  {plan.reason}")
+        for row in rows:
+            holding = (
+                "-" if row["holding_force_norm"] is None else f"{row['holding_force_norm']:.3f}"
+            )
+            print(f"  {row['id']:>8}  epsilon {row['epsilon']:.4f} N  margin {row['margin']:.3f}  "
+                  f"{row['contacts']:>2} contacts  |f| {holding} N")  # fmt: skip
+        if top:
+            print(f"  grasp file: {args.out} (pingrasp score {args.out})")
+    if args.html and top:
+        from .viewer import grid_html
+
+        configurations = []
+        for g in top:
+            q = scene.neutral()
+            q[: len(g.q)] = g.q
+            q[-7:] = pin.SE3ToXYZQUAT(g.palm_pose.inverse())
+            configurations.append(q)
+        try:
+            Path(args.html).write_text(grid_html(scene, configurations))
+        except OSError as exc:
+            raise CommandError(f"cannot write {args.html}: {exc.strerror}") from exc
+    return 0
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
@@ -362,6 +453,28 @@ def build_parser() -> argparse.ArgumentParser:
     score.add_argument("file", help="the JSON grasp file")
     score.add_argument("--json", action="store_true", help="machine-readable output")
     score.set_defaults(run=cmd_score)
+
+    plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")
+    plan.add_argument("--object", required=True, help=objects)
+    plan.add_argument("--hand", default="three_finger", help=hands)
+    plan.add_argument(
+        "-n",
+        type=int,
+        default=200,
+        help="random approach poses to close (then as many annealing steps)",
+    )
+    plan.add_argument("--seed", type=int, default=0, help="random seed (same seed, same plan)")
+    plan.add_argument("--top", type=int, default=10, help="how many grasps to report and write")
+    plan.add_argument("--time-budget", type=_seconds, default=None, help="stop after this long [s]")
+    plan.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    plan.add_argument(
+        "--out", default="plan.json", help="the grasp file written (pingrasp score reads it)"
+    )
+    plan.add_argument("--json", action="store_true", help="machine-readable output")
+    plan.add_argument(
+        "--html", default=None, help="write the top grasps as one HTML scene (a grid)"
+    )
+    plan.set_defaults(run=cmd_plan)
 
     view = sub.add_parser("view", help="open the live meshcat viewer on a grasp (127.0.0.1)")
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)

@@ -51,6 +51,7 @@ __all__ = [
     "MAX_FILE_BYTES",
     "SCHEMA_PATH",
     "GraspFile",
+    "grasp_document",
     "grasp_file_schema",
     "load_grasp_file",
     "parse_grasp_document",
@@ -362,3 +363,39 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
         points=np.split(p, splits),
         normals=np.split(n, splits),
     )
+
+
+def grasp_document(
+    points: list[np.ndarray],
+    normals: list[np.ndarray],
+    *,
+    mu: float,
+    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    cone_edges: int = 8,
+    torque_scale: float | None = None,
+    ids: list[str | int] | None = None,
+) -> dict:
+    """A grasp document (the JSON a grasp file holds) for grasps given as points and normals.
+
+    The inverse of :func:`parse_grasp_document`: ``parse_grasp_document(grasp_document(...))`` gives
+    the same numbers back (JSON keeps floats exactly).
+    """
+    grasps = []
+    for i, (p, n) in enumerate(zip(points, normals, strict=True)):
+        grasp: dict = {
+            "contacts": [
+                {"point": a.tolist(), "normal": b.tolist()} for a, b in zip(p, n, strict=True)
+            ]
+        }
+        if ids is not None:
+            grasp["id"] = ids[i]
+        grasps.append(grasp)
+    document: dict = {
+        "mu": float(mu),
+        "model": ContactModel.parse(model).value,
+        "cone_edges": int(cone_edges),
+    }
+    if torque_scale is not None:
+        document["torque_scale"] = float(torque_scale)
+    document["grasps"] = grasps
+    return document

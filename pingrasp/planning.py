@@ -317,7 +317,7 @@ def plan_grasps(
     time_budget: float | None = None,
     mu: float = 0.5,
     refine: int | None = None,
-    top: int = 10,
+    top: int = 3,
     random_only: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> GraspPlan:

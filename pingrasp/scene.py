@@ -410,7 +410,8 @@ class Scene:
             self._warn_extent(gobj.geometry)
         self.object_inertia = object_inertia
         self.object_shape = gobj.geometry
-        self.oMg = pin.SE3(gobj.placement)
+        # gobj.placement is relative to the parent joint; the object frame may sit anywhere on it.
+        self.oMg = self.model.frames[self._object_frame_id].placement.actInv(gobj.placement)
         check_object(object_name, object_inertia, self.object_shape)
         self._setup_pairs()
         self._check_clear_of_palm()

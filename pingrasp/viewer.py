@@ -264,3 +264,40 @@ class GraspViewer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def grid_html(scene, configurations: Sequence[np.ndarray], *, spacing: float | None = None,
+              columns: int | None = None) -> str:  # fmt: skip
+    """Several configurations of one scene side by side, as one self-contained HTML page.
+
+    Each configuration (e.g. a planner's top grasps: the hand fixed, the object where the grasp
+    puts it) gets its own copy of the hand and object, on a grid in the x-y plane, ``spacing`` [m]
+    apart (default: three times the scene's extent), in rows of ``columns`` (default about the
+    square root of their number).
+    """
+    configurations = [np.asarray(q, dtype=np.float64) for q in configurations]
+    if not configurations:
+        raise ViewerError("no configurations to draw")
+    columns = columns or max(1, int(np.ceil(np.sqrt(len(configurations)))))
+    spacing = spacing or 0.25
+    with LocalMeshcatServer() as server:
+        with contextlib.redirect_stdout(io.StringIO()):
+            viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
+        for k, q in enumerate(configurations):
+            robot = MeshcatVisualizer(scene.model, scene.collision_model, scene.visual_model)
+            robot.initViewer(viewer=viewer)
+            robot.loadViewerModel(rootNodeName=f"grasp_{k}")
+            robot.display(q)
+            row, column = divmod(k, columns)
+            viewer[f"grasp_{k}"].set_transform(
+                mt.translation_matrix([column * spacing, -row * spacing, 0.0])
+            )
+        viewer["/Axes"].set_property("visible", False)
+        viewer["/Grid"].set_property("visible", False)
+        rows = (len(configurations) - 1) // columns + 1
+        target = np.array([(columns - 1) * spacing / 2, -(rows - 1) * spacing / 2, 0.05])
+        viewer["/Cameras/default"].set_transform(mt.translation_matrix(target))
+        distance = 0.25 + 0.6 * spacing * max(columns, rows)
+        offset = distance * np.array([0.15, 0.9, 0.6]) / np.linalg.norm([0.15, 0.9, 0.6])
+        viewer["/Cameras/default/rotated/<object>"].set_property("position", offset.tolist())
+        return viewer.static_html()

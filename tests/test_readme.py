@@ -55,3 +55,10 @@ def test_readme_grasp_file_is_valid(tmp_path, capsys):
     assert main(["score", str(path), "--json"]) == 0
     scores = json.loads(capsys.readouterr().out)
     assert len(scores) == 1 and scores[0]["force_closure"] is True
+
+
+def test_readme_planning_example_runs():
+    namespace: dict = {}
+    exec(compile(python_blocks()[2], str(README), "exec"), namespace)
+    assert namespace["best"].is_force_closure and len(namespace["plan"].grasps) >= 10
+    assert namespace["points"].shape[1:] == (2, 3)

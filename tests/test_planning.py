@@ -1,0 +1,150 @@
+"""Grasp synthesis: samplers, the planner, and the plan command.
+
+Second methods: the sphere's and box's surfaces in closed form, the antipodal rule re-derived here
+with arccos, force_closure on the planned contacts, and `pingrasp score` on the written file.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pingrasp as pg
+from pingrasp.cli import main
+from pingrasp.planning import MAX_PENETRATION, plan_grasps
+from pingrasp.sampling import antipodal, sample_contacts, surface_samples
+
+SPHERE_RADIUS = 0.04
+BOX_HALF = np.array([0.05, 0.025, 0.02])
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return plan_grasps("sphere", n_samples=40, refine=40, seed=3)
+
+
+def test_surface_samples_lie_on_the_surface_with_inward_normals():
+    points, normals = surface_samples("sphere", 500, seed=1)
+    np.testing.assert_allclose(np.linalg.norm(points, axis=1), SPHERE_RADIUS, atol=1e-12)
+    np.testing.assert_allclose(normals, -points / SPHERE_RADIUS, atol=1e-12)
+    points, normals = surface_samples("box", 500, seed=1)
+    on_face = np.isclose(np.abs(points), BOX_HALF, atol=1e-12)
+    assert on_face.any(axis=1).all() and (np.abs(points) <= BOX_HALF + 1e-12).all()
+    axis = np.argmax(np.abs(normals), axis=1)
+    np.testing.assert_allclose(
+        np.sign(points[np.arange(500), axis]), -normals[np.arange(500), axis]
+    )
+
+
+@pytest.mark.parametrize("obj", ["box", "cylinder", "sphere", "bottle"])
+def test_antipodal_pairs_satisfy_the_rule_exactly(obj):
+    mu = 0.4
+    points, normals = sample_contacts(obj, 2, 200, mu=mu, seed=0)
+    assert len(points) > 20
+    d = points[:, 1] - points[:, 0]
+    unit = d / np.linalg.norm(d, axis=1, keepdims=True)
+    angle_1 = np.arccos(np.clip(np.einsum("bi,bi->b", unit, normals[:, 0]), -1, 1))
+    angle_2 = np.arccos(np.clip(np.einsum("bi,bi->b", -unit, normals[:, 1]), -1, 1))
+    assert (angle_1 <= np.arctan(mu) + 1e-12).all() and (angle_2 <= np.arctan(mu) + 1e-12).all()
+    # Soft fingers on a pair strictly inside the cones are force closure for the true cones
+    # (MLS Prop. 5.7), decided exactly (inner and outer pyramids).
+    inside = np.flatnonzero(np.maximum(angle_1, angle_2) < np.arctan(mu) - 1e-2)[:15]
+    assert len(inside) >= 5
+    for b in inside:
+        contacts = [
+            pg.Contact.from_point_normal(points[b, i], normals[b, i], "soft_finger", mu, 0.005)
+            for i in (0, 1)
+        ]
+        assert pg.force_closure(contacts, cone="exact").is_force_closure
+    # And the rule refuses what it should: the same pairs with one normal flipped.
+    assert not antipodal(points, normals * np.array([1.0, -1.0])[None, :, None], mu).any()
+
+
+def test_three_contact_sets_are_force_closure():
+    points, normals = sample_contacts("cylinder", 3, 30, mu=0.5, seed=2)
+    assert len(points) == 30
+    for p, n in zip(points, normals, strict=True):
+        contacts = [
+            pg.Contact.from_point_normal(a, b, "point_friction", 0.5)
+            for a, b in zip(p, n, strict=True)
+        ]
+        assert pg.force_closure(contacts).is_force_closure
+
+
+def test_planned_grasps_are_on_the_surface_and_rescore(plan):
+    assert len(plan.grasps) >= 10 and plan.closed > 0
+    epsilons = [g.epsilon for g in plan.grasps]
+    assert epsilons == sorted(epsilons, reverse=True)
+    for grasp in plan.grasps:
+        assert grasp.is_force_closure and grasp.penetration <= MAX_PENETRATION
+        for contact in grasp.contacts:
+            assert abs(np.linalg.norm(contact.point) - SPHERE_RADIUS) < 1e-4
+        rebuilt = [
+            pg.Contact.from_point_normal(c.point, c.normal, "point_friction", 0.5)
+            for c in grasp.contacts
+        ]
+        again = pg.force_closure(rebuilt)
+        assert again.is_force_closure
+        eps = pg.ferrari_canny(rebuilt, torque_scale=grasp.torque_scale).epsilon
+        assert eps == pytest.approx(grasp.epsilon, rel=1e-9)
+        assert grasp.holding is not None and grasp.holding.feasible
+    # The torque scale is the object's: 1 / its bounding sphere's radius about the origin.
+    assert plan.grasps[0].torque_scale == pytest.approx(1.0 / (SPHERE_RADIUS * np.sqrt(3)))
+
+
+def test_the_same_seed_gives_the_same_plan(plan):
+    again = plan_grasps("sphere", n_samples=40, refine=40, seed=3)
+    assert [g.epsilon for g in again.grasps] == [g.epsilon for g in plan.grasps]
+    assert all(
+        a.palm_pose.isApprox(b.palm_pose) for a, b in zip(again.grasps, plan.grasps, strict=True)
+    )
+    other = plan_grasps("sphere", n_samples=40, refine=0, seed=4)
+    assert [g.epsilon for g in other.grasps] != [g.epsilon for g in plan.grasps]
+
+
+def test_bad_input_and_impossible_objects(tmp_path):
+    with pytest.raises(pg.ModelError, match="unknown hand"):
+        plan_grasps("sphere", hand="octopus")
+    for kwargs in ({"n_samples": 0}, {"time_budget": 0.0}, {"metric": "beauty"}, {"n_samples": -5}):
+        with pytest.raises(pg.InvalidInputError):
+            plan_grasps("sphere", **kwargs)
+    with pytest.raises(pg.InvalidInputError, match="free object"):
+        plan_grasps(pg.load_scene("sphere"))
+    # A sphere of 1 m radius: the open hand is always inside or against it, nothing can be grasped.
+    big = tmp_path / "big.urdf"
+    big.write_text(
+        '<robot name="big"><link name="object"><inertial><mass value="10"/><inertia ixx="4" ixy="0" '
+        'ixz="0" iyy="4" iyz="0" izz="4"/></inertial><collision><geometry><sphere radius="1.0"/>'
+        "</geometry></collision></link></robot>"
+    )
+    scene = pg.load_scene(
+        big, free_object=True, object_pose=pin.SE3(np.eye(3), np.array([0, 0, 1.2]))
+    )
+    empty = plan_grasps(scene, n_samples=20, refine=0, seed=0)
+    assert empty.grasps == [] and "no force-closure grasp" in empty.reason
+
+
+def test_a_time_budget_stops_the_search_cleanly():
+    plan = plan_grasps("box", n_samples=100_000, time_budget=0.5, seed=0)
+    assert plan.stopped_by_budget and plan.closed + plan.skipped < 100_000
+
+
+def test_plan_command_writes_a_grasp_file_that_score_reads_back(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert (
+        main(["plan", "--object", "box", "-n", "30", "--top", "5", "--out", str(out), "--json"])
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["grasps"] and summary["grasp_file"] == str(out)
+    assert main(["score", str(out), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["id"] for r in rows] == [g["id"] for g in summary["grasps"]]
+    assert all(r["force_closure"] for r in rows)
+    for row, grasp in zip(rows, summary["grasps"], strict=True):
+        assert row["epsilon"] == pytest.approx(grasp["epsilon"], rel=1e-9)
+    assert main(["plan", "--object", "box", "-n", "0"]) == 2
+    assert "-n must be >= 1" in capsys.readouterr().err
