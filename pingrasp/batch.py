@@ -35,9 +35,11 @@ from ._validation import (
 from ._wrench import condition, conditioning
 from .closure import (
     MARGIN_TOL,
+    check_solver,
     degenerate_outcomes,
     gauge_problem,
     interpret_gauge,
+    kernel_outcomes,
     planar_edges,
     planar_tangents,
 )
@@ -170,6 +172,7 @@ class GraspScores:
         settled_by_certificate: grasps settled by a separation or interior certificate (no solve).
         solved: grasps that went to proxsuite.
         failed: grasps whose LP no solver solved.
+        solved_by_kernel: grasps decided by the compiled simplex (``solver="kernel"``).
     """
 
     is_force_closure: np.ndarray
@@ -180,6 +183,7 @@ class GraspScores:
     settled_by_certificate: int
     solved: int
     failed: int
+    solved_by_kernel: int = 0
 
 
 def score_grasps(
@@ -198,6 +202,7 @@ def score_grasps(
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: np.ndarray | None = None,
+    solver: str = "kernel",
 ) -> GraspScores:
     """Closure, margin and epsilon of many grasps of one contact model.
 
@@ -220,6 +225,9 @@ def score_grasps(
         x_axes: optional x-axis hints of the contact frames, shape (B, n, 3) (see
             :func:`~pingrasp.contact_frame`); give them (e.g. rotated with the object) when the
             pyramids must turn with the object.
+        solver: ``"kernel"`` (the compiled exact simplex, every answer certified, proxsuite for the
+            rest; margins then always computed) or ``"proxsuite"`` (certificates, then proxsuite's
+            ``solve_in_parallel``, HiGHS where proxsuite fails).
 
     Returns:
         A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
@@ -232,6 +240,7 @@ def score_grasps(
     margin = check_bool(margin, "margin")
     epsilon = check_bool(epsilon, "epsilon")
     settings = check_settings(settings)
+    solver = check_solver(solver)
     _, raw = batch_primitive_wrenches(
         points,
         inward_normals,
@@ -258,9 +267,22 @@ def score_grasps(
     flat = np.array([o is not None for o in degenerate_outcomes(W)], dtype=bool)
     status[flat] = "degenerate"
     candidates = np.flatnonzero(~flat)
+    settled = by_kernel = 0
+    if solver == "kernel":
+        # The compiled simplex decides (certified) nearly all; the rest go to proxsuite below.
+        undecided = []
+        for b, outcome in zip(candidates, kernel_outcomes(W[candidates], tol), strict=True):
+            if outcome is None:
+                undecided.append(b)
+                continue
+            status[b] = outcome.status
+            if outcome.status == "force_closure":
+                closure[b], margins[b] = True, 1.0 - outcome.gauge
+        by_kernel = len(candidates) - len(undecided)
+        candidates = np.array(undecided, dtype=np.int64)
     outside = separated(W[candidates])
     candidates = candidates[~outside]
-    settled = int(outside.sum())
+    settled += int(outside.sum())
     if not margin:
         inside = interior_certified(W[candidates], tol=tol)
         closure[candidates[inside]] = True
@@ -302,6 +324,7 @@ def score_grasps(
         settled_by_certificate=settled,
         solved=len(candidates),
         failed=failed,
+        solved_by_kernel=by_kernel,
     )
 
 

@@ -244,7 +244,7 @@ def interpret_gauge(
 
     Args:
         W: the wrenches (d, k).
-        solution: proxsuite's solution of :func:`gauge_problem` (W).
+        solution: proxsuite's (or HiGHS's) solution of :func:`gauge_problem` (W).
         tol: margin tolerance [-].
         sigma_min: :math:`\sigma_{\min}(W)` if already known (batches compute it at once).
     """
@@ -252,11 +252,35 @@ def interpret_gauge(
     y = solution.x
     centroid = W.mean(axis=1)
     margin = 1.0 + k * float(centroid @ y)  # = k t* = 1 - gamma
-    common = {"solver_status": solution.status, "iterations": solution.iterations}
+    alpha = None
     if margin > tol:
         # Multipliers of the unscaled rows: z_j = z'_j / |v_j|.
         z = np.maximum(solution.z, 0.0) / _row_norms((W - centroid[:, None]).T)
         alpha = z + (1.0 - z.sum()) / k
+    return certify(W, margin, alpha, y, tol, sigma_min, solution.status, solution.iterations)
+
+
+def certify(
+    W: np.ndarray,
+    margin: float,
+    alpha: np.ndarray | None,
+    y: np.ndarray,
+    tol: float,
+    sigma_min: float | None,
+    solver_status: str,
+    iterations: int,
+) -> GaugeOutcome:
+    """Certify a gauge-LP answer, whichever solver gave it (see the module docstring).
+
+    Closure (``margin > tol``): the internal force ``alpha`` is polished onto
+    :math:`\\{W\alpha = 0, \\mathbf 1^T\alpha = 1\\}` and certified by
+    :math:`\\min_j \alpha_j > \\|W\alpha\\| / \\sigma_{\\min}(W)`. Otherwise the separator
+    :math:`u = -y / \\|y\\|` (y: the compact dual's solution, any positive multiple) is certified by
+    :math:`\\min_j w_j^T u > 0`. What neither certifies is ``"boundary"``.
+    """
+    _d, k = W.shape
+    common = {"solver_status": solver_status, "iterations": iterations}
+    if margin > tol and alpha is not None:
         # Polish onto {W a = 0, 1^T a = 1} (a least-norm correction of the size of the solver's
         # residuals), so that the witness balances to rounding; the certificate below still holds.
         A = np.vstack([W, np.ones((1, k))])
@@ -268,10 +292,49 @@ def interpret_gauge(
         certificate = float(alpha.min() - np.linalg.norm(W @ alpha) / sigma_min)
         status = "force_closure" if certificate > 0.0 else "boundary"
         return GaugeOutcome(status, 1.0 - margin, alpha, None, certificate, **common)
-    u = -y / float(np.linalg.norm(y))
-    certificate = float((W.T @ u).min())
+    norm = float(np.linalg.norm(y))
+    u = -y / norm if norm > 0 else np.zeros_like(y)
+    certificate = float((W.T @ u).min()) if norm > 0 else -np.inf
     status = "not_force_closure" if margin < -tol and certificate > 0.0 else "boundary"
     return GaugeOutcome(status, 1.0 - margin, None, u, certificate, **common)
+
+
+def kernel_outcomes(
+    W: np.ndarray, tol: float, sigma_min: np.ndarray | None = None
+) -> list[GaugeOutcome | None]:
+    """The compiled simplex (:mod:`pingrasp._kernels`) on wrench sets W (B, d, k) of full rank.
+
+    Returns, per set, its certified outcome, or None where the kernel did not end (pivot limit) or
+    its answer did not certify: those go to proxsuite, the solver of record.
+    """
+    from ._kernels import OK, batch_gauge
+
+    if W.shape[0] == 0:
+        return []
+    status, beta, y = batch_gauge(np.ascontiguousarray(W))
+    if sigma_min is None:
+        sigma_min = np.linalg.svd(W, compute_uv=False)[:, -1]
+    k = W.shape[2]
+    out: list[GaugeOutcome | None] = []
+    for b in range(W.shape[0]):
+        if status[b] != OK:
+            out.append(None)
+            continue
+        margin = 1.0 - float(beta[b].sum())
+        outcome = certify(W[b], margin, beta[b] + margin / k, y[b], tol, float(sigma_min[b]),
+                          "KERNEL_OPTIMAL", 0)  # fmt: skip
+        out.append(None if outcome.status == "boundary" and abs(margin) > tol else outcome)
+    return out
+
+
+#: Solvers of the gauge LP: the compiled exact simplex (falling back on proxsuite), or proxsuite.
+SOLVERS = ("kernel", "proxsuite")
+
+
+def check_solver(solver: object) -> str:
+    if solver not in SOLVERS:
+        raise InvalidInputError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    return str(solver)
 
 
 def gauge_outcome(
@@ -279,11 +342,17 @@ def gauge_outcome(
     settings: SolverSettings = DEFAULT_SETTINGS,
     tol: float = MARGIN_TOL,
     rank_tol: float = RANK_TOL,
+    solver: str = "kernel",
 ) -> GaugeOutcome:
-    """Decide whether the columns of W (d, k) positively span R^d: rank check, then the gauge LP."""
+    """Decide whether the columns of W (d, k) positively span R^d: rank check, then the gauge LP
+    (the compiled simplex, or proxsuite; proxsuite also when the simplex does not certify)."""
     degenerate = degenerate_outcomes(W[None], rank_tol)[0]
     if degenerate is not None:
         return degenerate
+    if solver == "kernel":
+        outcome = kernel_outcomes(W[None], tol)[0]
+        if outcome is not None:
+            return outcome
     return interpret_gauge(W, solve_gauge(gauge_problem(W), settings), tol)
 
 
@@ -324,8 +393,9 @@ class ClosureResult:
             otherwise :math:`\\min_j w_j^T u` (> 0 for a strict separation, >= 0 up to rounding on the
             boundary).
         gauge: :math:`\\gamma` of the module docstring (< 1 iff force closure; ``inf`` if degenerate).
-        solver_status: proxsuite's status of the last solve (``"not run"`` when degenerate).
-        iterations: proxsuite iterations, summed over all solves.
+        solver_status: the deciding solver's status: ``"KERNEL_OPTIMAL"`` (the compiled simplex),
+            ``"PROXQP_SOLVED"``, ``"HIGHS_OPTIMAL"`` (proxsuite's fallback), ``"not run"`` (degenerate).
+        iterations: proxsuite iterations, summed over all solves (0 for the kernel).
         cone: ``"pyramid"``, ``"exact"`` or ``"planar"`` (the planar cone is always exact).
         cone_edges: edges per friction pyramid of the deciding test (2 in the planar cone).
         wrench_dim: 6, or 3 for a planar grasp.
@@ -373,11 +443,12 @@ def closure_outcome(
     planar: bool,
     settings: SolverSettings = DEFAULT_SETTINGS,
     tol: float = MARGIN_TOL,
+    solver: str = "kernel",
 ) -> GaugeOutcome:
     """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp._wrench`: torques about
     the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
     centre, scale = conditioning(points)
-    outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol)
+    outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol, solver=solver)
     if outcome.separator is None:
         return outcome
     u = condition_dual(outcome.separator, centre, scale, planar)
@@ -392,10 +463,11 @@ def _closure_with(
     outer: bool,
     settings: SolverSettings,
     tol: float,
+    solver: str = "kernel",
 ) -> tuple[GaugeOutcome, list[np.ndarray]]:
     W, edges = _wrench_set(contacts, cone_edges, planar, outer)
     points = np.array([c.oMc.translation for c in contacts])
-    return closure_outcome(W, points, planar, settings, tol), edges
+    return closure_outcome(W, points, planar, settings, tol, solver), edges
 
 
 def _result(
@@ -441,6 +513,7 @@ def force_closure(
     max_cone_edges: int = 256,
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
+    solver: str = "kernel",
 ) -> ClosureResult:
     """Whether a grasp is force closure, :math:`G(FC) = \\mathbb{R}^d` (seed eq. 21).
 
@@ -462,6 +535,9 @@ def force_closure(
         max_cone_edges: the refinement limit for ``cone="exact"``.
         tol: margin within which the grasp counts as on the boundary [-].
         settings: proxsuite tolerances and limits.
+        solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp._kernels`), certified like
+            any answer, with proxsuite where it does not certify; ``"proxsuite"``: proxsuite only
+            (the solver of record; the tests check one against the other).
 
     Returns:
         A :class:`ClosureResult`.
@@ -474,12 +550,13 @@ def force_closure(
     tol = check_tolerance(tol)
     planar = check_bool(planar, "planar")
     settings = check_settings(settings)
+    solver = check_solver(solver)
     if cone not in CONES:
         raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
     wrench_dim = 3 if planar else 6
     frictional = any(c.model is not ContactModel.FRICTIONLESS for c in contacts)
     if planar or cone == "pyramid" or not frictional:
-        outcome, edges = _closure_with(contacts, cone_edges, planar, False, settings, tol)
+        outcome, edges = _closure_with(contacts, cone_edges, planar, False, settings, tol, solver)
         label = "planar" if planar else ("exact" if cone == "exact" else "pyramid")
         return _result(
             outcome,
@@ -492,13 +569,13 @@ def force_closure(
     max_cone_edges = check_edge_count(max_cone_edges, "max_cone_edges")
     iterations, k = 0, cone_edges
     while True:
-        inner, edges = _closure_with(contacts, k, False, False, settings, tol)
+        inner, edges = _closure_with(contacts, k, False, False, settings, tol, solver)
         iterations += inner.iterations
         if inner.status == "force_closure":
             return _result(
                 inner, edges, cone="exact", cone_edges=k, wrench_dim=6, iterations=iterations
             )
-        outer, outer_edges = _closure_with(contacts, k, False, True, settings, tol)
+        outer, outer_edges = _closure_with(contacts, k, False, True, settings, tol, solver)
         iterations += outer.iterations
         if outer.status != "force_closure":
             return _result(

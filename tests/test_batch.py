@@ -42,15 +42,20 @@ def contacts_of(points, normals, model, mu, torsion_mu=0.0):
         ("frictionless", 4, True),
     ],
 )
-def test_score_grasps_equals_single_grasp_functions(model, n, planar):
+@pytest.mark.parametrize("solver", ["kernel", "proxsuite"])
+def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver):
     points, normals = candidates(n, 80, n, planar)
     scores = pg.score_grasps(
-        points, normals, mu=0.5, model=model, torque_scale=20.0, torsion_mu=0.003, planar=planar
-    )
-    assert scores.settled_by_rank + scores.settled_by_certificate + scores.solved == 80
+        points, normals, mu=0.5, model=model, torque_scale=20.0, torsion_mu=0.003, planar=planar,
+        solver=solver,
+    )  # fmt: skip
+    settled = scores.settled_by_rank + scores.settled_by_certificate
+    assert settled + scores.solved + scores.solved_by_kernel == 80
     for b in range(80):
         contacts = contacts_of(points[b], normals[b], model, 0.5, 0.003)
-        single = pg.force_closure(contacts, planar=planar)
+        # The single function with the other solver: kernel and proxsuite checked one by the other.
+        other = "proxsuite" if solver == "kernel" else "kernel"
+        single = pg.force_closure(contacts, planar=planar, solver=other)
         assert scores.is_force_closure[b] == single.is_force_closure
         assert scores.margin[b] == pytest.approx(single.margin, abs=1e-6)
         eps = pg.ferrari_canny(contacts, planar=planar, torque_scale=20.0).epsilon
@@ -60,8 +65,8 @@ def test_score_grasps_equals_single_grasp_functions(model, n, planar):
 
 def test_screening_mode_gives_the_same_verdicts():
     points, normals = candidates(1, 200, 4)
-    full = pg.score_grasps(points, normals, mu=0.5, epsilon=False)
-    fast = pg.score_grasps(points, normals, mu=0.5, epsilon=False, margin=False)
+    full = pg.score_grasps(points, normals, mu=0.5, epsilon=False, solver="proxsuite")
+    fast = pg.score_grasps(points, normals, mu=0.5, epsilon=False, margin=False, solver="proxsuite")
     np.testing.assert_array_equal(full.is_force_closure, fast.is_force_closure)
     assert fast.solved < full.solved
     known = ~np.isnan(fast.margin)

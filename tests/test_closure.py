@@ -273,8 +273,10 @@ def test_symmetric_tripod_has_margin_one():
 
 def test_proxsuite_failure_falls_back_on_highs_with_the_same_verdict():
     contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
-    reference = pg.force_closure(contacts)
-    starved = pg.force_closure(contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1))
+    reference = pg.force_closure(contacts, solver="proxsuite")
+    starved = pg.force_closure(
+        contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1), solver="proxsuite"
+    )
     assert starved.solver_status == "HIGHS_OPTIMAL" and reference.solver_status == "PROXQP_SOLVED"
     assert starved.is_force_closure == reference.is_force_closure
     assert starved.margin == pytest.approx(reference.margin, abs=1e-7)
@@ -289,7 +291,9 @@ def test_solver_failure_is_an_error_not_a_verdict(monkeypatch):
     monkeypatch.setattr(scipy.optimize, "linprog", failing_linprog)
     contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
     with pytest.raises(pg.SolverError) as info:
-        pg.force_closure(contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1))
+        pg.force_closure(
+            contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1), solver="proxsuite"
+        )
     assert info.value.status == "PROXQP_MAX_ITER_REACHED" and info.value.iterations == 1
     assert info.value.fallback_status == "HIGHS_4"
     assert "gauge LP" in str(info.value) and "H" in info.value.data

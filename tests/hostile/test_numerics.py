@@ -198,10 +198,12 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
     grasps = [random_grasp(rng, 4, "point_friction") for _ in range(30)]
     points = np.array([[c.point for c in g] for g in grasps])
     normals = np.array([[c.normal for c in g] for g in grasps])
-    reference = pg.score_grasps(points, normals, mu=0.5, epsilon=False)
+    reference = pg.score_grasps(points, normals, mu=0.5, epsilon=False, solver="proxsuite")
     # proxsuite starved of iterations: HiGHS solves every LP, with the same verdicts.
     starved = pg.SolverSettings(max_iter=1)
-    fallback = pg.score_grasps(points, normals, mu=0.5, epsilon=False, settings=starved)
+    fallback = pg.score_grasps(
+        points, normals, mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
+    )
     np.testing.assert_array_equal(fallback.status, reference.status)
     np.testing.assert_allclose(fallback.margin, reference.margin, atol=1e-7)
     # And with HiGHS failing too, those grasps are "failed", the others keep their verdicts.
@@ -210,7 +212,9 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
     monkeypatch.setattr(
         scipy.optimize, "linprog", lambda *a, **k: scipy.optimize.OptimizeResult(status=4, message="forced")
     )  # fmt: skip
-    failed = pg.score_grasps(points, normals, mu=0.5, epsilon=False, settings=starved)
+    failed = pg.score_grasps(
+        points, normals, mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
+    )
     solved = failed.status != "failed"
     assert failed.failed == reference.solved and (~solved).sum() == failed.failed
     np.testing.assert_array_equal(failed.status[solved], reference.status[solved])
