@@ -23,8 +23,18 @@ writes the machine code next to this file (or numba's cache folder); later proce
 
 from __future__ import annotations
 
+import os
+
+import numba
 import numpy as np
 from numba import njit, prange
+
+# GNU OpenMP, numba's default threading layer where it is installed, aborts a process that forks
+# after using it ("fork() called from a process already using GNU OpenMP"): batches scored before
+# a ProcessPoolExecutor forks would kill it. The workqueue layer is fork-safe; a user's own choice
+# (NUMBA_THREADING_LAYER) is kept.
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "workqueue"
 
 __all__ = ["OK", "batch_gauge"]
 

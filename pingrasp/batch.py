@@ -28,6 +28,7 @@ from ._validation import (
     check_bool,
     check_edge_count,
     check_friction,
+    check_int,
     check_positive,
     check_settings,
     check_tolerance,
@@ -47,10 +48,12 @@ from .contact import ContactModel, friction_cone_edges
 from .errors import InvalidInputError, ShapeError, SolverError
 from .grasp import batch_contact_rotations, batch_grasp_map, scale_torques
 from .quality import (
+    FORCE_SOLVERS,
     NORMS,
     ForceResult,
     check_hull_size,
     cone_halfspaces,
+    daqp_forces,
     failed_forces,
     force_problem,
     forces_result,
@@ -186,7 +189,7 @@ class GraspScores:
     solved_by_kernel: int = 0
 
 
-def score_grasps(
+def _score_chunk(
     points: np.ndarray,
     inward_normals: np.ndarray,
     *,
@@ -328,7 +331,7 @@ def score_grasps(
     )
 
 
-def batch_optimal_contact_forces(
+def _forces_chunk(
     points: np.ndarray,
     inward_normals: np.ndarray,
     external_wrenches: np.ndarray,
@@ -341,6 +344,7 @@ def batch_optimal_contact_forces(
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: np.ndarray | None = None,
+    solver: str = "daqp",
 ) -> list[ForceResult]:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, the force QPs solved in parallel.
 
@@ -352,6 +356,8 @@ def batch_optimal_contact_forces(
         mu, model, cone_edges, torsion_mu, planar, x_axes: as in :func:`score_grasps`.
         feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
+        solver: ``"daqp"`` (one active-set solve per grasp) or ``"proxsuite"``
+            (``solve_in_parallel``); either way proxsuite decides what the first pass leaves.
 
     Returns:
         One :class:`~pingrasp.quality.ForceResult` per grasp. Grasps whose force QP does not solve in
@@ -361,6 +367,8 @@ def batch_optimal_contact_forces(
     model = ContactModel.parse(model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
     settings = check_settings(settings)
+    if solver not in FORCE_SOLVERS:
+        raise InvalidInputError(f"solver must be one of {', '.join(FORCE_SOLVERS)}, got {solver!r}")
     G, _ = batch_primitive_wrenches(
         points,
         inward_normals,
@@ -393,13 +401,21 @@ def batch_optimal_contact_forces(
     F_s /= np.where(second > 0, second, 1.0)[:, None]
     magnitude = first * second
     problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
+    if solver == "daqp":
+        solutions: list = [
+            daqp_forces(G_s[b], C_all[b], F_s[b]) if magnitude[b] > 0 else None for b in range(num)
+        ]
+    else:
+        solutions = [
+            s if not isinstance(s, SolverError) else None for s in solve_qps(problems, settings)
+        ]
     results = []
-    for b, solution in enumerate(solve_qps(problems, settings)):
-        if magnitude[b] == 0.0 or isinstance(solution, SolverError):
+    for b, solution in enumerate(solutions):
+        if magnitude[b] == 0.0 or solution is None:
             # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
             try:
                 result = solve_forces(G[b], C_all[b], E_all[b], wrenches[b], points[b], planar,
-                                      feasibility_tol, settings)  # fmt: skip
+                                      feasibility_tol, settings, "proxsuite")  # fmt: skip
             except SolverError as error:
                 result = failed_forces(G.shape[2], error)
             results.append(result)
@@ -441,3 +457,135 @@ def _batch_cones(
         )
         edges.append(block_diag(*[E[b, i] for i in range(n)]))
     return halfspaces, edges
+
+
+#: Grasps per chunk of the batch functions: their temporaries (wrenches, SVDs, tableaus) are
+#: allocated per chunk, so memory beyond the inputs and outputs stays bounded whatever B is.
+CHUNK_SIZE = 4096
+
+
+def _chunks(num: int, chunk_size: int) -> list[slice]:
+    return [slice(a, min(a + chunk_size, num)) for a in range(0, num, chunk_size)] or [slice(0, 0)]
+
+
+def _map(function, jobs: list[tuple], kwargs: dict, executor) -> list:
+    """``function(*job, **kwargs)`` for every job, serially or on ``executor`` (any object with
+    ``submit(fn, *args, **kwargs)`` returning futures with ``result()``: a
+    ``concurrent.futures`` executor or a Dask ``distributed.Client``)."""
+    if executor is None:
+        return [function(*job, **kwargs) for job in jobs]
+    if not callable(getattr(executor, "submit", None)):
+        raise InvalidInputError(
+            "executor must have submit() (a concurrent.futures executor or a distributed.Client)"
+        )
+    futures = [executor.submit(function, *job, **kwargs) for job in jobs]
+    return [future.result() for future in futures]
+
+
+def _split(points, inward_normals, x_axes, chunk_size):
+    points = as_array(points, (None, None, 3), "points")
+    normals = as_array(inward_normals, (None, None, 3), "inward_normals")
+    if normals.shape != points.shape:
+        raise ShapeError("inward_normals", f"{points.shape} (the shape of points)", normals.shape)
+    if x_axes is not None:
+        x_axes = as_array(x_axes, points.shape, "x_axes")
+    chunk_size = check_int(chunk_size, "chunk_size", 1, 10_000_000)
+    parts = _chunks(points.shape[0], chunk_size)
+    return [(points[p], normals[p], None if x_axes is None else x_axes[p]) for p in parts], parts
+
+
+def score_grasps(
+    points: np.ndarray,
+    inward_normals: np.ndarray,
+    *,
+    executor=None,
+    chunk_size: int = CHUNK_SIZE,
+    **options,
+) -> GraspScores:
+    """Closure, margin and epsilon of many grasps of one contact model, in bounded memory.
+
+    The grasps are scored in chunks of ``chunk_size`` (serially, or on ``executor``); each chunk is
+    a pure function of its arrays, so the scores are the same, bit for bit, however they are run.
+    ``options`` are those of :func:`_score_chunk`:
+
+    Args:
+        points: contact points in the object frame, shape (B, n, 3) [m].
+        inward_normals: unit inward normals, shape (B, n, 3) [-].
+        executor: None (serial), a ``concurrent.futures.Executor`` (e.g. ``ProcessPoolExecutor``) or
+            a Dask ``distributed.Client``, to score the chunks in parallel.
+        chunk_size: grasps per chunk.
+        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``, ``torsion_mu``,
+            ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``, ``settings``, ``solver`` (see
+            :func:`_score_chunk`).
+
+    Returns:
+        A :class:`GraspScores`.
+    """
+    x_axes = options.pop("x_axes", None)
+    jobs, _ = _split(points, inward_normals, x_axes, chunk_size)
+    if len(jobs) == 1 and executor is None:
+        return _score_chunk(*jobs[0][:2], x_axes=jobs[0][2], **options)
+    parts = _map(_score_job, jobs, options, executor)
+    return GraspScores(
+        is_force_closure=np.concatenate([p.is_force_closure for p in parts]),
+        margin=np.concatenate([p.margin for p in parts]),
+        epsilon=np.concatenate([p.epsilon for p in parts]),
+        status=np.concatenate([p.status for p in parts]),
+        settled_by_rank=sum(p.settled_by_rank for p in parts),
+        settled_by_certificate=sum(p.settled_by_certificate for p in parts),
+        solved=sum(p.solved for p in parts),
+        failed=sum(p.failed for p in parts),
+        solved_by_kernel=sum(p.solved_by_kernel for p in parts),
+    )
+
+
+def _score_job(points, normals, x_axes, **options) -> GraspScores:
+    return _score_chunk(points, normals, x_axes=x_axes, **options)
+
+
+def _forces_job(points, normals, x_axes, wrenches, **options) -> list[ForceResult]:
+    return _forces_chunk(points, normals, wrenches, x_axes=x_axes, **options)
+
+
+def batch_optimal_contact_forces(
+    points: np.ndarray,
+    inward_normals: np.ndarray,
+    external_wrenches: np.ndarray,
+    *,
+    executor=None,
+    chunk_size: int = CHUNK_SIZE,
+    **options,
+) -> list[ForceResult]:
+    """:func:`~pingrasp.optimal_contact_forces` for many grasps, in chunks (see :func:`score_grasps`).
+
+    Args:
+        points: contact points, shape (B, n, 3) [m].
+        inward_normals: unit inward normals, shape (B, n, 3) [-].
+        external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
+            wrench for all, shape (6,) [N, N m].
+        executor: None, a ``concurrent.futures.Executor`` or a Dask ``distributed.Client``.
+        chunk_size: grasps per chunk.
+        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torsion_mu``, ``planar``,
+            ``feasibility_tol``, ``settings``, ``solver`` (see :func:`_forces_chunk`).
+
+    Returns:
+        One :class:`~pingrasp.quality.ForceResult` per grasp.
+    """
+    x_axes = options.pop("x_axes", None)
+    jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
+    wrenches = as_array(
+        external_wrenches, (None,) * np.ndim(external_wrenches), "external_wrenches"
+    )
+    if wrenches.ndim == 2:
+        if wrenches.shape[0] != sum(p.stop - p.start for p in parts):
+            raise ShapeError(
+                "external_wrenches", f"({wrenches.shape[-1]},) or (B, d)", wrenches.shape
+            )
+        per_chunk = [wrenches[p] for p in parts]
+    else:
+        per_chunk = [wrenches] * len(parts)
+    jobs = [(*job, w) for job, w in zip(jobs, per_chunk, strict=True)]
+    if len(jobs) == 1 and executor is None:
+        p, n, x, w = jobs[0]
+        return _forces_chunk(p, n, w, x_axes=x, **options)
+    return [result for part in _map(_forces_job, jobs, options, executor) for result in part]

@@ -239,7 +239,18 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_score(args) -> int:
+    if args.workers < 1:
+        raise CommandError(f"--workers must be >= 1, got {args.workers}")
     grasp_file = load_grasp_file(args.file)
+    if args.workers == 1:
+        return _score(args, grasp_file, None)
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=args.workers) as executor:
+        return _score(args, grasp_file, executor)
+
+
+def _score(args, grasp_file, executor) -> int:
     parsed = list(zip(grasp_file.points, grasp_file.normals, strict=True))
     results: list[dict | None] = [None] * len(parsed)
     by_size: dict[int, list[int]] = {}
@@ -260,7 +271,9 @@ def cmd_score(args) -> int:
                 sel = np.flatnonzero(scales == value)
                 scores = score_grasps(points[sel], normals[sel], mu=grasp_file.mu,
                                       model=grasp_file.model, cone_edges=grasp_file.cone_edges,
-                                      torsion_mu=grasp_file.torsion_mu, torque_scale=float(value))  # fmt: skip
+                                      torsion_mu=grasp_file.torsion_mu, torque_scale=float(value),
+                                      executor=executor,
+                                      chunk_size=max(64, -(-len(sel) // (2 * args.workers))))  # fmt: skip
                 for k, j in enumerate(sel):
                     results[part[j]] = {
                         "index": part[j],
@@ -452,6 +465,8 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     score.add_argument("file", help="the JSON grasp file")
     score.add_argument("--json", action="store_true", help="machine-readable output")
+    score.add_argument("--workers", type=int, default=1,
+                       help="score in this many processes (results are the same, bit for bit)")  # fmt: skip
     score.set_defaults(run=cmd_score)
 
     plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")

@@ -328,7 +328,7 @@ class ForceResult:
             part of the external wrench that those closest forces leave unbalanced.
         certificate: when infeasible, a unit wrench u with :math:`u^T G f \\ge 0` for every admissible
             f and :math:`u^T F_{ext} > 0`: proof that no admissible f balances :math:`F_{ext}`.
-        solver_status: proxsuite's status of the deciding solve.
+        solver_status: the deciding solver's status (``"DAQP_OPTIMAL"``, ``"PROXQP_SOLVED"``, ...).
         iterations: proxsuite iterations, summed.
         status: ``"feasible"``, ``"infeasible"`` (with a certificate), or, in a batch only,
             ``"failed"``: no solve decided this grasp (``feasible`` is then False and means nothing,
@@ -432,6 +432,9 @@ def _scaled_norm(v: np.ndarray) -> float:
     return largest * float(np.linalg.norm(v / largest))
 
 
+#: Solvers of the force QP.
+FORCE_SOLVERS = ("daqp", "proxsuite")
+
 #: Relative tolerance of an infeasibility certificate: :math:`w_j^T \hat u \ge -` tol :math:`\|w_j\|`.
 CERTIFICATE_TOL = 1e-6
 
@@ -447,6 +450,7 @@ def optimal_contact_forces(
     planar: bool = False,
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
+    solver: str = "daqp",
 ) -> ForceResult:
     """The smallest contact forces in the friction cones that balance an external wrench.
 
@@ -467,11 +471,15 @@ def optimal_contact_forces(
             (divided by :math:`\\|F_{ext}\\|`, in conditioned coordinates) above which the wrench
             counts as impossible to balance, in (0, 1) [-].
         settings: proxsuite tolerances and limits.
+        solver: ``"daqp"`` (the active-set solver first, proxsuite for what it does not solve and
+            for the infeasibility certificate) or ``"proxsuite"`` (proxsuite only).
 
     Raises:
         SolverError: a QP did not solve (never reported as "infeasible").
     """
     contacts = _check_contacts(contacts)
+    if solver not in FORCE_SOLVERS:
+        raise InvalidInputError(f"solver must be one of {', '.join(FORCE_SOLVERS)}, got {solver!r}")
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
@@ -481,7 +489,7 @@ def optimal_contact_forces(
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
     C, E = cone_matrices(contacts, cone_edges, planar)
     points = np.array([c.oMc.translation for c in contacts])
-    return solve_forces(G, C, E, external_wrench, points, planar, feasibility_tol, settings)
+    return solve_forces(G, C, E, external_wrench, points, planar, feasibility_tol, settings, solver)
 
 
 def cone_matrices(
@@ -509,6 +517,31 @@ def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool)
     return cone_matrices(contacts, cone_edges, planar)[0]
 
 
+#: daqp's exit flag for an optimum.
+_DAQP_OPTIMAL = 1
+
+
+def daqp_forces(G_s: np.ndarray, C: np.ndarray, F_s: np.ndarray) -> QPSolution | None:
+    """The minimum-norm force QP (:func:`force_problem`) by daqp; None unless daqp found the optimum.
+
+    daqp (Arnström, Bemporad and Axehill, 2022) is a dual active-set QP solver: for this strictly
+    convex QP (H = I) it ends in finitely many active-set changes with an exact KKT point.
+    """
+    import daqp
+
+    d, m = G_s.shape
+    rows = C.shape[0]
+    A = np.ascontiguousarray(np.vstack([G_s, C]))
+    upper = np.concatenate([-F_s, np.full(rows, 1e30)])
+    lower = np.concatenate([-F_s, np.zeros(rows)])
+    sense = np.concatenate([np.full(d, 5, dtype=np.int32), np.zeros(rows, dtype=np.int32)])
+    x, _, flag, info = daqp.solve(np.eye(m), np.zeros(m), A, upper, lower, sense)
+    if flag != _DAQP_OPTIMAL or not np.all(np.isfinite(x)):
+        return None
+    return QPSolution(np.asarray(x), np.zeros(d), np.zeros(rows), "DAQP_OPTIMAL",
+                      int(info["iterations"]), 0.0, 0.0)  # fmt: skip
+
+
 def solve_forces(
     G: np.ndarray,
     C: np.ndarray,
@@ -518,8 +551,13 @@ def solve_forces(
     planar: bool,
     feasibility_tol: float,
     settings: SolverSettings,
+    solver: str = "daqp",
 ) -> ForceResult:
     r"""Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
+
+    With ``solver="daqp"`` the force QP goes first to daqp, a dual active-set method that ends in
+    finitely many steps (:func:`daqp_forces`); an optimum is polished and returned, and any other
+    outcome (infeasible, a limit) goes on as below, with proxsuite, the solver of record.
 
     G and F_ext are conditioned (:mod:`pingrasp._wrench`: torques about the contacts' centroid,
     scaled by their spread) and F_ext is divided by :math:`\|F_{ext}\|_\infty`: the cones are cones,
@@ -546,8 +584,12 @@ def solve_forces(
     second = float(np.abs(F_s).max())
     F_s /= second
     magnitude = first * second
-    short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
     forces_qp = force_problem(G_s, C, F_s)
+    if solver == "daqp":
+        solution = daqp_forces(G_s, C, F_s)
+        if solution is not None:
+            return forces_result(G, external_wrench, solution, magnitude, forces_qp)
+    short = dataclasses.replace(settings, max_iter=min(settings.max_iter, FORCE_QP_ITERATIONS))
     try:
         return forces_result(G, external_wrench, solve_qp(forces_qp, short), magnitude, forces_qp)
     except SolverError:

@@ -140,3 +140,38 @@ def test_empty_batches_give_empty_results():
         scores = pg.score_grasps(empty, empty, mu=0.5, planar=planar)
         assert scores.is_force_closure.shape == scores.margin.shape == scores.epsilon.shape == (0,)
     assert pg.batch_optimal_contact_forces(empty, empty, np.zeros(6), mu=0.5) == []
+
+
+def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
+    from concurrent.futures import ProcessPoolExecutor
+
+    points, normals = candidates(4, 300, 4)
+    serial = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
+    chunked = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0, chunk_size=37)
+    with ProcessPoolExecutor(max_workers=2) as executor:
+        parallel = pg.score_grasps(
+            points, normals, mu=0.5, torque_scale=20.0, executor=executor, chunk_size=64
+        )
+        forces = pg.batch_optimal_contact_forces(points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5,
+                                                 executor=executor, chunk_size=64)  # fmt: skip
+    for other in (chunked, parallel):
+        for field in ("is_force_closure", "margin", "epsilon", "status"):
+            np.testing.assert_array_equal(getattr(other, field), getattr(serial, field))
+    alone = pg.batch_optimal_contact_forces(points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5)
+    assert [r.status for r in forces] == [r.status for r in alone]
+    for a, b in zip(forces, alone, strict=True):
+        np.testing.assert_array_equal(a.forces, b.forces)
+
+
+def test_a_dask_cluster_on_loopback_gives_the_same_scores():
+    distributed = pytest.importorskip("distributed")
+    points, normals = candidates(5, 200, 3)
+    serial = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:  # fmt: skip
+        with distributed.Client(cluster) as client:
+            remote = pg.score_grasps(
+                points, normals, mu=0.5, torque_scale=20.0, executor=client, chunk_size=50
+            )
+    for field in ("is_force_closure", "margin", "epsilon", "status"):
+        np.testing.assert_array_equal(getattr(remote, field), getattr(serial, field))
