@@ -14,6 +14,15 @@ in this run, on this machine.
   (one ``proxqp.dense.QP`` per grasp, default settings), on the force-closure grasps, holding 1 kg
   against gravity.
 
+- exact-kernel keys (the issue's baselines, wrenches built vectorised with no Contact objects):
+  ``closure_vs_highspy`` and ``margin_vs_highspy``: ``score_grasps`` against one reused
+  ``highspy.Highs`` object solving the compact 6-variable dual per grasp (the margin comes with the
+  verdict, so both use the same loop); ``forces_vs_daqp``: ``batch_optimal_contact_forces`` against
+  a plain ``daqp.solve`` loop of the same QP; ``epsilon_vs_qhull``: pingrasp's epsilon against
+  ``ConvexHull`` on the same force-closure grasps; ``us_per_grasp_closure``,
+  ``us_per_grasp_forces``; ``peak_kb_per_grasp`` (tracemalloc's peak beyond inputs and outputs
+  while scoring ``--memory`` grasps in chunks).
+
 The baseline loops run on a subset (``--baseline``) to keep the run short; rates are per grasp.
 
     python benchmarks/bench_quality.py            # the table
@@ -32,6 +41,8 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
 import pingrasp as pg
+from pingrasp._wrench import condition, conditioning
+from pingrasp.batch import batch_primitive_wrenches
 from pingrasp.quality import block_halfspaces
 
 MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05
@@ -96,6 +107,70 @@ def cold_proxsuite_forces(points: np.ndarray, normals: np.ndarray, wrench: np.nd
     return float(np.linalg.norm(qp.results.x)) if solved else float("nan")
 
 
+def vectorised_wrenches(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Primitive wrenches (B, 6, k), conditioned (torques about the centroid / spread), no Contact."""
+    _, W = batch_primitive_wrenches(points, normals, mu=MU, cone_edges=EDGES)
+    centre, scale = conditioning(points)
+    return condition(W, centre, scale, False)
+
+
+def highspy_margins(W: np.ndarray) -> np.ndarray:
+    """The compact dual LP per grasp with one reused Highs object: margin = 1 + k c^T y."""
+    import highspy
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    out = np.empty(len(W))
+    for b, w in enumerate(W):
+        d, k = w.shape
+        centroid = w.mean(axis=1)
+        rows = (w - centroid[:, None]).T
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = d, k
+        lp.col_cost_ = centroid
+        lp.col_lower_, lp.col_upper_ = np.full(d, -highspy.kHighsInf), np.full(d, highspy.kHighsInf)
+        lp.row_lower_, lp.row_upper_ = np.full(k, -highspy.kHighsInf), np.full(k, 1.0 / k)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+        lp.a_matrix_.start_ = np.arange(0, d * k + 1, d)
+        lp.a_matrix_.index_ = np.tile(np.arange(d), k)
+        lp.a_matrix_.value_ = rows.ravel()
+        h.passModel(lp)
+        h.run()
+        out[b] = 1.0 + k * float(centroid @ np.asarray(h.getSolution().col_value))
+    return out
+
+
+def daqp_loop(G: np.ndarray, C: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """Minimum-norm forces per grasp by a plain daqp.solve loop (G (B, 6, m), one C)."""
+    import daqp
+
+    m, rows = G.shape[2], C.shape[0]
+    norms = np.empty(len(G))
+    sense = np.r_[np.full(6, 5), np.zeros(rows)].astype(np.int32)
+    upper = np.r_[-wrench, np.full(rows, 1e30)]
+    lower = np.r_[-wrench, np.zeros(rows)]
+    for b, g in enumerate(G):
+        x, _, flag, _ = daqp.solve(np.eye(m), np.zeros(m), np.vstack([g, C]), upper, lower, sense)
+        norms[b] = np.linalg.norm(x) if flag == 1 else np.nan
+    return norms
+
+
+def peak_kb_per_grasp(num: int, rng: np.random.Generator) -> float:
+    """tracemalloc's peak while scoring ``num`` 4-contact grasps, beyond inputs and outputs, per grasp."""
+    import tracemalloc
+
+    points, normals = candidates(num, 4, rng)
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    scores = pg.score_grasps(points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    outputs = sum(
+        a.nbytes for a in (scores.is_force_closure, scores.margin, scores.epsilon, scores.status)
+    )
+    return (peak - base - outputs) / num / 1024
+
+
 def rate(seconds: float, count: int) -> float:
     return count / seconds
 
@@ -116,6 +191,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--grasps", type=int, default=10_000, help="candidates scored by pingrasp")
     parser.add_argument("--baseline", type=int, default=600, help="candidates per baseline loop")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--memory", type=int, default=200_000, help="grasps of the memory measure")
     parser.add_argument("--json", action="store_true", help="end with one JSON line of the ratios")
     args = parser.parse_args(argv)
     if args.grasps < 2 or args.baseline < 2:
@@ -175,6 +251,62 @@ def main(argv: list[str] | None = None) -> dict:
             np.allclose(ours[~np.isnan(norms)], norms[~np.isnan(norms)], rtol=1e-5)
         )
 
+    # --- exact kernels against the issue's baselines (same run, vectorised wrenches) -------------
+    ours_closure = ours_forces = theirs_closure = theirs_forces = 0.0
+    n_closure = n_forces = n_theirs = n_theirs_forces = 0
+    eps_ours = eps_qhull = 0.0
+    for points, normals in groups:
+        scores, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+        ours_closure += t
+        n_closure += len(points)
+        subset = np.arange(min(args.baseline, len(points)))
+        W = vectorised_wrenches(points[subset], normals[subset])
+        margins, t = timed(highspy_margins, W)
+        theirs_closure += t
+        n_theirs += len(subset)
+        agreement["closure"] &= bool(
+            np.array_equal(margins > 1e-6, scores.is_force_closure[subset])
+        )
+        closure = np.flatnonzero(scores.is_force_closure)
+        forces, t = timed(pg.batch_optimal_contact_forces, points[closure], normals[closure],
+                          gravity, mu=MU, cone_edges=EDGES)  # fmt: skip
+        ours_forces += t
+        n_forces += len(closure)
+        few = closure[: args.baseline]
+        G, _ = batch_primitive_wrenches(points[few], normals[few], mu=MU, cone_edges=EDGES)
+        C = block_halfspaces(
+            [pg.Contact.from_point_normal(p, n, "point_friction", MU) for p, n in zip(points[0], normals[0], strict=True)],
+            EDGES, False,
+        )  # fmt: skip
+        norms, t = timed(daqp_loop, G, C, gravity)
+        theirs_forces += t
+        n_theirs_forces += len(few)
+        ok = ~np.isnan(norms)
+        agreement["forces"] &= bool(
+            np.allclose([forces[i].norm for i in range(len(few))], norms, rtol=1e-5, equal_nan=True)
+            or ok.sum() == 0
+        )
+        fc = closure[: args.baseline]
+        _, t = timed(pg.score_grasps, points[fc], normals[fc], mu=MU, cone_edges=EDGES,
+                     torque_scale=TORQUE_SCALE)  # fmt: skip
+        eps_ours += t
+        _, t = timed(loop, hull_epsilon, points, normals, fc)
+        eps_qhull += t
+    kernel = {
+        "closure_vs_highspy": (n_closure / ours_closure) / (n_theirs / theirs_closure),
+        "margin_vs_highspy": (n_closure / ours_closure) / (n_theirs / theirs_closure),
+        "forces_vs_daqp": (n_forces / ours_forces) / (n_theirs_forces / theirs_forces),
+        "epsilon_vs_qhull": eps_qhull / eps_ours,
+        "us_per_grasp_closure": 1e6 * ours_closure / n_closure,
+        "us_per_grasp_forces": 1e6 * ours_forces / n_forces,
+        "peak_kb_per_grasp": peak_kb_per_grasp(args.memory, rng),
+    }
+    print(f"exact kernels: closure {kernel['us_per_grasp_closure']:.1f} us/grasp "
+          f"({kernel['closure_vs_highspy']:.1f}x a reused highspy), forces "
+          f"{kernel['us_per_grasp_forces']:.1f} us/grasp ({kernel['forces_vs_daqp']:.2f}x a daqp loop), "
+          f"epsilon {kernel['epsilon_vs_qhull']:.2f}x qhull on the same grasps, peak "
+          f"{kernel['peak_kb_per_grasp']:.3f} KB/grasp over {args.memory} grasps")  # fmt: skip
+
     ratios = {
         "closure_speedup": rate(totals["verdict"], counts["verdict"])
         / rate(base["linprog"], counts["linprog"]),
@@ -200,7 +332,11 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"verdicts agree: {agree} {agreement}  ({counts['verdict']} candidates, baselines on "
           f"{counts['linprog']}; the cold proxsuite loop failed on {baseline_failures} of "
           f"{counts['cold']} force problems, pingrasp on {ours_failures} of {counts['forces']})")  # fmt: skip
-    summary = {**{k: round(v, 2) for k, v in ratios.items()}, "verdicts_agree": agree}
+    summary = {
+        **{k: round(v, 2) for k, v in ratios.items()},
+        **{k: round(v, 3) for k, v in kernel.items()},
+        "verdicts_agree": agree,
+    }
     if args.json:
         print(json.dumps(summary))
     return summary

@@ -151,12 +151,7 @@ def _gauge_one(W: np.ndarray, beta: np.ndarray, y: np.ndarray, max_pivots: int) 
 
 
 @njit(cache=True, parallel=True)
-def batch_gauge(W: np.ndarray, max_pivots: int = 500):
-    """The gauge LP of every wrench set W (B, d, k): (status, beta (B, k), y (B, d)).
-
-    ``margin = 1 - beta.sum(axis=1)``; ``alpha = beta + margin / k``; the separator
-    ``u = -y / |y|``. Status 0 is solved; anything else goes to proxsuite.
-    """
+def _gauge_parallel(W: np.ndarray, max_pivots: int):
     B, d, k = W.shape
     status = np.zeros(B, dtype=np.int64)
     beta = np.zeros((B, k))
@@ -164,3 +159,31 @@ def batch_gauge(W: np.ndarray, max_pivots: int = 500):
     for b in prange(B):
         status[b] = _gauge_one(W[b], beta[b], y[b], max_pivots)
     return status, beta, y
+
+
+@njit(cache=True)
+def _gauge_serial(W: np.ndarray, max_pivots: int):
+    B, d, k = W.shape
+    status = np.zeros(B, dtype=np.int64)
+    beta = np.zeros((B, k))
+    y = np.zeros((B, d))
+    for b in range(B):
+        status[b] = _gauge_one(W[b], beta[b], y[b], max_pivots)
+    return status, beta, y
+
+
+#: Below this many sets, the serial loop (a parallel launch costs about 0.8 ms).
+PARALLEL_FROM = 256
+
+
+def batch_gauge(W: np.ndarray, max_pivots: int = 500):
+    """The gauge LP of every wrench set W (B, d, k): (status, beta (B, k), y (B, d)).
+
+    ``margin = 1 - beta.sum(axis=1)``; ``alpha = beta + margin / k``; the separator
+    ``u = -y / |y|``. Status 0 is solved; anything else goes to proxsuite. Batches of at least
+    :data:`PARALLEL_FROM` sets run on numba's threads; smaller ones serially.
+    """
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    if W.shape[0] >= PARALLEL_FROM:
+        return _gauge_parallel(W, max_pivots)
+    return _gauge_serial(W, max_pivots)

@@ -6,6 +6,8 @@ shape comparison, one ``np.isfinite`` over the array.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -81,6 +83,10 @@ def _holds_bool(array: np.ndarray, value: list | tuple) -> bool:
 
 def as_real(value: object, name: str) -> float:
     """A finite real scalar (a Python or NumPy number, or a 0-d array) as float."""
+    if type(value) is float or (type(value) is int and abs(value) < 2**1000):  # fast common case
+        number = float(value)
+        if math.isfinite(number):
+            return number
     return float(as_array(value, (), name))
 
 

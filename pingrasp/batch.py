@@ -40,7 +40,7 @@ from .closure import (
     degenerate_outcomes,
     gauge_problem,
     interpret_gauge,
-    kernel_outcomes,
+    kernel_verdicts,
     planar_edges,
     planar_tangents,
 )
@@ -273,20 +273,20 @@ def _score_chunk(
     settled = by_kernel = 0
     if solver == "kernel":
         # The compiled simplex decides (certified) nearly all; the rest go to proxsuite below.
-        undecided = []
-        for b, outcome in zip(candidates, kernel_outcomes(W[candidates], tol), strict=True):
-            if outcome is None:
-                undecided.append(b)
-                continue
-            status[b] = outcome.status
-            if outcome.status == "force_closure":
-                closure[b], margins[b] = True, 1.0 - outcome.gauge
-        by_kernel = len(candidates) - len(undecided)
-        candidates = np.array(undecided, dtype=np.int64)
-    outside = separated(W[candidates])
-    candidates = candidates[~outside]
-    settled += int(outside.sum())
-    if not margin:
+        verdicts, kernel_margins = kernel_verdicts(W[candidates], tol)
+        decided = verdicts != ""
+        status[candidates[decided]] = verdicts[decided]
+        won = candidates[verdicts == "force_closure"]
+        closure[won] = True
+        margins[won] = kernel_margins[verdicts == "force_closure"]
+        undecided = candidates[~decided]
+        by_kernel = int(decided.sum())
+        candidates = undecided
+    if len(candidates):  # what the kernel left (or everything, with proxsuite)
+        outside = separated(W[candidates])
+        candidates = candidates[~outside]
+        settled += int(outside.sum())
+    if not margin and len(candidates):
         inside = interior_certified(W[candidates], tol=tol)
         closure[candidates[inside]] = True
         margins[candidates[inside]] = np.nan

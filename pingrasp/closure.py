@@ -214,11 +214,20 @@ def degenerate_outcomes(W: np.ndarray, rank_tol: float = RANK_TOL) -> list[Gauge
         flat = np.ones(num, dtype=bool)
         normals = left[:, :, -1]
     else:
-        left, sigma, _ = np.linalg.svd(centred, full_matrices=False)
         # Relative to the largest singular value, so that the test does not depend on the wrenches'
-        # unit or size (a zero set is flat too).
-        flat = sigma[:, -1] <= rank_tol * sigma[:, 0]
-        normals = left[:, :, -1]
+        # unit or size (a zero set is flat too). The eigenvalues of the d x d Gram matrix settle
+        # the clearly full-rank sets cheaply (sigma_d / sigma_1 > 1e-6, far above rank_tol); the
+        # SVD decides the others exactly.
+        gram = centred @ np.swapaxes(centred, 1, 2)
+        lam = np.linalg.eigvalsh(gram)
+        clear = lam[:, 0] > 1e-12 * lam[:, -1]
+        flat = np.zeros(num, dtype=bool)
+        normals = np.zeros((num, d))
+        doubtful = np.flatnonzero(~clear)
+        if len(doubtful):
+            left, sigma, _ = np.linalg.svd(centred[doubtful], full_matrices=False)
+            flat[doubtful] = sigma[:, -1] <= rank_tol * sigma[:, 0]
+            normals[doubtful] = left[:, :, -1]
     outcomes: list[GaugeOutcome | None] = [None] * num
     for b in np.flatnonzero(flat):
         u = normals[b] * (1.0 if centroid[b] @ normals[b] >= 0 else -1.0)
@@ -299,25 +308,73 @@ def certify(
     return GaugeOutcome(status, 1.0 - margin, None, u, certificate, **common)
 
 
-def kernel_outcomes(
-    W: np.ndarray, tol: float, sigma_min: np.ndarray | None = None
-) -> list[GaugeOutcome | None]:
-    """The compiled simplex (:mod:`pingrasp._kernels`) on wrench sets W (B, d, k) of full rank.
+def smallest_singular_values(W: np.ndarray) -> np.ndarray:
+    """:math:`\\sigma_{\\min}` of each W (B, d, k), k >= d: from the eigenvalues of :math:`WW^T` where
+    they are well above rounding, by an SVD elsewhere."""
+    lam = np.linalg.eigvalsh(W @ np.swapaxes(W, 1, 2))
+    sigma = np.sqrt(np.maximum(lam[:, 0], 0.0))
+    doubtful = np.flatnonzero(lam[:, 0] <= 1e-10 * lam[:, -1])
+    if len(doubtful):
+        sigma[doubtful] = np.linalg.svd(W[doubtful], compute_uv=False)[:, -1]
+    return sigma
 
-    Returns, per set, its certified outcome, or None where the kernel did not end (pivot limit) or
-    its answer did not certify: those go to proxsuite, the solver of record.
+
+def kernel_verdicts(W: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""The compiled simplex (:mod:`pingrasp._kernels`) on wrench sets W (B, d, k) of full rank,
+    certified in one vectorised pass (the same tests as :func:`certify`).
+
+    Returns:
+        ``(status, margin)``: per set ``"force_closure"``, ``"not_force_closure"``, ``"boundary"`` or
+        ``""`` (the kernel did not end, or its answer did not certify: proxsuite decides those), and
+        the margin :math:`1 - \gamma`.
+    """
+    from ._kernels import OK, batch_gauge
+
+    num, _, k = W.shape
+    status = np.full(num, "", dtype="<U17")
+    if num == 0:
+        return status, np.zeros(0)
+    code, beta, y = batch_gauge(np.ascontiguousarray(W))
+    margin = 1.0 - beta.sum(axis=1)
+    ended = code == OK
+    # Closure: polish alpha onto {W a = 0, 1^T a = 1} (least-norm), then min alpha > |W a| / sigma_min.
+    alpha = beta + (margin / k)[:, None]
+    A = np.concatenate([W, np.ones((num, 1, k))], axis=1)
+    defect = np.einsum("bij,bj->bi", A, alpha)
+    defect[:, -1] -= 1.0
+    gram = A @ np.swapaxes(A, 1, 2)
+    correction = np.einsum("bji,bj->bi", A, np.linalg.solve(gram, defect[..., None])[..., 0])
+    alpha = alpha - correction
+    sigma_min = smallest_singular_values(W)
+    residual = np.linalg.norm(np.einsum("bij,bj->bi", W, alpha), axis=1)
+    closure = ended & (margin > tol) & (alpha.min(axis=1) - residual / sigma_min > 0.0)
+    # Not closure: u = -y / |y| with min_j w_j^T u > 0.
+    norms = np.linalg.norm(y, axis=1)
+    u = -y / np.where(norms > 0, norms, 1.0)[:, None]
+    separated = (
+        ended & (margin < -tol) & (norms > 0) & (np.einsum("bi,bij->bj", u, W).min(axis=1) > 0)
+    )
+    status[closure] = "force_closure"
+    status[separated] = "not_force_closure"
+    status[ended & ~closure & ~separated & (np.abs(margin) <= tol)] = "boundary"
+    return status, margin
+
+
+def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
+    """:func:`kernel_verdicts` as :class:`GaugeOutcome` objects (with witnesses), for single calls.
+
+    Returns, per set, its certified outcome, or None where proxsuite has to decide.
     """
     from ._kernels import OK, batch_gauge
 
     if W.shape[0] == 0:
         return []
-    status, beta, y = batch_gauge(np.ascontiguousarray(W))
-    if sigma_min is None:
-        sigma_min = np.linalg.svd(W, compute_uv=False)[:, -1]
+    code, beta, y = batch_gauge(np.ascontiguousarray(W))
+    sigma_min = np.linalg.svd(W, compute_uv=False)[:, -1]
     k = W.shape[2]
     out: list[GaugeOutcome | None] = []
     for b in range(W.shape[0]):
-        if status[b] != OK:
+        if code[b] != OK:
             out.append(None)
             continue
         margin = 1.0 - float(beta[b].sum())
