@@ -24,6 +24,16 @@ from proxsuite import proxqp
 
 from .errors import InvalidInputError, SolverError
 
+__all__ = [
+    "DEFAULT_SETTINGS",
+    "DenseQP",
+    "QPSolution",
+    "SolverSettings",
+    "solve_lp_highs",
+    "solve_qp",
+    "solve_qps",
+]
+
 
 @dataclass(frozen=True)
 class SolverSettings:

@@ -22,6 +22,28 @@ from .errors import (
     ShapeError,
 )
 
+__all__ = [
+    "MAX_CONE_EDGES",
+    "MAX_COORDINATE",
+    "ROTATION_TOL",
+    "UNIT_NORMAL_TOL",
+    "as_array",
+    "as_float_array",
+    "as_real",
+    "as_unit_vectors",
+    "check_bool",
+    "check_edge_count",
+    "check_finite",
+    "check_friction",
+    "check_int",
+    "check_nonnegative",
+    "check_points",
+    "check_positive",
+    "check_se3",
+    "check_settings",
+    "check_tolerance",
+]
+
 #: Tolerance on :math:`\|R^T R - I\|_\infty` and :math:`|\det R - 1|` for a placement's rotation.
 ROTATION_TOL = 1e-6
 

@@ -43,6 +43,15 @@ from ._validation import as_array, check_friction, check_positive
 from .contact import Contact, ContactModel
 from .errors import InvalidInputError
 
+__all__ = [
+    "BOX_SEVEN_CONTACTS",
+    "RECTANGLE_SIDES",
+    "box_seven_contacts",
+    "circle_contacts",
+    "planar_gallery",
+    "rectangle_contacts",
+]
+
 #: Side name -> (point / l, inward normal) for the rectangle of sides 2l x l.
 RECTANGLE_SIDES = {
     "left": ((-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)),

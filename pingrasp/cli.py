@@ -26,18 +26,22 @@ from . import grasp_file as grasp_file_module
 from .batch import score_grasps
 from .closure import conditioning_scale, force_closure
 from .contact import ContactModel
-from .errors import PingraspError
+from .errors import CommandError, PingraspError
 from .grasp import grasp_map
 from .grasp_file import load_grasp_file
 from .hands import SHIPPED_HANDS
 from .quality import ferrari_canny, optimal_contact_forces, torque_scale_for
 from .scene import SHIPPED_OBJECTS, load_scene
 
+__all__ = [
+    "DEFAULT_OBJECT",
+    "MAX_VIEW_SECONDS",
+    "analyze",
+    "build_parser",
+    "main",
+]
+
 DEFAULT_OBJECT = "cylinder"
-
-
-class CommandError(PingraspError):
-    """A user error of the command line, reported in one line."""
 
 
 class _Parser(argparse.ArgumentParser):

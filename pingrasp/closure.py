@@ -64,6 +64,18 @@ from .contact import Contact, ContactModel, friction_cone_edges
 from .errors import InvalidInputError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map
 
+__all__ = [
+    "CONES",
+    "MARGIN_TOL",
+    "RANK_TOL",
+    "SOLVERS",
+    "ClosureResult",
+    "force_closure",
+    "planar_edges",
+    "positively_spans",
+    "primitive_wrenches",
+]
+
 #: Margin below which a grasp counts as on the boundary of force closure [-].
 MARGIN_TOL = 1e-6
 

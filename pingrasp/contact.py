@@ -42,6 +42,17 @@ from ._validation import (
 )
 from .errors import InvalidNormalError, UnknownContactModelError
 
+__all__ = [
+    "Contact",
+    "ContactModel",
+    "basis_rows",
+    "contact_frame",
+    "friction_cone_edges",
+    "in_friction_cone",
+    "tangent_basis",
+    "wrench_basis",
+]
+
 
 class ContactModel(enum.Enum):
     """The contact models of MLS §5.2, by the number ``m`` of contact-force components."""

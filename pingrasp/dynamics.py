@@ -31,11 +31,19 @@ import numpy as np
 import pinocchio as pin
 
 from ._validation import as_array, check_positive
-from .errors import InvalidInputError, PingraspError
+from .errors import DynamicsError, InvalidInputError
 
-
-class DynamicsError(PingraspError, ValueError):
-    """A constrained system that cannot be solved (e.g. redundant constraints: A M^-1 A^T singular)."""
+__all__ = [
+    "DynamicsError",
+    "GraspDynamics",
+    "HolonomicConstraint",
+    "ParticleOnParabola",
+    "Trajectory",
+    "constrained_dynamics",
+    "grasp_dynamics",
+    "holding_torques",
+    "pinocchio_contact_dynamics",
+]
 
 
 def _solve_kkt(M: np.ndarray, A: np.ndarray, rhs_q: np.ndarray, rhs_c: np.ndarray) -> np.ndarray:

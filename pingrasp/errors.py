@@ -10,6 +10,33 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
+__all__ = [
+    "CommandError",
+    "DynamicsError",
+    "EmptyGraspError",
+    "FrameNotFoundError",
+    "GraspFileError",
+    "HullError",
+    "InvalidFrictionError",
+    "InvalidInputError",
+    "InvalidNormalError",
+    "InvalidPoseError",
+    "InvalidTypeError",
+    "ModelError",
+    "NonFiniteError",
+    "NotOnSurfaceError",
+    "NotPlanarError",
+    "PenetrationError",
+    "PingraspError",
+    "ShapeError",
+    "SingularChartError",
+    "SolverError",
+    "UnknownContactModelError",
+    "ViewerError",
+]
+
 
 class PingraspError(Exception):
     """Base class of every exception raised by pingrasp."""
@@ -265,3 +292,46 @@ class PenetrationError(PingraspError, ValueError):
             f"{where} penetrates the object by {depth * 1e3:.3g} mm, more than the tolerance "
             f"{tol * 1e3:.3g} mm; open the finger, or pass on_penetration='report'"
         )
+
+
+class DynamicsError(PingraspError, ValueError):
+    """A constrained system that cannot be solved (e.g. redundant constraints: A M^-1 A^T singular)."""
+
+
+class SingularChartError(PingraspError, ValueError):
+    """The chart is singular at (u, v): :math:`c_u \\times c_v = 0` (e.g. a pole of the sphere).
+
+    Attributes:
+        u, v: the chart coordinates [rad or m].
+    """
+
+    def __init__(self, u: float, v: float, name: str) -> None:
+        self.u, self.v = float(u), float(v)
+        super().__init__(
+            f"the {name} chart is singular at (u, v) = ({u:.6g}, {v:.6g}): c_u x c_v = 0, so there "
+            "is no normal or Gauss frame there (for the sphere: cos u = 0, a pole); move off it"
+        )
+
+
+class NotOnSurfaceError(PingraspError, ValueError):
+    """A point handed to an inverse chart is not on the surface.
+
+    Attributes:
+        point: the point; distance: its distance from the surface [m].
+    """
+
+    def __init__(self, point: np.ndarray, distance: float, name: str) -> None:
+        self.point = np.asarray(point)
+        self.distance = float(distance)
+        super().__init__(
+            f"the point {np.round(self.point, 9).tolist()} is {distance:.3g} m off the {name}; "
+            "only points on the surface have chart coordinates"
+        )
+
+
+class ViewerError(PingraspError, RuntimeError):
+    """The meshcat server could not be started or reached."""
+
+
+class CommandError(PingraspError):
+    """A user error of the ``pingrasp`` command line (a bad option value), reported in one line."""

@@ -40,6 +40,17 @@ from .errors import (
     ShapeError,
 )
 
+__all__ = [
+    "PLANAR_ROWS",
+    "PLANAR_TOL",
+    "batch_contact_rotations",
+    "batch_grasp_map",
+    "grasp_map",
+    "planar_grasp_map",
+    "scale_torques",
+    "torque_rows",
+]
+
 #: Rows of the spatial wrench :math:`[f_x, f_y, f_z, \tau_x, \tau_y, \tau_z]` kept for a planar grasp.
 PLANAR_ROWS = (0, 1, 5)
 

@@ -42,6 +42,25 @@ from .contact import Contact, ContactModel
 from .errors import HullError, InvalidInputError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
 
+__all__ = [
+    "CERTIFICATE_TOL",
+    "FORCE_QP_ITERATIONS",
+    "FORCE_SOLVERS",
+    "MAX_L1_WRENCHES",
+    "MAX_LINF_SUMS",
+    "NORMS",
+    "EpsilonResult",
+    "ForceResult",
+    "characteristic_length",
+    "cone_halfspaces",
+    "ferrari_canny",
+    "hull_epsilon",
+    "isotropy",
+    "min_singular_value",
+    "optimal_contact_forces",
+    "torque_scale_for",
+]
+
 #: Norms of :func:`ferrari_canny`.
 NORMS = ("L1", "Linf")
 

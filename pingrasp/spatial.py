@@ -27,6 +27,15 @@ import pinocchio as pin
 from ._validation import as_array, check_se3
 from .errors import InvalidInputError
 
+__all__ = [
+    "SKEW_TOL",
+    "adjoint",
+    "hat",
+    "transform_wrench",
+    "vee",
+    "wrench_transform",
+]
+
 #: Tolerance on :math:`\|S + S^T\|_\infty` for :func:`vee`.
 SKEW_TOL = 1e-9
 

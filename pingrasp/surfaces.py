@@ -49,7 +49,25 @@ import numpy as np
 import pinocchio as pin
 
 from ._validation import as_array, check_positive
-from .errors import InvalidInputError, PingraspError
+from .errors import InvalidInputError, NotOnSurfaceError, SingularChartError
+
+__all__ = [
+    "SINGULAR_TOL",
+    "SURFACE_TOL",
+    "ChartSurface",
+    "ContactRates",
+    "Cylinder",
+    "Ellipsoid",
+    "NotOnSurfaceError",
+    "Plane",
+    "SingularChartError",
+    "Sphere",
+    "Surface",
+    "SurfaceGeometry",
+    "Torus",
+    "contact_rotation",
+    "montana_rates",
+]
 
 #: Size of :math:`\\|c_u \\times c_v\\|`, relative to :math:`\\max(\\|c_u\\|, \\|c_v\\|)^2`, below
 #: which a chart point counts as singular.
@@ -57,37 +75,6 @@ SINGULAR_TOL = 1e-9
 
 #: Distance [m] from the surface beyond which a point is "not on the surface" (inverse charts).
 SURFACE_TOL = 1e-9
-
-
-class SingularChartError(PingraspError, ValueError):
-    """The chart is singular at (u, v): :math:`c_u \\times c_v = 0` (e.g. a pole of the sphere).
-
-    Attributes:
-        u, v: the chart coordinates [rad or m].
-    """
-
-    def __init__(self, u: float, v: float, name: str) -> None:
-        self.u, self.v = float(u), float(v)
-        super().__init__(
-            f"the {name} chart is singular at (u, v) = ({u:.6g}, {v:.6g}): c_u x c_v = 0, so there "
-            "is no normal or Gauss frame there (for the sphere: cos u = 0, a pole); move off it"
-        )
-
-
-class NotOnSurfaceError(PingraspError, ValueError):
-    """A point handed to an inverse chart is not on the surface.
-
-    Attributes:
-        point: the point; distance: its distance from the surface [m].
-    """
-
-    def __init__(self, point: np.ndarray, distance: float, name: str) -> None:
-        self.point = np.asarray(point)
-        self.distance = float(distance)
-        super().__init__(
-            f"the point {np.round(self.point, 9).tolist()} is {distance:.3g} m off the {name}; "
-            "only points on the surface have chart coordinates"
-        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,13 +36,17 @@ from scipy.spatial import ConvexHull, QhullError
 from ._validation import check_positive
 from .closure import primitive_wrenches
 from .contact import Contact, ContactModel
-from .errors import PingraspError
+from .errors import ViewerError
+
+__all__ = [
+    "SERVER_START_TIMEOUT",
+    "GraspViewer",
+    "LocalMeshcatServer",
+    "ViewerError",
+    "grid_html",
+]
 
 SERVER_START_TIMEOUT = 20.0  # [s]
-
-
-class ViewerError(PingraspError, RuntimeError):
-    """The meshcat server could not be started or reached."""
 
 
 class LocalMeshcatServer:
