@@ -147,6 +147,11 @@ def as_unit_vectors(value: object, name: str, tol: float = UNIT_NORMAL_TOL) -> n
     Raises:
         InvalidNormalError: a vector is zero or its norm differs from 1 by more than ``tol``.
     """
+    if isinstance(value, np.ndarray) and value.shape == (3,):  # one vector, on plain floats
+        x, y, z = value.tolist()
+        norm = math.sqrt(x * x + y * y + z * z)
+        if abs(norm - 1.0) <= tol:
+            return value / norm
     norms = np.linalg.norm(value, axis=-1)
     bad = np.abs(norms - 1.0) > tol
     if bad.any():
@@ -179,11 +184,27 @@ def check_se3(value: object, name: str) -> pin.SE3:
     """Check that ``value`` is a ``pin.SE3`` with a finite, proper rotation; return a copy."""
     if not isinstance(value, pin.SE3):
         raise InvalidTypeError(name, "a pinocchio.SE3 placement", value)
-    rotation = value.rotation
-    check_finite(rotation, f"{name}.rotation")
-    check_finite(value.translation, f"{name}.translation")
-    orthogonality = float(np.abs(rotation.T @ rotation - np.eye(3)).max())
-    determinant = float(np.linalg.det(rotation))
+    # On plain floats: a 3 x 3 check costs NumPy more in call overhead than in arithmetic.
+    r = value.rotation.ravel().tolist()
+    t = value.translation.tolist()
+    if not all(map(math.isfinite, r)):
+        check_finite(value.rotation, f"{name}.rotation")
+    if not all(map(math.isfinite, t)):
+        check_finite(value.translation, f"{name}.translation")
+    columns = (r[0::3], r[1::3], r[2::3])
+    orthogonality = max(
+        abs(
+            sum(a * b for a, b in zip(columns[i], columns[j], strict=True))
+            - (1.0 if i == j else 0.0)
+        )
+        for i in range(3)
+        for j in range(i, 3)
+    )
+    determinant = (
+        r[0] * (r[4] * r[8] - r[5] * r[7])
+        - r[1] * (r[3] * r[8] - r[5] * r[6])
+        + r[2] * (r[3] * r[7] - r[4] * r[6])
+    )
     if orthogonality > ROTATION_TOL or abs(determinant - 1.0) > ROTATION_TOL:
         raise InvalidPoseError(name, orthogonality, determinant)
     return pin.SE3(value)
@@ -243,6 +264,9 @@ def check_tolerance(value: object, name: str = "tol") -> float:
 def check_points(value: object, shape: tuple[int | None, ...], name: str = "points") -> np.ndarray:
     """Contact points [m] of the given shape, each coordinate at most :data:`MAX_COORDINATE`."""
     points = as_array(value, shape, name)
+    if points.shape == (3,):  # one point: plain floats are cheaper than NumPy's reductions
+        if max(map(abs, points.tolist())) <= MAX_COORDINATE:
+            return points
     if points.size and np.abs(points).max() > MAX_COORDINATE:
         index = tuple(int(i) for i in np.unravel_index(np.abs(points).argmax(), points.shape))
         raise InvalidInputError(

@@ -47,7 +47,9 @@ def _shift(centre: np.ndarray, planar: bool, forces: np.ndarray) -> np.ndarray:
     if planar:
         cx, cy = centre[..., 0, None], centre[..., 1, None]
         return cx * forces[..., 1, :] - cy * forces[..., 0, :]
-    return np.cross(centre[..., :, None], forces, axis=-2)
+    cx, cy, cz = centre[..., 0, None], centre[..., 1, None], centre[..., 2, None]
+    fx, fy, fz = forces[..., 0, :], forces[..., 1, :], forces[..., 2, :]
+    return np.stack([cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx], axis=-2)
 
 
 def condition(

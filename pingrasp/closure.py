@@ -307,9 +307,12 @@ def certify(
         A = np.vstack([W, np.ones((1, k))])
         defect = A @ alpha
         defect[-1] -= 1.0
-        alpha = alpha - np.linalg.lstsq(A, defect, rcond=None)[0]
+        try:  # the least-norm correction A^T (A A^T)^-1 defect (A has full row rank here)
+            alpha = alpha - A.T @ np.linalg.solve(A @ A.T, defect)
+        except np.linalg.LinAlgError:  # pragma: no cover - a rank-deficient A is degenerate first
+            alpha = alpha - np.linalg.lstsq(A, defect, rcond=None)[0]
         if sigma_min is None:
-            sigma_min = np.linalg.svd(W, compute_uv=False)[-1]
+            sigma_min = float(smallest_singular_values(W[None])[0])
         certificate = float(alpha.min() - np.linalg.norm(W @ alpha) / sigma_min)
         status = "force_closure" if certificate > 0.0 else "boundary"
         return GaugeOutcome(status, 1.0 - margin, alpha, None, certificate, **common)
@@ -382,7 +385,7 @@ def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
     if W.shape[0] == 0:
         return []
     code, beta, y = batch_gauge(np.ascontiguousarray(W))
-    sigma_min = np.linalg.svd(W, compute_uv=False)[:, -1]
+    sigma_min = smallest_singular_values(W)
     k = W.shape[2]
     out: list[GaugeOutcome | None] = []
     for b in range(W.shape[0]):

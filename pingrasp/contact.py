@@ -26,6 +26,7 @@ torsional friction coefficient [m] of the soft finger: :math:`f_4` is the moment
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -201,6 +202,14 @@ def friction_cone_edges(
     if model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
     num_edges = check_edge_count(num_edges, "num_edges")
+    return _pyramid(model, mu, num_edges, torsion_mu, bool(outer)).copy()
+
+
+@functools.lru_cache(maxsize=4096)
+def _pyramid(
+    model: ContactModel, mu: float, num_edges: int, torsion_mu: float, outer: bool
+) -> np.ndarray:
+    """The edges of :func:`friction_cone_edges` (validated arguments), computed once per set."""
     theta = 2.0 * np.pi * np.arange(num_edges) / num_edges
     radius = mu / np.cos(np.pi / num_edges) if outer else mu
     edges = np.stack([radius * np.cos(theta), radius * np.sin(theta), np.ones(num_edges)])
@@ -232,6 +241,20 @@ def tangent_basis(normals: np.ndarray) -> np.ndarray:
     return np.stack([x, y, normals], axis=-1)
 
 
+def _tangent_basis_one(nx: float, ny: float, nz: float) -> np.ndarray:
+    """:func:`tangent_basis` of one normal, on plain floats (the same formulas, in the same order)."""
+    sign = 1.0 if nz >= 0.0 else -1.0
+    a = -1.0 / (sign + nz)
+    b = nx * ny * a
+    return np.array(
+        [
+            [1.0 + sign * nx * nx * a, b, nx],
+            [sign * b, sign + ny * ny * a, ny],
+            [-sign * nx, -ny, nz],
+        ]
+    )
+
+
 def contact_frame(
     point: np.ndarray, inward_normal: np.ndarray, x_axis: np.ndarray | None = None
 ) -> pin.SE3:
@@ -253,7 +276,7 @@ def contact_frame(
     point = check_points(point, (3,), "point")
     normal = as_unit_vectors(as_array(inward_normal, (3,), "inward_normal"), "inward_normal")
     if x_axis is None:
-        return pin.SE3(tangent_basis(normal), point)
+        return pin.SE3(_tangent_basis_one(*normal.tolist()), point)
     x_axis = as_array(x_axis, (3,), "x_axis")
     x = x_axis - normal * (normal @ x_axis)
     norm = float(np.linalg.norm(x))
@@ -308,7 +331,13 @@ class Contact:
         x_axis: np.ndarray | None = None,
     ) -> Contact:
         """A contact at ``point`` with inward unit normal ``inward_normal`` (see :func:`contact_frame`)."""
-        return cls(contact_frame(point, inward_normal, x_axis), model, mu, torsion_mu)
+        # contact_frame checked the point and built a proper rotation: only the rest is checked.
+        contact = object.__new__(cls)
+        object.__setattr__(contact, "oMc", contact_frame(point, inward_normal, x_axis))
+        object.__setattr__(contact, "model", ContactModel.parse(model))
+        object.__setattr__(contact, "mu", check_friction(mu, "mu"))
+        object.__setattr__(contact, "torsion_mu", check_friction(torsion_mu, "torsion_mu"))
+        return contact
 
     @property
     def point(self) -> np.ndarray:
