@@ -203,6 +203,10 @@ def main(argv: list[str] | None = None) -> dict:
         candidates(args.grasps - args.grasps // 2, 4, rng),
     ]
     gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
+    # Load the compiled kernels (numba's cache) and daqp before timing anything.
+    warm_points, warm_normals = candidates(300, 4, np.random.default_rng(args.seed + 1))
+    pg.score_grasps(warm_points, warm_normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    pg.batch_optimal_contact_forces(warm_points[:4], warm_normals[:4], gravity, mu=MU)
     agreement = {"closure": True, "epsilon": True, "forces": True}
     baseline_failures = ours_failures = 0
     totals = {"verdict": 0.0, "margin": 0.0, "epsilon": 0.0, "forces": 0.0}
