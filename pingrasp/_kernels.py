@@ -34,7 +34,7 @@ from numba import njit, prange
 # a ProcessPoolExecutor forks would kill it. The workqueue layer is fork-safe; a user's own choice
 # (NUMBA_THREADING_LAYER) is kept.
 if "NUMBA_THREADING_LAYER" not in os.environ:
-    numba.config.THREADING_LAYER = "workqueue"
+    numba.config.THREADING_LAYER = "workqueue"  # type: ignore[attr-defined]
 
 __all__ = ["OK", "batch_gauge"]
 

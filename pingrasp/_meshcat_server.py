@@ -61,7 +61,7 @@ class _LoopbackOnly:
     """Refuses requests whose Host is not a loopback name (mixed into tornado handlers)."""
 
     def prepare(self):  # tornado calls it before get()
-        if not is_loopback_host(self.request.host):  # type: ignore[attr-defined]
+        if not is_loopback_host(self.request.host):
             raise tornado.web.HTTPError(403, "Host must be 127.0.0.1, localhost or [::1]")
 
 

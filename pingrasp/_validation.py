@@ -116,7 +116,7 @@ def check_finite(array: np.ndarray, name: str) -> np.ndarray:
     """Raise :class:`NonFiniteError` if ``array`` holds NaN or inf."""
     finite = np.isfinite(array)
     if not finite.all():
-        raise NonFiniteError(name, np.argwhere(~finite)[:5])
+        raise NonFiniteError(name, [tuple(i) for i in np.argwhere(~finite)[:5].tolist()])
     return array
 
 
@@ -152,6 +152,7 @@ def as_unit_vectors(value: object, name: str, tol: float = UNIT_NORMAL_TOL) -> n
         norm = math.sqrt(x * x + y * y + z * z)
         if abs(norm - 1.0) <= tol:
             return value / norm
+    value = np.asarray(value, dtype=np.float64)
     norms = np.linalg.norm(value, axis=-1)
     bad = np.abs(norms - 1.0) > tol
     if bad.any():

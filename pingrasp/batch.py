@@ -303,7 +303,9 @@ def _score_chunk(
         settled += int(inside.sum())
     problems = [gauge_problem(W[b]) for b in candidates]
     solutions = solve_qps(problems, settings)
-    sigma_min = np.linalg.svd(W[candidates], compute_uv=False)[:, -1] if len(candidates) else []
+    sigma_min: np.ndarray = (
+        np.linalg.svd(W[candidates], compute_uv=False)[:, -1] if len(candidates) else np.zeros(0)
+    )
     failed = 0
     for b, problem, solution, sigma in zip(candidates, problems, solutions, sigma_min, strict=True):
         if isinstance(solution, SolverError):
@@ -500,13 +502,14 @@ def _batch_cones(
     """Block-diagonal cone halfspaces C and edges E of each grasp (frames of batch_grasp_map)."""
     num = np.asarray(inward_normals).shape[0]
     if not planar:
-        edges = friction_cone_edges(model, mu, cone_edges, torsion_mu)
+        pyramid = friction_cone_edges(model, mu, cone_edges, torsion_mu)
         C = block_diag(*[cone_halfspaces(model, mu, cone_edges, torsion_mu)] * n)
-        return [C] * num, [block_diag(*[edges] * n)] * num
+        return [C] * num, [block_diag(*[pyramid] * n)] * num
     rotations = batch_contact_rotations(inward_normals, x_axes)
     E = planar_edges(rotations, model, mu)
     tangents = planar_tangents(rotations)
-    halfspaces, edges = [], []
+    halfspaces: list[np.ndarray] = []
+    edges: list[np.ndarray] = []
     for b in range(num):
         halfspaces.append(
             block_diag(

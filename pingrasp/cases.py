@@ -133,9 +133,9 @@ def circle_contacts(
         One :class:`~pingrasp.Contact` per angle, frames in the object frame.
     """
     r = check_positive(r, "r", "[m]")
-    thetas = as_array(np.atleast_1d(thetas), (None,), "thetas")
+    angles = as_array(np.atleast_1d(thetas), (None,), "thetas")
     contacts = []
-    for theta in thetas:
+    for theta in angles:
         radial = np.array([0.0, np.cos(theta), np.sin(theta)])
         contacts.append(
             Contact.from_point_normal(

@@ -47,7 +47,7 @@ DEFAULT_OBJECT = "cylinder"
 class _Parser(argparse.ArgumentParser):
     """argparse, with its usage errors in pingrasp's one-line form (status 2)."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str):
         raise CommandError(f"{message} (see '{self.prog} --help')")
 
 
@@ -345,7 +345,7 @@ def cmd_plan(args) -> int:
                        mu=args.mu, progress=_bar(True))  # fmt: skip
     print(file=sys.stderr)
     top = plan.grasps[: args.top]
-    ids = [f"plan-{k}" for k in range(len(top))]
+    ids: list[str | int] = [f"plan-{k}" for k in range(len(top))]
     document = grasp_document([np.array([c.point for c in g.contacts]) for g in top],
                               [np.array([c.normal for c in g.contacts]) for g in top],
                               mu=args.mu, torque_scale=top[0].torque_scale if top else None,

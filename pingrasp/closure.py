@@ -300,7 +300,6 @@ def certify(
     :math:`\\min_j w_j^T u > 0`. What neither certifies is ``"boundary"``.
     """
     _d, k = W.shape
-    common = {"solver_status": solver_status, "iterations": iterations}
     if margin > tol and alpha is not None:
         # Polish onto {W a = 0, 1^T a = 1} (a least-norm correction of the size of the solver's
         # residuals), so that the witness balances to rounding; the certificate below still holds.
@@ -315,12 +314,14 @@ def certify(
             sigma_min = float(smallest_singular_values(W[None])[0])
         certificate = float(alpha.min() - np.linalg.norm(W @ alpha) / sigma_min)
         status = "force_closure" if certificate > 0.0 else "boundary"
-        return GaugeOutcome(status, 1.0 - margin, alpha, None, certificate, **common)
+        return GaugeOutcome(
+            status, 1.0 - margin, alpha, None, certificate, solver_status, iterations
+        )
     norm = float(np.linalg.norm(y))
     u = -y / norm if norm > 0 else np.zeros_like(y)
     certificate = float((W.T @ u).min()) if norm > 0 else -np.inf
     status = "not_force_closure" if margin < -tol and certificate > 0.0 else "boundary"
-    return GaugeOutcome(status, 1.0 - margin, None, u, certificate, **common)
+    return GaugeOutcome(status, 1.0 - margin, None, u, certificate, solver_status, iterations)
 
 
 def smallest_singular_values(W: np.ndarray) -> np.ndarray:
@@ -554,7 +555,7 @@ def _result(
 ) -> ClosureResult:
     closure = outcome.status == "force_closure" and status is None
     forces = None
-    if closure:
+    if closure and outcome.alpha is not None:
         blocks, start = [], 0
         for E in edges:
             blocks.append(E @ outcome.alpha[start : start + E.shape[1]])

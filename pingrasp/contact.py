@@ -30,6 +30,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ._validation import (
@@ -256,7 +257,7 @@ def _tangent_basis_one(nx: float, ny: float, nz: float) -> np.ndarray:
 
 
 def contact_frame(
-    point: np.ndarray, inward_normal: np.ndarray, x_axis: np.ndarray | None = None
+    point: npt.ArrayLike, inward_normal: npt.ArrayLike, x_axis: npt.ArrayLike | None = None
 ) -> pin.SE3:
     """The contact frame :math:`g_{oc}` at a surface point: origin at the point, z along the normal.
 
@@ -322,13 +323,13 @@ class Contact:
     @classmethod
     def from_point_normal(
         cls,
-        point: np.ndarray,
-        inward_normal: np.ndarray,
+        point: npt.ArrayLike,
+        inward_normal: npt.ArrayLike,
         model: ContactModel | str,
         mu: float,
         torsion_mu: float = 0.0,
         *,
-        x_axis: np.ndarray | None = None,
+        x_axis: npt.ArrayLike | None = None,
     ) -> Contact:
         """A contact at ``point`` with inward unit normal ``inward_normal`` (see :func:`contact_frame`)."""
         # contact_frame checked the point and built a proper rotation: only the rest is checked.

@@ -46,7 +46,9 @@ __all__ = [
 ]
 
 
-def _solve_kkt(M: np.ndarray, A: np.ndarray, rhs_q: np.ndarray, rhs_c: np.ndarray) -> np.ndarray:
+def _solve_kkt(
+    M: np.ndarray, A: np.ndarray, rhs_q: np.ndarray, rhs_c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     n, k = M.shape[0], A.shape[0]
     K = np.block([[M, A.T], [A, np.zeros((k, k))]])
     try:
@@ -179,7 +181,7 @@ class ParticleOnParabola:
         self, q: np.ndarray, qdot: np.ndarray, upsilon: np.ndarray | None = None
     ) -> np.ndarray:
         """:math:`\\Gamma = A(q)^T \\lambda` (eq. 38), shape (2,) [N]."""
-        return self.constraint.force(q, self.multiplier(q, qdot, upsilon))
+        return self.constraint.force(q, np.atleast_1d(self.multiplier(q, qdot, upsilon)))
 
     def accelerations(
         self, q: np.ndarray, qdot: np.ndarray, upsilon: np.ndarray | None = None

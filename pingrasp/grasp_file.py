@@ -31,6 +31,7 @@ import itertools
 import json
 import os
 import stat
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -95,7 +96,7 @@ def grasp_file_schema() -> dict:
     return json.loads(SCHEMA_PATH.read_text())
 
 
-def _location(path: object) -> str:
+def _location(path: Iterable[object]) -> str:
     """``grasps[3].contacts[1].point`` from a JSON path (a deque of keys and indices)."""
     out = ""
     for part in path:
@@ -151,8 +152,8 @@ def _message(error, schema: dict) -> str:
     if validator == "maxItems":
         return f"{where}: must have at most {error.validator_value} items, got {len(instance)}"
     if validator == "enum":
-        valid = ", ".join(map(str, error.validator_value))
-        return f"{where}: {json.dumps(instance)[:60]} is not one of: {valid}"
+        choices = ", ".join(map(str, error.validator_value))
+        return f"{where}: {json.dumps(instance)[:60]} is not one of: {choices}"
     if validator in ("minimum", "maximum", "exclusiveMinimum"):
         word = {"minimum": ">=", "maximum": "<=", "exclusiveMinimum": ">"}[validator]
         what = error.schema.get("description", "").split(" (default")[0]

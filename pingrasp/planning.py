@@ -147,6 +147,13 @@ class _Candidate:
     epsilon: float = 0.0
 
 
+def _grasp_of(c: _Candidate) -> HandGrasp:
+    """The closed grasp of a candidate that was closed (scored and planned ones all were)."""
+    if c.grasp is None:  # pragma: no cover - only closed candidates get here
+        raise RuntimeError("internal error: a candidate that was not closed was scored")
+    return c.grasp
+
+
 def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return pin.Quaternion.FromTwoVectors(a, b).matrix()
 
@@ -242,8 +249,9 @@ class _Planner:
             else:
                 c.score, c.status = -np.inf, "too few contacts"
         for members in groups.values():
-            points = np.array([[k.point for k in c.grasp.contacts] for c in members])
-            normals = np.array([[k.normal for k in c.grasp.contacts] for c in members])
+            grasps = [_grasp_of(c) for c in members]
+            points = np.array([[k.point for k in g.contacts] for g in grasps])
+            normals = np.array([[k.normal for k in g.contacts] for g in grasps])
             scores = score_grasps(points, normals, mu=self.mu, torque_scale=self.torque_scale)
             for k, c in enumerate(members):
                 c.status = str(scores.status[k])
@@ -258,24 +266,24 @@ class _Planner:
 
     def penetration(self, c: _Candidate) -> float:
         """The deepest penetration of a finger link or of the palm into the object [m]."""
-        state = self.scene.at(c.grasp.q)
+        state = self.scene.at(_grasp_of(c).q)
         results = state.geometry_data.distanceResults
         distances = [*state.link_distances.values()]
         distances += [results[i].min_distance for i in self.scene._palm_pairs]
         return max(0.0, -min(distances))
 
     def planned(self, c: _Candidate) -> PlannedGrasp:
-        scene = self.scene
-        state = scene.at(c.grasp.q)
+        scene, grasp = self.scene, _grasp_of(c)
+        state = scene.at(grasp.q)
         holding = None
         if c.status == "force_closure":
-            holding = optimal_contact_forces(c.grasp.contacts, scene.gravity_wrench(state))
-        hand_q = np.array(c.grasp.q[: scene.model.nq - 7])
+            holding = optimal_contact_forces(grasp.contacts, scene.gravity_wrench(state))
+        hand_q = np.array(grasp.q[: scene.model.nq - 7])
         return PlannedGrasp(
             palm_pose=state.wMo.inverse(),
             q=hand_q,
-            contacts=c.grasp.contacts,
-            fingers=c.grasp.fingers,
+            contacts=grasp.contacts,
+            fingers=grasp.fingers,
             is_force_closure=c.status == "force_closure",
             status=c.status,
             margin=c.margin,
@@ -283,7 +291,7 @@ class _Planner:
             torque_scale=self.torque_scale,
             holding=holding,
             penetration=self.penetration(c),
-            finger_status=c.grasp.finger_status,
+            finger_status=grasp.finger_status,
             parameters={
                 "direction": c.direction,
                 "roll": c.roll,

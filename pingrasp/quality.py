@@ -238,7 +238,7 @@ def ferrari_canny(
     points = np.array([c.oMc.translation for c in contacts])
     outcome = closure_outcome(W, points, planar, settings, tol)
     W = scale_torques(W, torque_scale, planar)
-    if outcome.status != "force_closure":
+    if outcome.status != "force_closure" and outcome.separator is not None:
         separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
         return EpsilonResult(0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0)
     if norm == "L1":
@@ -435,7 +435,8 @@ def forces_result(
     # size of the solver's residual): the forces then balance to rounding, and the cones hold to
     # that residual's size. (In the original coordinates G can be ill-conditioned far from the
     # object origin, and the correction would be amplified.)
-    x = solution.x - np.linalg.lstsq(problem.A, problem.A @ solution.x - problem.b, rcond=None)[0]
+    A, b = np.asarray(problem.A), np.asarray(problem.b)
+    x = solution.x - np.linalg.lstsq(A, A @ solution.x - b, rcond=None)[0]
     f = magnitude * x
     residual = _scaled_norm(G @ f + external_wrench)
     return ForceResult(

@@ -191,7 +191,9 @@ def sample_contacts(
         return pairs_p[chosen], pairs_n[chosen]
     from .batch import score_grasps
 
-    found_p, found_n, tries = [], [], 0
+    found_p: list[np.ndarray] = []
+    found_n: list[np.ndarray] = []
+    tries = 0
     while sum(len(p) for p in found_p) < n_grasps and tries < 20:
         tries += 1
         sets = rng.integers(0, count, size=(4 * n_grasps, n_contacts))

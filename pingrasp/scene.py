@@ -955,7 +955,7 @@ def load_scene(
     free_object = check_bool(free_object, "free_object")
     convex = check_bool(convex, "convex")
     scale = check_positive(scale, "scale")
-    hand = load_hand(hand, hand_description)
+    hand = load_hand(hand if isinstance(hand, Hand | str) else Path(hand), hand_description)
     path, name = _object_files(obj)
     if object_pose is not None and palm_pose is not None:
         raise InvalidInputError("give object_pose or palm_pose (its inverse), not both")

@@ -147,7 +147,7 @@ class Surface:
         u, v = self._coordinates(u, v)
         c_u, c_v, c_uu, c_uv, c_vv = self.derivatives(u, v)
         w = np.cross(c_u, c_v)
-        scale = max(np.linalg.norm(c_u), np.linalg.norm(c_v)) ** 2
+        scale = max(float(np.linalg.norm(c_u)), float(np.linalg.norm(c_v))) ** 2
         if np.linalg.norm(w) <= SINGULAR_TOL * max(scale, 1e-300):
             raise SingularChartError(u, v, self.name)
         norm_u, norm_w = np.linalg.norm(c_u), np.linalg.norm(w)
