@@ -161,6 +161,8 @@ def _gauge_parallel(W: np.ndarray, max_pivots: int):
     return status, beta, y
 
 
+# The same loop as _gauge_parallel with range for prange: compiled separately (not as a second
+# dispatcher of one Python function), so that numba's on-disk cache keeps the two apart.
 @njit(cache=True)
 def _gauge_serial(W: np.ndarray, max_pivots: int):
     B, d, k = W.shape
