@@ -90,6 +90,7 @@ def analyze(
     hand: str = "three_finger",
     convex: bool = False,
     scale: float = 1.0,
+    torsion_mu: float = 0.0,
 ) -> dict:
     """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
     start with ``_`` hold the scene, grasp and forces, for drawing)."""
@@ -98,7 +99,7 @@ def analyze(
         obj, hand=hand, object_pose=pose, free_object=True, convex=convex, scale=scale
     )
     _progress(progress, 2, total, "closing the hand (coal distance queries)")
-    grasp = scene.close_hand(mu=mu, model=model)
+    grasp = scene.close_hand(mu=mu, model=model, torsion_mu=torsion_mu)
     sc = grasp.scene_contacts
     report: dict = {
         "object": scene.object_name,
@@ -113,6 +114,7 @@ def analyze(
         "missed": list(grasp.missed),
         "blocked": list(grasp.blocked),
         "mu": mu,
+        "torsion_mu": torsion_mu,
         "model": ContactModel.parse(model).value,
         "_scene": scene,
         "_grasp": grasp,
@@ -143,6 +145,15 @@ def analyze(
     report["object_mass"] = scene.object_inertia.mass
     report["holds_weight"] = hold.feasible
     report["forces"] = hold.forces.tolist() if hold.feasible else None
+    # The same forces labelled: per contact, in its contact frame (z the inward normal) [N, N m].
+    report["contact_forces"] = None
+    if hold.feasible:
+        labelled, start = [], 0
+        for finger, link, contact in zip(sc.fingers, sc.links, grasp.contacts, strict=True):
+            labelled.append({"finger": finger, "link": link, "frame": "contact (z inward normal)",
+                             "force": hold.forces[start : start + contact.m].tolist()})  # fmt: skip
+            start += contact.m
+        report["contact_forces"] = labelled
     _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
     constraints = np.hstack([scene.hand_jacobian(grasp.q, grasp), -grasp_map(grasp.contacts).T])
     determinate = np.linalg.matrix_rank(constraints) == constraints.shape[0]
@@ -174,7 +185,8 @@ def _print_report(report: dict) -> None:
     print(
         f"pingrasp {__version__}: {report['hand']} hand on the {report['object']} ({report['object_geometry']})"
     )
-    print(f"  contact model {report['model']}, mu = {report['mu']}")
+    torsion = f", torsion_mu = {report['torsion_mu']} m" if report["model"] == "soft_finger" else ""
+    print(f"  contact model {report['model']}, mu = {report['mu']}{torsion}")
     print(f"  {'finger':>6}  {'link':>14}  {'point [m]':>28}  {'inward normal':>28}")
     for c in report["contacts"]:
         point = np.array2string(np.array(c["point"]), precision=4, suppress_small=True)
@@ -223,8 +235,8 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
 
 
 def cmd_demo(args) -> int:
-    report = analyze(args.object, progress=not args.quiet, total=5 if args.no_html else 6,
-                     hand=args.hand)  # fmt: skip
+    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=not args.quiet,
+                     total=5 if args.no_html else 6, hand=args.hand)  # fmt: skip
     _print_report(report)
     if not args.no_html:
         _write_html(report, Path(args.html), not args.quiet)
@@ -234,11 +246,14 @@ def cmd_demo(args) -> int:
 
 def cmd_analyze(args) -> int:
     report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, model=args.contact_model,
-                     progress=not args.json, hand=args.hand, convex=args.convex, scale=args.scale)  # fmt: skip
+                     progress=not args.json, hand=args.hand, convex=args.convex, scale=args.scale,
+                     torsion_mu=args.torsion_mu, total=6 if args.html else 5)  # fmt: skip
     if args.json:
         print(json.dumps(_public(report)))
     else:
         _print_report(report)
+    if args.html:
+        _write_html(report, Path(args.html), not args.json)
     return 0
 
 
@@ -444,6 +459,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="close the hand on an object, report, write an HTML view")
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     demo.add_argument("--hand", default="three_finger", help=hands)
+    demo.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                      help="object pose in the hand's root frame [m, rad]")  # fmt: skip
+    demo.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
     demo.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -453,6 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--object", required=True, help=objects)
     an.add_argument("--hand", default="three_finger", help=hands)
     an.add_argument("--convex", action="store_true", help="use a mesh through its convex hull")
+    an.add_argument("--torsion-mu", type=float, default=0.0,
+                    help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)")  # fmt: skip
+    an.add_argument("--html", default=None, help="also write the scene as one HTML file")
     an.add_argument("--scale", type=float, default=1.0,
                     help="multiply a mesh's coordinates by this (0.001 for millimetres)")  # fmt: skip
     an.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
@@ -499,9 +520,10 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     view.add_argument("--hand", default="three_finger", help=hands)
     view.add_argument(
-        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW")
-    )
-    view.add_argument("--mu", type=float, default=0.5)
+        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="object pose in the hand's root frame [m, rad]",
+    )  # fmt: skip
+    view.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     view.add_argument(
         "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"
     )

@@ -162,3 +162,25 @@ def test_view_serves_on_loopback_only_and_stops(tmp_path):
 def test_installed_console_script_exists():
     """pip install . puts the pingrasp command on the PATH (the tests above may fall back on -m)."""
     assert COMMAND is not None, "install the package: python3 -m pip install '.[test]'"
+
+
+def test_analyze_options_in_process(tmp_path, capsys):
+    """--torsion-mu reaches the contacts, forces come labelled per contact, --html writes the scene."""
+    from pingrasp.cli import main
+
+    def report(*args):
+        assert main(["analyze", "--object", "box", "--json", *args]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    point = report()
+    soft = report("--contact-model", "soft_finger", "--torsion-mu", "0.005")
+    # A soft finger's torsion adds wrenches: the grasp wrench space grows, and so does epsilon.
+    assert soft["torsion_mu"] == 0.005 and soft["epsilon"] > point["epsilon"]
+    labelled = soft["contact_forces"]
+    assert [c["finger"] for c in labelled] == [c["finger"] for c in soft["contacts"]]
+    assert sum(len(c["force"]) for c in labelled) == len(soft["forces"]) == 4 * len(labelled)
+    html = tmp_path / "scene.html"
+    assert main(["analyze", "--object", "box", "--html", str(html)]) == 0
+    assert "MeshCat" in html.read_text()
+    assert main(["demo", "--mu", "0.3", "--no-html", "--quiet"]) == 0
+    assert "mu = 0.3" in capsys.readouterr().out
