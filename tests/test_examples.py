@@ -1,4 +1,8 @@
-"""The example scripts run and print what the seed asks for (run as a user would, in a subprocess)."""
+"""The example scripts run and print what the seed asks for.
+
+Their output is checked in-process (each script's ``main(argv)``, output captured); bad arguments
+are checked in a real subprocess, for the exit status and the one-line message a user sees.
+"""
 
 from __future__ import annotations
 
@@ -24,9 +28,16 @@ def launch(name: str, *args: str) -> subprocess.CompletedProcess:
 
 
 def run(name: str, *args: str) -> str:
-    result = launch(name, *args)
-    assert result.returncode == 0, result.stderr
-    return result.stdout
+    """The script's output, from its main(argv) run in this process."""
+    import contextlib
+    import io
+    import runpy
+
+    namespace = runpy.run_path(str(EXAMPLES / name), run_name="example")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        namespace["main"](list(args))
+    return out.getvalue()
 
 
 def errors_in(output: str, label: str) -> list[float]:
