@@ -5,14 +5,17 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 :func:`~pingrasp.optimal_contact_forces`), and are faster because
 
 1. the grasp maps and primitive wrenches of all grasps are built with array operations;
-2. grasps whose wrench hull is not full dimensional are settled by one batched SVD;
-3. grasps that are clearly not force closure are settled by a certificate: a few vectorised
-   Gilbert (Frank-Wolfe) steps towards the point of the hull nearest the origin give a candidate u,
-   and :math:`\\min_j w_j^T u > 0`, checked exactly, proves the origin is outside the hull (so the
-   margin and epsilon are 0). A candidate that fails the check proves nothing and the grasp goes on;
-4. every other grasp gets the gauge LP of :mod:`pingrasp.closure`, all of them solved together by
-   proxsuite's ``solve_in_parallel``;
-5. qhull runs only for the grasps that are force closure.
+2. grasps whose wrench hull is not full dimensional are settled by one batched rank test;
+3. with ``solver="kernel"`` (the default) every other grasp goes to the compiled exact simplex
+   (:mod:`pingrasp._kernels`), certified in one vectorised pass;
+4. what the kernel leaves, or everything with ``solver="proxsuite"``: grasps that are clearly not
+   force closure are settled by a certificate (a few vectorised Gilbert steps towards the point of
+   the hull nearest the origin give a candidate u, and :math:`\\min_j w_j^T u > 0`, checked
+   exactly, proves the origin is outside the hull), and the rest get the gauge LP of
+   :mod:`pingrasp.closure`, solved together by proxsuite's ``solve_in_parallel`` (HiGHS where
+   proxsuite fails);
+5. qhull runs only for the grasps that are force closure;
+6. the grasps go through in chunks of :data:`CHUNK_SIZE`, serially or on an executor.
 """
 
 from __future__ import annotations
