@@ -42,7 +42,14 @@ def main(argv: list[str] | None = None) -> None:
         urdf, _ = best_of(args.repeat, lambda h=hand, d=dirs: pin.buildModelsFromUrdf(str(h.source),
                           package_dirs=d))  # fmt: skip
         for obj in SHIPPED_OBJECTS:
-            load, scene = best_of(args.repeat, lambda o=obj, h=hand_name: pg.load_scene(o, hand=h))
+            try:
+                load, scene = best_of(
+                    args.repeat, lambda o=obj, h=hand_name: pg.load_scene(o, hand=h)
+                )
+            except pg.PingraspError as exc:  # e.g. an object too large for the gripper
+                print(f"{hand_name:>13} {obj:>9} refused: {exc}")
+                rows.append({"hand": hand_name, "object": obj, "refused": str(exc)})
+                continue
             close, grasp = best_of(args.repeat, scene.close_hand)
             verdict = pg.force_closure(grasp.contacts).status if grasp.contacts else "no contact"
             rows.append({"hand": hand_name, "object": obj, "urdf_ms": 1e3 * urdf,

@@ -7,9 +7,11 @@ A :class:`Hand` is loaded by :func:`load_hand` from a shipped name or a user's U
 - ``"allegro"``: the Allegro right hand (4 fingers, 16 revolute joints, box phalanges and sphere
   fingertips) from the ``example-robot-data`` package (the Pinocchio team's model set, installed
   from PyPI: pingrasp reads its URDF where pip put it, it ships no copy);
+- ``"panda_gripper"``: the Franka hand (two prismatic fingers), carved out of example-robot-data's
+  Panda arm URDF (the only place the package has it): the hand's frame ``panda_hand`` becomes the
+  root, the arm's links are left out;
 - ``"parallel_jaw"``: a parallel-jaw gripper of pingrasp's own (``urdf/parallel_jaw_gripper.urdf``:
-  two prismatic jaws with flat pads). example-robot-data has the Franka gripper only inside the
-  Panda arm's URDF, where it cannot stand alone.
+  two prismatic jaws with wide flat pads).
 
 A **hand description** (a dict, or a JSON file) says what the kinematic tree alone cannot::
 
@@ -113,6 +115,26 @@ _SHIPPED: dict[str, dict] = {
         # degrees about z (a cylinder's axis along the row of fingers) [m].
         "object_pose": [0.055, 0.0, 0.025, 0.0, 0.0, 0.7071067811865476, 0.7071067811865476],
     },
+    "panda_gripper": {
+        "example_robot_data": "panda_description/urdf/panda.urdf",
+        # The Franka hand, carved out of the Panda arm's URDF: its root frame is panda_hand.
+        "carve": {"root": "panda_hand", "joints": ["panda_finger_joint1", "panda_finger_joint2"]},
+        "fingers": {
+            "left": {
+                "joints": ["panda_finger_joint1"],
+                "tip": "panda_leftfinger",
+                "synergy": [-1.0],
+            },
+            "right": {
+                "joints": ["panda_finger_joint2"],
+                "tip": "panda_rightfinger",
+                "synergy": [-1.0],
+            },
+        },
+        "open": {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04},
+        # Between the fingertips' pads, where the hand's tool-centre frame (panda_hand_tcp) is.
+        "object_pose": [0.0, 0.0, 0.1034, 0.0, 0.0, 0.0, 1.0],
+    },
     "parallel_jaw": {
         "urdf": "parallel_jaw_gripper.urdf",
         "fingers": {
@@ -126,7 +148,7 @@ _SHIPPED: dict[str, dict] = {
 #: Names of the shipped hands.
 SHIPPED_HANDS = tuple(_SHIPPED)
 
-_DESCRIPTION_KEYS = {"urdf", "example_robot_data", "fingers", "open", "object_pose"}
+_DESCRIPTION_KEYS = {"urdf", "example_robot_data", "carve", "fingers", "open", "object_pose"}
 _FINGER_KEYS = {"joints", "tip", "synergy"}
 
 
@@ -299,6 +321,67 @@ def _finger(model: pin.Model, name: str, spec: object) -> Finger:
     )
 
 
+def _carve(model: pin.Model, collision: pin.GeometryModel, visual: pin.GeometryModel,
+           root: str, joints: list[str]) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:  # fmt: skip
+    """A hand that stands alone, cut out of a larger model (a gripper on an arm).
+
+    The new model's universe is the frame ``root`` (fixed there, its body's inertia with it); each
+    of ``joints`` (children of root's joint) keeps its placement relative to root, its inertia, its
+    limits, its body frames and geometries; root's own geometries come along, re-expressed in it.
+    """
+    root_id = model.getFrameId(root)
+    rootF = model.frames[root_id]
+    base_joint = rootF.parentJoint
+    jMr = rootF.placement  # root in its joint's frame
+    hand = pin.Model()
+    hand.name = root
+    hand.appendBodyToJoint(0, rootF.inertia, pin.SE3.Identity())
+    new_root = hand.addBodyFrame(root, 0, pin.SE3.Identity(), 0)
+    for frame in model.frames:  # fixed frames on root's joint (e.g. a tool centre point)
+        if (
+            frame.parentJoint == base_joint
+            and frame.name != root
+            and frame.type == pin.FrameType.BODY
+        ):
+            hand.addFrame(
+                pin.Frame(frame.name, 0, 0, jMr.actInv(frame.placement), pin.FrameType.OP_FRAME)
+            )
+    mapping = {base_joint: 0}
+    for name in joints:
+        j = model.getJointId(name)
+        if model.parents[j] != base_joint:
+            raise ModelError(f"carve: {name} is not a child of {root}'s joint")
+        q = model.joints[j].idx_q
+        new = hand.addJoint(0, model.joints[j], jMr.actInv(model.jointPlacements[j]), name,
+                            model.effortLimit[q : q + 1], model.velocityLimit[q : q + 1],
+                            model.lowerPositionLimit[q : q + 1], model.upperPositionLimit[q : q + 1])  # fmt: skip
+        hand.appendBodyToJoint(new, model.inertias[j], pin.SE3.Identity())
+        joint_frame = hand.addJointFrame(new, new_root)
+        for frame in model.frames:
+            if frame.parentJoint == j and frame.type == pin.FrameType.BODY:
+                hand.addBodyFrame(frame.name, new, frame.placement, joint_frame)
+        mapping[j] = new
+    out = []
+    for gmodel in (collision, visual):
+        carved = pin.GeometryModel()
+        for g in gmodel.geometryObjects:
+            if g.parentJoint not in mapping:
+                continue
+            if g.parentJoint == base_joint:
+                if model.frames[g.parentFrame].name != root:
+                    continue  # the arm's own links on that joint
+                placement, frame_id = jMr.actInv(g.placement), new_root
+            else:
+                placement = g.placement
+                frame_id = hand.getFrameId(model.frames[g.parentFrame].name)
+            copy = pin.GeometryObject(g.name, mapping[g.parentJoint], frame_id, placement, g.geometry,
+                                      g.meshPath, g.meshScale)  # fmt: skip
+            copy.meshColor = g.meshColor
+            carved.addGeometryObject(copy)
+        out.append(carved)
+    return hand, out[0], out[1]
+
+
 def _pose(values: object) -> pin.SE3:
     array = as_array(values, (7,), "object_pose")
     quaternion = array[3:]
@@ -341,6 +424,8 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
             )
         desc, package, name = _read_description(description), path.parent, path.stem
     model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
+    if "carve" in desc:
+        model, collision, visual = _carve(model, collision, visual, **desc["carve"])
     specs = desc.get("fingers") or _discover_fingers(model)
     if not isinstance(specs, Mapping):
         raise ModelError(

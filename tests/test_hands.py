@@ -29,7 +29,36 @@ def test_shipped_hands():
     assert three.finger_names == ["f1", "f2", "thumb"] and three.model.nq == 8
     jaw = load_hand("parallel_jaw")
     assert [f.joints for f in jaw.fingers] == [("left_jaw_joint",), ("right_jaw_joint",)]
-    assert set(SHIPPED_HANDS) == {"three_finger", "allegro", "parallel_jaw"}
+    assert set(SHIPPED_HANDS) == {"three_finger", "allegro", "panda_gripper", "parallel_jaw"}
+
+
+def test_the_franka_hand_is_carved_out_of_the_panda_arm():
+    hand = load_hand("panda_gripper")
+    assert hand.model.nq == 2 and hand.finger_names == ["left", "right"]
+    names = [g.name for g in hand.collision_model.geometryObjects]
+    assert "panda_hand_0" in names and not any(
+        n.startswith(("panda_link", "panda_link0")) for n in names
+    )
+    # The finger joints keep their placement relative to the hand: compare with the arm's model.
+    import importlib.metadata
+
+    arm_urdf = next(
+        f for f in importlib.metadata.distribution("example-robot-data").files
+        if str(f).endswith("panda_description/urdf/panda.urdf")
+    )  # fmt: skip
+    arm = pin.buildModelFromUrdf(str(arm_urdf.locate()))
+    data, hand_data = arm.createData(), hand.model.createData()
+    q_arm = pin.neutral(arm)
+    q_arm[-2:] = 0.03
+    pin.framesForwardKinematics(arm, data, q_arm)
+    pin.framesForwardKinematics(hand.model, hand_data, np.array([0.03, 0.03]))
+    wMh = data.oMf[arm.getFrameId("panda_hand")]
+    for frame in ("panda_leftfinger", "panda_rightfinger", "panda_hand_tcp"):
+        expected = wMh.actInv(data.oMf[arm.getFrameId(frame)])
+        assert hand_data.oMf[hand.model.getFrameId(frame)].isApprox(expected, 1e-12), frame
+    for obj in ("box", "cylinder"):
+        grasp = pg.load_scene(obj, hand="panda_gripper").close_hand()
+        assert pg.force_closure(grasp.contacts).is_force_closure
 
 
 def test_fingers_are_discovered_from_the_tree():
