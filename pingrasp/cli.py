@@ -196,7 +196,7 @@ def _print_report(report: dict) -> None:
         if report[key]:
             print(f"  {key}: {', '.join(report[key])}")
     if "grasp_map_shape" not in report:
-        print("  no fingertip touches the object")
+        print("  no link of the hand touches the object")
         return
     rows, cols = report["grasp_map_shape"]
     print(f"  grasp map G: {rows} x {cols}, rank {report['grasp_map_rank']}")

@@ -376,9 +376,9 @@ def pinocchio_contact_dynamics(
     scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contacts
 ) -> GraspDynamics:
     """The same motion from Pinocchio's ``constraintDynamics`` with a 3-D point contact
-    (``RigidConstraintModel(CONTACT_3D, ..., LOCAL)``) between each fingertip and the object.
+    (``RigidConstraintModel(CONTACT_3D, ..., LOCAL)``) between each touching link and the object.
 
-    Pinocchio's ``contact_force`` is the force on the fingertip (joint 1), so f is its opposite.
+    Pinocchio's ``contact_force`` is the force on the finger link (joint 1), so f is its opposite.
     Point contacts with friction only (Pinocchio's 3-D contact).
     """
     from .scene import HandGrasp
