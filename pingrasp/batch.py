@@ -56,10 +56,12 @@ from .quality import (
     ForceResult,
     check_hull_size,
     cone_halfspaces,
+    daqp_forces_many,
     failed_forces,
     force_problem,
     hull_epsilon,
     minkowski_vertices,
+    scaled_norms,
     solve_forces,
 )
 
@@ -414,28 +416,30 @@ def _forces_chunk(
     F_s /= np.where(second > 0, second, 1.0)[:, None]
     magnitude = first * second
     if solver == "daqp":
-        xs = _daqp_all(G_s, C_all, F_s, magnitude > 0)
+        xs = daqp_forces_many(G_s, C_all, F_s, magnitude > 0)
     else:
         problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
         xs = [s if not isinstance(s, SolverError) else None for s in solve_qps(problems, settings)]
-    solved = np.array([x is not None for x in xs], dtype=bool)
+    done = [(b, solution) for b, solution in enumerate(xs) if solution is not None]
+    solved = np.zeros(num, dtype=bool)
+    solved[[b for b, _ in done]] = True
     results: list[ForceResult | None] = [None] * num
-    if solved.any():
+    if done:
         # Polish every solved grasp at once onto {G_s x = -F_s} (least-norm, as forces_result does
         # one by one), then measure with the original G and wrench.
-        index = np.flatnonzero(solved)
-        x = np.array([xs[b].x for b in index])
+        index = np.array([b for b, _ in done])
+        x = np.array([solution.x for _, solution in done])
         A, rhs = G_s[index], -F_s[index]
         defect = np.einsum("bij,bj->bi", A, x) - rhs
         gram = A @ np.swapaxes(A, 1, 2)
         x = x - np.einsum("bji,bj->bi", A, _solve_sym(gram, defect))
         f = magnitude[index, None] * x
         residual = np.einsum("bij,bj->bi", G[index], f) + wrenches[index]
-        norms, residuals = _scaled_norms(f), _scaled_norms(residual)
-        for row, b in enumerate(index):
+        norms, residuals = scaled_norms(f), scaled_norms(residual)
+        for row, (b, solution) in enumerate(done):
             results[b] = ForceResult(True, f[row], norms[row], residuals[row], None,
-                                     xs[b].status, xs[b].iterations)  # fmt: skip
-    for b in np.flatnonzero(~solved):
+                                     solution.status, solution.iterations)  # fmt: skip
+    for b in np.flatnonzero(~solved).tolist():
         # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
         try:
             results[b] = solve_forces(G[b], C_all[b], E_all[b], wrenches[b], points[b], planar,
@@ -443,43 +447,6 @@ def _forces_chunk(
         except SolverError as error:
             results[b] = failed_forces(G.shape[2], error)
     return results  # type: ignore[return-value]
-
-
-def _scaled_norms(v: np.ndarray) -> list[float]:
-    """Row 2-norms without overflow or underflow of the squares (as quality._scaled_norm)."""
-    largest = np.abs(v).max(axis=1)
-    safe = np.where((largest > 0) & np.isfinite(largest), largest, 1.0)
-    out = safe * np.linalg.norm(v / safe[:, None], axis=1)
-    return np.where((largest > 0) & np.isfinite(largest), out, largest).tolist()
-
-
-def _daqp_all(G_s: np.ndarray, C_all: list[np.ndarray], F_s: np.ndarray, run: np.ndarray) -> list:
-    """:func:`~pingrasp.quality.daqp_forces` for every grasp where ``run``, with the constant parts
-    (H, bounds of the cone rows, senses) built once per distinct cone matrix."""
-    import daqp
-
-    from ._qp import QPSolution
-
-    num, d, m = G_s.shape
-    H, zero = np.eye(m), np.zeros(m)
-    cache: dict[int, tuple] = {}
-    out: list = [None] * num
-    for b in np.flatnonzero(run):
-        C = C_all[b]
-        if id(C) not in cache:
-            rows = C.shape[0]
-            sense = np.concatenate([np.full(d, 5, dtype=np.int32), np.zeros(rows, dtype=np.int32)])
-            A = np.empty((d + rows, m))
-            A[d:] = C
-            cache[id(C)] = (A, np.full(d + rows, 1e30), np.zeros(d + rows), sense, rows)
-        A, upper, lower, sense, rows = cache[id(C)]
-        A[:d] = G_s[b]
-        upper[:d] = lower[:d] = -F_s[b]
-        x, _, flag, info = daqp.solve(H, zero, A, upper, lower, sense)
-        if flag == 1 and np.all(np.isfinite(x)):
-            out[b] = QPSolution(np.asarray(x), np.zeros(d), np.zeros(rows), "DAQP_OPTIMAL",
-                                int(info["iterations"]), 0.0, 0.0)  # fmt: skip
-    return out
 
 
 def _solve_sym(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:

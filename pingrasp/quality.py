@@ -446,10 +446,16 @@ def forces_result(
 
 def _scaled_norm(v: np.ndarray) -> float:
     """:math:`\\|v\\|_2` without overflow or underflow of the squares (v of any size)."""
-    largest = float(np.abs(v).max()) if v.size else 0.0
-    if largest == 0.0 or not np.isfinite(largest):
-        return largest
-    return largest * float(np.linalg.norm(v / largest))
+    return scaled_norms(np.reshape(v, (1, -1)))[0]
+
+
+def scaled_norms(v: np.ndarray) -> list[float]:
+    """Row 2-norms of v (B, n) without overflow or underflow of the squares."""
+    largest = np.abs(v).max(axis=1) if v.size else np.zeros(len(v))
+    usable = (largest > 0) & np.isfinite(largest)
+    safe = np.where(usable, largest, 1.0)
+    out = safe * np.linalg.norm(v / safe[:, None], axis=1)
+    return np.where(usable, out, largest).tolist()
 
 
 #: Solvers of the force QP.
@@ -547,19 +553,36 @@ def daqp_forces(G_s: np.ndarray, C: np.ndarray, F_s: np.ndarray) -> QPSolution |
     daqp (Arnström, Bemporad and Axehill, 2022) is a dual active-set QP solver: for this strictly
     convex QP (H = I) it ends in finitely many active-set changes with an exact KKT point.
     """
+    return daqp_forces_many(G_s[None], [C], F_s[None], np.ones(1, dtype=bool))[0]
+
+
+def daqp_forces_many(
+    G_s: np.ndarray, C_all: Sequence[np.ndarray], F_s: np.ndarray, run: np.ndarray
+) -> list[QPSolution | None]:
+    """:func:`daqp_forces` for every grasp b where ``run[b]`` (G_s (B, d, m), F_s (B, d)), with the
+    constant parts (H, the bounds of the cone rows, the senses) built once per distinct cone matrix."""
     import daqp
 
-    d, m = G_s.shape
-    rows = C.shape[0]
-    A = np.ascontiguousarray(np.vstack([G_s, C]))
-    upper = np.concatenate([-F_s, np.full(rows, 1e30)])
-    lower = np.concatenate([-F_s, np.zeros(rows)])
-    sense = np.concatenate([np.full(d, 5, dtype=np.int32), np.zeros(rows, dtype=np.int32)])
-    x, _, flag, info = daqp.solve(np.eye(m), np.zeros(m), A, upper, lower, sense)
-    if flag != _DAQP_OPTIMAL or not np.all(np.isfinite(x)):
-        return None
-    return QPSolution(np.asarray(x), np.zeros(d), np.zeros(rows), "DAQP_OPTIMAL",
-                      int(info["iterations"]), 0.0, 0.0)  # fmt: skip
+    num, d, m = G_s.shape
+    H, zero = np.eye(m), np.zeros(m)
+    cache: dict[int, tuple] = {}
+    out: list[QPSolution | None] = [None] * num
+    for b in np.flatnonzero(run):
+        C = C_all[int(b)]
+        if id(C) not in cache:
+            rows = C.shape[0]
+            sense = np.concatenate([np.full(d, 5, dtype=np.int32), np.zeros(rows, dtype=np.int32)])
+            A = np.empty((d + rows, m))
+            A[d:] = C
+            cache[id(C)] = (A, np.full(d + rows, 1e30), np.zeros(d + rows), sense, rows)
+        A, upper, lower, sense, rows = cache[id(C)]
+        A[:d] = G_s[b]
+        upper[:d] = lower[:d] = -F_s[b]
+        x, _, flag, info = daqp.solve(H, zero, A, upper, lower, sense)
+        if flag == _DAQP_OPTIMAL and np.all(np.isfinite(x)):
+            out[b] = QPSolution(np.asarray(x), np.zeros(d), np.zeros(rows), "DAQP_OPTIMAL",
+                                int(info["iterations"]), 0.0, 0.0)  # fmt: skip
+    return out
 
 
 def solve_forces(
