@@ -156,6 +156,19 @@ def _y_to(direction: np.ndarray) -> np.ndarray:
     return out
 
 
+def _aim_camera(
+    viewer: meshcat.Visualizer,
+    target: np.ndarray,
+    distance: float,
+    direction: tuple[float, float, float],
+) -> None:
+    """Aim meshcat's default camera at ``target`` (world) from ``distance`` [m] along ``direction``,
+    given in the camera node's y-up axes: (x, y_up, z) = (right, up, towards the viewer)."""
+    viewer["/Cameras/default"].set_transform(mt.translation_matrix(target))
+    offset = distance * np.asarray(direction) / np.linalg.norm(direction)
+    viewer["/Cameras/default/rotated/<object>"].set_property("position", offset.tolist())
+
+
 class GraspViewer:
     """A scene and its grasp in meshcat.
 
@@ -182,10 +195,7 @@ class GraspViewer:
 
     def look_at(self, target: np.ndarray, distance: float) -> None:
         """Aim the default camera at ``target`` (world) from ``distance`` [m], from the front-right."""
-        self.viewer["/Cameras/default"].set_transform(mt.translation_matrix(target))
-        # meshcat's camera node is y-up: (x, y_up, z) = (right, up, towards the viewer).
-        offset = distance * np.array([0.55, 0.45, 0.7]) / np.linalg.norm([0.55, 0.45, 0.7])
-        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", offset.tolist())
+        _aim_camera(self.viewer, target, distance, (0.55, 0.45, 0.7))
 
     @property
     def url(self) -> str:
@@ -300,8 +310,5 @@ def grid_html(scene, configurations: Sequence[np.ndarray], *, spacing: float | N
         viewer["/Grid"].set_property("visible", False)
         rows = (len(configurations) - 1) // columns + 1
         target = np.array([(columns - 1) * spacing / 2, -(rows - 1) * spacing / 2, 0.05])
-        viewer["/Cameras/default"].set_transform(mt.translation_matrix(target))
-        distance = 0.25 + 0.6 * spacing * max(columns, rows)
-        offset = distance * np.array([0.15, 0.9, 0.6]) / np.linalg.norm([0.15, 0.9, 0.6])
-        viewer["/Cameras/default/rotated/<object>"].set_property("position", offset.tolist())
+        _aim_camera(viewer, target, 0.25 + 0.6 * spacing * max(columns, rows), (0.15, 0.9, 0.6))
         return viewer.static_html()
