@@ -291,6 +291,7 @@ class _Link:
     """A collision geometry of a finger: which finger, which link, which joint moves it."""
 
     geometry: int
+    name: str  # the geometry's name (the key of SceneState.link_distances)
     finger: str
     link: str
     joint: int
@@ -444,6 +445,7 @@ class Scene:
             self._links.append(
                 _Link(
                     i,
+                    g.name,
                     finger,
                     frame.name,
                     g.parentJoint,
@@ -559,9 +561,8 @@ class Scene:
         pin.framesForwardKinematics(self.model, data, q)
         pin.updateGeometryPlacements(self.model, data, self.collision_model, geometry_data)
         pin.computeDistances(self.collision_model, geometry_data)
-        names = [g.name for g in self.collision_model.geometryObjects]
         link_distances = {
-            names[link.geometry]: float(
+            link.name: float(
                 geometry_data.distanceResults[self._object_pair[link.geometry]].min_distance
             )
             for link in self._links
@@ -643,12 +644,11 @@ class Scene:
                 f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"
             )
         state = self._as_state(q)
-        names = [g.name for g in self.collision_model.geometryObjects]
         contacts, fingers, links, joints = [], [], [], []
         penetrating, colliding, touching = set(), set(), set()
         tip_distance: dict[str, float] = {}
         for link in self._links:
-            d = state.link_distances[names[link.geometry]]
+            d = state.link_distances[link.name]
             if link.is_tip:
                 tip_distance[link.finger] = min(d, tip_distance.get(link.finger, np.inf))
             if d > tol:
@@ -757,7 +757,7 @@ class Scene:
         chosen = finger_sequence(self.hand, fingers)
         start = self._state(q)
         for link in self._links:
-            d = start.link_distances[self.collision_model.geometryObjects[link.geometry].name]
+            d = start.link_distances[link.name]
             if link.finger in {f.name for f in chosen} and d <= tol:
                 raise InvalidInputError(
                     f"finger {link.finger} ({link.link}) already touches the object in q_open "
@@ -784,18 +784,13 @@ class Scene:
         ]
         touched: set[str] = set()
         blocked_by: dict[str, str] = {}
-        names = [g.name for g in self.collision_model.geometryObjects]
         for _ in range(20 * steps):
             if not active.any():
                 break
             step = np.where(active, velocity, 0.0)
             # Only links that still move can start a new touch.
-            moving = {names[link.geometry] for link in self._links if self._moves(active, link)}
-            watched = [
-                (p, i)
-                for p, i in pairs
-                if names[p[0].geometry] in moving or names[p[1].geometry] in moving
-            ]
+            moving = {link.name for link in self._links if self._moves(active, link)}
+            watched = [(p, i) for p, i in pairs if p[0].name in moving or p[1].name in moving]
             state = self._state(np.clip(q + step, low, high))
             if self._event(state, moving, watched, tol):
                 t_low, t_high = 0.0, 1.0
@@ -819,7 +814,7 @@ class Scene:
             active &= ~at_limit
             # A link that touches the object stops the joints that move it.
             for link in self._links:
-                if state.link_distances[names[link.geometry]] <= tol / 2 + 1e-12:
+                if state.link_distances[link.name] <= tol / 2 + 1e-12:
                     touched.add(link.finger)
                     self._stop(active, link)
             for (a, b), index in pairs:
