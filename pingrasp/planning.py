@@ -145,6 +145,7 @@ class _Candidate:
     status: str = ""
     margin: float = 0.0
     epsilon: float = 0.0
+    penetration: float = np.inf  # [m], measured once, for force-closure candidates
 
 
 def _grasp_of(c: _Candidate) -> HandGrasp:
@@ -257,11 +258,9 @@ class _Planner:
                 c.status = str(scores.status[k])
                 c.margin, c.epsilon = float(scores.margin[k]), float(scores.epsilon[k])
                 value = c.epsilon if self.metric == "epsilon" else c.margin
-                c.score = (
-                    value
-                    if scores.is_force_closure[k] and self.penetration(c) <= MAX_PENETRATION
-                    else -np.inf
-                )
+                if scores.is_force_closure[k]:  # only force-closure grasps can be ranked
+                    c.penetration = self.penetration(c)
+                c.score = value if c.penetration <= MAX_PENETRATION else -np.inf
         self.timings["score"] += time.perf_counter() - start
 
     def penetration(self, c: _Candidate) -> float:
@@ -290,7 +289,7 @@ class _Planner:
             epsilon=c.epsilon,
             torque_scale=self.torque_scale,
             holding=holding,
-            penetration=self.penetration(c),
+            penetration=c.penetration,
             finger_status=grasp.finger_status,
             parameters={
                 "direction": c.direction,
