@@ -558,7 +558,7 @@ def score_grasps(
     x_axes = options.pop("x_axes", None)
     jobs, _ = _split(points, inward_normals, x_axes, chunk_size)
     if len(jobs) == 1 and executor is None:
-        return _score_chunk(*jobs[0][:2], x_axes=jobs[0][2], **options)
+        return _score_job(*jobs[0], **options)
     parts = _map(_score_job, jobs, options, executor)
     return GraspScores(
         is_force_closure=np.concatenate([p.is_force_closure for p in parts]),
@@ -611,7 +611,7 @@ def batch_optimal_contact_forces(
         external_wrenches, (None,) * np.ndim(external_wrenches), "external_wrenches"
     )
     if wrenches.ndim == 2:
-        if wrenches.shape[0] != sum(p.stop - p.start for p in parts):
+        if wrenches.shape[0] != parts[-1].stop:  # one per grasp (each chunk checks the width)
             raise ShapeError(
                 "external_wrenches", f"({wrenches.shape[-1]},) or (B, d)", wrenches.shape
             )
@@ -620,6 +620,5 @@ def batch_optimal_contact_forces(
         per_chunk = [wrenches] * len(parts)
     jobs = [(*job, w) for job, w in zip(jobs, per_chunk, strict=True)]
     if len(jobs) == 1 and executor is None:
-        p, n, x, w = jobs[0]
-        return _forces_chunk(p, n, w, x_axes=x, **options)
+        return _forces_job(*jobs[0], **options)
     return [result for part in _map(_forces_job, jobs, options, executor) for result in part]
