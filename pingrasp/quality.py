@@ -128,9 +128,8 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     except QhullError:
         try:
             hull = ConvexHull(points, qhull_options="QJ")
-        except (
-            QhullError
-        ) as exc:  # pragma: no cover - the callers establish a full-dimensional hull
+        # pragma: no cover - the callers establish a full-dimensional hull
+        except QhullError as exc:
             raise HullError(str(exc).strip().splitlines()[0]) from exc
         offsets = (points @ hull.equations[:, :-1].T).max(axis=0)
     nearest = int(np.argmin(offsets))
