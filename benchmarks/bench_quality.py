@@ -186,6 +186,13 @@ def timed(function, *args, **kwargs):
     return value, time.perf_counter() - start
 
 
+def best_of(repeats: int, function, *args, **kwargs):
+    """``timed``, the fastest of ``repeats`` runs (as timeit does: this machine is a shared VM, and
+    single runs vary by up to 50 %). Used on both sides of every kernel ratio."""
+    runs = [timed(function, *args, **kwargs) for _ in range(repeats)]
+    return runs[0][0], min(t for _, t in runs)
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grasps", type=int, default=10_000, help="candidates scored by pingrasp")
@@ -204,8 +211,10 @@ def main(argv: list[str] | None = None) -> dict:
     ]
     gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
     # Load the compiled kernels (numba's cache) and daqp before timing anything.
-    warm_points, warm_normals = candidates(300, 4, np.random.default_rng(args.seed + 1))
-    pg.score_grasps(warm_points, warm_normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    warm_points, warm_normals = candidates(2000, 4, np.random.default_rng(args.seed + 1))
+    warm = pg.score_grasps(warm_points, warm_normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    held = warm.is_force_closure  # (enough grasps for the kernels' parallel loops too)
+    pg.batch_optimal_contact_forces(warm_points[held], warm_normals[held], gravity, mu=MU)
     pg.batch_optimal_contact_forces(warm_points[:4], warm_normals[:4], gravity, mu=MU)
     agreement = {"closure": True, "epsilon": True, "forces": True}
     baseline_failures = ours_failures = 0
@@ -260,19 +269,21 @@ def main(argv: list[str] | None = None) -> dict:
     n_closure = n_forces = n_theirs = n_theirs_forces = 0
     eps_ours = eps_qhull = 0.0
     for points, normals in groups:
-        scores, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+        scores, t = best_of(
+            3, pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False
+        )
         ours_closure += t
         n_closure += len(points)
         subset = np.arange(min(args.baseline, len(points)))
         W = vectorised_wrenches(points[subset], normals[subset])
-        margins, t = timed(highspy_margins, W)
+        margins, t = best_of(3, highspy_margins, W)
         theirs_closure += t
         n_theirs += len(subset)
         agreement["closure"] &= bool(
             np.array_equal(margins > 1e-6, scores.is_force_closure[subset])
         )
         closure = np.flatnonzero(scores.is_force_closure)
-        forces, t = timed(pg.batch_optimal_contact_forces, points[closure], normals[closure],
+        forces, t = best_of(3, pg.batch_optimal_contact_forces, points[closure], normals[closure],
                           gravity, mu=MU, cone_edges=EDGES)  # fmt: skip
         ours_forces += t
         n_forces += len(closure)
@@ -282,7 +293,7 @@ def main(argv: list[str] | None = None) -> dict:
             [pg.Contact.from_point_normal(p, n, "point_friction", MU) for p, n in zip(points[0], normals[0], strict=True)],
             EDGES, False,
         )  # fmt: skip
-        norms, t = timed(daqp_loop, G, C, gravity)
+        norms, t = best_of(3, daqp_loop, G, C, gravity)
         theirs_forces += t
         n_theirs_forces += len(few)
         ok = ~np.isnan(norms)
@@ -291,10 +302,10 @@ def main(argv: list[str] | None = None) -> dict:
             or ok.sum() == 0
         )
         fc = closure[: args.baseline]
-        _, t = timed(pg.score_grasps, points[fc], normals[fc], mu=MU, cone_edges=EDGES,
+        _, t = best_of(3, pg.score_grasps, points[fc], normals[fc], mu=MU, cone_edges=EDGES,
                      torque_scale=TORQUE_SCALE)  # fmt: skip
         eps_ours += t
-        _, t = timed(loop, hull_epsilon, points, normals, fc)
+        _, t = best_of(3, loop, hull_epsilon, points, normals, fc)
         eps_qhull += t
     kernel = {
         "closure_vs_highspy": (n_closure / ours_closure) / (n_theirs / theirs_closure),

@@ -17,7 +17,7 @@ from . import dynamics as dynamics
 from . import surfaces as surfaces
 from ._qp import SolverSettings
 from ._version import __version__
-from .batch import GraspScores, batch_optimal_contact_forces, score_grasps
+from .batch import BatchForces, GraspScores, batch_optimal_contact_forces, score_grasps
 from .closure import ClosureResult, force_closure, positively_spans, primitive_wrenches
 from .contact import (
     Contact,
@@ -72,6 +72,7 @@ from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 __all__ = [
     "PLANAR_ROWS",
     "SHIPPED_HANDS",
+    "BatchForces",
     "ClosureResult",
     "CommandError",
     "Contact",

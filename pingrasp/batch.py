@@ -20,11 +20,13 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import overload
 
 import numpy as np
-from scipy.linalg import block_diag
 
+from ._kernels import OK, batch_min_norm_forces
 from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from ._validation import (
     as_array,
@@ -54,6 +56,7 @@ from .quality import (
     FORCE_SOLVERS,
     NORMS,
     ForceResult,
+    block_diag,
     check_hull_size,
     cone_halfspaces,
     daqp_forces_many,
@@ -69,6 +72,7 @@ __all__ = [
     "CHUNK_SIZE",
     "SEPARATION_STEPS",
     "STATUSES",
+    "BatchForces",
     "GraspScores",
     "batch_optimal_contact_forces",
     "batch_primitive_wrenches",
@@ -346,6 +350,85 @@ def _score_chunk(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class BatchForces(Sequence[ForceResult]):
+    r"""The optimal contact forces of a batch of grasps, as arrays; also a sequence of
+    :class:`~pingrasp.quality.ForceResult` (``forces[b]`` builds grasp b's on demand).
+
+    Attributes:
+        feasible: whether forces in the cones balance each grasp's wrench (B,).
+        forces: the minimum-norm forces (as :class:`~pingrasp.quality.ForceResult`), NaN rows where
+            ``status="failed"`` (B, m) [N, N m].
+        norm: their 2-norms (B,) [N].
+        residual: :math:`\|G f + F_{ext}\|` (B,) [N, N m].
+        certificate: the infeasibility certificates, NaN rows where there is none (B, d).
+        solver_status: the deciding solver's status per grasp (B,) (``"KERNEL_OPTIMAL"``, ...).
+        iterations: that solver's iterations (NNLS passive-set changes for the kernel) (B,).
+        error: the solver's message where ``status="failed"``, else None (B,).
+    """
+
+    feasible: np.ndarray
+    forces: np.ndarray
+    norm: np.ndarray
+    residual: np.ndarray
+    certificate: np.ndarray
+    solver_status: np.ndarray
+    iterations: np.ndarray
+    error: np.ndarray
+
+    @property
+    def status(self) -> np.ndarray:
+        """``"feasible"``, ``"infeasible"`` or ``"failed"`` per grasp (B,)."""
+        out = np.where(self.feasible, "feasible", "infeasible").astype(object)
+        out[self.error != None] = "failed"  # noqa: E711 - elementwise on an object array
+        return out
+
+    def __len__(self) -> int:
+        return len(self.feasible)
+
+    @overload
+    def __getitem__(self, index: int) -> ForceResult: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[ForceResult]: ...
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[b] for b in range(len(self))[index]]
+        b = range(len(self))[index]  # IndexError past the end; negative indices count back
+        certificate = self.certificate[b]
+        return ForceResult(
+            feasible=bool(self.feasible[b]),
+            forces=self.forces[b].copy(),
+            norm=float(self.norm[b]),
+            residual=float(self.residual[b]),
+            certificate=None if np.isnan(certificate).any() else certificate.copy(),
+            solver_status=str(self.solver_status[b]),
+            iterations=int(self.iterations[b]),
+            error=self.error[b],
+        )
+
+    @staticmethod
+    def concatenate(parts: Sequence[BatchForces]) -> BatchForces:
+        """One batch from consecutive chunks."""
+        return BatchForces(
+            *[np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchForces)]
+        )
+
+
+def _empty_forces(num: int, m: int, d: int) -> BatchForces:
+    return BatchForces(
+        feasible=np.zeros(num, dtype=bool),
+        forces=np.full((num, m), np.nan),
+        norm=np.full(num, np.nan),
+        residual=np.full(num, np.nan),
+        certificate=np.full((num, d), np.nan),
+        solver_status=np.full(num, "", dtype=object),
+        iterations=np.zeros(num, dtype=np.int64),
+        error=np.full(num, None, dtype=object),
+    )
+
+
 def _forces_chunk(
     points: np.ndarray,
     inward_normals: np.ndarray,
@@ -359,9 +442,9 @@ def _forces_chunk(
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: np.ndarray | None = None,
-    solver: str = "daqp",
-) -> list[ForceResult]:
-    """:func:`~pingrasp.optimal_contact_forces` for many grasps, the force QPs solved in parallel.
+    solver: str = "kernel",
+) -> BatchForces:
+    """:func:`~pingrasp.optimal_contact_forces` for many grasps.
 
     Args:
         points: contact points, shape (B, n, 3) [m].
@@ -371,30 +454,26 @@ def _forces_chunk(
         mu, model, cone_edges, torsion_mu, planar, x_axes: as in :func:`score_grasps`.
         feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
-        solver: ``"daqp"`` (one active-set solve per grasp) or ``"proxsuite"``
-            (``solve_in_parallel``); either way proxsuite decides what the first pass leaves.
+        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp._kernels`, all
+            grasps at once), ``"daqp"`` (one active-set solve per grasp) or ``"proxsuite"``
+            (``solve_in_parallel``); whichever it is, proxsuite decides what the first pass leaves.
 
     Returns:
-        One :class:`~pingrasp.quality.ForceResult` per grasp. Grasps whose force QP does not solve in
-        the parallel pass are decided one by one as in the one-grasp function; one that no solve
-        decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
+        A :class:`BatchForces`. Grasps whose force QP the first pass does not solve (no forces
+        exist, or a solver limit) are decided one by one as in the one-grasp function; one that no
+        solve decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
     """
     model = ContactModel.parse(model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
     settings = check_settings(settings)
     if solver not in FORCE_SOLVERS:
         raise InvalidInputError(f"solver must be one of {', '.join(FORCE_SOLVERS)}, got {solver!r}")
-    G, _ = batch_primitive_wrenches(
-        points,
-        inward_normals,
-        mu=mu,
-        model=model,
-        cone_edges=cone_edges,
-        torsion_mu=torsion_mu,
-        planar=planar,
-        x_axes=x_axes,
-    )
-    num, d, _ = G.shape
+    mu = check_friction(mu, "mu")
+    torsion_mu = check_friction(torsion_mu, "torsion_mu")
+    cone_edges = check_edge_count(cone_edges)
+    planar = check_bool(planar, "planar")
+    G = batch_grasp_map(points, inward_normals, model, planar=planar, x_axes=x_axes)
+    num, d, m = G.shape
     wrenches = as_array(
         external_wrenches, (None,) * np.ndim(external_wrenches), "external_wrenches"
     )
@@ -410,43 +489,73 @@ def _forces_chunk(
     centre, scale = conditioning(points)
     # Normalised as in the one-grasp function: in the original, then the conditioned coordinates.
     first = np.abs(wrenches).max(axis=1) if num else np.zeros(0)
-    G_s = condition(G, centre, scale, planar)
     F_s = condition(wrenches / np.where(first > 0, first, 1.0)[:, None], centre, scale, planar)
     second = np.abs(F_s).max(axis=1) if num else np.zeros(0)
     F_s /= np.where(second > 0, second, 1.0)[:, None]
     magnitude = first * second
-    if solver == "daqp":
-        xs = daqp_forces_many(G_s, C_all, F_s, magnitude > 0)
+    out = _empty_forces(num, m, d)
+    run = magnitude > 0
+    x = np.zeros((num, m))
+    if solver == "kernel":
+        distinct = np.stack(C_all[:1] if not planar else C_all) if num else np.zeros((0, 0, m))
+        which = np.zeros(num, dtype=np.int64) if not planar else np.arange(num)
+        kernel_status, x = batch_min_norm_forces(G, centre, scale, distinct, which, F_s)
+        done = run & (kernel_status == OK)
+        out.solver_status[done] = "KERNEL_OPTIMAL"
     else:
-        problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
-        xs = [s if not isinstance(s, SolverError) else None for s in solve_qps(problems, settings)]
-    done = [(b, solution) for b, solution in enumerate(xs) if solution is not None]
-    solved = np.zeros(num, dtype=bool)
-    solved[[b for b, _ in done]] = True
-    results: list[ForceResult | None] = [None] * num
-    if done:
-        # Polish every solved grasp at once onto {G_s x = -F_s} (least-norm, as forces_result does
-        # one by one), then measure with the original G and wrench.
-        index = np.array([b for b, _ in done])
-        x = np.array([solution.x for _, solution in done])
-        A, rhs = G_s[index], -F_s[index]
-        defect = np.einsum("bij,bj->bi", A, x) - rhs
-        gram = A @ np.swapaxes(A, 1, 2)
-        x = x - np.einsum("bji,bj->bi", A, _solve_sym(gram, defect))
-        f = magnitude[index, None] * x
-        residual = np.einsum("bij,bj->bi", G[index], f) + wrenches[index]
-        norms, residuals = scaled_norms(f), scaled_norms(residual)
-        for row, (b, solution) in enumerate(done):
-            results[b] = ForceResult(True, f[row], norms[row], residuals[row], None,
-                                     solution.status, solution.iterations)  # fmt: skip
-    for b in np.flatnonzero(~solved).tolist():
-        # Infeasible or hard: decided alone, with the certificate QP, as the one-grasp function.
+        G_s = condition(G, centre, scale, planar)
+        if solver == "daqp":
+            xs = daqp_forces_many(G_s, C_all, F_s, run)
+        else:
+            problems = [force_problem(G_s[b], C_all[b], F_s[b]) for b in range(num)]
+            xs = [
+                s if not isinstance(s, SolverError) else None for s in solve_qps(problems, settings)
+            ]
+        done = run & np.array([s is not None for s in xs], dtype=bool)
+        for index in np.flatnonzero(done).tolist():
+            solution = xs[index]
+            x[index] = solution.x  # type: ignore[union-attr]
+            out.solver_status[index] = solution.status  # type: ignore[union-attr]
+            out.iterations[index] = solution.iterations  # type: ignore[union-attr]
+    if done.any():
+        xd = x[done]
+        if solver != "kernel":  # (the kernel's forces are G_s's least-norm solution plus a
+            # null-space part: they balance to rounding already)
+            # Polish every solved grasp at once onto {G_s x = -F_s} (least-norm, as
+            # forces_result does one by one).
+            A, rhs = G_s[done], -F_s[done]
+            defect = np.einsum("bij,bj->bi", A, xd) - rhs
+            gram = A @ np.swapaxes(A, 1, 2)
+            xd = xd - np.einsum("bji,bj->bi", A, _solve_sym(gram, defect))
+        # Measured with the original G and wrench.
+        f = magnitude[done, None] * xd
+        residual = np.einsum("bij,bj->bi", G[done], f) + wrenches[done]
+        out.forces[done] = f
+        out.norm[done] = scaled_norms(f)
+        out.residual[done] = scaled_norms(residual)
+        out.feasible[done] = True
+    for index in np.flatnonzero(~done).tolist():
+        # Infeasible, hard or a zero wrench: decided alone, with the certificate QP, as the
+        # one-grasp function does.
         try:
-            results[b] = solve_forces(G[b], C_all[b], E_all[b], wrenches[b], points[b], planar,
-                                      feasibility_tol, settings, "proxsuite")  # fmt: skip
+            result = solve_forces(G[index], C_all[index], E_all[index], wrenches[index],
+                                  points[index], planar, feasibility_tol, settings, "proxsuite")  # fmt: skip
         except SolverError as error:
-            results[b] = failed_forces(G.shape[2], error)
-    return results  # type: ignore[return-value]
+            result = failed_forces(m, error)
+        _store(out, index, result)
+    return out
+
+
+def _store(out: BatchForces, b: int, result: ForceResult) -> None:
+    out.feasible[b] = result.feasible
+    out.forces[b] = result.forces
+    out.norm[b] = result.norm
+    out.residual[b] = result.residual
+    if result.certificate is not None:
+        out.certificate[b] = result.certificate
+    out.solver_status[b] = result.solver_status
+    out.iterations[b] = result.iterations
+    out.error[b] = result.error
 
 
 def _solve_sym(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -473,8 +582,8 @@ def _batch_cones(
     num = np.asarray(inward_normals).shape[0]
     if not planar:
         pyramid = friction_cone_edges(model, mu, cone_edges, torsion_mu)
-        C = block_diag(*[cone_halfspaces(model, mu, cone_edges, torsion_mu)] * n)
-        return [C] * num, [block_diag(*[pyramid] * n)] * num
+        C = block_diag([cone_halfspaces(model, mu, cone_edges, torsion_mu)] * n)
+        return [C] * num, [block_diag([pyramid] * n)] * num
     rotations = batch_contact_rotations(inward_normals, x_axes)
     E = planar_edges(rotations, model, mu)
     tangents = planar_tangents(rotations)
@@ -483,13 +592,13 @@ def _batch_cones(
     for b in range(num):
         halfspaces.append(
             block_diag(
-                *[
+                [
                     cone_halfspaces(model, mu, cone_edges, torsion_mu, tangent=tangents[b, i])
                     for i in range(n)
                 ]
             )
         )
-        edges.append(block_diag(*[E[b, i] for i in range(n)]))
+        edges.append(block_diag([E[b, i] for i in range(n)]))
     return halfspaces, edges
 
 
@@ -577,7 +686,7 @@ def _score_job(points, normals, x_axes, **options) -> GraspScores:
     return _score_chunk(points, normals, x_axes=x_axes, **options)
 
 
-def _forces_job(points, normals, x_axes, wrenches, **options) -> list[ForceResult]:
+def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:
     return _forces_chunk(points, normals, wrenches, x_axes=x_axes, **options)
 
 
@@ -589,7 +698,7 @@ def batch_optimal_contact_forces(
     executor=None,
     chunk_size: int = CHUNK_SIZE,
     **options,
-) -> list[ForceResult]:
+) -> BatchForces:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, in chunks (see :func:`score_grasps`).
 
     Args:
@@ -603,7 +712,8 @@ def batch_optimal_contact_forces(
             ``feasibility_tol``, ``settings``, ``solver`` (see :func:`_forces_chunk`).
 
     Returns:
-        One :class:`~pingrasp.quality.ForceResult` per grasp.
+        A :class:`BatchForces` (arrays, and a sequence of one
+        :class:`~pingrasp.quality.ForceResult` per grasp).
     """
     x_axes = options.pop("x_axes", None)
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
@@ -621,4 +731,4 @@ def batch_optimal_contact_forces(
     jobs = [(*job, w) for job, w in zip(jobs, per_chunk, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _forces_job(*jobs[0], **options)
-    return [result for part in _map(_forces_job, jobs, options, executor) for result in part]
+    return BatchForces.concatenate(_map(_forces_job, jobs, options, executor))

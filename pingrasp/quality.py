@@ -12,15 +12,17 @@ space.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import block_diag
 from scipy.spatial import ConvexHull, QhullError
 
+from ._kernels import OK as KERNEL_OK
+from ._kernels import batch_min_norm_forces
 from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_qp
 from ._validation import (
     as_array,
@@ -307,6 +309,21 @@ def cone_halfspaces(
     Returns:
         Shape (r, m).
     """
+    if tangent is None:
+        return _spatial_halfspaces(model, float(mu), int(num_edges), float(torsion_mu))
+    return _halfspaces(model, mu, num_edges, torsion_mu, tangent)
+
+
+@functools.lru_cache(maxsize=256)
+def _spatial_halfspaces(model: ContactModel, mu: float, num_edges: int, torsion_mu: float):
+    rows = _halfspaces(model, mu, num_edges, torsion_mu, None)
+    rows.flags.writeable = False  # shared by every caller
+    return rows
+
+
+def _halfspaces(
+    model: ContactModel, mu: float, num_edges: int, torsion_mu: float, tangent: np.ndarray | None
+) -> np.ndarray:
     if model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
     e3 = np.array([0.0, 0.0, 1.0])
@@ -445,7 +462,7 @@ def forces_result(
 
 def _scaled_norm(v: np.ndarray) -> float:
     """:math:`\\|v\\|_2` without overflow or underflow of the squares (v of any size)."""
-    return scaled_norms(np.reshape(v, (1, -1)))[0]
+    return math.hypot(*np.ravel(v).tolist())  # scaled internally (exact to about 1 ulp)
 
 
 def scaled_norms(v: np.ndarray) -> list[float]:
@@ -458,7 +475,7 @@ def scaled_norms(v: np.ndarray) -> list[float]:
 
 
 #: Solvers of the force QP.
-FORCE_SOLVERS = ("daqp", "proxsuite")
+FORCE_SOLVERS = ("kernel", "daqp", "proxsuite")
 
 #: Relative tolerance of an infeasibility certificate: :math:`w_j^T \hat u \ge -` tol :math:`\|w_j\|`.
 CERTIFICATE_TOL = 1e-6
@@ -475,7 +492,7 @@ def optimal_contact_forces(
     planar: bool = False,
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
-    solver: str = "daqp",
+    solver: str = "kernel",
 ) -> ForceResult:
     """The smallest contact forces in the friction cones that balance an external wrench.
 
@@ -496,8 +513,9 @@ def optimal_contact_forces(
             (divided by :math:`\\|F_{ext}\\|`, in conditioned coordinates) above which the wrench
             counts as impossible to balance, in (0, 1) [-].
         settings: proxsuite tolerances and limits.
-        solver: ``"daqp"`` (the active-set solver first, proxsuite for what it does not solve and
-            for the infeasibility certificate) or ``"proxsuite"`` (proxsuite only).
+        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp._kernels` first),
+            ``"daqp"`` (the active-set solver first) or ``"proxsuite"`` (proxsuite only); proxsuite
+            decides what the first solver does not solve, and gives the infeasibility certificate.
 
     Raises:
         SolverError: a QP did not solve (never reported as "infeasible").
@@ -534,7 +552,21 @@ def cone_matrices(
         )
         for c in contacts
     ]
-    return block_diag(*halfspaces), block_diag(*edges)
+    return block_diag(halfspaces), block_diag(edges)
+
+
+def block_diag(blocks: Sequence[np.ndarray]) -> np.ndarray:
+    """The block-diagonal matrix of 2-D blocks (scipy's ``block_diag`` without its per-call
+    overhead of about 80 us, which dominated a one-grasp force solve)."""
+    rows = sum(b.shape[0] for b in blocks)
+    cols = sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for b in blocks:
+        out[r : r + b.shape[0], c : c + b.shape[1]] = b
+        r += b.shape[0]
+        c += b.shape[1]
+    return out
 
 
 def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
@@ -593,13 +625,15 @@ def solve_forces(
     planar: bool,
     feasibility_tol: float,
     settings: SolverSettings,
-    solver: str = "daqp",
+    solver: str = "kernel",
 ) -> ForceResult:
     r"""Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
 
-    With ``solver="daqp"`` the force QP goes first to daqp, a dual active-set method that ends in
-    finitely many steps (:func:`daqp_forces`); an optimum is polished and returned, and any other
-    outcome (infeasible, a limit) goes on as below, with proxsuite, the solver of record.
+    With ``solver="kernel"`` the force QP goes first to the compiled least-distance NNLS
+    (:func:`pingrasp._kernels.batch_min_norm_forces`), with ``solver="daqp"`` to daqp, a dual
+    active-set method (:func:`daqp_forces`); both end in finitely many steps. An optimum is polished
+    and returned, and any other outcome (infeasible, a limit) goes on as below, with proxsuite, the
+    solver of record.
 
     G and F_ext are conditioned (:mod:`pingrasp._wrench`: torques about the contacts' centroid,
     scaled by their spread) and F_ext is divided by :math:`\|F_{ext}\|_\infty`: the cones are cones,
@@ -619,13 +653,20 @@ def solve_forces(
         f = np.zeros(G.shape[1])
         return ForceResult(True, f, 0.0, 0.0, None, "not run (zero wrench)", 0)
     centre, scale = conditioning(points)
-    G_s = condition(G, centre, scale, planar)
     # Normalised in the conditioned coordinates, where the solver's tolerances apply (first in the
     # original ones, so that conditioning a wrench of 1e300 cannot overflow).
     F_s = condition(external_wrench / first, centre, scale, planar)
     second = float(np.abs(F_s).max())
     F_s /= second
     magnitude = first * second
+    if solver == "kernel":
+        status, x = batch_min_norm_forces(G[None], centre[None], np.reshape(scale, 1), C[None],
+                                          np.zeros(1, dtype=np.int64), F_s[None])  # fmt: skip
+        if status[0] == KERNEL_OK:
+            f = magnitude * x[0]
+            return ForceResult(True, f, _scaled_norm(f), _scaled_norm(G @ f + external_wrench),
+                               None, "KERNEL_OPTIMAL", 0)  # fmt: skip
+    G_s = condition(G, centre, scale, planar)
     forces_qp = force_problem(G_s, C, F_s)
     if solver == "daqp":
         solution = daqp_forces(G_s, C, F_s)

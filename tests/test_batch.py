@@ -139,7 +139,8 @@ def test_empty_batches_give_empty_results():
     for planar in (False, True):
         scores = pg.score_grasps(empty, empty, mu=0.5, planar=planar)
         assert scores.is_force_closure.shape == scores.margin.shape == scores.epsilon.shape == (0,)
-    assert pg.batch_optimal_contact_forces(empty, empty, np.zeros(6), mu=0.5) == []
+    forces = pg.batch_optimal_contact_forces(empty, empty, np.zeros(6), mu=0.5)
+    assert len(forces) == 0 and list(forces) == [] and forces.forces.shape == (0, 9)
 
 
 def test_chunks_and_executors_give_the_same_scores_bit_for_bit():

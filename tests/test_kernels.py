@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 import pingrasp as pg
 from pingrasp._kernels import OK, batch_gauge
 from pingrasp.batch import batch_primitive_wrenches
+from pingrasp.grasp import batch_grasp_map
 
 from .grasps import random_grasp, tilted_tripod
 from .test_closure import linprog_margin
@@ -82,3 +83,86 @@ def test_single_calls_use_the_kernel_and_agree_with_proxsuite():
         assert fast.solver_status in ("KERNEL_OPTIMAL", "not run")
     with pytest.raises(pg.InvalidInputError, match="solver"):
         pg.force_closure(contacts, solver="gurobi")
+
+
+# --- Minimum-norm forces: the compiled least-distance NNLS -----------------------------------------
+
+
+def _kkt_holds(G: np.ndarray, C: np.ndarray, F: np.ndarray, f: np.ndarray) -> bool:
+    """f solves min 1/2 |f|^2 s.t. G f = -F, C f >= 0: primal feasible, and f = G^T y + C_a^T z
+    with z >= 0 on the active rows, found by scipy's bounded least squares (an independent check)."""
+    from scipy.optimize import lsq_linear
+
+    size = max(1.0, np.abs(f).max())
+    if np.abs(G @ f + F).max() > 1e-8 * size or (C @ f).min() < -1e-8 * size:
+        return False
+    active = np.flatnonzero(C @ f < 1e-8 * size)
+    basis = np.hstack([G.T, C[active].T])
+    bounds = ([-np.inf] * G.shape[0] + [0.0] * len(active), [np.inf] * basis.shape[1])
+    multipliers = lsq_linear(basis, f, bounds=bounds, method="bvls", tol=1e-12)
+    return bool(np.linalg.norm(basis @ multipliers.x - f) < 1e-6 * size)
+
+
+@pytest.mark.parametrize(
+    ("model", "n", "planar"),
+    [("point_friction", 3, False), ("point_friction", 4, False), ("point_friction", 6, False),
+     ("soft_finger", 3, False), ("frictionless", 14, False), ("point_friction", 3, True)],
+)  # fmt: skip
+def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar):
+    points, normals = random_batch(n, 120, 30 + n)
+    if planar:
+        points[..., 2] = 0.0
+        normals[..., 2] = 0.0
+        normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    wrench = np.array([0.3, -0.2, -1.0] if planar else [0.3, -0.2, -1.0, 0.01, 0.02, -0.01])
+    options = dict(mu=0.5, model=model, torsion_mu=0.01, planar=planar)
+    kernel = pg.batch_optimal_contact_forces(points, normals, wrench, **options)
+    record = pg.batch_optimal_contact_forces(points, normals, wrench, solver="proxsuite", **options)
+    active_set = pg.batch_optimal_contact_forces(points, normals, wrench, solver="daqp", **options)
+    np.testing.assert_array_equal(kernel.feasible, record.feasible)
+    np.testing.assert_array_equal(kernel.feasible, active_set.feasible)
+    feasible = np.flatnonzero(kernel.feasible)
+    assert len(feasible) > 10 and (kernel.solver_status[feasible] == "KERNEL_OPTIMAL").all()
+    np.testing.assert_allclose(kernel.norm[feasible], active_set.norm[feasible], rtol=1e-7)
+    np.testing.assert_allclose(kernel.norm[feasible], record.norm[feasible], rtol=1e-5)
+    G = batch_grasp_map(points, normals, model, planar=planar)
+    for b in feasible[:40]:
+        contacts = [pg.Contact.from_point_normal(p, v, model, 0.5, 0.01) for p, v in zip(points[b], normals[b], strict=True)]  # fmt: skip
+        C = pg.quality.block_halfspaces(contacts, 8, planar)
+        assert _kkt_holds(G[b], C, wrench, kernel.forces[b])
+    for b in np.flatnonzero(~kernel.feasible):  # the same certificate as the solver of record
+        np.testing.assert_allclose(kernel.certificate[b], record.certificate[b], atol=1e-9)
+
+
+def test_kernel_forces_near_the_closure_boundary_and_at_huge_scale():
+    # Within 1e-6 of the tilt where the tripod stops being force closure the forces grow large but
+    # stay exact; and a wrench of 1e200 N gets forces 1e200 times those of 1 N.
+    mu = 0.5
+    beta = brentq(lambda b: linprog_margin(pg.primitive_wrenches(tilted_tripod(b, mu))), 0.0, 1.5)
+    F = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    for tilt in (beta - 1e-6, beta - 1e-4):
+        contacts = tilted_tripod(tilt, mu)
+        fast = pg.optimal_contact_forces(contacts, F)
+        slow = pg.optimal_contact_forces(contacts, F, solver="daqp")
+        assert fast.solver_status == "KERNEL_OPTIMAL" and fast.feasible
+        assert fast.norm == pytest.approx(slow.norm, rel=1e-6)
+        C = pg.quality.block_halfspaces(contacts, 8, False)
+        assert _kkt_holds(pg.grasp_map(contacts), C, F, fast.forces)
+    huge = pg.optimal_contact_forces(tilted_tripod(0.2, mu), 1e200 * F)
+    unit = pg.optimal_contact_forces(tilted_tripod(0.2, mu), F)
+    np.testing.assert_allclose(huge.forces / 1e200, unit.forces, rtol=1e-12, atol=1e-15)
+
+
+def test_batch_forces_is_a_sequence_of_force_results():
+    points, normals = random_batch(3, 30, 7)
+    batch = pg.batch_optimal_contact_forces(points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5)
+    assert len(batch) == 30 and len(list(batch)) == 30
+    last = batch[-1]
+    assert isinstance(last, pg.ForceResult) and last.norm == batch.norm[29]
+    np.testing.assert_array_equal(last.forces, batch.forces[29])
+    assert [r.status for r in batch[2:5]] == list(batch.status[2:5])
+    assert set(batch.status) <= {"feasible", "infeasible", "failed"}
+    with pytest.raises(IndexError):
+        batch[30]
+    infeasible = np.flatnonzero(~batch.feasible)
+    assert len(infeasible) > 0 and batch[int(infeasible[0])].certificate is not None
