@@ -89,9 +89,9 @@ def main(argv: list[str] | None = None) -> None:
               f"exact cones say {exact.is_force_closure} (decided with {exact.cone_edges} edges)")  # fmt: skip
 
     contacts = tripod(0.2, args.mu)
-    scale = pg.torque_scale_for(contacts)
     closure = pg.force_closure(contacts)
-    l1 = pg.ferrari_canny(contacts, torque_scale=scale)
+    l1 = pg.ferrari_canny(contacts)  # torque scale "object": 1 / max |p| without an object
+    scale = l1.torque_scale
     linf = pg.ferrari_canny(contacts, torque_scale=scale, norm="Linf")
     forces = pg.optimal_contact_forces(contacts, [0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
     print(f"\nQuality of a three-finger grasp of a 5 cm sphere (beta = 0.2 rad, mu = {args.mu}):")

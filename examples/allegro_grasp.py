@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> None:
         if not grasp.contacts:
             continue
         closure = pg.force_closure(grasp.contacts)
-        eps = pg.ferrari_canny(grasp.contacts, torque_scale=pg.torque_scale_for(grasp.contacts))
+        eps = pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
         hold = pg.optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
         mass = scene.object_inertia.mass * 1e3
         print(f"   {len(grasp.contacts)} contacts; force closure: "

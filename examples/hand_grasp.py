@@ -3,7 +3,7 @@
 For each object (box, cylinder, sphere, bottle) the hand closes from the open pose until its
 fingertips touch (coal distance queries on the URDF collision geometry); the contacts come out in the
 object frame, and pingrasp prints them, the grasp map G (seed eq. 13), the force-closure verdict with
-its margin, the Ferrari-Canny epsilon and the smallest forces that hold the object against gravity.
+its depth of closure, the Ferrari-Canny epsilon and the smallest forces that hold the object against gravity.
 
     python examples/hand_grasp.py
     python examples/hand_grasp.py --objects sphere --mu 0.3 --model soft_finger
@@ -53,9 +53,9 @@ def main(argv: list[str] | None = None) -> None:
         if args.show_g:
             print(G + 0.0)
         closure = pg.force_closure(grasp.contacts)
-        epsilon = pg.ferrari_canny(grasp.contacts, torque_scale=pg.torque_scale_for(grasp.contacts))
-        print(f"   force closure: {closure.is_force_closure} ({closure.status}), margin {closure.margin:.4f}, "
-              f"epsilon {epsilon.epsilon:.4f} N (torque scale 1/{1 / epsilon.torque_scale:.3f} m)")  # fmt: skip
+        epsilon = pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
+        print(f"   epsilon {epsilon.epsilon:.4f} N (L1, torque scale 1/{1 / epsilon.torque_scale:.3f} m); "
+              f"force closure: {closure.is_force_closure} ({closure.status}), depth {closure.margin:.4f}")  # fmt: skip
         if not closure.is_force_closure:
             print(f"   unresisted wrench: {closure.unresisted_wrench}")
         weight = scene.gravity_wrench(grasp.q)

@@ -58,20 +58,20 @@ from .planning import GraspPlan, PlannedGrasp, plan_grasps
 from .quality import (
     EpsilonResult,
     ForceResult,
-    characteristic_length,
     ferrari_canny,
     isotropy,
     min_singular_value,
     optimal_contact_forces,
-    torque_scale_for,
 )
 from .sampling import sample_contacts, surface_samples
+from .scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
     "PLANAR_ROWS",
     "SHIPPED_HANDS",
+    "TORQUE_SCALE_RULE",
     "BatchForces",
     "ClosureResult",
     "CommandError",
@@ -114,18 +114,19 @@ __all__ = [
     "adjoint",
     "batch_grasp_map",
     "batch_optimal_contact_forces",
-    "characteristic_length",
     "contact_frame",
     "ferrari_canny",
     "force_closure",
     "friction_cone_edges",
     "grasp_map",
+    "grasp_radius",
     "hat",
     "in_friction_cone",
     "isotropy",
     "load_hand",
     "load_scene",
     "min_singular_value",
+    "object_torque_scale",
     "optimal_contact_forces",
     "plan_grasps",
     "planar_grasp_map",
@@ -135,7 +136,7 @@ __all__ = [
     "score_grasps",
     "surface_samples",
     "tangent_basis",
-    "torque_scale_for",
+    "torque_scales",
     "transform_wrench",
     "vee",
     "wrench_basis",

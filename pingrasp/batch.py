@@ -34,7 +34,6 @@ from ._validation import (
     check_edge_count,
     check_friction,
     check_int,
-    check_positive,
     check_settings,
     check_tolerance,
 )
@@ -67,6 +66,7 @@ from .quality import (
     scaled_norms,
     solve_forces,
 )
+from .scaling import TORQUE_SCALE_RULE, torque_scales
 
 __all__ = [
     "CHUNK_SIZE",
@@ -185,6 +185,8 @@ class GraspScores:
             computed (``margin=False`` and certified force closure, or ``status="failed"``) (B,) [-].
         epsilon: Ferrari-Canny epsilon, 0 when not force closure, NaN if not asked for or failed
             (B,) [N].
+        torque_scale: the torque scale each epsilon was measured at (B,) [1/m]
+            (:mod:`pingrasp.scaling`).
         status: per grasp, one of :data:`STATUSES`: as :class:`~pingrasp.ClosureResult.status`, or
             ``"failed"`` when neither proxsuite nor HiGHS solved its LP (its verdict is then
             ``False`` and means nothing; the other grasps are unaffected) (B,).
@@ -199,6 +201,7 @@ class GraspScores:
     margin: np.ndarray
     epsilon: np.ndarray
     status: np.ndarray
+    torque_scale: np.ndarray
     settled_by_rank: int
     settled_by_certificate: int
     solved: int
@@ -213,7 +216,8 @@ def _score_chunk(
     mu: float,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
-    torque_scale: float = 1.0,
+    torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
     torsion_mu: float = 0.0,
     planar: bool = False,
     norm: str = "L1",
@@ -232,7 +236,10 @@ def _score_chunk(
         mu: Coulomb friction coefficient [-].
         model: the contact model of every contact.
         cone_edges: edges of each friction pyramid (inscribed).
-        torque_scale: multiplies the torque rows for epsilon [1/m].
+        torque_scale: multiplies the torque rows for epsilon: a number [1/m], one per grasp (B,)
+            [1/m], or ``"object"`` (:mod:`pingrasp.scaling`); the values used are
+            ``GraspScores.torque_scale``.
+        object_radius: the object's bounding-sphere radius about its origin [m], for ``"object"``.
         torsion_mu: torsional friction coefficient [m] (soft fingers).
         planar: planar wrench space and exact planar cones.
         norm: epsilon's norm, ``"L1"`` or ``"Linf"``.
@@ -256,7 +263,6 @@ def _score_chunk(
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     tol = check_tolerance(tol)
-    torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
     margin = check_bool(margin, "margin")
     epsilon = check_bool(epsilon, "epsilon")
     settings = check_settings(settings)
@@ -273,6 +279,7 @@ def _score_chunk(
     )
     points = np.asarray(points, dtype=np.float64)
     num, n = points.shape[:2]
+    scales = torque_scales(torque_scale, points, object_radius=object_radius)
     if epsilon:
         check_hull_size([raw.shape[2] // max(n, 1)] * n, norm)
     # Closure is decided on conditioned wrenches (as the one-grasp functions do); epsilon is
@@ -331,7 +338,7 @@ def _score_chunk(
             margins[b] = 1.0 - outcome.gauge
     if epsilon:
         for b in np.flatnonzero(closure):
-            scaled = scale_torques(raw[b], torque_scale, planar)
+            scaled = scale_torques(raw[b], scales[b], planar)
             if norm == "L1":
                 hull_points = scaled.T
             else:
@@ -342,6 +349,7 @@ def _score_chunk(
         margin=margins,
         epsilon=eps,
         status=status,
+        torque_scale=scales,
         settled_by_rank=int(flat.sum()),
         settled_by_certificate=settled,
         solved=len(candidates),
@@ -657,7 +665,8 @@ def score_grasps(
         executor: None (serial), a ``concurrent.futures.Executor`` (e.g. ``ProcessPoolExecutor``) or
             a Dask ``distributed.Client``, to score the chunks in parallel.
         chunk_size: grasps per chunk.
-        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``, ``torsion_mu``,
+        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``,
+            ``object_radius``, ``torsion_mu``,
             ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``, ``settings``, ``solver`` (see
             :func:`_score_chunk`).
 
@@ -665,25 +674,31 @@ def score_grasps(
         A :class:`GraspScores`.
     """
     x_axes = options.pop("x_axes", None)
-    jobs, _ = _split(points, inward_normals, x_axes, chunk_size)
+    points = as_array(points, (None, None, 3), "points")
+    jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
+    # One scale per grasp, resolved once for the whole batch, then chunked with the grasps.
+    scales = torque_scales(options.pop("torque_scale", TORQUE_SCALE_RULE), points,
+                           object_radius=options.pop("object_radius", None))  # fmt: skip
+    jobs = [(*job, scales[p]) for job, p in zip(jobs, parts, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _score_job(*jobs[0], **options)
-    parts = _map(_score_job, jobs, options, executor)
+    results = _map(_score_job, jobs, options, executor)
     return GraspScores(
-        is_force_closure=np.concatenate([p.is_force_closure for p in parts]),
-        margin=np.concatenate([p.margin for p in parts]),
-        epsilon=np.concatenate([p.epsilon for p in parts]),
-        status=np.concatenate([p.status for p in parts]),
-        settled_by_rank=sum(p.settled_by_rank for p in parts),
-        settled_by_certificate=sum(p.settled_by_certificate for p in parts),
-        solved=sum(p.solved for p in parts),
-        failed=sum(p.failed for p in parts),
-        solved_by_kernel=sum(p.solved_by_kernel for p in parts),
+        is_force_closure=np.concatenate([p.is_force_closure for p in results]),
+        margin=np.concatenate([p.margin for p in results]),
+        epsilon=np.concatenate([p.epsilon for p in results]),
+        status=np.concatenate([p.status for p in results]),
+        torque_scale=np.concatenate([p.torque_scale for p in results]),
+        settled_by_rank=sum(p.settled_by_rank for p in results),
+        settled_by_certificate=sum(p.settled_by_certificate for p in results),
+        solved=sum(p.solved for p in results),
+        failed=sum(p.failed for p in results),
+        solved_by_kernel=sum(p.solved_by_kernel for p in results),
     )
 
 
-def _score_job(points, normals, x_axes, **options) -> GraspScores:
-    return _score_chunk(points, normals, x_axes=x_axes, **options)
+def _score_job(points, normals, x_axes, scales, **options) -> GraspScores:
+    return _score_chunk(points, normals, x_axes=x_axes, torque_scale=scales, **options)
 
 
 def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:

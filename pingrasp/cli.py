@@ -24,13 +24,14 @@ import pinocchio as pin
 from . import __version__
 from . import grasp_file as grasp_file_module
 from .batch import score_grasps
-from .closure import conditioning_scale, force_closure
+from .closure import force_closure
 from .contact import ContactModel
 from .errors import CommandError, PingraspError
 from .grasp import grasp_map
 from .grasp_file import load_grasp_file
 from .hands import SHIPPED_HANDS
-from .quality import ferrari_canny, optimal_contact_forces, torque_scale_for
+from .quality import ferrari_canny, optimal_contact_forces
+from .scaling import TORQUE_SCALE_RULE
 from .scene import SHIPPED_OBJECTS, load_scene
 
 __all__ = [
@@ -126,7 +127,6 @@ def analyze(
     _progress(progress, 3, total, "grasp map and force closure (proxsuite)")
     G = grasp_map(grasp.contacts)
     closure = force_closure(grasp.contacts)
-    scale = torque_scale_for(grasp.contacts)
     report.update(
         grasp_map_shape=list(G.shape),
         grasp_map_rank=int(np.linalg.matrix_rank(G)),
@@ -138,8 +138,10 @@ def analyze(
         else closure.unresisted_wrench.tolist(),
     )
     _progress(progress, 4, total, "epsilon (qhull) and optimal forces against gravity")
-    report["epsilon"] = ferrari_canny(grasp.contacts, torque_scale=scale).epsilon
-    report["torque_scale"] = scale
+    # The torque scale of pingrasp.scaling's rule with the object known: 1 / its radius.
+    quality = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
+    report["epsilon"] = quality.epsilon
+    report["torque_scale"] = quality.torque_scale
     weight = scene.gravity_wrench(grasp.q)
     hold = optimal_contact_forces(grasp.contacts, weight)
     report["object_mass"] = scene.object_inertia.mass
@@ -200,19 +202,23 @@ def _print_report(report: dict) -> None:
         return
     rows, cols = report["grasp_map_shape"]
     print(f"  grasp map G: {rows} x {cols}, rank {report['grasp_map_rank']}")
-    verdict = "yes" if report["force_closure"] else "no"
-    print(f"  force closure: {verdict} ({report['status']}), margin {report['margin']:.4f}")
-    if report["unresisted_wrench"] is not None:
-        print(f"  unresisted wrench: {np.round(report['unresisted_wrench'], 4).tolist()}")
+    # The headline: epsilon with its norm and torque scale, then the forces that hold the weight;
+    # the verdict and the depth of closure (the margin) after them.
     print(
-        f"  epsilon (L1, torque scale {report['torque_scale']:.1f} 1/m): {report['epsilon']:.4f} N"
+        f"  epsilon (L1, torque scale {report['torque_scale']:.1f} 1/m = 1 / object radius): "
+        f"{report['epsilon']:.4f} N"
     )
     mass = report["object_mass"] * 1e3
     if report["holds_weight"]:
         norm = float(np.linalg.norm(report["forces"]))
-        print(f"  optimal forces against gravity ({mass:.0f} g): |f| = {norm:.3f} N")
+        print(f"  holding forces against gravity ({mass:.0f} g): |f| = {norm:.3f} N")
     else:
         print(f"  no forces in the cones hold the object's weight ({mass:.0f} g)")
+    verdict = "yes" if report["force_closure"] else "no"
+    print(f"  force closure: {verdict} ({report['status']}), depth of closure "
+          f"{report['margin']:.4f} (invariant under linear maps of wrench space; not a quality)")  # fmt: skip
+    if report["unresisted_wrench"] is not None:
+        print(f"  unresisted wrench: {np.round(report['unresisted_wrench'], 4).tolist()}")
     if "skipped" in report.get("static_check", {}):
         print(f"  dynamics check skipped: {report['static_check']['skipped']}")
     elif "static_check" in report:
@@ -275,6 +281,9 @@ def _score(args, grasp_file, executor) -> int:
     by_size: dict[int, list[int]] = {}
     for i, (points, _) in enumerate(parsed):
         by_size.setdefault(len(points), []).append(i)
+    # The file's torque scale, else the rule of pingrasp.scaling (1 / object_radius when the file
+    # gives it, else 1 / max |p| per grasp): one array of scales per call, never a split by scale.
+    rule = TORQUE_SCALE_RULE if grasp_file.torque_scale is None else grasp_file.torque_scale
     done, chunk = 0, 1000
     show = len(parsed) > chunk and not args.json
     for indices in by_size.values():
@@ -282,28 +291,22 @@ def _score(args, grasp_file, executor) -> int:
             part = indices[start : start + chunk]
             points = np.array([parsed[i][0] for i in part])
             normals = np.array([parsed[i][1] for i in part])
-            if grasp_file.torque_scale is not None:
-                scales = np.full(len(part), grasp_file.torque_scale)
-            else:
-                scales = np.atleast_1d(conditioning_scale(points))
-            for value in np.unique(scales):  # epsilon needs one torque scale per call
-                sel = np.flatnonzero(scales == value)
-                scores = score_grasps(points[sel], normals[sel], mu=grasp_file.mu,
-                                      model=grasp_file.model, cone_edges=grasp_file.cone_edges,
-                                      torsion_mu=grasp_file.torsion_mu, torque_scale=float(value),
-                                      executor=executor,
-                                      chunk_size=max(64, -(-len(sel) // (2 * args.workers))))  # fmt: skip
-                for k, j in enumerate(sel):
-                    results[part[j]] = {
-                        "index": part[j],
-                        "id": grasp_file.ids[part[j]],
-                        "contacts": len(points[j]),
-                        "force_closure": bool(scores.is_force_closure[k]),
-                        "status": str(scores.status[k]),
-                        "margin": _number(scores.margin[k]),
-                        "epsilon": _number(scores.epsilon[k]),
-                        "torque_scale": float(value),
-                    }
+            scores = score_grasps(points, normals, mu=grasp_file.mu, model=grasp_file.model,
+                                  cone_edges=grasp_file.cone_edges, torsion_mu=grasp_file.torsion_mu,
+                                  torque_scale=rule, object_radius=grasp_file.object_radius,
+                                  executor=executor,
+                                  chunk_size=max(64, -(-len(part) // (2 * args.workers))))  # fmt: skip
+            for k, j in enumerate(part):
+                results[j] = {
+                    "index": j,
+                    "id": grasp_file.ids[j],
+                    "contacts": len(points[k]),
+                    "force_closure": bool(scores.is_force_closure[k]),
+                    "status": str(scores.status[k]),
+                    "epsilon": _number(scores.epsilon[k]),
+                    "torque_scale": float(scores.torque_scale[k]),
+                    "margin": _number(scores.margin[k]),
+                }
             done += len(part)
             if show:
                 width = 30
@@ -315,15 +318,17 @@ def _score(args, grasp_file, executor) -> int:
     if args.json:
         print(json.dumps(results))
     else:
-        print(
-            f"{'grasp':>8} {'contacts':>8} {'closure':>8} {'margin':>9} {'epsilon [N]':>12}  status"
-        )
+        # Epsilon (L1) leads, with the torque scale it was measured at; the margin is printed as
+        # the depth of closure, a verdict's robustness (it does not grow with mu), not a quality.
+        print(f"{'grasp':>8} {'contacts':>8} {'closure':>8} {'epsilon L1 [N]':>14} "
+              f"{'at [1/m]':>9} {'depth':>7}  status")  # fmt: skip
         for r in results:
-            assert r is not None  # every grasp was scored above
-            margin = "-" if r["margin"] is None else f"{r['margin']:.4f}"
+            if r is None:  # pragma: no cover - every grasp was scored above
+                continue
+            depth = "-" if r["margin"] is None else f"{r['margin']:.4f}"
             eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.5f}"
             print(f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
-                  f"{margin:>9} {eps:>12}  {r['status']}")  # fmt: skip
+                  f"{eps:>14} {r['torque_scale']:>9.2f} {depth:>7}  {r['status']}")  # fmt: skip
     return 0
 
 
@@ -363,7 +368,7 @@ def cmd_plan(args) -> int:
     ids: list[str | int] = [f"plan-{k}" for k in range(len(top))]
     document = grasp_document([np.array([c.point for c in g.contacts]) for g in top],
                               [np.array([c.normal for c in g.contacts]) for g in top],
-                              mu=args.mu, torque_scale=top[0].torque_scale if top else None,
+                              mu=args.mu, object_radius=scene.object_radius,
                               ids=ids)  # fmt: skip
     if top:
         try:
@@ -403,8 +408,9 @@ def cmd_plan(args) -> int:
             holding = (
                 "-" if row["holding_force_norm"] is None else f"{row['holding_force_norm']:.3f}"
             )
-            print(f"  {row['id']:>8}  epsilon {row['epsilon']:.4f} N  margin {row['margin']:.3f}  "
-                  f"{row['contacts']:>2} contacts  |f| {holding} N")  # fmt: skip
+            print(f"  {row['id']:>8}  epsilon {row['epsilon']:.4f} N (L1, torque scale "
+                  f"{row['torque_scale']:.1f} 1/m)  holding |f| {holding} N  "
+                  f"{row['contacts']:>2} contacts  depth {row['margin']:.3f}")  # fmt: skip
         if top:
             print(f"  grasp file: {args.out} (pingrasp score {args.out})")
     if args.html and top:

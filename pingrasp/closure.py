@@ -488,28 +488,6 @@ class ClosureResult:
     wrench_dim: int
 
 
-def conditioning_scale(points: np.ndarray) -> float | np.ndarray:
-    r""":math:`1 / \max_i \|p_i\|` [1/m] (1 when every point is at the origin).
-
-    The torque rows of the wrenches are multiplied by it before any solve: forces and torques then
-    have the same size, which conditions the problems; verdicts and margins do not change (an
-    invertible linear map of wrench space), and certificates are mapped back.
-
-    Args:
-        points: contact points, shape (n, 3), or (B, n, 3) for one scale per grasp [m].
-
-    Returns:
-        A float for shape (n, 3), an array of shape (B,) for (B, n, 3).
-    """
-    points = np.asarray(points, dtype=np.float64)
-    if points.shape[-2] == 0:
-        lengths = np.zeros(points.shape[:-2])
-    else:
-        lengths = np.linalg.norm(points, axis=-1).max(axis=-1)
-    scales = np.where(lengths > 0.0, 1.0 / np.where(lengths > 0.0, lengths, 1.0), 1.0)
-    return float(scales) if scales.ndim == 0 else scales
-
-
 def closure_outcome(
     W: np.ndarray,
     points: np.ndarray,

@@ -7,7 +7,8 @@ A grasp file (read by ``pingrasp score``) is one JSON object::
       "model": "point_friction",      # frictionless | point_friction | soft_finger
       "torsion_mu": 0.0,              # soft-finger torsion coefficient [m]  (default 0)
       "cone_edges": 8,                # edges of each friction pyramid, 3-256 (default 8)
-      "torque_scale": 20.0,           # [1/m] for epsilon                    (default: 1 / max |p|)
+      "torque_scale": 20.0,           # [1/m] for epsilon     (default: 1 / object_radius, or 1 / max |p|)
+      "object_radius": 0.05,          # the object's bounding-sphere radius about its origin [m]
       "grasps": [                     # or, for one grasp, "contacts" at the top level
         {"id": "pinch-1", "contacts": [{"point": [x, y, z], "normal": [nx, ny, nz]}, ...]},
         ...
@@ -74,7 +75,9 @@ class GraspFile:
         model: the contact model of every contact.
         torsion_mu: torsional friction coefficient [m].
         cone_edges: edges of each friction pyramid.
-        torque_scale: the file's torque scale [1/m], or None (then 1 / max |p| per grasp).
+        torque_scale: the file's torque scale [1/m], or None (then the rule of
+            :mod:`pingrasp.scaling`: 1 / ``object_radius`` if given, else 1 / max |p| per grasp).
+        object_radius: the object's bounding-sphere radius about its origin [m], or None.
         ids: one id per grasp (the file's ``id``, or the grasp's index).
         points: per grasp, contact points of shape (n_i, 3) [m].
         normals: per grasp, unit inward normals of shape (n_i, 3) [-].
@@ -85,6 +88,7 @@ class GraspFile:
     torsion_mu: float
     cone_edges: int
     torque_scale: float | None
+    object_radius: float | None
     ids: list[str | int]
     points: list[np.ndarray]
     normals: list[np.ndarray]
@@ -162,7 +166,17 @@ def _message(error, schema: dict) -> str:
 
 
 _TOP_KEYS = frozenset(
-    ("mu", "model", "torsion_mu", "cone_edges", "torque_scale", "grasps", "contacts", "id")
+    (
+        "mu",
+        "model",
+        "torsion_mu",
+        "cone_edges",
+        "torque_scale",
+        "object_radius",
+        "grasps",
+        "contacts",
+        "id",
+    )
 )
 _GRASP_KEYS = frozenset(("contacts", "id"))
 _CONTACT_KEYS = frozenset(("point", "normal"))
@@ -215,8 +229,8 @@ def _conforms(document: dict) -> bool:
         edges = document["cone_edges"]
         if not (_is_number(edges) and float(edges).is_integer() and 3 <= edges <= 256):
             return False
-    if "torque_scale" in document:
-        if not (_is_number(document["torque_scale"]) and document["torque_scale"] > 0):
+    for key in ("torque_scale", "object_radius"):
+        if key in document and not (_is_number(document[key]) and document[key] > 0):
             return False
     if "id" in document and not _is_id(document["id"]):
         return False
@@ -325,7 +339,7 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
     try:
         p = np.array([c["point"] for grasp in grasps for c in grasp["contacts"]], dtype=np.float64)
         n = np.array([c["normal"] for grasp in grasps for c in grasp["contacts"]], dtype=np.float64)
-        for key in ("mu", "torsion_mu", "torque_scale", "cone_edges"):
+        for key in ("mu", "torsion_mu", "torque_scale", "object_radius", "cone_edges"):
             if key in document:
                 float(document[key])
     except OverflowError as exc:
@@ -351,6 +365,8 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
         torsion_mu = check_friction(document.get("torsion_mu", 0.0), "torsion_mu")
         scale = document.get("torque_scale")
         scale = None if scale is None else check_positive(scale, "torque_scale", "[1/m]")
+        radius = document.get("object_radius")
+        radius = None if radius is None else check_positive(radius, "object_radius", "[m]")
     except InvalidInputError as exc:
         raise GraspFileError(where, str(exc)) from exc
     splits = np.cumsum(counts)[:-1]
@@ -360,6 +376,7 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
         torsion_mu=torsion_mu,
         cone_edges=int(document.get("cone_edges", 8)),
         torque_scale=scale,
+        object_radius=radius,
         ids=[grasp.get("id", i) for i, grasp in enumerate(grasps)],
         points=np.split(p, splits),
         normals=np.split(n, splits),
@@ -374,6 +391,7 @@ def grasp_document(
     model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
     torque_scale: float | None = None,
+    object_radius: float | None = None,
     ids: list[str | int] | None = None,
 ) -> dict:
     """A grasp document (the JSON a grasp file holds) for grasps given as points and normals.
@@ -398,5 +416,7 @@ def grasp_document(
     }
     if torque_scale is not None:
         document["torque_scale"] = float(torque_scale)
+    if object_radius is not None:
+        document["object_radius"] = float(object_radius)
     document["grasps"] = grasps
     return document

@@ -11,7 +11,8 @@ hand's preshape and the object's placement in the hand's root frame, never a new
    candidates where the open hand already touches the object are skipped and counted.
 3. **Score** every closed grasp: closure verdict, margin and epsilon in one batch per contact count
    (:func:`~pingrasp.score_grasps`), epsilon with the torque scale of the object
-   (1 / the radius of its bounding sphere about its frame origin, :func:`object_torque_scale`).
+   (1 / the radius of its bounding sphere about its frame origin, :attr:`Scene.object_radius`:
+   the rule of :mod:`pingrasp.scaling` with the object known).
 4. **Refine** the best ones by simulated annealing (as GraspIt!'s planner) over the same parameters:
    Gaussian steps whose size shrinks with the temperature, Metropolis acceptance on epsilon.
 
@@ -35,6 +36,7 @@ from .batch import score_grasps
 from .contact import Contact
 from .errors import InvalidInputError, PingraspError
 from .quality import ForceResult, optimal_contact_forces
+from .scaling import object_torque_scale
 from .scene import HandGrasp, Scene, load_scene
 
 __all__ = [
@@ -42,7 +44,6 @@ __all__ = [
     "METRICS",
     "GraspPlan",
     "PlannedGrasp",
-    "object_torque_scale",
     "plan_grasps",
 ]
 
@@ -55,22 +56,6 @@ METRICS = ("epsilon", "margin")
 #: Two planned grasps are the same when their palm poses differ by less than this [m, rad].
 DISTINCT_TRANSLATION = 0.005
 DISTINCT_ROTATION = 0.1
-
-
-def object_torque_scale(scene: Scene) -> float:
-    """1 / the radius of the object's bounding sphere about its frame origin [1/m].
-
-    The radius is the largest distance from the object origin of its collision geometry's
-    axis-aligned bounding box corners (in the geometry frame, mapped to the object frame).
-    """
-    shape = scene.object_shape
-    shape.computeLocalAABB()
-    low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-    corners = np.array(np.meshgrid(*zip(low, high, strict=True))).reshape(3, -1).T
-    radius = float(
-        np.linalg.norm(corners @ scene.oMg.rotation.T + scene.oMg.translation, axis=1).max()
-    )
-    return 1.0 / radius
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,8 +153,8 @@ class _Planner:
         centre = hand.object_pose.translation
         self.axis = centre / np.linalg.norm(centre)  # the hand's approach axis, in the root frame
         self.centre = centre
-        self.torque_scale = object_torque_scale(scene)
-        self.radius = 1.0 / self.torque_scale
+        self.radius = scene.object_radius
+        self.torque_scale = object_torque_scale(self.radius)
         shape = scene.object_shape
         shape.computeLocalAABB()
         self.object_centre = scene.oMg.act(
@@ -253,7 +238,7 @@ class _Planner:
             grasps = [_grasp_of(c) for c in members]
             points = np.array([[k.point for k in g.contacts] for g in grasps])
             normals = np.array([[k.normal for k in g.contacts] for g in grasps])
-            scores = score_grasps(points, normals, mu=self.mu, torque_scale=self.torque_scale)
+            scores = score_grasps(points, normals, mu=self.mu, object_radius=self.radius)
             for k, c in enumerate(members):
                 c.status = str(scores.status[k])
                 c.margin, c.epsilon = float(scores.margin[k]), float(scores.epsilon[k])

@@ -1,12 +1,11 @@
 """Grasp quality: Ferrari-Canny epsilon, singular values of G, optimal contact forces (MLS §5.5).
 
 **Torque scaling.** Forces [N] and torques [N m] are not commensurable, so every metric that mixes
-them takes an explicit ``torque_scale`` [1/m]: the torque rows of the wrenches are multiplied by it
-before measuring. ``torque_scale = 1 / L`` with L a characteristic length of the object (e.g. the
-largest distance of a contact from the object origin, :func:`characteristic_length`) makes the
-metrics invariant to the choice of length unit; :func:`torque_scale_for` computes it. The closure
-margin of :mod:`pingrasp.closure` needs no scaling: it is invariant under any linear map of wrench
-space.
+them multiplies the torque rows of the wrenches by a torque scale [1/m] before measuring, resolved
+by the one rule of :mod:`pingrasp.scaling`: ``torque_scale`` is a number, or ``"object"`` (the
+default: 1 / the object's bounding-sphere radius when ``object_radius`` is given, else
+1 / max |p| over the grasp). The value used is in each result. The closure margin of
+:mod:`pingrasp.closure` needs no scaling: it is invariant under any linear map of wrench space.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ from ._validation import (
     as_array,
     check_bool,
     check_edge_count,
-    check_positive,
     check_settings,
     check_tolerance,
 )
@@ -43,6 +41,7 @@ from .closure import (
 from .contact import Contact, ContactModel
 from .errors import HullError, InvalidInputError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
+from .scaling import TORQUE_SCALE_RULE, torque_scale_of
 
 __all__ = [
     "CERTIFICATE_TOL",
@@ -53,35 +52,16 @@ __all__ = [
     "NORMS",
     "EpsilonResult",
     "ForceResult",
-    "characteristic_length",
     "cone_halfspaces",
     "ferrari_canny",
     "hull_epsilon",
     "isotropy",
     "min_singular_value",
     "optimal_contact_forces",
-    "torque_scale_for",
 ]
 
 #: Norms of :func:`ferrari_canny`.
 NORMS = ("L1", "Linf")
-
-
-def characteristic_length(contacts: Sequence[Contact]) -> float:
-    """The largest distance of a contact point from the object origin [m] (> 0)."""
-    contacts = _check_contacts(contacts)
-    length = max(float(np.linalg.norm(c.oMc.translation)) for c in contacts)
-    if length == 0.0:
-        raise InvalidInputError(
-            "every contact is at the object origin, so no characteristic length exists; "
-            "pass torque_scale explicitly"
-        )
-    return length
-
-
-def torque_scale_for(contacts: Sequence[Contact]) -> float:
-    """``1 / characteristic_length(contacts)`` [1/m]: torques become forces at that lever arm."""
-    return 1.0 / characteristic_length(contacts)
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,7 +173,8 @@ def ferrari_canny(
     *,
     cone_edges: int = 8,
     norm: str = "L1",
-    torque_scale: float = 1.0,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
     planar: bool = False,
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
@@ -218,7 +199,9 @@ def ferrari_canny(
         contacts: the contacts.
         cone_edges: edges of each friction pyramid (inscribed).
         norm: ``"L1"`` or ``"Linf"``.
-        torque_scale: multiplies the torque rows [1/m] (see :func:`torque_scale_for`).
+        torque_scale: multiplies the torque rows [1/m], or ``"object"``
+            (:mod:`pingrasp.scaling`); the value used is ``EpsilonResult.torque_scale``.
+        object_radius: the object's bounding-sphere radius about its origin [m], for ``"object"``.
         planar: use the planar wrench space :math:`(f_x, f_y, \\tau_z)` and the exact planar cones.
         tol: closure margin tolerance, as in :func:`~pingrasp.force_closure`.
         settings: proxsuite tolerances and limits for the closure test.
@@ -228,7 +211,8 @@ def ferrari_canny(
     """
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
-    torque_scale = check_positive(torque_scale, "torque_scale", "[1/m]")
+    points = np.array([c.oMc.translation for c in contacts])
+    torque_scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     planar = check_bool(planar, "planar")
     tol = check_tolerance(tol)
     settings = check_settings(settings)
@@ -236,7 +220,6 @@ def ferrari_canny(
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     W, edges = _wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm)
-    points = np.array([c.oMc.translation for c in contacts])
     outcome = closure_outcome(W, points, planar, settings, tol)
     W = scale_torques(W, torque_scale, planar)
     if outcome.status != "force_closure" and outcome.separator is not None:
@@ -251,26 +234,43 @@ def ferrari_canny(
     return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
 
 
-def _singular_values(contacts: Sequence[Contact], torque_scale: float, planar: bool) -> np.ndarray:
+def _singular_values(
+    contacts: Sequence[Contact],
+    torque_scale: float | str,
+    object_radius: float | None,
+    planar: bool,
+) -> np.ndarray:
     contacts = _check_contacts(contacts)
+    points = np.array([c.oMc.translation for c in contacts])
+    scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    G = scale_torques(G, check_positive(torque_scale, "torque_scale", "[1/m]"), planar)
+    G = scale_torques(G, scale, planar)
     sigma = np.linalg.svd(G, compute_uv=False)
     return np.pad(sigma, (0, G.shape[0] - sigma.size))  # fewer columns than rows: zeros
 
 
 def min_singular_value(
-    contacts: Sequence[Contact], *, torque_scale: float = 1.0, planar: bool = False
+    contacts: Sequence[Contact],
+    *,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
 ) -> float:
-    """:math:`\\sigma_{\\min}(G)` with scaled torque rows: 0 when G is rank deficient (MLS §5.5)."""
-    return float(_singular_values(contacts, torque_scale, planar)[-1])
+    """:math:`\\sigma_{\\min}(G)` with scaled torque rows (:mod:`pingrasp.scaling`): 0 when G is
+    rank deficient (MLS §5.5) [N per unit force]."""
+    return float(_singular_values(contacts, torque_scale, object_radius, planar)[-1])
 
 
 def isotropy(
-    contacts: Sequence[Contact], *, torque_scale: float = 1.0, planar: bool = False
+    contacts: Sequence[Contact],
+    *,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
 ) -> float:
-    """:math:`\\sigma_{\\min}(G) / \\sigma_{\\max}(G)` in [0, 1], with scaled torque rows."""
-    sigma = _singular_values(contacts, torque_scale, planar)
+    """:math:`\\sigma_{\\min}(G) / \\sigma_{\\max}(G)` in [0, 1], with scaled torque rows
+    (:mod:`pingrasp.scaling`)."""
+    sigma = _singular_values(contacts, torque_scale, object_radius, planar)
     return float(sigma[-1] / sigma[0]) if sigma[0] > 0 else 0.0
 
 

@@ -36,7 +36,10 @@ def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
     assert result.returncode == 0, result.stderr
     out = result.stdout
     assert "force closure: yes" in out and "grasp map G: 6 x 9, rank 6" in out
-    assert "optimal forces against gravity" in out and "dynamics check" in out
+    assert "holding forces against gravity" in out and "dynamics check" in out
+    # The headline is epsilon (with its norm and torque scale); the margin follows as a depth.
+    assert out.index("epsilon (L1, torque scale") < out.index("force closure: yes")
+    assert "depth of closure" in out and "margin" not in out
     assert "[6/6]" in result.stderr  # progress lines go to stderr
     html = (tmp_path / "pingrasp_demo.html").read_text()
     assert "MeshCat" in html and len(html) > 100_000
@@ -184,3 +187,48 @@ def test_analyze_options_in_process(tmp_path, capsys):
     assert "MeshCat" in html.read_text()
     assert main(["demo", "--mu", "0.3", "--no-html", "--quiet"]) == 0
     assert "mu = 0.3" in capsys.readouterr().out
+
+
+def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkeypatch):
+    # Grasps of different sizes: under the default rule each is measured at 1 / max |p| of its own
+    # contacts, in ONE score_grasps call (no split by scale), and the CLI gives the API's numbers.
+    import numpy as np
+
+    import pingrasp as pg
+    from pingrasp import cli
+
+    rng = np.random.default_rng(5)
+    points = rng.normal(size=(12, 4, 3))
+    points *= rng.uniform(0.02, 0.2, size=(12, 1, 1)) / np.linalg.norm(
+        points, axis=2, keepdims=True
+    )
+    normals = -points / np.linalg.norm(points, axis=2, keepdims=True)
+    normals += 0.3 * rng.normal(size=normals.shape)
+    normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    document = pg.grasp_file.grasp_document(list(points), list(normals), mu=0.6)
+    path = tmp_path / "grasps.json"
+    path.write_text(json.dumps(document))
+    calls = []
+    original = cli.score_grasps
+    monkeypatch.setattr(cli, "score_grasps", lambda *a, **k: calls.append(1) or original(*a, **k))
+    assert cli.main(["score", str(path), "--json"]) == 0
+    assert len(calls) == 1
+    api = pg.score_grasps(points, normals, mu=0.6)
+    np.testing.assert_allclose(api.torque_scale, 1.0 / np.linalg.norm(points, axis=2).max(axis=1))
+    assert len(set(np.round(api.torque_scale, 6))) == 12  # twelve different scales
+    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
+    scores = json.loads(result.stdout)
+    np.testing.assert_allclose([s["torque_scale"] for s in scores], api.torque_scale, rtol=1e-15)
+    np.testing.assert_allclose([s["epsilon"] for s in scores], api.epsilon, rtol=1e-12)
+    for b in range(12):  # ... and the one-grasp function agrees at the same (default) rule
+        contacts = [pg.Contact.from_point_normal(p, n, "point_friction", 0.6) for p, n in zip(points[b], normals[b], strict=True)]  # fmt: skip
+        single = pg.ferrari_canny(contacts)
+        assert single.torque_scale == pytest.approx(api.torque_scale[b], rel=1e-15)
+        assert single.epsilon == pytest.approx(api.epsilon[b], rel=1e-9, abs=1e-12)
+    # With the object's radius in the file, every grasp is measured at 1 / radius.
+    document["object_radius"] = 0.25
+    path.write_text(json.dumps(document))
+    scores = json.loads(pingrasp("score", str(path), "--json", cwd=tmp_path).stdout)
+    assert {s["torque_scale"] for s in scores} == {4.0}
+    same = pg.score_grasps(points, normals, mu=0.6, object_radius=0.25)
+    np.testing.assert_allclose([s["epsilon"] for s in scores], same.epsilon, rtol=1e-12)

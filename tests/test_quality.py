@@ -65,7 +65,8 @@ def test_epsilon_l1_planar_matches_brute_force():
 def test_epsilon_linf_planar_is_the_zonotope_inradius():
     contacts = planar(*OFFSET_RECTANGLE)
     W = pg.primitive_wrenches(contacts, planar=True)
-    result = pg.ferrari_canny(contacts, planar=True, norm="Linf")
+    result = pg.ferrari_canny(contacts, planar=True, norm="Linf")  # the default torque scale
+    W[2] *= result.torque_scale
     assert result.epsilon == pytest.approx(zonotope_inradius(W.T), rel=1e-9)
     assert result.epsilon >= pg.ferrari_canny(contacts, planar=True).epsilon
 
@@ -132,9 +133,10 @@ def test_degenerate_grasps_have_zero_epsilon_without_qhull_errors(contacts):
 
 def test_seven_finger_box_epsilon_is_positive():
     contacts = box_seven_contacts()
-    scale = pg.torque_scale_for(contacts)
+    result = pg.ferrari_canny(contacts)  # the default rule: 1 / max |p|
+    scale = result.torque_scale
     assert scale == pytest.approx(1.0 / np.linalg.norm([0.1, 0.025, 0.015]))
-    eps = pg.ferrari_canny(contacts, torque_scale=scale).epsilon
+    eps = result.epsilon
     W = pg.primitive_wrenches(contacts)
     W[3:] *= scale
     assert eps == pytest.approx(brute_force_inradius(W.T), rel=1e-9)
@@ -167,8 +169,8 @@ def test_quality_bad_input():
         pg.ferrari_canny(contacts, torque_scale=0.0)
     with pytest.raises(pg.NonFiniteError):
         pg.ferrari_canny(contacts, torque_scale=float("nan"))
-    with pytest.raises(pg.InvalidInputError):
-        pg.torque_scale_for([pg.Contact(pin.SE3.Identity(), "frictionless", 0.0)])
+    with pytest.raises(pg.InvalidInputError, match="object_radius"):
+        pg.ferrari_canny([pg.Contact(pin.SE3.Identity(), "frictionless", 0.0)])
 
 
 # --- Optimal contact forces.
