@@ -63,17 +63,26 @@ from .quality import (
     min_singular_value,
     optimal_contact_forces,
 )
+from .robust import (
+    DEXNET_DEFAULTS,
+    ClosureTolerance,
+    RobustQuality,
+    closure_tolerances,
+    robust_quality,
+)
 from .sampling import sample_contacts, surface_samples
 from .scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
+    "DEXNET_DEFAULTS",
     "PLANAR_ROWS",
     "SHIPPED_HANDS",
     "TORQUE_SCALE_RULE",
     "BatchForces",
     "ClosureResult",
+    "ClosureTolerance",
     "CommandError",
     "Contact",
     "ContactModel",
@@ -101,6 +110,7 @@ __all__ = [
     "PenetrationError",
     "PingraspError",
     "PlannedGrasp",
+    "RobustQuality",
     "Scene",
     "SceneContacts",
     "SceneState",
@@ -114,6 +124,7 @@ __all__ = [
     "adjoint",
     "batch_grasp_map",
     "batch_optimal_contact_forces",
+    "closure_tolerances",
     "contact_frame",
     "ferrari_canny",
     "force_closure",
@@ -132,6 +143,7 @@ __all__ = [
     "planar_grasp_map",
     "positively_spans",
     "primitive_wrenches",
+    "robust_quality",
     "sample_contacts",
     "score_grasps",
     "surface_samples",

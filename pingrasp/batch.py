@@ -30,6 +30,7 @@ from ._kernels import OK, batch_min_norm_forces
 from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from ._validation import (
     as_array,
+    as_float_array,
     check_bool,
     check_edge_count,
     check_friction,
@@ -49,7 +50,7 @@ from .closure import (
     planar_tangents,
 )
 from .contact import ContactModel, friction_cone_edges
-from .errors import InvalidInputError, ShapeError, SolverError
+from .errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
 from .grasp import batch_contact_rotations, batch_grasp_map, scale_torques
 from .quality import (
     FORCE_SOLVERS,
@@ -87,7 +88,7 @@ def batch_primitive_wrenches(
     points: np.ndarray,
     inward_normals: np.ndarray,
     *,
-    mu: float,
+    mu: float | np.ndarray,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
@@ -96,25 +97,43 @@ def batch_primitive_wrenches(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Grasp maps (B, d, n m) and primitive wrenches (B, d, n k) of many grasps of one contact model.
 
-    Equal, grasp by grasp, to :func:`~pingrasp.grasp_map` and
+    ``mu`` is one coefficient [-] for all grasps, or one per grasp (B,). Equal, grasp by grasp, to
+    :func:`~pingrasp.grasp_map` and
     :func:`~pingrasp.closure.primitive_wrenches` of the contacts
     ``Contact.from_point_normal(points[b, i], inward_normals[b, i], model, mu, torsion_mu,
     x_axis=x_axes[b, i])``.
     """
     model = ContactModel.parse(model)
-    mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
     G = batch_grasp_map(points, inward_normals, model, planar=planar, x_axes=x_axes)
     num, d, _ = G.shape
     n, m = np.asarray(points).shape[1], model.m
+    per_grasp = np.ndim(mu) != 0
+    if per_grasp:  # one mu per grasp (robust quality): the edges are affine in mu
+        mus = as_float_array(mu, "mu")
+        if mus.shape != (num,):
+            raise ShapeError("mu", f"a number or ({num},) (one per grasp)", mus.shape)
+        for value in mus[~(np.isfinite(mus) & (mus >= 0))][:1]:
+            raise InvalidFrictionError("mu", float(value))
+    else:
+        value = check_friction(mu, "mu")
     blocks = G.reshape(num, d, n, m)
     if not planar:
-        E = friction_cone_edges(model, mu, cone_edges, torsion_mu)
-        return G, (blocks @ E).reshape(num, d, n * E.shape[1])
+        if not per_grasp:
+            E = friction_cone_edges(model, value, cone_edges, torsion_mu)
+            return G, (blocks @ E).reshape(num, d, n * E.shape[1])
+        E0 = friction_cone_edges(model, 0.0, cone_edges, torsion_mu)
+        E1 = friction_cone_edges(model, 1.0, cone_edges, torsion_mu) - E0
+        W = blocks @ E0 + mus[:, None, None, None] * (blocks @ E1)
+        return G, W.reshape(num, d, n * E0.shape[1])
     rotations = batch_contact_rotations(inward_normals, x_axes)
-    E = planar_edges(rotations, model, mu)
+    if per_grasp:
+        E0 = planar_edges(rotations, model, 0.0)
+        E = E0 + mus[:, None, None, None] * (planar_edges(rotations, model, 1.0) - E0)
+    else:
+        E = planar_edges(rotations, model, value)
     return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
 
 
@@ -213,7 +232,7 @@ def _score_chunk(
     points: np.ndarray,
     inward_normals: np.ndarray,
     *,
-    mu: float,
+    mu: float | np.ndarray,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
@@ -233,7 +252,7 @@ def _score_chunk(
     Args:
         points: contact points in the object frame, shape (B, n, 3) [m].
         inward_normals: unit inward normals, shape (B, n, 3) [-].
-        mu: Coulomb friction coefficient [-].
+        mu: Coulomb friction coefficient [-], or one per grasp (B,).
         model: the contact model of every contact.
         cone_edges: edges of each friction pyramid (inscribed).
         torque_scale: multiplies the torque rows for epsilon: a number [1/m], one per grasp (B,)
@@ -679,7 +698,15 @@ def score_grasps(
     # One scale per grasp, resolved once for the whole batch, then chunked with the grasps.
     scales = torque_scales(options.pop("torque_scale", TORQUE_SCALE_RULE), points,
                            object_radius=options.pop("object_radius", None))  # fmt: skip
-    jobs = [(*job, scales[p]) for job, p in zip(jobs, parts, strict=True)]
+    if "mu" not in options:
+        raise InvalidInputError("score_grasps needs mu, the friction coefficient [-]")
+    mu = options.pop("mu")
+    if np.ndim(mu) != 0:  # one per grasp: chunked with the grasps
+        mu = as_float_array(mu, "mu")
+        if mu.shape != (points.shape[0],):
+            raise ShapeError("mu", f"a number or ({points.shape[0]},) (one per grasp)", mu.shape)
+    mus = [mu[p] for p in parts] if np.ndim(mu) != 0 else [mu] * len(parts)
+    jobs = [(*job, scales[p], m) for job, p, m in zip(jobs, parts, mus, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _score_job(*jobs[0], **options)
     results = _map(_score_job, jobs, options, executor)
@@ -697,8 +724,8 @@ def score_grasps(
     )
 
 
-def _score_job(points, normals, x_axes, scales, **options) -> GraspScores:
-    return _score_chunk(points, normals, x_axes=x_axes, torque_scale=scales, **options)
+def _score_job(points, normals, x_axes, scales, mu, **options) -> GraspScores:
+    return _score_chunk(points, normals, x_axes=x_axes, torque_scale=scales, mu=mu, **options)
 
 
 def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:

@@ -28,7 +28,7 @@ CALLS = {
     "force_closure tol": lambda v: pg.force_closure(CONTACTS, tol=v),
     "optimal_contact_forces feasibility_tol": lambda v: pg.optimal_contact_forces(CONTACTS, np.zeros(6), feasibility_tol=v),
     "optimal_contact_forces wrench": lambda v: pg.optimal_contact_forces(CONTACTS, [0, 0, v, 0, 0, 0]),
-    "score_grasps mu": lambda v: pg.score_grasps(POINTS, NORMALS, mu=v),
+    "score_grasps mu": lambda v: pg.score_grasps(np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=v),
     # (three grasps: one scale per grasp, an array of shape (3,), is a valid torque_scale too)
     "score_grasps torque_scale": lambda v: pg.score_grasps(np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=0.5, torque_scale=v),
     "score_grasps tol": lambda v: pg.score_grasps(POINTS, NORMALS, mu=0.5, tol=v),
