@@ -54,11 +54,13 @@ from .errors import (
 )
 from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
 from .hands import SHIPPED_HANDS, Finger, Hand, load_hand
+from .manipulation import InternalForces, internal_forces, is_manipulable
 from .planning import GraspPlan, PlannedGrasp, plan_grasps
 from .quality import (
     EpsilonResult,
     ForceResult,
     ferrari_canny,
+    gws_volume,
     isotropy,
     min_singular_value,
     optimal_contact_forces,
@@ -98,6 +100,7 @@ __all__ = [
     "Hand",
     "HandGrasp",
     "HullError",
+    "InternalForces",
     "InvalidFrictionError",
     "InvalidInputError",
     "InvalidNormalError",
@@ -131,8 +134,11 @@ __all__ = [
     "friction_cone_edges",
     "grasp_map",
     "grasp_radius",
+    "gws_volume",
     "hat",
     "in_friction_cone",
+    "internal_forces",
+    "is_manipulable",
     "isotropy",
     "load_hand",
     "load_scene",

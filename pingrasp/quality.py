@@ -33,6 +33,7 @@ from ._validation import (
 from ._wrench import condition, condition_dual, conditioning
 from .closure import (
     MARGIN_TOL,
+    RANK_TOL,
     _wrench_set,
     closure_outcome,
     contact_edges,
@@ -54,6 +55,7 @@ __all__ = [
     "ForceResult",
     "cone_halfspaces",
     "ferrari_canny",
+    "gws_volume",
     "hull_epsilon",
     "isotropy",
     "min_singular_value",
@@ -232,6 +234,49 @@ def ferrari_canny(
         points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
     epsilon, normal, facets = hull_epsilon(points)
     return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+
+
+def gws_volume(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    norm: str = "L1",
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
+) -> float:
+    """The volume of the grasp wrench space, GraspIt!'s second quality measure (Miller and Allen,
+    1999): the d-dimensional volume of the hull of :func:`ferrari_canny`'s GWS (torque rows scaled,
+    :mod:`pingrasp.scaling`) [N^3 (N m s)^3 with s the torque scale, i.e. N^d in scaled units].
+
+    Unlike epsilon it is positive for any grasp whose wrenches span the space, force closure or
+    not (a large volume says the grasp resists many wrenches well, not that it resists all); it is
+    0 when the hull is flat. Scaling the torques by s multiplies it by :math:`s^3` (spatial) or s
+    (planar).
+    """
+    contacts = _check_contacts(contacts)
+    cone_edges = check_edge_count(cone_edges)
+    planar = check_bool(planar, "planar")
+    if norm not in NORMS:
+        raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
+    points = np.array([c.oMc.translation for c in contacts])
+    scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
+    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    check_hull_size([E.shape[1] for E in edges], norm)
+    W = scale_torques(W, scale, planar)
+    if norm == "L1":
+        hull_points = W.T
+    else:
+        sizes = np.cumsum([0] + [E.shape[1] for E in edges])
+        hull_points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
+    centred = hull_points - hull_points.mean(axis=0)
+    sigma = np.linalg.svd(centred, compute_uv=False)
+    if len(sigma) < W.shape[0] or sigma[-1] <= RANK_TOL * sigma[0]:
+        return 0.0  # a flat hull
+    try:
+        return float(ConvexHull(hull_points).volume)
+    except QhullError:
+        return float(ConvexHull(hull_points, qhull_options="QJ").volume)
 
 
 def _singular_values(
