@@ -20,6 +20,7 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import overload
@@ -50,6 +51,7 @@ from .closure import (
     planar_tangents,
 )
 from .contact import ContactModel, friction_cone_edges
+from .conventions import CONVENTIONS, peer_epsilon
 from .errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
 from .grasp import batch_contact_rotations, batch_grasp_map, scale_torques
 from .quality import (
@@ -685,7 +687,8 @@ def score_grasps(
             a Dask ``distributed.Client``, to score the chunks in parallel.
         chunk_size: grasps per chunk.
         **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``,
-            ``object_radius``, ``torsion_mu``,
+            ``object_radius``, ``convention`` (with ``extent``, ``soft_finger_radius``: a
+            peer's epsilon, :mod:`pingrasp.conventions`), ``torsion_mu``,
             ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``, ``settings``, ``solver`` (see
             :func:`_score_chunk`).
 
@@ -693,6 +696,11 @@ def score_grasps(
         A :class:`GraspScores`.
     """
     x_axes = options.pop("x_axes", None)
+    convention = options.pop("convention", "pingrasp")
+    peer_options = {k: options.pop(k) for k in ("extent", "soft_finger_radius") if k in options}
+    if convention != "pingrasp":
+        return _peer_scores(points, inward_normals, convention, options, peer_options,
+                            executor, chunk_size, x_axes)  # fmt: skip
     points = as_array(points, (None, None, 3), "points")
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
     # One scale per grasp, resolved once for the whole batch, then chunked with the grasps.
@@ -721,6 +729,39 @@ def score_grasps(
         solved=sum(p.solved for p in results),
         failed=sum(p.failed for p in results),
         solved_by_kernel=sum(p.solved_by_kernel for p in results),
+    )
+
+
+def _peer_scores(
+    points, normals, convention, options, peer_options, executor, chunk_size, x_axes
+) -> GraspScores:
+    """score_grasps with a peer's epsilon (:mod:`pingrasp.conventions`): pingrasp's verdicts and
+    margins, and each grasp's epsilon as that tool computes it (one qhull per grasp)."""
+    if convention not in CONVENTIONS:
+        raise InvalidInputError(
+            f"convention must be one of {', '.join(CONVENTIONS)}, got {convention!r}"
+        )
+    mu = options.get("mu")
+    if np.ndim(mu) != 0 or options.get("planar") or options.get("norm", "L1") != "L1":
+        raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon, one mu")
+    if ContactModel.parse(options.get("model", ContactModel.POINT_FRICTION)) is not (
+        ContactModel.POINT_FRICTION
+    ):
+        raise InvalidInputError(f"the {convention} convention takes point contacts with friction")
+    scale = options.pop("torque_scale", None)
+    scale = None if isinstance(scale, str) else scale
+    options["epsilon"] = False
+    scores = score_grasps(points, normals, executor=executor, chunk_size=chunk_size,
+                          x_axes=x_axes, **options)  # fmt: skip
+    points = np.asarray(points, dtype=np.float64)
+    normals = np.asarray(normals, dtype=np.float64)
+    peers = [peer_epsilon(p, n, convention, mu=mu, cone_edges=options.get("cone_edges", 8),
+                          torque_scale=scale, **peer_options)
+             for p, n in zip(points, normals, strict=True)]  # fmt: skip
+    return dataclasses.replace(
+        scores,
+        epsilon=np.array([r.epsilon for r in peers]),
+        torque_scale=np.array([r.torque_scale for r in peers]),
     )
 
 

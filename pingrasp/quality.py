@@ -40,6 +40,7 @@ from .closure import (
     planar_tangents,
 )
 from .contact import Contact, ContactModel
+from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
 from .errors import HullError, InvalidInputError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
 from .scaling import TORQUE_SCALE_RULE, torque_scale_of
@@ -79,6 +80,9 @@ class EpsilonResult:
         norm: ``"L1"`` (total normal force 1 N) or ``"Linf"`` (each normal force at most 1 N).
         torque_scale: the scale applied to the torque rows [1/m].
         num_facets: facets of the hull (0 when not force closure).
+        convention: whose definition of epsilon (:data:`pingrasp.conventions.CONVENTIONS`).
+        reported: the number that tool itself reports (its sentinel or transform, see
+            :mod:`pingrasp.conventions`); epsilon for pingrasp's own.
     """
 
     epsilon: float
@@ -86,6 +90,8 @@ class EpsilonResult:
     norm: str
     torque_scale: float
     num_facets: int
+    convention: str = "pingrasp"
+    reported: float | None = None
 
 
 def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
@@ -180,6 +186,9 @@ def ferrari_canny(
     planar: bool = False,
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
+    convention: str = "pingrasp",
+    extent: ObjectExtent | None = None,
+    soft_finger_radius: float | None = None,
 ) -> EpsilonResult:
     """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
 
@@ -207,10 +216,19 @@ def ferrari_canny(
         planar: use the planar wrench space :math:`(f_x, f_y, \\tau_z)` and the exact planar cones.
         tol: closure margin tolerance, as in :func:`~pingrasp.force_closure`.
         settings: proxsuite tolerances and limits for the closure test.
+        convention: ``"pingrasp"`` (this function's definition), or ``"dexnet"``, ``"graspit"``,
+            ``"dexgraspbench"``: that tool's epsilon, exactly as its source builds and measures
+            it (:mod:`pingrasp.conventions`; L1, spatial, one mu for all contacts; torque_scale
+            is then the tool's own number, or derived from ``extent`` by its rule).
+        extent: the object's centre of mass, bounding box and max radius, for the peers' rules.
+        soft_finger_radius: Dex-Net's soft-finger model with this finger radius [m].
 
     Returns:
         An :class:`EpsilonResult`.
     """
+    if convention != "pingrasp":
+        return _peer_ferrari_canny(contacts, convention, cone_edges, norm, torque_scale, planar,
+                                   extent, soft_finger_radius)  # fmt: skip
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     points = np.array([c.oMc.translation for c in contacts])
@@ -234,6 +252,32 @@ def ferrari_canny(
         points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
     epsilon, normal, facets = hull_epsilon(points)
     return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+
+
+def _peer_ferrari_canny(
+    contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+) -> EpsilonResult:
+    if convention not in CONVENTIONS:
+        raise InvalidInputError(
+            f"convention must be one of {', '.join(CONVENTIONS)}, got {convention!r}"
+        )
+    contacts = _check_contacts(contacts)
+    if norm != "L1" or planar:
+        raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon only")
+    if len({c.mu for c in contacts}) != 1 or any(
+        c.model is not ContactModel.POINT_FRICTION for c in contacts
+    ):
+        raise InvalidInputError(
+            f"the {convention} convention takes point contacts with friction, one mu for all "
+            "(Dex-Net's soft fingers: soft_finger_radius=)"
+        )
+    scale = None if isinstance(torque_scale, str) else torque_scale
+    peer = peer_epsilon(np.array([c.point for c in contacts]),
+                        np.array([c.normal for c in contacts]), convention, mu=contacts[0].mu,
+                        cone_edges=cone_edges, soft_finger_radius=soft_finger_radius,
+                        extent=extent, torque_scale=scale)  # fmt: skip
+    return EpsilonResult(peer.epsilon, peer.weakest_wrench, "L1", peer.torque_scale,
+                         peer.num_facets, convention, peer.reported)  # fmt: skip
 
 
 def gws_volume(

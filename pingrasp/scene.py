@@ -581,19 +581,34 @@ class Scene:
         """The :class:`SceneState` at q (the scene itself is no longer changed: use :meth:`at`)."""
         return self.at(q)
 
+    def _object_corners(self) -> np.ndarray:
+        """The corners of the object geometry's bounding box, in the object frame (8, 3) [m]."""
+        shape = self.object_shape
+        shape.computeLocalAABB()
+        low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+        corners = np.array(np.meshgrid(*zip(low, high, strict=True))).reshape(3, -1).T
+        return corners @ self.oMg.rotation.T + self.oMg.translation
+
+    @property
+    def object_extent(self):
+        """The object's :class:`~pingrasp.conventions.ObjectExtent` (centre of mass, bounding box
+        maximum corner, max radius about the centre of mass), for the peers' torque rules. The
+        box and the radius come from the geometry's bounding box (for a mesh the radius is then an
+        upper bound of GraspIt!'s, which takes the farthest vertex)."""
+        from .conventions import ObjectExtent
+
+        corners = self._object_corners()
+        com = np.array(self.object_inertia.lever)
+        return ObjectExtent(com, corners.max(axis=0),
+                            float(np.linalg.norm(corners - com, axis=1).max()))  # fmt: skip
+
     @property
     def object_radius(self) -> float:
         """The radius of the object's bounding sphere about its frame origin [m]: the largest
         distance from the origin of a corner of its collision geometry's bounding box (in the
         geometry frame, mapped to the object frame). ``1 / object_radius`` is the torque scale of
         :mod:`pingrasp.scaling` for grasps of this object."""
-        shape = self.object_shape
-        shape.computeLocalAABB()
-        low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-        corners = np.array(np.meshgrid(*zip(low, high, strict=True))).reshape(3, -1).T
-        return float(
-            np.linalg.norm(corners @ self.oMg.rotation.T + self.oMg.translation, axis=1).max()
-        )
+        return float(np.linalg.norm(self._object_corners(), axis=1).max())
 
     def gravity_wrench(self, q: object, gravity: float = 9.81) -> np.ndarray:
         """The weight of the object as a wrench in the object frame (torque about its origin).
