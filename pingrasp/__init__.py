@@ -54,7 +54,14 @@ from .errors import (
 )
 from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
 from .hands import SHIPPED_HANDS, Finger, Hand, load_hand
-from .manipulation import InternalForces, internal_forces, is_manipulable
+from .manipulation import (
+    InternalForces,
+    ManipulabilityEllipsoids,
+    internal_forces,
+    is_manipulable,
+    manipulability_ellipsoids,
+)
+from .min_weight import MinWeight, min_weight
 from .planning import GraspPlan, PlannedGrasp, plan_grasps
 from .quality import (
     EpsilonResult,
@@ -67,10 +74,12 @@ from .quality import (
 )
 from .robust import (
     DEXNET_DEFAULTS,
+    DEXNET_OBJECT_DEFAULTS,
     ClosureTolerance,
     RobustQuality,
     closure_tolerances,
     robust_quality,
+    robust_quality_in_scene,
 )
 from .sampling import sample_contacts, surface_samples
 from .scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
@@ -79,6 +88,7 @@ from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
     "DEXNET_DEFAULTS",
+    "DEXNET_OBJECT_DEFAULTS",
     "PLANAR_ROWS",
     "SHIPPED_HANDS",
     "TORQUE_SCALE_RULE",
@@ -106,6 +116,8 @@ __all__ = [
     "InvalidNormalError",
     "InvalidPoseError",
     "InvalidTypeError",
+    "ManipulabilityEllipsoids",
+    "MinWeight",
     "ModelError",
     "NonFiniteError",
     "NotOnSurfaceError",
@@ -142,7 +154,9 @@ __all__ = [
     "isotropy",
     "load_hand",
     "load_scene",
+    "manipulability_ellipsoids",
     "min_singular_value",
+    "min_weight",
     "object_torque_scale",
     "optimal_contact_forces",
     "plan_grasps",
@@ -150,6 +164,7 @@ __all__ = [
     "positively_spans",
     "primitive_wrenches",
     "robust_quality",
+    "robust_quality_in_scene",
     "sample_contacts",
     "score_grasps",
     "surface_samples",

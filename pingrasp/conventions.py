@@ -32,7 +32,8 @@ For a contact at p with inward unit normal n, friction coefficient mu, k edges, 
   torques :math:`(p - c)\\times f_j / R` with R the object's maximum radius about its centre of
   gravity c (``getMaxRadius``). Epsilon: the smallest :math:`-b` over the hull's facet planes
   :math:`a^T w + b = 0`; reported -1 when a facet has the origin on its outer side (not force
-  closure).
+  closure). qhull's ``C-0.0001`` pre-merge makes GraspIt!'s hull depend on the last bits of the
+  wrenches: its volume is reproduced to about 1e-4 relative, its epsilon to rounding.
 - ``"dexgraspbench"``: ``DexGraspBench``, ``src/task/fc_metric/base.py``
   (``build_grasp_matrix``), ``q1.py`` (``calcu_q1_metric``) and ``src/util/rot_util.py``
   (``np_normal_to_rot``). Contact positions centred on their mean and divided by their mean
@@ -172,6 +173,7 @@ def peer_wrenches(
     if soft_finger_radius is not None and convention != "dexnet":
         raise InvalidInputError("soft_finger_radius is Dex-Net's soft-finger model only")
     centre = np.zeros(3) if extent is None else np.asarray(extent.centre_of_mass, dtype=float)
+    radius = 1.0
     if convention == "dexgraspbench":
         # As DexGraspBench: the angles, and their sines and cosines, in float32.
         angles = np.arange(k).astype(np.float32) * 2 * np.pi / k
@@ -203,8 +205,11 @@ def peer_wrenches(
                     "GraspIt! divides torques by the object's max radius: pass torque_scale "
                     "(= 1 / max radius) [1/m] or an ObjectExtent"
                 )
-            torque_scale = 1.0 / check_positive(extent.max_radius, "max_radius", "[m]")
-        scale = check_positive(torque_scale, "torque_scale", "[1/m]")
+            radius = check_positive(extent.max_radius, "max_radius", "[m]")
+            scale = 1.0 / radius
+        else:
+            scale = check_positive(torque_scale, "torque_scale", "[1/m]")
+            radius = 1.0 / scale
         tangents = _graspit_tangents
     theta = 2 * np.pi * np.arange(k) / k
     columns = []
@@ -212,7 +217,11 @@ def peer_wrenches(
         t1, t2 = tangents(n)
         for c, s in zip(np.cos(theta), np.sin(theta), strict=True):
             f = n + mu * (t1 * c + t2 * s)
-            columns.append(np.concatenate([f, scale * np.cross(p - centre, f)]))
+            torque = np.cross(p - centre, f)
+            # GraspIt! divides by its max radius, Dex-Net multiplies by torque_scaling: the same
+            # number, rounded differently (which qhull's C-0.0001 pre-merge can notice).
+            torque = torque / radius if convention == "graspit" else scale * torque
+            columns.append(np.concatenate([f, torque]))
     if soft_finger_radius is not None:
         radius = check_positive(soft_finger_radius, "soft_finger_radius", "[m]")
         for n in normals:

@@ -20,6 +20,19 @@ pyramids), which the tests check against :func:`~pingrasp.force_closure`.
 manipulable if every object motion can be produced by the fingers without breaking the contacts,
 :math:`\\mathcal R(G^T) \\subseteq \\mathcal R(J_h)` (the grasp constraint is
 :math:`J_h \\dot q = G^T V_o`); :func:`is_manipulable` tests it by ranks.
+
+**Manipulability ellipsoids** of the hand-object system. With :math:`K = J_h J_h^T` invertible (the
+fingers can move each contact in every direction of its wrench basis), the smallest joint velocity
+that moves the object with twist V is :math:`\\dot q = J_h^+ G^T V`, of norm
+:math:`\\|\\dot q\\|^2 = V^T A V` with :math:`A = G K^{-1} G^T`; so unit joint velocities move
+the object inside the velocity ellipsoid :math:`\\{V : V^T A V \\le 1\\}`. Dually, the smallest
+joint torques :math:`\\tau = J_h^T f` whose contact forces exert the wrench :math:`F = G f` (internal
+forces being free) have :math:`\\|\\tau\\|^2 = F^T A^{-1} F`, so unit torques exert the wrenches of
+the force ellipsoid :math:`\\{F : F^T A^{-1} F \\le 1\\}`. Both share the eigenvectors of A; the
+velocity semi-axes are :math:`1/\\sqrt{\\lambda_i}`, the force ones :math:`\\sqrt{\\lambda_i}`
+(a direction easy to move in is hard to push in). Worked example: fingertips that move freely
+(:math:`J_h = c I`) give :math:`A = G G^T / c^2`, semi-axes :math:`c/\\sigma_i(G)` and
+:math:`\\sigma_i(G)/c`.
 """
 
 from __future__ import annotations
@@ -36,7 +49,13 @@ from .errors import InvalidInputError, ShapeError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map
 from .quality import block_halfspaces
 
-__all__ = ["InternalForces", "internal_forces", "is_manipulable"]
+__all__ = [
+    "InternalForces",
+    "ManipulabilityEllipsoids",
+    "internal_forces",
+    "is_manipulable",
+    "manipulability_ellipsoids",
+]
 
 #: Relative singular-value threshold of the rank tests.
 RANK_TOL = 1e-9
@@ -135,3 +154,52 @@ def is_manipulable(G: np.ndarray, J_h: np.ndarray, *, tol: float = RANK_TOL) -> 
     size = max(float(np.abs(J_h).max(initial=0.0)), 1e-300)
     GT = G.T * (size / max(float(np.abs(G).max(initial=0.0)), 1e-300))
     return rank(np.hstack([J_h, GT])) == rank(J_h)
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulabilityEllipsoids:
+    """The velocity and force manipulability ellipsoids of a grasp (see the module docstring).
+
+    Attributes:
+        axes: their common principal directions, one per column (d, d) (object twists / wrenches).
+        velocity_radii: semi-axes of the velocity ellipsoid, per unit joint velocity (d,).
+        force_radii: semi-axes of the force ellipsoid, per unit joint torque (d,).
+        A: the matrix :math:`G (J_h J_h^T)^{-1} G^T` (d, d).
+    """
+
+    axes: np.ndarray
+    velocity_radii: np.ndarray
+    force_radii: np.ndarray
+    A: np.ndarray
+
+
+def manipulability_ellipsoids(G: np.ndarray, J_h: np.ndarray) -> ManipulabilityEllipsoids:
+    """The velocity and force manipulability ellipsoids of the hand-object system.
+
+    Args:
+        G: the grasp map (d, m), onto.
+        J_h: the hand Jacobian (m, nv) with :math:`J_h J_h^T` invertible.
+
+    Raises:
+        InvalidInputError: G is not onto, or :math:`J_h J_h^T` is singular (some contact
+            direction cannot be moved: no ellipsoid of finite size exists).
+    """
+    G = as_float_array(G, "G")
+    J_h = as_float_array(J_h, "J_h")
+    if G.ndim != 2 or J_h.ndim != 2 or J_h.shape[0] != G.shape[1]:
+        raise ShapeError("J_h", f"(m, nv) with m = {G.shape[-1]} (G's columns)", J_h.shape)
+    sigma = np.linalg.svd(J_h, compute_uv=False)
+    if len(sigma) < J_h.shape[0] or sigma[-1] <= RANK_TOL * max(sigma[0], 1e-300):
+        raise InvalidInputError(
+            "J_h J_h^T is singular: the fingers cannot move some contact direction, so the "
+            "manipulability ellipsoids are unbounded; check is_manipulable and the contacts"
+        )
+    sigma_G = np.linalg.svd(G, compute_uv=False)
+    if len(sigma_G) < G.shape[0] or sigma_G[-1] <= RANK_TOL * max(sigma_G[0], 1e-300):
+        raise InvalidInputError(
+            "G is not onto: some object motion is not constrained by the contacts"
+        )
+    A = G @ np.linalg.solve(J_h @ J_h.T, G.T)
+    A = 0.5 * (A + A.T)
+    lam, axes = np.linalg.eigh(A)
+    return ManipulabilityEllipsoids(axes, 1.0 / np.sqrt(lam), np.sqrt(lam), A)

@@ -40,7 +40,7 @@ from .closure import (
     planar_tangents,
 )
 from .contact import Contact, ContactModel
-from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
+from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon, peer_wrenches
 from .errors import HullError, InvalidInputError, SolverError
 from .grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
 from .scaling import TORQUE_SCALE_RULE, torque_scale_of
@@ -98,7 +98,9 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
 
     Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
-    distance from the origin is :math:`-b`; the radius is the smallest. Repeated points are merged
+    distance from the origin is :math:`-b`; the radius is the smallest. In 5-D and up qhull first
+    runs without pre-merging (``Q0``, about 3x faster), and that answer is kept only when every
+    facet supports all the points to rounding. Repeated points are merged
     first. Wrench sets of many coplanar contacts (a pad along a face, several phalanges on one
     cylinder) can be too degenerate for qhull's exact merging ("wide merge" errors): then the hull is
     built from joggled input (``QJ``) and each of its facet normals a is measured against the
@@ -112,6 +114,22 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
         HullError: qhull failed even on joggled input.
     """
     points = np.unique(points, axis=0)
+    if points.shape[1] >= 5:
+        # Without qhull's exact pre-merging (Q0) a 6-D hull of 32 wrenches takes about a third of
+        # the time. Its answer is kept only if every facet supports the points (none lies beyond
+        # it by more than rounding): then every facet plane is at least epsilon from the origin,
+        # the one through the nearest boundary point exactly epsilon. Otherwise qhull runs again
+        # with its default (merging) options.
+        try:
+            hull = ConvexHull(points, qhull_options="Q0")
+            equations = hull.equations
+            slack = points @ equations[:, :-1].T + equations[:, -1]
+            if slack.max() <= 1e-12 * max(1.0, float(np.abs(points).max())):
+                offsets = -equations[:, -1]
+                nearest = int(np.argmin(offsets))
+                return float(offsets[nearest]), equations[nearest, :-1].copy(), len(offsets)
+        except QhullError:
+            pass
     try:
         hull = ConvexHull(points)
         offsets = -hull.equations[:, -1]
@@ -288,6 +306,8 @@ def gws_volume(
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     planar: bool = False,
+    convention: str = "pingrasp",
+    extent: ObjectExtent | None = None,
 ) -> float:
     """The volume of the grasp wrench space, GraspIt!'s second quality measure (Miller and Allen,
     1999): the d-dimensional volume of the hull of :func:`ferrari_canny`'s GWS (torque rows scaled,
@@ -296,8 +316,23 @@ def gws_volume(
     Unlike epsilon it is positive for any grasp whose wrenches span the space, force closure or
     not (a large volume says the grasp resists many wrenches well, not that it resists all); it is
     0 when the hull is flat. Scaling the torques by s multiplies it by :math:`s^3` (spatial) or s
-    (planar).
+    (planar). With ``convention="graspit"`` (or another peer of :mod:`pingrasp.conventions`) it is
+    the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx C-0.0001``).
     """
+    if convention != "pingrasp":
+        contacts = _check_contacts(contacts)
+        if norm != "L1" or planar or len({c.mu for c in contacts}) != 1:
+            raise InvalidInputError(f"the {convention} volume is the spatial L1 one, one mu")
+        scale = None if isinstance(torque_scale, str) else torque_scale
+        W, _ = peer_wrenches(np.array([c.point for c in contacts]),
+                             np.array([c.normal for c in contacts]), convention,
+                             mu=contacts[0].mu, cone_edges=cone_edges, extent=extent,
+                             torque_scale=scale)  # fmt: skip
+        options = "Qx C-0.0001" if convention == "graspit" else None
+        try:
+            return float(ConvexHull(W.T, qhull_options=options).volume)
+        except QhullError:  # a flat set: GraspIt!'s "0 volume, quick exit"
+            return 0.0
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")

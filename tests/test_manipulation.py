@@ -84,3 +84,34 @@ def test_gws_volume_against_delaunay_and_its_torque_scaling():
     assert pg.gws_volume(flat) == 0.0
     with pytest.raises(pg.InvalidInputError):
         pg.gws_volume(contacts, norm="L2")
+
+
+def test_manipulability_ellipsoids_closed_form_and_definitions():
+    # Worked example: J_h = c I gives A = G G^T / c^2, semi-axes c / sigma_i and sigma_i / c.
+    G = pg.grasp_map(tilted_tripod(0.2, 0.5))
+    c = 2.5
+    result = pg.manipulability_ellipsoids(G, c * np.eye(9))
+    sigma = np.linalg.svd(G, compute_uv=False)
+    np.testing.assert_allclose(np.sort(result.velocity_radii), np.sort(c / sigma), rtol=1e-12)
+    np.testing.assert_allclose(np.sort(result.force_radii), np.sort(sigma / c), rtol=1e-12)
+    # On the shipped hand, from the definitions: along each axis, the least-norm joint velocity
+    # that moves the object by radius * axis has norm 1 (and produces it), and the least joint
+    # torque that exerts radius * axis (internal forces free) has norm 1.
+    scene = pg.load_scene("cylinder")
+    grasp = scene.close_hand(mu=0.5)
+    G = pg.grasp_map(grasp.contacts)
+    J = scene.hand_jacobian(grasp.q, grasp)
+    J = J[:, np.abs(J).sum(axis=0) > 0]  # the hand's joints (the object's columns are zero)
+    if np.linalg.matrix_rank(J) < J.shape[0]:
+        with pytest.raises(pg.InvalidInputError, match="singular"):
+            pg.manipulability_ellipsoids(G, J)
+        J = np.hstack([J, np.eye(J.shape[0])])  # a hand with a free wrist at each contact
+    result = pg.manipulability_ellipsoids(G, J)
+    N = np.linalg.svd(G)[2][G.shape[0] :].T  # internal-force directions
+    for v, r, R in zip(result.axes.T, result.velocity_radii, result.force_radii, strict=True):
+        qdot = np.linalg.lstsq(J, G.T @ (r * v), rcond=None)[0]
+        assert np.linalg.norm(qdot) == pytest.approx(1.0, rel=1e-8)
+        np.testing.assert_allclose(J @ qdot, G.T @ (r * v), atol=1e-9)
+        f0 = np.linalg.lstsq(G, R * v, rcond=None)[0]  # G f = F, then the best internal part
+        z = np.linalg.lstsq(J.T @ N, -J.T @ f0, rcond=None)[0]
+        assert np.linalg.norm(J.T @ (f0 + N @ z)) == pytest.approx(1.0, rel=1e-8)

@@ -247,3 +247,28 @@ def test_optimal_forces_planar_and_bad_input():
         pg.optimal_contact_forces(contacts, np.zeros(6), planar=True)
     with pytest.raises(pg.NonFiniteError):
         pg.optimal_contact_forces(contacts, [0.0, np.nan, 0.0], planar=True)
+
+
+def test_hull_epsilon_fast_path_equals_qhull_with_merging():
+    # In 6-D hull_epsilon first runs qhull without pre-merging (Q0) and checks every facet; the
+    # epsilon must equal default qhull's (Qx merging) to 1e-9 on random and on degenerate sets.
+    from scipy.spatial import ConvexHull
+
+    from pingrasp.quality import hull_epsilon
+
+    rng = np.random.default_rng(9)
+    checked = 0
+    for trial in range(60):
+        contacts = (
+            random_grasp(rng, 4, "point_friction")
+            if trial % 3
+            else pg.cases.box_seven_contacts() + random_grasp(rng, 1, "point_friction", mu=0.3)
+        )
+        if not pg.force_closure(contacts).is_force_closure:
+            continue
+        W = pg.primitive_wrenches(contacts)
+        W[3:] *= 20.0
+        expected = (-ConvexHull(np.unique(W.T, axis=0)).equations[:, -1]).min()
+        assert hull_epsilon(W.T)[0] == pytest.approx(expected, rel=1e-9)
+        checked += 1
+    assert checked > 20

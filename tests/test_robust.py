@@ -116,3 +116,35 @@ def test_robust_quality_refuses_bad_input():
         pg.score_grasps(points, normals, mu=[0.5, 0.5, 0.5])  # one mu per grasp: shape (2,)
     with pytest.raises(pg.InvalidFrictionError):
         pg.score_grasps(points, normals, mu=[0.5, -0.5])
+
+
+def test_scene_form_equals_a_loop_of_closing_and_single_calls():
+    scene = pg.load_scene("cylinder", free_object=True)
+    grasp = scene.close_hand(mu=0.5)
+    radius = scene.object_radius
+    result = pg.robust_quality_in_scene(scene, grasp, mu=0.5, translation_sigma=0.008,
+                                        rotation_sigma=0.05, samples=12, seed=4)  # fmt: skip
+    poses = pg.robust.perturbed_object_poses(pin.XYZQUATToSE3(grasp.q[-7:]), translation_sigma=0.008,
+                                             rotation_sigma=0.05, samples=12, seed=4)  # fmt: skip
+    verdicts, epsilons = [], []
+    for pose in poses:
+        q = scene.neutral()
+        q[-7:] = pin.SE3ToXYZQUAT(pose)
+        try:
+            contacts = scene.close_hand(q, mu=0.5).contacts
+        except pg.InvalidInputError:
+            contacts = []
+        if not contacts:
+            verdicts.append(False)
+            epsilons.append(0.0)
+            continue
+        verdicts.append(pg.force_closure(contacts).is_force_closure)
+        epsilons.append(pg.ferrari_canny(contacts, object_radius=radius).epsilon)
+    assert result.p_force_closure[0] == pytest.approx(np.mean(verdicts), abs=1e-15)
+    assert result.epsilon_mean[0] == pytest.approx(np.mean(epsilons), rel=1e-9, abs=1e-14)
+    assert result.epsilon_p5[0] == pytest.approx(np.percentile(epsilons, 5), rel=1e-9, abs=1e-14)
+    exact = pg.robust_quality_in_scene(scene, grasp, mu=0.5)  # zero sigmas: the grasp itself
+    assert exact.epsilon_mean[0] == pg.ferrari_canny(grasp.contacts, object_radius=radius).epsilon
+    with pytest.raises(pg.InvalidInputError, match="free_object"):
+        fixed = pg.load_scene("cylinder")
+        pg.robust_quality_in_scene(fixed, fixed.close_hand(mu=0.5), mu=0.5)
