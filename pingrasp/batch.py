@@ -27,7 +27,16 @@ from typing import overload
 
 import numpy as np
 
-from ._kernels import OK, batch_min_norm_forces
+from ._kernels import (
+    BOUNDARY,
+    CLOSURE,
+    NOT_CLOSURE,
+    OK,
+    RANK_DOUBTFUL,
+    UNDECIDED,
+    batch_closure,
+    batch_min_norm_forces,
+)
 from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from ._validation import (
     as_array,
@@ -46,7 +55,6 @@ from .closure import (
     degenerate_outcomes,
     gauge_problem,
     interpret_gauge,
-    kernel_verdicts,
     planar_edges,
     planar_tangents,
 )
@@ -306,27 +314,39 @@ def _score_chunk(
     # Closure is decided on conditioned wrenches (as the one-grasp functions do); epsilon is
     # measured on the wrenches scaled by the caller's torque_scale.
     centre, scale = conditioning(points)
-    W = condition(raw, centre, scale, planar)
     closure = np.zeros(num, dtype=bool)
     margins = np.zeros(num)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
     status = np.full(num, "not_force_closure", dtype=f"<U{max(map(len, STATUSES))}")
 
-    flat = np.array([o is not None for o in degenerate_outcomes(W)], dtype=bool)
-    status[flat] = "degenerate"
-    candidates = np.flatnonzero(~flat)
     settled = by_kernel = 0
     if solver == "kernel":
-        # The compiled simplex decides (certified) nearly all; the rest go to proxsuite below.
-        verdicts, kernel_margins = kernel_verdicts(W[candidates], tol)
-        decided = verdicts != ""
-        status[candidates[decided]] = verdicts[decided]
-        won = candidates[verdicts == "force_closure"]
+        # One compiled pass (pingrasp._kernels.batch_closure): the rank screen, the simplex and
+        # its certification; the exact rank test for the sets the screen doubts, proxsuite (below)
+        # for what the kernel does not certify.
+        code, kernel_margins = batch_closure(raw, centre, scale, tol)
+        # The conditioned wrenches, only for the sets the kernel leaves (np.empty reserves the
+        # rest without touching it).
+        left = np.flatnonzero((code == UNDECIDED) | (code == RANK_DOUBTFUL))
+        W = np.empty(raw.shape)
+        W[left] = condition(raw[left], centre[left], scale[left], planar)
+        doubtful = np.flatnonzero(code == RANK_DOUBTFUL)
+        flat = np.zeros(num, dtype=bool)
+        flat[doubtful] = [o is not None for o in degenerate_outcomes(W[doubtful])]
+        status[flat] = "degenerate"
+        for value, name in ((CLOSURE, "force_closure"), (NOT_CLOSURE, "not_force_closure"),
+                            (BOUNDARY, "boundary")):  # fmt: skip
+            status[code == value] = name
+        won = code == CLOSURE
         closure[won] = True
-        margins[won] = kernel_margins[verdicts == "force_closure"]
-        undecided = candidates[~decided]
-        by_kernel = int(decided.sum())
-        candidates = undecided
+        margins[won] = kernel_margins[won]
+        by_kernel = int(np.isin(code, (CLOSURE, NOT_CLOSURE, BOUNDARY)).sum())
+        candidates = np.flatnonzero((code == UNDECIDED) | ((code == RANK_DOUBTFUL) & ~flat))
+    else:
+        W = condition(raw, centre, scale, planar)
+        flat = np.array([o is not None for o in degenerate_outcomes(W)], dtype=bool)
+        status[flat] = "degenerate"
+        candidates = np.flatnonzero(~flat)
     if len(candidates):  # what the kernel left (or everything, with proxsuite)
         outside = separated(W[candidates])
         candidates = candidates[~outside]

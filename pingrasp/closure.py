@@ -335,49 +335,9 @@ def smallest_singular_values(W: np.ndarray) -> np.ndarray:
     return sigma
 
 
-def kernel_verdicts(W: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    r"""The compiled simplex (:mod:`pingrasp._kernels`) on wrench sets W (B, d, k) of full rank,
-    certified in one vectorised pass (the same tests as :func:`certify`).
-
-    Returns:
-        ``(status, margin)``: per set ``"force_closure"``, ``"not_force_closure"``, ``"boundary"`` or
-        ``""`` (the kernel did not end, or its answer did not certify: proxsuite decides those), and
-        the margin :math:`1 - \gamma`.
-    """
-    from ._kernels import OK, batch_gauge
-
-    num, _, k = W.shape
-    status = np.full(num, "", dtype="<U17")
-    if num == 0:
-        return status, np.zeros(0)
-    code, beta, y = batch_gauge(np.ascontiguousarray(W))
-    margin = 1.0 - beta.sum(axis=1)
-    ended = code == OK
-    # Closure: polish alpha onto {W a = 0, 1^T a = 1} (least-norm), then min alpha > |W a| / sigma_min.
-    alpha = beta + (margin / k)[:, None]
-    A = np.concatenate([W, np.ones((num, 1, k))], axis=1)
-    defect = np.einsum("bij,bj->bi", A, alpha)
-    defect[:, -1] -= 1.0
-    gram = A @ np.swapaxes(A, 1, 2)
-    correction = np.einsum("bji,bj->bi", A, np.linalg.solve(gram, defect[..., None])[..., 0])
-    alpha = alpha - correction
-    sigma_min = smallest_singular_values(W)
-    residual = np.linalg.norm(np.einsum("bij,bj->bi", W, alpha), axis=1)
-    closure = ended & (margin > tol) & (alpha.min(axis=1) - residual / sigma_min > 0.0)
-    # Not closure: u = -y / |y| with min_j w_j^T u > 0.
-    norms = np.linalg.norm(y, axis=1)
-    u = -y / np.where(norms > 0, norms, 1.0)[:, None]
-    separated = (
-        ended & (margin < -tol) & (norms > 0) & (np.einsum("bi,bij->bj", u, W).min(axis=1) > 0)
-    )
-    status[closure] = "force_closure"
-    status[separated] = "not_force_closure"
-    status[ended & ~closure & ~separated & (np.abs(margin) <= tol)] = "boundary"
-    return status, margin
-
-
 def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
-    """:func:`kernel_verdicts` as :class:`GaugeOutcome` objects (with witnesses), for single calls.
+    """The compiled simplex's answers as certified :class:`GaugeOutcome` objects (with witnesses,
+    the rules of :func:`certify`), for single calls.
 
     Returns, per set, its certified outcome, or None where proxsuite has to decide.
     """

@@ -231,6 +231,25 @@ def batch_grasp_map(
     if x_axes is not None:
         x_axes = as_array(x_axes, points.shape, "x_axes")
     rotations = batch_contact_rotations(normals, x_axes)  # (B, n, 3, 3)
+    if len(set(models)) == 1:
+        # One model for all contacts: the selected columns of [[R, 0], [p^ R, R]] written straight
+        # into G (B, 6, n, m), column j of p^ R being p x R e_j.
+        px, py, pz = points[..., 0, None], points[..., 1, None], points[..., 2, None]
+        arm = np.empty_like(rotations)  # p^ R
+        arm[..., 0, :] = py * rotations[..., 2, :] - pz * rotations[..., 1, :]
+        arm[..., 1, :] = pz * rotations[..., 0, :] - px * rotations[..., 2, :]
+        arm[..., 2, :] = px * rotations[..., 1, :] - py * rotations[..., 0, :]
+        columns = list(basis_rows(models[0]))
+        G = np.empty((num_grasps, 6, num_contacts, len(columns)))
+        for c, col in enumerate(columns):
+            if col < 3:
+                G[:, :3, :, c] = np.swapaxes(rotations[..., :, col], 1, 2)
+                G[:, 3:, :, c] = np.swapaxes(arm[..., :, col], 1, 2)
+            else:
+                G[:, :3, :, c] = 0.0
+                G[:, 3:, :, c] = np.swapaxes(rotations[..., :, col - 3], 1, 2)
+        grasp_maps = G.reshape(num_grasps, 6, num_contacts * len(columns))
+        return grasp_maps[:, list(PLANAR_ROWS)] if planar else grasp_maps
     # Wrench transform [[R, 0], [p^ R, R]]: column j of p^ R is p x R e_j.
     transforms = np.zeros((num_grasps, num_contacts, 6, 6))
     transforms[..., :3, :3] = rotations
