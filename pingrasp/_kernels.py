@@ -662,7 +662,8 @@ def _condition_set(raw, centre, scale):
 
 @njit(cache=True)
 def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
-    """(code, margin) of one wrench set (d, k), conditioned here first."""
+    """(code, margin, certificate) of one wrench set (d, k), conditioned here first; beta then
+    holds the polished internal force alpha (closure) and y the dual (its separator is -y/|y|)."""
     W = _condition_set(raw, centre, scale)
     d, k = W.shape
     # Rank screen on the centred wrenches: lambda_min > 1e-12 lambda_max of their Gram matrix
@@ -682,13 +683,13 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
             C[i, j] = C[j, i] = sc
             S[i, j] = S[j, i] = sw
     if k < d + 1:
-        return RANK_DOUBTFUL, 0.0
+        return RANK_DOUBTFUL, 0.0, 0.0
     low, high = _jacobi_extremes(C)
     if not low > 1e-12 * high:
-        return RANK_DOUBTFUL, 0.0
+        return RANK_DOUBTFUL, 0.0, 0.0
     status = _gauge_one(W, beta, y, max_pivots)
     if status != OK:
-        return UNDECIDED, 0.0
+        return UNDECIDED, 0.0, 0.0
     total = 0.0
     for j in range(k):
         total += beta[j]
@@ -729,7 +730,7 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
                     acc -= L[i, t] * L[j, t]
                 if i == j:
                     if acc <= 0.0:
-                        return UNDECIDED, margin
+                        return UNDECIDED, margin, 0.0
                     L[i, i] = np.sqrt(acc)
                 else:
                     L[i, j] = acc / L[j, j]
@@ -759,17 +760,20 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
             residual += acc * acc
         lam_low, lam_high = _jacobi_extremes(S)
         if not lam_low > 1e-10 * lam_high:
-            return UNDECIDED, margin
-        if smallest - np.sqrt(residual) / np.sqrt(lam_low) > 0.0:
-            return CLOSURE, margin
-        return UNDECIDED, margin
+            return UNDECIDED, margin, 0.0
+        certificate = smallest - np.sqrt(residual) / np.sqrt(lam_low)
+        if certificate > 0.0:
+            for j in range(k):
+                beta[j] = alpha[j]
+            return CLOSURE, margin, certificate
+        return UNDECIDED, margin, 0.0
     if margin < -tol:
         norm = 0.0
         for i in range(d):
             norm += y[i] * y[i]
         norm = np.sqrt(norm)
         if norm == 0.0:
-            return UNDECIDED, margin
+            return UNDECIDED, margin, 0.0
         smallest = np.inf
         for j in range(k):
             acc = 0.0
@@ -777,9 +781,9 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
                 acc -= W[i, j] * y[i] / norm
             smallest = min(smallest, acc)
         if smallest > 0.0:
-            return NOT_CLOSURE, margin
-        return UNDECIDED, margin
-    return BOUNDARY, margin
+            return NOT_CLOSURE, margin, smallest
+        return UNDECIDED, margin, 0.0
+    return BOUNDARY, margin, 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -787,11 +791,14 @@ def _closure_parallel(W, centre, scale, tol, max_pivots):
     B, d, k = W.shape
     code = np.zeros(B, dtype=np.int64)
     margin = np.zeros(B)
+    certificate = np.zeros(B)
+    alpha = np.zeros((B, k))
+    y = np.zeros((B, d))
     for b in prange(B):
-        beta = np.zeros(k)
-        y = np.zeros(d)
-        code[b], margin[b] = _closure_one(W[b], centre[b], scale[b], tol, max_pivots, beta, y)
-    return code, margin
+        code[b], margin[b], certificate[b] = _closure_one(
+            W[b], centre[b], scale[b], tol, max_pivots, alpha[b], y[b]
+        )
+    return code, margin, certificate, alpha, y
 
 
 @njit(cache=True)
@@ -799,11 +806,14 @@ def _closure_serial(W, centre, scale, tol, max_pivots):
     B, d, k = W.shape
     code = np.zeros(B, dtype=np.int64)
     margin = np.zeros(B)
-    beta = np.zeros(k)
-    y = np.zeros(d)
+    certificate = np.zeros(B)
+    alpha = np.zeros((B, k))
+    y = np.zeros((B, d))
     for b in range(B):
-        code[b], margin[b] = _closure_one(W[b], centre[b], scale[b], tol, max_pivots, beta, y)
-    return code, margin
+        code[b], margin[b], certificate[b] = _closure_one(
+            W[b], centre[b], scale[b], tol, max_pivots, alpha[b], y[b]
+        )
+    return code, margin, certificate, alpha, y
 
 
 def batch_closure(
@@ -811,7 +821,9 @@ def batch_closure(
 ):
     """Certified closure verdicts of wrench sets W (B, d, k) as built (torques about the object
     origin), conditioned here by ``centre`` (B, 3) and ``scale`` (B,) of
-    :func:`pingrasp._wrench.conditioning`: (code (B,), margin (B,)).
+    :func:`pingrasp._wrench.conditioning`: (code (B,), margin (B,), certificate (B,), alpha (B, k),
+    y (B, d)), the last three the witnesses in the conditioned coordinates (the polished internal
+    force for closure; the dual, whose separator is -y/|y|, for the rest).
 
     Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified exactly as
     :func:`pingrasp.closure.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank

@@ -59,6 +59,9 @@ MAX_CONE_EDGES = 256
 MAX_COORDINATE = 1e6
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def as_float_array(value: object, name: str) -> np.ndarray:
     """Convert real numbers or a real array to float64, raising a pingrasp error otherwise.
 
@@ -131,6 +134,15 @@ def as_array(value: object, shape: tuple[int | None, ...], name: str) -> np.ndar
     Returns:
         The array, as float64.
     """
+    if (
+        type(value) is np.ndarray
+        and value.dtype == _FLOAT64
+        and value.ndim == len(shape)
+        and value.size <= 16
+        and all(s is None or s == a for s, a in zip(shape, value.shape, strict=True))
+    ):  # a small float array of the right shape (a point, a normal, a wrench): plain floats
+        if all(map(math.isfinite, value.ravel().tolist())):
+            return value
     array = as_float_array(value, name)
     if array.ndim != len(shape) or any(
         s is not None and s != a for s, a in zip(shape, array.shape, strict=True)

@@ -22,6 +22,8 @@ Planar wrenches :math:`(f_x, f_y, \\tau_z)` use the planar version,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["condition", "condition_dual", "conditioning"]
@@ -33,6 +35,11 @@ def conditioning(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``s = 1`` where every point coincides with the centroid (a single point, or a repeated one).
     """
     points = np.asarray(points, dtype=np.float64)
+    if points.ndim == 2 and len(points):  # one grasp: plain floats for the scale
+        centre = points.mean(axis=0)
+        spread = float(np.abs(points - centre).max())
+        value = 1.0 / spread if spread > 0.0 else 1.0
+        return centre, np.array(value if math.isfinite(value) else 1.0)
     if points.shape[-2] == 0:
         return np.zeros((*points.shape[:-2], 3)), np.ones(points.shape[:-2])
     centre = points.mean(axis=-2)

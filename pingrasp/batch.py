@@ -324,7 +324,7 @@ def _score_chunk(
         # One compiled pass (pingrasp._kernels.batch_closure): the rank screen, the simplex and
         # its certification; the exact rank test for the sets the screen doubts, proxsuite (below)
         # for what the kernel does not certify.
-        code, kernel_margins = batch_closure(raw, centre, scale, tol)
+        code, kernel_margins, _, _, _ = batch_closure(raw, centre, scale, tol)
         # The conditioned wrenches, only for the sets the kernel leaves (np.empty reserves the
         # rest without touching it).
         left = np.flatnonzero((code == UNDECIDED) | (code == RANK_DOUBTFUL))

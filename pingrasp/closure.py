@@ -137,7 +137,16 @@ def _wrench_set(
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Primitive wrenches W (d, k) and the per-contact edge matrices E_i (m_i, k_i)."""
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    edges = [contact_edges(c, cone_edges, planar=planar, outer=outer) for c in contacts]
+    if planar:
+        edges = [contact_edges(c, cone_edges, planar=True, outer=outer) for c in contacts]
+    else:  # the pyramids of contacts that share model and coefficients are one array
+        cache: dict[tuple, np.ndarray] = {}
+        edges = []
+        for c in contacts:
+            key = (c.model, c.mu, c.torsion_mu)
+            if key not in cache:
+                cache[key] = contact_edges(c, cone_edges, outer=outer)
+            edges.append(cache[key])
     columns, start = [], 0
     for contact, E in zip(contacts, edges, strict=True):
         columns.append(G[:, start : start + contact.m] @ E)
@@ -448,6 +457,33 @@ class ClosureResult:
     wrench_dim: int
 
 
+def _kernel_outcome(
+    W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
+) -> GaugeOutcome | None:
+    """One compiled pass (:func:`pingrasp._kernels.batch_closure`: conditioning, rank screen,
+    simplex, certificate checks) for one wrench set W (d, k) as built; None where it does not
+    decide (a doubtful rank, or an answer it does not certify)."""
+    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, batch_closure
+
+    code, margin, certificate, alpha, y = batch_closure(
+        W[None], np.reshape(centre, (1, 3)), np.reshape(scale, 1), tol
+    )
+    verdict, m = int(code[0]), float(margin[0])
+    if verdict == CLOSURE:
+        return GaugeOutcome("force_closure", 1.0 - m, alpha[0], None, float(certificate[0]),
+                            "KERNEL_OPTIMAL", 0)  # fmt: skip
+    if verdict in (NOT_CLOSURE, BOUNDARY):
+        norm = float(np.linalg.norm(y[0]))
+        if norm == 0.0:
+            return None
+        planar = W.shape[0] == 3
+        u = condition_dual(-y[0] / norm, centre, scale, planar)
+        u /= np.linalg.norm(u)
+        status = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
+        return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0)
+    return None
+
+
 def closure_outcome(
     W: np.ndarray,
     points: np.ndarray,
@@ -459,6 +495,10 @@ def closure_outcome(
     """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp._wrench`: torques about
     the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
     centre, scale = conditioning(points)
+    if solver == "kernel":
+        outcome = _kernel_outcome(W, centre, scale, tol)
+        if outcome is not None:
+            return outcome
     outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol, solver=solver)
     if outcome.separator is None:
         return outcome

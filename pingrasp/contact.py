@@ -81,6 +81,8 @@ class ContactModel(enum.Enum):
         if isinstance(value, cls):
             return value
         if isinstance(value, str):
+            if value in _BY_VALUE:  # the exact names: no normalisation needed
+                return _BY_VALUE[value]
             key = value.strip().lower().replace("-", "_").replace(" ", "_")
             for member in cls:
                 if key in (member.value, member.name.lower()):
@@ -89,6 +91,9 @@ class ContactModel(enum.Enum):
 
 
 #: Which columns of :math:`I_6` make up each model's wrench basis (``B_c = I_6[:, rows]``).
+#: The models by their exact names, for :meth:`ContactModel.parse`'s fast path.
+_BY_VALUE = {member.value: member for member in ContactModel}
+
 _BASIS_ROWS = {
     ContactModel.FRICTIONLESS: (2,),
     ContactModel.POINT_FRICTION: (0, 1, 2),

@@ -149,7 +149,18 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
         InvalidTypeError: an element is not a :class:`~pingrasp.Contact`.
     """
     contacts = _check_contacts(contacts)
-    return np.hstack([c.oMc.toDualActionMatrix()[:, list(basis_rows(c.model))] for c in contacts])
+    return np.concatenate(
+        [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.model]] for c in contacts], axis=1
+    )
+
+
+#: The wrench-basis columns of each model as an index (a slice where they are contiguous).
+_COLUMNS = {
+    model: slice(rows[0], rows[-1] + 1)
+    if rows == tuple(range(rows[0], rows[-1] + 1))
+    else list(rows)
+    for model, rows in ((m, basis_rows(m)) for m in ContactModel)
+}
 
 
 def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) -> np.ndarray:
