@@ -20,7 +20,10 @@ in this run, on this machine.
   verdict, so both use the same loop); ``forces_vs_daqp``: ``batch_optimal_contact_forces`` against
   a plain ``daqp.solve`` loop of the same QP; ``epsilon_vs_qhull``: pingrasp's epsilon against
   ``ConvexHull`` on the same force-closure grasps; ``us_per_grasp_closure``,
-  ``us_per_grasp_forces``; ``peak_kb_per_grasp`` (tracemalloc's peak beyond inputs and outputs
+  ``us_per_grasp_forces``; ``us_single_force_closure`` (median latency of one call on a
+  three-finger grasp, building its three ``Contact`` objects inside the call) and
+  ``us_single_forces`` (one optimal_contact_forces call);
+  ``peak_kb_per_grasp`` (tracemalloc's peak beyond inputs and outputs
   while scoring ``--memory`` grasps in chunks).
 
 The baseline loops run on a subset (``--baseline``) to keep the run short; rates are per grasp.
@@ -153,6 +156,31 @@ def daqp_loop(G: np.ndarray, C: np.ndarray, wrench: np.ndarray) -> np.ndarray:
         x, _, flag, _ = daqp.solve(np.eye(m), np.zeros(m), np.vstack([g, C]), upper, lower, sense)
         norms[b] = np.linalg.norm(x) if flag == 1 else np.nan
     return norms
+
+
+def single_call_medians() -> dict:
+    """Median latency [us] of one force_closure call on a 3-finger grasp with its three Contact
+    objects built from points and normals inside the timed call (as the issue states the target),
+    and of one optimal_contact_forces call on built contacts."""
+    import timeit
+
+    points = 0.05 * np.array([[1.0, 0, 0], [-0.5, 0.866, 0], [-0.5, -0.866, 0]])
+    normals = -points / np.linalg.norm(points, axis=1, keepdims=True)
+    gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
+
+    def contacts():
+        return [pg.Contact.from_point_normal(p, n, "point_friction", MU) for p, n in zip(points, normals, strict=True)]  # fmt: skip
+
+    pg.force_closure(contacts())
+    pg.optimal_contact_forces(contacts(), gravity)
+    closure = timeit.repeat(lambda: pg.force_closure(contacts()), number=200, repeat=7)
+    forces = timeit.repeat(
+        lambda: pg.optimal_contact_forces(contacts(), gravity), number=200, repeat=7
+    )
+    return {
+        "us_single_force_closure": 1e6 * float(np.median(closure)) / 200,
+        "us_single_forces": 1e6 * float(np.median(forces)) / 200,
+    }
 
 
 def peak_kb_per_grasp(num: int, rng: np.random.Generator) -> float:
@@ -315,6 +343,7 @@ def main(argv: list[str] | None = None) -> dict:
         "us_per_grasp_closure": 1e6 * ours_closure / n_closure,
         "us_per_grasp_forces": 1e6 * ours_forces / n_forces,
         "peak_kb_per_grasp": peak_kb_per_grasp(args.memory, rng),
+        **single_call_medians(),
     }
     print(f"exact kernels: closure {kernel['us_per_grasp_closure']:.1f} us/grasp "
           f"({kernel['closure_vs_highspy']:.1f}x a reused highspy), forces "
