@@ -237,6 +237,29 @@ class GraspScores:
     failed: int
     solved_by_kernel: int = 0
 
+    def to_dataframe(self, ids: Sequence[object] | None = None):
+        """The per-grasp scores as a pandas DataFrame (optional: ``pip install "pingrasp[data]"``),
+        one row per grasp, indexed by ``ids`` (e.g. a grasp file's) or by position."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - the test extra installs pandas
+            raise InvalidInputError(
+                'to_dataframe needs pandas: pip install "pingrasp[data]"'
+            ) from exc
+        num = len(self.is_force_closure)
+        if ids is not None and len(ids) != num:
+            raise ShapeError("ids", f"({num},) (one per grasp)", (len(ids),))
+        return pd.DataFrame(
+            {
+                "force_closure": self.is_force_closure,
+                "status": self.status.astype(str),
+                "epsilon": self.epsilon,
+                "torque_scale": self.torque_scale,
+                "margin": self.margin,
+            },
+            index=pd.Index(list(range(num)) if ids is None else list(ids), name="id"),
+        )
+
 
 def _score_chunk(
     points: np.ndarray,

@@ -315,6 +315,11 @@ def _score(args, grasp_file, executor) -> int:
                       end="", file=sys.stderr, flush=True)  # fmt: skip
     if show:
         print(file=sys.stderr)
+    rows = [r for r in results if r is not None]
+    if args.csv:
+        _write_csv(Path(args.csv), rows)
+    if args.plot:
+        _write_score_plot(Path(args.plot), rows, args.file)
     if args.json:
         print(json.dumps(results))
     else:
@@ -330,6 +335,48 @@ def _score(args, grasp_file, executor) -> int:
             print(f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
                   f"{eps:>14} {r['torque_scale']:>9.2f} {depth:>7}  {r['status']}")  # fmt: skip
     return 0
+
+
+#: Columns of ``pingrasp score --csv``.
+CSV_COLUMNS = ("id", "index", "contacts", "force_closure", "status", "epsilon", "torque_scale",
+               "margin")  # fmt: skip
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    import csv
+
+    try:
+        with open(path, "w", newline="") as stream:
+            writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS, extrasaction="ignore")
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: "" if row[k] is None else row[k] for k in CSV_COLUMNS})
+    except OSError as exc:
+        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
+
+
+def _write_score_plot(path: Path, rows: list[dict], source: str) -> None:
+    from .batch import GraspScores
+    from .plots import plot_scores
+
+    def column(key: str) -> np.ndarray:
+        return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+
+    scores = GraspScores(
+        is_force_closure=np.array([r["force_closure"] for r in rows], dtype=bool),
+        margin=column("margin"),
+        epsilon=column("epsilon"),
+        status=np.array([r["status"] for r in rows]),
+        torque_scale=column("torque_scale"),
+        settled_by_rank=0,
+        settled_by_certificate=0,
+        solved=0,
+        failed=0,
+    )
+    try:
+        plot_scores(scores, title=f"pingrasp score {Path(source).name}").savefig(path)
+    except OSError as exc:
+        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
 
 
 def _number(value: float) -> float | None:
@@ -498,6 +545,10 @@ def build_parser() -> argparse.ArgumentParser:
     score.add_argument("--json", action="store_true", help="machine-readable output")
     score.add_argument("--workers", type=int, default=1,
                        help="score in this many processes (results are the same, bit for bit)")  # fmt: skip
+    score.add_argument("--csv", metavar="FILE",
+                       help="also write the scores as CSV, one row per grasp, with its id")  # fmt: skip
+    score.add_argument("--plot", metavar="FILE",
+                       help='also draw the epsilon distribution and closure rate (PNG; needs "pingrasp[plot]")')  # fmt: skip
     score.set_defaults(run=cmd_score)
 
     plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")

@@ -196,6 +196,7 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
 
     import pingrasp as pg
     from pingrasp import cli
+    from pingrasp.grasp_file import grasp_document
 
     rng = np.random.default_rng(5)
     points = rng.normal(size=(12, 4, 3))
@@ -205,7 +206,7 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
     normals = -points / np.linalg.norm(points, axis=2, keepdims=True)
     normals += 0.3 * rng.normal(size=normals.shape)
     normals /= np.linalg.norm(normals, axis=2, keepdims=True)
-    document = pg.grasp_file.grasp_document(list(points), list(normals), mu=0.6)
+    document = grasp_document(list(points), list(normals), mu=0.6)
     path = tmp_path / "grasps.json"
     path.write_text(json.dumps(document))
     calls = []

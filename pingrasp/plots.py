@@ -1,0 +1,165 @@
+"""Pictures of grasp quality with matplotlib (optional: ``pip install "pingrasp[plot]"``).
+
+- :func:`plot_wrench_space`: the grasp wrench space the way papers draw it, as two 3-D slices of the
+  6-D hull, forces at zero torque and (scaled) torques at zero force, each with the epsilon ball
+  (for a force-closure grasp the slices of the L1 GWS contain the ball of radius epsilon about the
+  origin; a grasp that is not force closure is drawn by its projections instead, which is said in the
+  titles).
+- :func:`plot_scores`: a batch at a glance: the distribution of epsilon over its force-closure grasps
+  and its closure rate.
+
+Both draw on a ``matplotlib.figure.Figure`` (no pyplot, no display needed) and return it;
+``fig.savefig(path)`` writes the picture.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+from .batch import GraspScores
+from .closure import primitive_wrenches
+from .contact import Contact
+from .errors import InvalidInputError
+from .grasp import _check_contacts, scale_torques
+from .quality import ferrari_canny
+from .scaling import TORQUE_SCALE_RULE
+
+__all__ = ["plot_scores", "plot_wrench_space", "wrench_space_slices"]
+
+
+def _figure():
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - the test extra installs matplotlib
+        raise InvalidInputError('plots need matplotlib: pip install "pingrasp[plot]"') from exc
+    return Figure
+
+
+def wrench_space_slices(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, float, bool]:
+    """Vertices of the force slice (torque = 0) and the torque slice (force = 0) of the L1 GWS.
+
+    Returns:
+        ``(force_vertices (p, 3) [N], torque_vertices (q, 3) [N], epsilon [N], sliced)``; when the
+        grasp is not force closure the origin is not inside the hull, the slices may be empty, and
+        the projections of the wrenches are returned instead (``sliced`` False).
+    """
+    contacts = _check_contacts(contacts)
+    quality = ferrari_canny(contacts, cone_edges=cone_edges, torque_scale=torque_scale,
+                            object_radius=object_radius)  # fmt: skip
+    W = scale_torques(
+        primitive_wrenches(contacts, cone_edges=cone_edges), quality.torque_scale, False
+    )
+    if quality.epsilon <= 0.0:
+        return W[:3].T, W[3:].T, 0.0, False
+    equations = ConvexHull(W.T).equations  # a . w + b <= 0 inside
+    slices = []
+    for rows in (slice(0, 3), slice(3, 6)):  # keep those coordinates, set the others to 0
+        halfspaces = np.hstack([equations[:, rows], equations[:, -1:]])
+        try:
+            vertices = HalfspaceIntersection(halfspaces, np.zeros(3)).intersections
+        except QhullError:  # pragma: no cover - the origin is interior for force closure
+            vertices = np.zeros((0, 3))
+        slices.append(vertices)
+    return slices[0], slices[1], quality.epsilon, True
+
+
+def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    if len(vertices) >= 4:
+        try:
+            hull = ConvexHull(vertices)
+            ax.add_collection3d(Poly3DCollection(vertices[hull.simplices], alpha=0.12,
+                                                 facecolor=colour, edgecolor=colour, linewidth=0.2))  # fmt: skip
+        except QhullError:
+            pass
+    ax.scatter(*vertices.T, s=6, color=colour)
+
+
+def _draw_ball(ax, radius: float) -> None:
+    u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
+    ax.plot_wireframe(radius * np.cos(u) * np.sin(v), radius * np.sin(u) * np.sin(v),
+                      radius * np.cos(v), color="red", linewidth=1.2)  # fmt: skip
+
+
+def plot_wrench_space(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    title: str | None = None,
+):
+    """The force and torque slices of a grasp's L1 wrench space with its epsilon ball.
+
+    Returns:
+        A ``matplotlib.figure.Figure`` with two 3-D panels.
+    """
+    figure = _figure()(figsize=(10, 5), dpi=100)
+    forces, torques, epsilon, sliced = wrench_space_slices(
+        contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
+    )
+    scale = ferrari_canny(contacts, cone_edges=cone_edges, torque_scale=torque_scale,
+                          object_radius=object_radius).torque_scale  # fmt: skip
+    kind = "slice" if sliced else "projection (not force closure)"
+    for index, (vertices, label, axes) in enumerate(
+        ((forces, "force", ("f_x", "f_y", "f_z")), (torques, "torque", ("s t_x", "s t_y", "s t_z")))
+    ):
+        ax = figure.add_subplot(1, 2, index + 1, projection="3d")
+        _draw_polytope(ax, vertices, "tab:blue" if index == 0 else "tab:green")
+        if sliced:
+            _draw_ball(ax, epsilon)
+        ax.scatter([0], [0], [0], color="black", s=10)
+        ax.set_xlabel(axes[0])
+        ax.set_ylabel(axes[1])
+        ax.set_zlabel(axes[2])
+        ax.set_title(f"{label} {kind}")
+        limit = max(float(np.abs(vertices).max(initial=0.0)), epsilon, 1e-9) * 1.1
+        ax.set_xlim(-limit, limit)
+        ax.set_ylim(-limit, limit)
+        ax.set_zlim(-limit, limit)
+        ax.set_box_aspect((1, 1, 1))  # a ball looks round
+    figure.suptitle(
+        title
+        or f"L1 grasp wrench space: epsilon = {epsilon:.4f} N at torque scale {scale:.2f} 1/m "
+        "(red: the epsilon ball)"
+    )
+    return figure
+
+
+def plot_scores(scores: GraspScores, *, title: str | None = None):
+    """A batch's epsilon distribution over its force-closure grasps, and its closure rate.
+
+    Returns:
+        A ``matplotlib.figure.Figure``.
+    """
+    if not isinstance(scores, GraspScores):
+        raise InvalidInputError("plot_scores takes the GraspScores of score_grasps")
+    figure = _figure()(figsize=(8, 4), dpi=100)
+    ax = figure.add_subplot(1, 2, 1)
+    closure = scores.is_force_closure
+    eps = scores.epsilon[closure & np.isfinite(scores.epsilon)]
+    if len(eps):
+        ax.hist(eps, bins=min(40, max(5, len(eps) // 5)), color="tab:blue")
+    ax.set_xlabel("epsilon (L1) [N]")
+    ax.set_ylabel("force-closure grasps")
+    ax.set_title(f"epsilon of {len(eps)} force-closure grasps")
+    ax2 = figure.add_subplot(1, 2, 2)
+    statuses, counts = np.unique(scores.status, return_counts=True)
+    ax2.bar(range(len(statuses)), counts, color="tab:green")
+    ax2.set_xticks(range(len(statuses)), [str(s).replace("_", " ") for s in statuses],
+                   rotation=20, fontsize=8)  # fmt: skip
+    rate = float(closure.mean()) if len(closure) else 0.0
+    ax2.set_title(f"status: closure rate {rate:.1%} of {len(closure)}")
+    figure.suptitle(title or "pingrasp score")
+    figure.tight_layout()
+    return figure

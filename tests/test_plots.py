@@ -1,0 +1,98 @@
+"""Data outputs (DataFrame, CSV) and pictures (GWS slices, batch plots), checked by their content."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+from scipy.spatial import ConvexHull
+
+import pingrasp as pg
+from pingrasp import plots
+from pingrasp.grasp_file import grasp_document
+
+from .grasps import tilted_tripod
+from .test_cli import pingrasp
+
+
+def batch(num: int = 40, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(num, 4, 3))
+    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
+    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
+    return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)
+
+
+def test_to_dataframe_holds_the_scores_by_id():
+    points, normals = batch()
+    scores = pg.score_grasps(points, normals, mu=0.5)
+    ids = [f"g{i}" for i in range(len(points))]
+    frame = scores.to_dataframe(ids)
+    assert list(frame.index) == ids and frame.index.name == "id"
+    np.testing.assert_array_equal(frame["force_closure"].to_numpy(), scores.is_force_closure)
+    np.testing.assert_array_equal(frame["epsilon"].to_numpy(), scores.epsilon)
+    np.testing.assert_array_equal(frame["torque_scale"].to_numpy(), scores.torque_scale)
+    assert list(frame["status"]) == [str(s) for s in scores.status]
+    with pytest.raises(pg.ShapeError):
+        scores.to_dataframe(ids[:3])
+
+
+def test_score_csv_and_plot_from_the_command(tmp_path):
+    points, normals = batch(30, 4)
+    ids = [f"grasp-{i}" for i in range(30)]
+    document = grasp_document(list(points), list(normals), mu=0.5, ids=ids)
+    path = tmp_path / "grasps.json"
+    path.write_text(json.dumps(document))
+    result = pingrasp(
+        "score", str(path), "--json", "--csv", "out.csv", "--plot", "out.png", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    scores = json.loads(result.stdout)
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "out.csv").read_text())))
+    assert [r["id"] for r in rows] == ids
+    for row, score in zip(rows, scores, strict=True):
+        assert row["force_closure"] == str(score["force_closure"])
+        assert row["status"] == score["status"]
+        assert float(row["epsilon"]) == score["epsilon"]
+        assert float(row["torque_scale"]) == score["torque_scale"]
+    image = np.asarray(Image.open(tmp_path / "out.png").convert("RGB"))
+    assert image.shape[0] > 200 and image.shape[1] > 400
+    blue = (image[..., 2] > 150) & (image[..., 0] < 100)  # the histogram's bars (tab:blue)
+    green = (image[..., 1] > 120) & (image[..., 0] < 100) & (image[..., 2] < 100)  # status bars
+    assert blue.mean() > 0.002 and green.mean() > 0.002
+
+
+def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
+    contacts = tilted_tripod(0.3, 0.6)
+    forces, torques, epsilon, sliced = plots.wrench_space_slices(contacts)
+    assert sliced and epsilon > 0
+    quality = pg.ferrari_canny(contacts)
+    W = pg.primitive_wrenches(contacts)
+    W[3:] *= quality.torque_scale
+    equations = ConvexHull(W.T).equations
+    zeros = np.zeros_like(forces)
+    for vertices, full in (
+        (forces, np.hstack([forces, zeros])),
+        (torques, np.hstack([np.zeros_like(torques), torques])),
+    ):
+        # Every vertex of the slice is a point of the 6-D hull (on its boundary) ...
+        slack = full @ equations[:, :-1].T + equations[:, -1]
+        assert slack.max() <= 1e-9 and np.abs(slack.max(axis=1)).max() <= 1e-9
+        # ... and the slice contains the 3-D ball of radius epsilon.
+        inner = -ConvexHull(vertices).equations[:, -1]
+        assert inner.min() >= epsilon - 1e-9
+    figure = plots.plot_wrench_space(contacts)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png")
+    image = np.asarray(Image.open(buffer).convert("RGB"))
+    red = (image[..., 0] > 170) & (image[..., 1] < 110) & (image[..., 2] < 120)  # the epsilon ball
+    assert red.mean() > 0.0005
+    # Not force closure: projections, said so.
+    flat = plots.wrench_space_slices(contacts[:2])
+    assert flat[3] is False and flat[2] == 0.0
+    with pytest.raises(pg.InvalidInputError):
+        plots.plot_scores("not scores")
