@@ -231,8 +231,19 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
     from .viewer import GraspViewer
 
     _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
+    info = {
+        "scene": f"{report['hand']} hand on the {report['object']}",
+        "force closure": f"{'yes' if report.get('force_closure') else 'no'} ({report.get('status')})",
+        "mu": report["mu"],
+    }
+    if "epsilon" in report:
+        info["epsilon"] = (f"{report['epsilon']:.4f} N (L1, torque scale "
+                           f"{report['torque_scale']:.1f} 1/m)")  # fmt: skip
+    if report.get("forces") is not None:
+        info["holding forces"] = (f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
+                                  f"{report['object_mass'] * 1e3:.0f} g")  # fmt: skip
     with GraspViewer(report["_scene"]) as viewer:
-        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"])
+        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"], info=info)
         html = viewer.static_html()
     try:
         path.write_text(html)

@@ -4,18 +4,18 @@ Optional: ``import pingrasp.viewer`` (``pingrasp`` itself does not import it). T
 started by :class:`LocalMeshcatServer` and listens on 127.0.0.1 only (meshcat's stock server binds
 every interface). The robot is drawn with Pinocchio's ``MeshcatVisualizer``.
 
-Drawing conventions: each contact frame as a triad (x red, y green, z blue, z into the object); each
-friction cone, of the coefficient in use, with its apex at the contact and opening outwards (the
-directions from which the finger may push); each contact force as an arrow ending at the contact,
-its length proportional to the force (``force_scale`` [m/N]); and the force part of the grasp
-wrench space (the hull of the primitive wrenches' forces, for unit total normal force) drawn at the
-object's origin (``hull_scale`` [m/N]).
+Drawing conventions (see :meth:`GraspViewer.show`): each contact frame as solid axes (x red, y
+green, z blue, z into the object); each friction cone, of the coefficient in use, teal, with its apex
+at the contact and opening outwards (the directions from which the finger may push); each contact
+force as a magenta arrow from the contact along the force (into the semi-transparent object); the
+force slice of the grasp wrench space with its epsilon ball beside the object; a text overlay.
 """
 
 from __future__ import annotations
 
 import collections
 import contextlib
+import html as _html
 import io
 import os
 import queue
@@ -34,7 +34,6 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import check_positive
-from .closure import primitive_wrenches
 from .contact import Contact, ContactModel
 from .errors import ViewerError
 
@@ -47,6 +46,10 @@ __all__ = [
 ]
 
 SERVER_START_TIMEOUT = 20.0  # [s]
+
+
+def _escape(text: str) -> str:
+    return _html.escape(text, quote=True)
 
 
 class LocalMeshcatServer:
@@ -193,14 +196,24 @@ class GraspViewer:
             self.close()
             raise ViewerError(f"could not load the scene into meshcat: {exc}") from exc
 
-    def look_at(self, target: np.ndarray, distance: float) -> None:
-        """Aim the default camera at ``target`` (world) from ``distance`` [m], from the front-right."""
-        _aim_camera(self.viewer, target, distance, (0.55, 0.45, 0.7))
+    def look_at(self, target: np.ndarray, distance: float, direction=(0.55, 0.45, 0.7)) -> None:
+        """Aim the default camera at ``target`` (world) from ``distance`` [m] along ``direction``
+        (the camera node's y-up axes: right, up, towards the viewer)."""
+        _aim_camera(self.viewer, target, distance, direction)
 
     @property
     def url(self) -> str:
         """The page of the live viewer (on 127.0.0.1)."""
         return self.server.web_url
+
+    def _object_nodes(self) -> list[str]:
+        """The meshcat paths of the object's visual geometries."""
+        frame = self.scene._object_frame_id
+        return [
+            f"{self.robot.viewerVisualGroupName}/{g.name}"
+            for g in self.scene.visual_model.geometryObjects
+            if g.parentFrame == frame
+        ]
 
     def show(
         self,
@@ -208,22 +221,57 @@ class GraspViewer:
         contacts: Sequence[Contact] = (),
         forces: np.ndarray | None = None,
         *,
-        triad_scale: float = 0.02,
-        cone_height: float = 0.025,
-        force_scale: float = 0.01,
-        hull_scale: float = 0.05,
+        triad_scale: float | None = None,
+        cone_height: float | None = None,
+        force_scale: float | None = None,
+        hull_scale: float | None = None,
+        info: dict | None = None,
     ) -> None:
-        """Draw the configuration q, its contacts (frames in the object frame) and their forces."""
+        """Draw the configuration q, its contacts (frames in the object frame) and their forces.
+
+        Defaults are chosen from the object's size r (:attr:`~pingrasp.Scene.object_radius`): the
+        camera frames the object and the contacts from the side the contacts face, the grid is
+        hidden, the object is semi-transparent so that contacts behind it show; triads of length
+        r/3 drawn as solid axes, teal cones of height r/3, magenta force arrows from each contact
+        along its force with the longest r long, and the force slice of the wrench space (the
+        polytope of net forces at zero torque, for total normal force 1 N) beside the object with
+        its epsilon ball in red, turned with the object. ``info`` (e.g. the verdict, epsilon, the
+        holding forces and mu) becomes a text overlay, with a legend, in :meth:`static_html`.
+        """
         self.robot.display(q)
+        self.viewer["/Grid"].set_property("visible", False)
         overlay = self.viewer["grasp"]
         overlay.delete()
         wMo = self.scene.object_placement(q)
+        radius = self.scene.object_radius
+        triad_scale = radius / 3 if triad_scale is None else triad_scale
+        cone_height = radius / 3 if cone_height is None else cone_height
+        for node in self._object_nodes():
+            self.viewer[node].set_property("color", [0.35, 0.55, 0.95, 0.45])
+        vectors = []
         start = 0
+        for contact in contacts:
+            if forces is not None:
+                f_c = np.asarray(forces)[start : start + contact.m]
+                local = f_c[:3] if contact.m > 1 else np.array([0.0, 0.0, f_c[0]])
+                vectors.append((wMo * contact.oMc).rotation @ local)
+            start += contact.m
+        longest = max((float(np.linalg.norm(f)) for f in vectors), default=0.0)
+        if force_scale is None:
+            force_scale = radius / longest if longest > 0 else 0.0
+        width = max(radius / 60, 5e-4)
         for i, contact in enumerate(contacts):
             wMc = wMo * contact.oMc
             node = overlay[f"contact_{i}"]
-            node["triad"].set_object(mg.triad(triad_scale))
-            node["triad"].set_transform(wMc.homogeneous)
+            for axis, colour in enumerate((0xE02020, 0x20B020, 0x2040E0)):  # x, y, z: solid axes
+                direction = wMc.rotation[:, axis]
+                for k, (geometry, local) in enumerate(_arrow(triad_scale, width / 2)):
+                    node[f"axis_{axis}_{k}"].set_object(
+                        geometry, mg.MeshLambertMaterial(color=colour)
+                    )
+                    node[f"axis_{axis}_{k}"].set_transform(
+                        mt.translation_matrix(wMc.translation) @ _y_to(direction) @ local
+                    )
             if contact.model is not ContactModel.FRICTIONLESS:
                 cone = mg.Cylinder(
                     cone_height, radiusTop=contact.mu * cone_height, radiusBottom=0.0
@@ -233,40 +281,86 @@ class GraspViewer:
                     outward
                 )
                 node["cone"].set_object(
-                    cone, mg.MeshLambertMaterial(color=0xFFAA00, opacity=0.35, transparent=True)
+                    cone, mg.MeshLambertMaterial(color=0x00B3B3, opacity=0.45, transparent=True)
                 )
                 node["cone"].set_transform(pose)
-            if forces is not None:
-                f_c = np.asarray(forces)[start : start + contact.m]
-                force = wMc.rotation @ (f_c[:3] if contact.m > 1 else np.array([0.0, 0.0, f_c[0]]))
-                magnitude = float(np.linalg.norm(force))
-                if magnitude > 0:
-                    direction = force / magnitude
-                    tail = wMc.translation - direction * magnitude * force_scale
-                    for k, (geometry, local) in enumerate(_arrow(magnitude * force_scale, 0.0015)):
+            if i < len(vectors):
+                magnitude = float(np.linalg.norm(vectors[i]))
+                if magnitude > 0 and force_scale > 0:
+                    direction = vectors[i] / magnitude
+                    for k, (geometry, local) in enumerate(_arrow(magnitude * force_scale, width)):
                         node[f"force_{k}"].set_object(
-                            geometry, mg.MeshLambertMaterial(color=0xCC2222)
+                            geometry, mg.MeshLambertMaterial(color=0xE0119D)
                         )
                         node[f"force_{k}"].set_transform(
-                            mt.translation_matrix(tail) @ _y_to(direction) @ local
+                            mt.translation_matrix(wMc.translation) @ _y_to(direction) @ local
                         )
-            start += contact.m
-        if len(contacts) >= 2:
-            W = primitive_wrenches(list(contacts))
-            points = W[:3].T * hull_scale
-            try:
-                hull = ConvexHull(points)
-            except QhullError:
-                return  # the forces span less than 3-D: nothing to draw as a solid
-            material = mg.MeshLambertMaterial(color=0x3388FF, opacity=0.4, transparent=True)
-            overlay["wrench_hull"].set_object(
-                mg.TriangularMeshGeometry(points, hull.simplices), material
-            )
-            overlay["wrench_hull"].set_transform(mt.translation_matrix(wMo.translation))
+        self._draw_wrench_slice(overlay, contacts, wMo, radius, hull_scale)
+        points = [wMo.translation] + [(wMo * c.oMc).translation for c in contacts]
+        centre = np.mean(points, axis=0)
+        normals = [(wMo * c.oMc).rotation[:, 2] for c in contacts]
+        # Look from the side the contacts face (against their mean inward normal), a little above.
+        view = -np.mean(normals, axis=0) if normals else np.array([1.0, -1.0, 0.6])
+        if np.linalg.norm(view) < 0.3:  # contacts all round: a three-quarter view
+            view = np.array([1.0, -1.0, 0.6])
+        view = view / np.linalg.norm(view) + np.array([0.0, 0.0, 0.5])
+        # meshcat's camera node is y-up: (x, y, z)_world -> (x, z, -y)_camera.
+        direction = (float(view[0]), float(view[2]), float(-view[1]))
+        self.look_at(centre + np.array([radius * 0.9, 0.0, 0.35 * radius]), 2.7 * radius, direction)
+        self._info = info
+
+    def _draw_wrench_slice(self, overlay, contacts, wMo, radius, hull_scale) -> None:
+        """The force slice of the L1 wrench space beside the object, with its epsilon ball."""
+        if len(contacts) < 2:
+            return
+        from .plots import wrench_space_slices
+
+        try:
+            forces, _, epsilon, sliced = wrench_space_slices(list(contacts))
+        except Exception:  # e.g. a wrench set too large for qhull: draw the scene without it
+            return
+        if not sliced or len(forces) < 4:
+            return
+        scale = (radius / float(np.abs(forces).max())) if hull_scale is None else hull_scale
+        points = forces * scale
+        try:
+            hull = ConvexHull(points)
+        except QhullError:
+            return
+        beside = wMo.homogeneous @ mt.translation_matrix([0.0, 0.0, 0.0])
+        place = mt.translation_matrix(wMo.translation + np.array([2.2 * radius, 0.0, 0.0]))
+        place[:3, :3] = beside[:3, :3]
+        overlay["wrench_hull"].set_object(
+            mg.TriangularMeshGeometry(points, hull.simplices),
+            mg.MeshLambertMaterial(color=0x3366CC, opacity=0.3, transparent=True),
+        )
+        overlay["wrench_hull"].set_transform(place)
+        overlay["epsilon_ball"].set_object(
+            mg.Sphere(epsilon * scale), mg.MeshLambertMaterial(color=0xFF2020)
+        )
+        overlay["epsilon_ball"].set_transform(place)
 
     def static_html(self) -> str:
-        """The current scene as a self-contained HTML page."""
-        return self.viewer.static_html()
+        """The current scene as a self-contained HTML page, with the text overlay and legend."""
+        html = self.viewer.static_html()
+        info = getattr(self, "_info", None)
+        if not info:
+            return html
+        lines = "".join(
+            f"<div>{_escape(str(k))}: <b>{_escape(str(v))}</b></div>" for k, v in info.items()
+        )
+        legend = (
+            '<div style="margin-top:6px"><span style="color:#E0119D">&#9632;</span> contact force '
+            '<span style="color:#00B3B3">&#9632;</span> friction cone '
+            '<span style="color:#3366CC">&#9632;</span> force slice of the wrench space '
+            '<span style="color:#FF2020">&#9632;</span> its epsilon ball</div>'
+        )
+        box = (
+            '<div id="pingrasp-overlay" style="position:fixed;left:12px;top:12px;z-index:10;'
+            "background:rgba(255,255,255,0.88);color:#111;font:14px sans-serif;padding:8px 10px;"
+            f'border-radius:6px;max-width:420px">{lines}{legend}</div>'
+        )
+        return html.replace("</body>", box + "</body>", 1) if "</body>" in html else html + box
 
     def close(self) -> None:
         """Stop the server if this viewer started it."""
