@@ -295,8 +295,10 @@ def _score(args, grasp_file, executor) -> int:
     # The file's torque scale, else the rule of pingrasp.scaling (1 / object_radius when the file
     # gives it, else 1 / max |p| per grasp): one array of scales per call, never a split by scale.
     rule = TORQUE_SCALE_RULE if grasp_file.torque_scale is None else grasp_file.torque_scale
-    done, chunk = 0, 1000
-    show = len(parsed) > chunk and not args.json
+    # Chunks of 512 grasps keep the progress bar (on stderr, also with --json) moving at least
+    # once a second even with epsilon on 4-contact grasps (about 1 ms a grasp here).
+    done, chunk = 0, 512
+    show = len(parsed) > chunk
     for indices in by_size.values():
         for start in range(0, len(indices), chunk):
             part = indices[start : start + chunk]

@@ -284,6 +284,16 @@ class HandGrasp:
     missed: tuple[str, ...]
     blocked: tuple[str, ...]
     scene_contacts: SceneContacts = field(repr=False)
+    scene: Scene | None = field(default=None, repr=False)
+
+    def _repr_html_(self) -> str:
+        """In Jupyter: the grasp drawn (contacts, cones, the forces that hold the object against
+        gravity), the viewer's static page in an iframe."""
+        if self.scene is None:
+            return f"<pre>{self!r}</pre>"
+        from .viewer import notebook_html
+
+        return notebook_html(self.scene, self.q, self.contacts, hold=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -630,6 +640,13 @@ class Scene:
         force = rotation.T @ np.array([0.0, 0.0, -self.object_inertia.mass * gravity])
         return np.concatenate([force, np.cross(self.object_inertia.lever, force)])
 
+    def _repr_html_(self) -> str:
+        """In Jupyter: the hand and the object at :meth:`neutral`, the viewer's static page in an
+        iframe."""
+        from .viewer import notebook_html
+
+        return notebook_html(self, self.neutral())
+
     def object_placement(self, q: object) -> pin.SE3:
         """``wMo``: the object frame in the world at q (or a :class:`SceneState`)."""
         return self._as_state(q).wMo
@@ -872,6 +889,7 @@ class Scene:
             tuple(f for f, s in status.items() if s == "missed"),
             tuple(f for f, s in status.items() if s == "blocked"),
             scene_contacts,
+            self,
         )
 
     @staticmethod

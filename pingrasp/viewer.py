@@ -43,6 +43,7 @@ __all__ = [
     "LocalMeshcatServer",
     "ViewerError",
     "grid_html",
+    "notebook_html",
 ]
 
 SERVER_START_TIMEOUT = 20.0  # [s]
@@ -406,3 +407,28 @@ def grid_html(scene, configurations: Sequence[np.ndarray], *, spacing: float | N
         target = np.array([(columns - 1) * spacing / 2, -(rows - 1) * spacing / 2, 0.05])
         _aim_camera(viewer, target, 0.25 + 0.6 * spacing * max(columns, rows), (0.15, 0.9, 0.6))
         return viewer.static_html()
+
+
+def notebook_html(scene, q, contacts: Sequence[Contact] = (), *, hold: bool = False) -> str:
+    """The scene at q (with its contacts and, with ``hold``, the forces that hold the object
+    against gravity) as an iframe whose ``srcdoc`` is the viewer's static page, for Jupyter's
+    ``_repr_html_``. A meshcat server runs for the export only (on 127.0.0.1) and is stopped."""
+    forces = None
+    info = None
+    if contacts and hold:
+        from .quality import ferrari_canny, optimal_contact_forces
+
+        result = optimal_contact_forces(list(contacts), scene.gravity_wrench(q))
+        forces = result.forces if result.feasible else None
+        quality = ferrari_canny(list(contacts), object_radius=scene.object_radius)
+        info = {
+            "epsilon": f"{quality.epsilon:.4f} N (L1, torque scale {quality.torque_scale:.1f} 1/m)",
+            "holding forces": f"|f| = {result.norm:.3f} N" if result.feasible else "none exist",
+        }
+    with GraspViewer(scene) as viewer:
+        viewer.show(q, contacts, forces, info=info)
+        page = viewer.static_html()
+    return (
+        f'<iframe srcdoc="{_escape(page)}" style="width:100%;height:480px;border:none" '
+        'sandbox="allow-scripts"></iframe>'
+    )

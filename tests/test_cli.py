@@ -233,3 +233,20 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
     assert {s["torque_scale"] for s in scores} == {4.0}
     same = pg.score_grasps(points, normals, mu=0.6, object_radius=0.25)
     np.testing.assert_allclose([s["epsilon"] for s in scores], same.epsilon, rtol=1e-12)
+
+
+def test_long_scores_show_progress_on_stderr_also_with_json(tmp_path):
+    import numpy as np
+
+    from pingrasp.grasp_file import grasp_document
+
+    rng = np.random.default_rng(8)
+    points = rng.normal(size=(1100, 3, 3))
+    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
+    normals = -points / 0.05
+    path = tmp_path / "many.json"
+    path.write_text(json.dumps(grasp_document(list(points), list(normals), mu=0.5)))
+    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert len(json.loads(result.stdout)) == 1100  # stdout stays pure JSON
+    assert "1100/1100 grasps" in result.stderr and "512/1100" in result.stderr

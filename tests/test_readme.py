@@ -62,3 +62,21 @@ def test_readme_planning_example_runs():
     exec(compile(python_blocks()[2], str(README), "exec"), namespace)
     assert namespace["best"].is_force_closure and len(namespace["plan"].grasps) >= 10
     assert namespace["points"].shape[1:] == (2, 3)
+
+
+def test_readme_demo_output_is_the_real_output():
+    import subprocess
+    import sys
+
+    block = README.read_text().split("```text\n", 1)[1].split("```", 1)[0]
+    result = subprocess.run(
+        [sys.executable, "-m", "pingrasp.cli", "demo", "--no-html", "--quiet"],
+        capture_output=True, text=True, timeout=120, check=True,
+    )  # fmt: skip
+
+    def masked(text: str) -> list[str]:  # rounding-level numbers (1e-13) vary across machines
+        return [
+            re.sub(r"\d\.\de-\d\d", "<tiny>", line).rstrip() for line in text.strip().splitlines()
+        ]
+
+    assert masked(result.stdout) == masked(block)

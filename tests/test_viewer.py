@@ -125,3 +125,15 @@ def test_wrench_slice_turns_with_the_object():
     for name in ("wrench_hull", "epsilon_ball"):
         transform = overlay.children[name].transform
         np.testing.assert_allclose(transform[:3, :3], wMo.rotation, atol=1e-12)
+
+
+def test_scenes_and_grasps_display_themselves_in_jupyter():
+    import html
+
+    scene = pg.load_scene("cylinder")
+    grasp = scene.close_hand(mu=0.5)
+    page = grasp._repr_html_()
+    assert page.startswith("<iframe srcdoc=") and "sandbox" in page
+    inner = html.unescape(page.split('srcdoc="', 1)[1].split('" style=', 1)[0])
+    assert "MeshCat" in inner and "pingrasp-overlay" in inner and "epsilon" in inner
+    assert "MeshCat" in html.unescape(scene._repr_html_())
