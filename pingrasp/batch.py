@@ -83,6 +83,7 @@ __all__ = [
     "CHUNK_SIZE",
     "SEPARATION_STEPS",
     "STATUSES",
+    "STATUS_REASONS",
     "BatchForces",
     "GraspScores",
     "batch_optimal_contact_forces",
@@ -202,6 +203,18 @@ def interior_certified(
 
 #: Per-grasp statuses of :class:`GraspScores`.
 STATUSES = ("force_closure", "not_force_closure", "boundary", "degenerate", "failed")
+
+#: What each status means, as the outputs of ``pingrasp score`` say it.
+STATUS_REASONS = {
+    "force_closure": "the contact forces resist every wrench (an internal force strictly inside "
+    "the cones, certified)",
+    "not_force_closure": "some wrench cannot be resisted (a separating wrench, certified)",
+    "boundary": "the origin is on the boundary of the wrench hull to rounding: neither verdict "
+    "certifies",
+    "degenerate": "the primitive wrenches span less than the wrench space (too few contacts, or "
+    "aligned ones)",
+    "failed": "no solver solved the closure LP (proxsuite and HiGHS)",
+}
 
 
 @dataclass(frozen=True, eq=False)

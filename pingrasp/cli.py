@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from . import __version__
 from . import grasp_file as grasp_file_module
-from .batch import score_grasps
+from .batch import STATUS_REASONS, score_grasps
 from .closure import force_closure
 from .contact import ContactModel
 from .errors import CommandError, PingraspError
@@ -319,6 +319,7 @@ def _score(args, grasp_file, executor) -> int:
                     "epsilon": _number(scores.epsilon[k]),
                     "torque_scale": float(scores.torque_scale[k]),
                     "margin": _number(scores.margin[k]),
+                    "why": STATUS_REASONS[str(scores.status[k])],
                 }
             done += len(part)
             if show:
@@ -352,7 +353,7 @@ def _score(args, grasp_file, executor) -> int:
 
 #: Columns of ``pingrasp score --csv``.
 CSV_COLUMNS = ("id", "index", "contacts", "force_closure", "status", "epsilon", "torque_scale",
-               "margin")  # fmt: skip
+               "margin", "why")  # fmt: skip
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:

@@ -5,6 +5,8 @@
   (for a force-closure grasp the slices of the L1 GWS contain the ball of radius epsilon about the
   origin; a grasp that is not force closure is drawn by its projections instead, which is said in the
   titles).
+- :func:`plot_grasp`: one grasp's contacts with their friction cones (edges of the pyramids in
+  use) and, given, the contact forces, in the object frame.
 - :func:`plot_scores`: a batch at a glance: the distribution of epsilon over its force-closure grasps
   and its closure rate.
 
@@ -27,7 +29,7 @@ from .grasp import _check_contacts, scale_torques
 from .quality import ferrari_canny
 from .scaling import TORQUE_SCALE_RULE
 
-__all__ = ["plot_scores", "plot_wrench_space", "wrench_space_slices"]
+__all__ = ["plot_grasp", "plot_scores", "plot_wrench_space", "wrench_space_slices"]
 
 
 def _figure():
@@ -162,4 +164,60 @@ def plot_scores(scores: GraspScores, *, title: str | None = None):
     ax2.set_title(f"status: closure rate {rate:.1%} of {len(closure)}")
     figure.suptitle(title or "pingrasp score")
     figure.tight_layout()
+    return figure
+
+
+def plot_grasp(
+    contacts: Sequence[Contact],
+    forces: np.ndarray | None = None,
+    *,
+    cone_edges: int = 8,
+    length: float | None = None,
+    title: str | None = None,
+):
+    """One grasp in the object frame: each contact's point, its friction pyramid (the edges in
+    use, opening outwards from the surface, ``length`` [m] long: default a third of the largest
+    contact distance from the origin) and, given the stacked contact forces (contact coordinates,
+    as :func:`~pingrasp.optimal_contact_forces` returns them), each force as an arrow into the
+    object, the longest ``length`` long.
+
+    Returns:
+        A ``matplotlib.figure.Figure``.
+    """
+    from .closure import contact_edges
+
+    contacts = _check_contacts(contacts)
+    figure = _figure()(figsize=(6, 5), dpi=100)
+    ax = figure.add_subplot(1, 1, 1, projection="3d")
+    points = np.array([c.point for c in contacts])
+    size = float(np.linalg.norm(points, axis=1).max()) or 1.0
+    length = size / 3 if length is None else length
+    ax.scatter(*points.T, color="black", s=15)
+    ax.scatter([0], [0], [0], color="grey", marker="x")
+    vectors = []
+    start = 0
+    for c in contacts:
+        edges = (
+            c.oMc.rotation @ contact_edges(c, cone_edges)[:3] if c.m > 1 else c.oMc.rotation[:, 2:3]
+        )
+        for e in edges.T:  # the cone opens outwards: from the contact, against the edge
+            tip = c.point - length * e / np.linalg.norm(e)
+            ax.plot(*np.column_stack([c.point, tip]), color="teal", linewidth=0.8)
+        if forces is not None:
+            f = np.asarray(forces)[start : start + c.m]
+            local = f[:3] if c.m > 1 else np.array([0.0, 0.0, f[0]])
+            vectors.append((c.point, c.oMc.rotation @ local))
+        start += c.m
+    longest = max((float(np.linalg.norm(v)) for _, v in vectors), default=0.0)
+    for point, v in vectors:
+        if longest > 0:
+            ax.quiver(*point, *(v * length / longest), color="magenta", linewidth=1.5)
+    ax.set_xlim(-size, size)
+    ax.set_ylim(-size, size)
+    ax.set_zlim(-size, size)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title or "contacts, friction cones (teal) and forces (magenta)")
     return figure

@@ -59,6 +59,7 @@ def test_score_csv_and_plot_from_the_command(tmp_path):
         assert row["status"] == score["status"]
         assert float(row["epsilon"]) == score["epsilon"]
         assert float(row["torque_scale"]) == score["torque_scale"]
+        assert row["why"] == score["why"] == pg.batch.STATUS_REASONS[score["status"]]
     image = np.asarray(Image.open(tmp_path / "out.png").convert("RGB"))
     assert image.shape[0] > 200 and image.shape[1] > 400
     blue = (image[..., 2] > 150) & (image[..., 0] < 100)  # the histogram's bars (tab:blue)
@@ -96,3 +97,27 @@ def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
     assert flat[3] is False and flat[2] == 0.0
     with pytest.raises(pg.InvalidInputError):
         plots.plot_scores("not scores")
+
+
+def test_plot_grasp_draws_cones_and_forces():
+    contacts = tilted_tripod(0.3, 0.6)
+    hold = pg.optimal_contact_forces(contacts, [0, 0, -3.0, 0, 0, 0])
+    figure = plots.plot_grasp(contacts, hold.forces)
+    ax = figure.axes[0]
+    assert len(ax.lines) == 3 * 8  # every pyramid edge, from its contact outwards
+    for line, contact in zip(ax.lines[::8], contacts, strict=True):
+        xs, ys, zs = line.get_data_3d()
+        np.testing.assert_allclose([xs[0], ys[0], zs[0]], contact.point)
+        outward = np.array([xs[1] - xs[0], ys[1] - ys[0], zs[1] - zs[0]])
+        assert outward @ contact.normal < 0  # the cone opens away from the object
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png")
+    image = np.asarray(Image.open(buffer).convert("RGB")).astype(int)
+    magenta = (image[..., 0] > 180) & (image[..., 1] < 90) & (image[..., 2] > 180)
+    teal = (
+        (image[..., 0] < 60)
+        & (image[..., 1] > 90)
+        & (image[..., 2] > 90)
+        & (np.abs(image[..., 1] - image[..., 2]) < 40)
+    )
+    assert magenta.sum() > 20 and teal.sum() > 50
