@@ -137,9 +137,14 @@ def as_array(value: object, shape: tuple[int | None, ...], name: str) -> np.ndar
     if (
         type(value) is np.ndarray
         and value.dtype == _FLOAT64
-        and value.ndim == len(shape)
         and value.size <= 16
-        and all(s is None or s == a for s, a in zip(shape, value.shape, strict=True))
+        and (
+            value.shape == shape
+            or (
+                value.ndim == len(shape)
+                and all(s is None or s == a for s, a in zip(shape, value.shape, strict=True))
+            )
+        )
     ):  # a small float array of the right shape (a point, a normal, a wrench): plain floats
         if all(map(math.isfinite, value.ravel().tolist())):
             return value

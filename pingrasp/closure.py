@@ -143,7 +143,7 @@ def _wrench_set(
         cache: dict[tuple, np.ndarray] = {}
         edges = []
         for c in contacts:
-            key = (c.model, c.mu, c.torsion_mu)
+            key = (c.model._value_, c.mu, c.torsion_mu)  # (a str hashes faster than an Enum)
             if key not in cache:
                 cache[key] = contact_edges(c, cone_edges, outer=outer)
             edges.append(cache[key])

@@ -150,13 +150,13 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
     """
     contacts = _check_contacts(contacts)
     return np.concatenate(
-        [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.model]] for c in contacts], axis=1
+        [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.model._value_]] for c in contacts], axis=1
     )
 
 
-#: The wrench-basis columns of each model as an index (a slice where they are contiguous).
+#: The wrench-basis columns of each model, by name, as an index (a slice where contiguous).
 _COLUMNS = {
-    model: slice(rows[0], rows[-1] + 1)
+    model.value: slice(rows[0], rows[-1] + 1)
     if rows == tuple(range(rows[0], rows[-1] + 1))
     else list(rows)
     for model, rows in ((m, basis_rows(m)) for m in ContactModel)
