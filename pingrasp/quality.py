@@ -665,7 +665,16 @@ def cone_matrices(
     """Block-diagonal halfspaces C (:math:`C f \\ge 0`) and edges E (:math:`f = E\\alpha`) of the
     contacts' (inscribed or planar) friction cones."""
     contacts = _check_contacts(contacts)
-    edges = [contact_edges(c, cone_edges, planar=planar) for c in contacts]
+    if planar:
+        edges = [contact_edges(c, cone_edges, planar=True) for c in contacts]
+    else:  # one array per distinct cone, so that block_diag sees identical blocks
+        distinct: dict[tuple, np.ndarray] = {}
+        edges = []
+        for c in contacts:
+            key = (c.model._value_, c.mu, c.torsion_mu)
+            if key not in distinct:
+                distinct[key] = contact_edges(c, cone_edges)
+            edges.append(distinct[key])
     halfspaces = [
         cone_halfspaces(
             c.model,
@@ -680,11 +689,10 @@ def cone_matrices(
 
 
 def block_diag(blocks: Sequence[np.ndarray]) -> np.ndarray:
-    """The block-diagonal matrix of 2-D blocks (scipy's ``block_diag`` without its per-call
-    overhead of about 80 us, which dominated a one-grasp force solve)."""
-    rows = sum(b.shape[0] for b in blocks)
-    cols = sum(b.shape[1] for b in blocks)
-    out = np.zeros((rows, cols))
+    """The block-diagonal matrix of 2-D blocks, as ``scipy.linalg.block_diag`` (which the tests
+    compare it with). Written out because scipy's takes 40 us for three 8 x 3 blocks here, against
+    3 us for these slices (and ``np.kron`` 15 us), and it ran twice in every one-grasp force solve."""
+    out = np.zeros((sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)))
     r = c = 0
     for b in blocks:
         out[r : r + b.shape[0], c : c + b.shape[1]] = b

@@ -272,3 +272,15 @@ def test_hull_epsilon_fast_path_equals_qhull_with_merging():
         assert hull_epsilon(W.T)[0] == pytest.approx(expected, rel=1e-9)
         checked += 1
     assert checked > 20
+
+
+def test_block_diag_equals_scipys():
+    import scipy.linalg
+
+    from pingrasp.quality import block_diag
+
+    rng = np.random.default_rng(1)
+    blocks = [rng.normal(size=shape) for shape in ((8, 3), (1, 1), (10, 4), (2, 3))]
+    np.testing.assert_array_equal(block_diag(blocks), scipy.linalg.block_diag(*blocks))
+    same = [blocks[0]] * 3
+    np.testing.assert_array_equal(block_diag(same), scipy.linalg.block_diag(*same))
