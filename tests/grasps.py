@@ -33,3 +33,13 @@ def tilted_tripod(beta: float, mu: float) -> list[pg.Contact]:
         normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
         contacts.append(pg.Contact.from_point_normal(0.05 * radial, normal, "point_friction", mu))
     return contacts
+
+
+def random_batch(num: int, n: int, seed: int, noise: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """``num`` random grasps of ``n`` contacts on a 5 cm sphere, inward normals tilted by ``noise``:
+    points and unit normals (num, n, 3)."""
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(num, n, 3))
+    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
+    normals = -points / 0.05 + noise * rng.normal(size=points.shape)
+    return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)

@@ -12,16 +12,13 @@ from pingrasp._kernels import OK, batch_gauge
 from pingrasp.batch import batch_primitive_wrenches
 from pingrasp.grasp import batch_grasp_map
 
+from . import grasps
 from .grasps import random_grasp, tilted_tripod
 from .test_closure import linprog_margin
 
 
 def random_batch(n: int, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    points = rng.normal(size=(count, n, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
-    normals = -points / 0.05 + 0.4 * rng.normal(size=points.shape)
-    return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)
+    return grasps.random_batch(count, n, seed, noise=0.4)
 
 
 @pytest.mark.parametrize("n", [3, 4, 5])

@@ -8,13 +8,12 @@ import pytest
 
 import pingrasp as pg
 
+from .grasps import random_batch
+
 
 def grasp(seed: int, n: int = 4):
-    rng = np.random.default_rng(seed)
-    p = rng.normal(size=(n, 3))
-    p *= 0.05 / np.linalg.norm(p, axis=1, keepdims=True)
-    v = -p / 0.05 + 0.3 * rng.normal(size=(n, 3))
-    return p, v / np.linalg.norm(v, axis=1, keepdims=True)
+    points, normals = random_batch(1, n, seed)
+    return points[0], normals[0]
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -15,16 +15,12 @@ import pingrasp as pg
 from pingrasp import plots
 from pingrasp.grasp_file import grasp_document
 
-from .grasps import tilted_tripod
+from .grasps import random_batch, tilted_tripod
 from .test_cli import pingrasp
 
 
 def batch(num: int = 40, seed: int = 3):
-    rng = np.random.default_rng(seed)
-    points = rng.normal(size=(num, 4, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
-    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
-    return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)
+    return random_batch(num, 4, seed)
 
 
 def test_to_dataframe_holds_the_scores_by_id():

@@ -10,13 +10,11 @@ import pytest
 import pingrasp as pg
 from pingrasp.robust import _rotations, perturbed_grasps
 
+from .grasps import random_batch
+
 
 def grasps(num: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    points = rng.normal(size=(num, n, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
-    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
-    return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)
+    return random_batch(num, n, seed)
 
 
 def test_rotations_equal_pinocchio_exp3():

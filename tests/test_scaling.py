@@ -7,7 +7,7 @@ import pytest
 
 import pingrasp as pg
 
-from .grasps import tilted_tripod
+from .grasps import random_batch, tilted_tripod
 
 
 def points_of(contacts):
@@ -49,10 +49,7 @@ def test_epsilon_is_unit_invariant_under_the_rule():
     # Measured in millimetres instead of metres, a grasp's epsilon under the rule is the same
     # (forces are in N either way; the torques scale by 1000 and so does 1 / max |p|).
     rng = np.random.default_rng(8)
-    points = rng.normal(size=(20, 4, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
-    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
-    normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    points, normals = random_batch(20, 4, 8)
     metres = pg.score_grasps(points, normals, mu=0.5)
     millimetres = pg.score_grasps(1000.0 * points, normals, mu=0.5)
     assert metres.is_force_closure.any()

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import pingrasp as pg
 
-from ..grasps import random_grasp, tilted_tripod
+from ..grasps import random_batch, random_grasp, tilted_tripod
 from ..test_closure import linprog_closure
 
 
@@ -128,11 +128,7 @@ def test_near_boundary_grasps_never_raise_and_agree_with_highs():
 
 
 def test_frictionless_many_contact_grasps_agree_single_and_batch():
-    rng = np.random.default_rng(5)
-    points = rng.normal(size=(60, 9, 3))
-    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
-    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
-    normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    points, normals = random_batch(60, 9, 5)
     batch = pg.score_grasps(points, normals, mu=0.0, model="frictionless", epsilon=False)
     for b in range(len(points)):
         contacts = [
