@@ -116,7 +116,7 @@ def draw(sphere: Sphere, wu: float, wv: float, path: str) -> None:
     import meshcat
     import meshcat.geometry as mg
 
-    from pingrasp.viewer import LocalMeshcatServer
+    from pingrasp.viewer import LocalMeshcatServer, draw_frame, draw_path
 
     times = np.linspace(0.0, 2.0, 200)
     points = np.array([sphere.chart(wu * t, wv * t) for t in times]).T
@@ -126,13 +126,12 @@ def draw(sphere: Sphere, wu: float, wv: float, path: str) -> None:
             mg.Sphere(sphere.radius),
             mg.MeshLambertMaterial(color=0x88AACC, opacity=0.5, transparent=True),
         )
-        vis["path"].set_object(
-            mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=0xCC2222))
-        )
+        vis["/Grid"].set_property("visible", False)
+        vis["/Axes"].set_property("visible", False)
+        draw_path(vis["path"], points, 0.01 * sphere.radius)
         for i, t in enumerate(np.arange(0.0, 2.01, 0.25)):
             frame = sphere.geometry(wu * t, wv * t).frame
-            vis[f"frames/{i}"].set_object(mg.triad(0.3 * sphere.radius))
-            vis[f"frames/{i}"].set_transform(frame.homogeneous)
+            draw_frame(vis[f"frames/{i}"], frame.homogeneous, 0.3 * sphere.radius)
         with open(path, "w") as out:
             out.write(vis.static_html())
 

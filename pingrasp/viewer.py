@@ -42,6 +42,8 @@ __all__ = [
     "GraspViewer",
     "LocalMeshcatServer",
     "ViewerError",
+    "draw_frame",
+    "draw_path",
     "grid_html",
     "notebook_html",
 ]
@@ -150,6 +152,33 @@ def _arrow(length: float, radius: float) -> list[tuple[mg.Geometry, np.ndarray]]
         (mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius),
          mt.translation_matrix([0.0, shaft + head / 2, 0.0])),
     ]  # fmt: skip
+
+
+def draw_frame(node, homogeneous: np.ndarray, length: float, width: float | None = None) -> None:
+    """Draw a frame (4 x 4 pose) at a meshcat node as three solid arrows, x red, y green, z blue
+    (WebGL draws lines 1 px wide whatever their width: solid axes stay visible)."""
+    width = length / 20 if width is None else width
+    for axis, colour in enumerate((0xE02020, 0x20B020, 0x2040E0)):
+        direction = homogeneous[:3, axis]
+        for k, (geometry, local) in enumerate(_arrow(length, width / 2)):
+            node[f"axis_{axis}_{k}"].set_object(geometry, mg.MeshLambertMaterial(color=colour))
+            node[f"axis_{axis}_{k}"].set_transform(
+                mt.translation_matrix(homogeneous[:3, 3]) @ _y_to(direction) @ local
+            )
+
+
+def draw_path(node, points: np.ndarray, radius: float, colour: int = 0xCC2222) -> None:
+    """Draw a polyline (points (3, N)) at a meshcat node as a tube of cylinders ``radius`` thick."""
+    for k in range(points.shape[1] - 1):
+        a, b = points[:, k], points[:, k + 1]
+        length = float(np.linalg.norm(b - a))
+        if length == 0.0:
+            continue
+        pose = mt.translation_matrix((a + b) / 2) @ _y_to((b - a) / length)
+        node[f"segment_{k}"].set_object(
+            mg.Cylinder(length, radius), mg.MeshLambertMaterial(color=colour)
+        )
+        node[f"segment_{k}"].set_transform(pose)
 
 
 def _y_to(direction: np.ndarray) -> np.ndarray:
@@ -264,15 +293,7 @@ class GraspViewer:
         for i, contact in enumerate(contacts):
             wMc = wMo * contact.oMc
             node = overlay[f"contact_{i}"]
-            for axis, colour in enumerate((0xE02020, 0x20B020, 0x2040E0)):  # x, y, z: solid axes
-                direction = wMc.rotation[:, axis]
-                for k, (geometry, local) in enumerate(_arrow(triad_scale, width / 2)):
-                    node[f"axis_{axis}_{k}"].set_object(
-                        geometry, mg.MeshLambertMaterial(color=colour)
-                    )
-                    node[f"axis_{axis}_{k}"].set_transform(
-                        mt.translation_matrix(wMc.translation) @ _y_to(direction) @ local
-                    )
+            draw_frame(node, wMc.homogeneous, triad_scale, width)
             if contact.model is not ContactModel.FRICTIONLESS:
                 cone = mg.Cylinder(
                     cone_height, radiusTop=contact.mu * cone_height, radiusBottom=0.0
