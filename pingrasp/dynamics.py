@@ -31,7 +31,10 @@ import numpy as np
 import pinocchio as pin
 
 from ._validation import as_array, check_positive
+from .contact import basis_rows
 from .errors import DynamicsError, InvalidInputError
+from .grasp import grasp_map
+from .scene import HandGrasp
 
 __all__ = [
     "DynamicsError",
@@ -339,8 +342,6 @@ def grasp_dynamics(scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contact
         tau: hand joint torques (nv - 6,) [N m].
         contacts: :class:`~pingrasp.scene.SceneContacts` or :class:`~pingrasp.scene.HandGrasp`.
     """
-    from .grasp import grasp_map
-    from .scene import HandGrasp
 
     if isinstance(contacts, HandGrasp):
         contacts = contacts.scene_contacts
@@ -356,7 +357,6 @@ def grasp_dynamics(scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contact
     # Velocity terms: relative classical acceleration of the two contact points, in contact frames.
     pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
     drift = []
-    from .contact import basis_rows
 
     for (jf, fMc, jo, oMc), contact in zip(
         _contact_placements(scene, q, contacts), contacts.contacts, strict=True
@@ -381,7 +381,6 @@ def pinocchio_contact_dynamics(
     Pinocchio's ``contact_force`` is the force on the finger link (joint 1), so f is its opposite.
     Point contacts with friction only (Pinocchio's 3-D contact).
     """
-    from .scene import HandGrasp
 
     if isinstance(contacts, HandGrasp):
         contacts = contacts.scene_contacts
@@ -419,7 +418,6 @@ def holding_torques(scene, q: np.ndarray, contacts, forces: np.ndarray) -> np.nd
     Returns:
         Shape (nv - 6,) for a free object (nv otherwise) [N m].
     """
-    from .scene import HandGrasp
 
     if isinstance(contacts, HandGrasp):
         contacts = contacts.scene_contacts

@@ -15,6 +15,17 @@ COMMAND = shutil.which("pingrasp")
 BASE = [COMMAND] if COMMAND else [sys.executable, "-m", "pingrasp.cli"]
 
 
+def read_line(process: subprocess.Popen, timeout: float = 60.0) -> str:
+    """``process.stdout.readline()`` that fails the test instead of hanging when nothing comes."""
+    import select
+
+    ready, _, _ = select.select([process.stdout], [], [], timeout)
+    if not ready:
+        process.kill()
+        pytest.fail(f"the process printed nothing within {timeout} s")
+    return process.stdout.readline()
+
+
 def pingrasp(*args: str, cwd, timeout: float = 120) -> subprocess.CompletedProcess:
     return subprocess.run(
         [*BASE, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd, check=False
@@ -141,7 +152,7 @@ def test_view_serves_on_loopback_only_and_stops(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd=tmp_path,
     )  # fmt: skip
     try:
-        line = process.stdout.readline()
+        line = read_line(process)
         assert "meshcat viewer at http://127.0.0.1:" in line
         parent = psutil.Process(process.pid)
         servers = parent.children(recursive=True)

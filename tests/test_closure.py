@@ -238,7 +238,12 @@ def test_exact_agrees_with_pyramid_away_from_the_boundary():
         fine_outer = linprog_closure(
             pg.primitive_wrenches(contacts, cone_edges=exact.cone_edges, outer=True)
         )
-        assert exact.is_force_closure in (fine_inner, fine_outer)
+        # The exact verdict is the one that decided it: closure certified by the inscribed
+        # pyramids, non-closure by the circumscribed ones.
+        if exact.is_force_closure:
+            assert fine_inner
+        else:
+            assert not fine_outer
         assert fine_inner <= fine_outer  # inner closure implies outer closure
 
 

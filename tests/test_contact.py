@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
@@ -129,8 +129,7 @@ def test_contact_frame_is_right_handed_with_z_inward(point, normal):
 @given(vectors3, unit_vectors(), unit_vectors())
 def test_contact_frame_with_x_hint(point, normal, hint):
     tangent = hint - normal * (normal @ hint)
-    if np.linalg.norm(tangent) < 1e-3:
-        return
+    assume(np.linalg.norm(tangent) >= 1e-3)
     M = pg.contact_frame(point, normal, x_axis=hint)
     assert_proper_frame(M, point, normal)
     np.testing.assert_allclose(M.rotation[:, 0], tangent / np.linalg.norm(tangent), atol=1e-12)

@@ -17,7 +17,7 @@ import pytest
 from pingrasp._meshcat_server import is_loopback_host
 from pingrasp.viewer import LocalMeshcatServer, ViewerError
 
-from ..test_cli import BASE, listening
+from ..test_cli import BASE, listening, read_line
 
 
 def start_view(tmp_path) -> tuple[subprocess.Popen, list[psutil.Process]]:
@@ -25,7 +25,7 @@ def start_view(tmp_path) -> tuple[subprocess.Popen, list[psutil.Process]]:
         [*BASE, "view", "--object", "sphere", "--seconds", "120"],
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd=tmp_path,
     )  # fmt: skip
-    line = process.stdout.readline()
+    line = read_line(process)
     assert "meshcat viewer at http://127.0.0.1:" in line, line
     servers = psutil.Process(process.pid).children(recursive=True)
     assert servers, "the meshcat server runs as a child process"
