@@ -3,11 +3,11 @@
 Prints, in order:
 
 - 4.1: a gallery of planar frictionless grasps (the seed's figure is missing; the layouts are in
-  pingrasp.cases.planar_gallery), each with its verdict and, when it is not force closure, a wrench
+  pingrasp.seed_grasps.planar_gallery), each with its verdict and, when it is not force closure, a wrench
   (f_x, f_y, tau_z) it cannot resist;
 - 4.2: the shape of G for n frictionless contacts (6 x n);
 - 4.3-4.4: positive span, and why a 3-D body needs 7 frictionless fingers: 6 random ones never
-  give force closure, the 7 of pingrasp.cases.box_seven_contacts do;
+  give force closure, the 7 of pingrasp.seed_grasps.box_seven_contacts do;
 - the exact Coulomb cones deciding where 8-edge pyramids cannot;
 - the quality of a three-finger grasp: margin, Ferrari-Canny epsilon, singular values of G, and the
   smallest contact forces that hold 1 kg against gravity.
@@ -22,17 +22,7 @@ import argparse
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.cases import box_seven_contacts, circle_contacts, planar_gallery
-
-
-def tripod(beta: float, mu: float) -> list[pg.Contact]:
-    """Three fingers at 120 degrees on a 5 cm sphere's equator, normals tilted up by beta."""
-    contacts = []
-    for angle in (0.0, 2 * np.pi / 3, 4 * np.pi / 3):
-        radial = np.array([np.cos(angle), np.sin(angle), 0.0])
-        normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
-        contacts.append(pg.Contact.from_point_normal(0.05 * radial, normal, "point_friction", mu))
-    return contacts
+from pingrasp.seed_grasps import box_seven_contacts, circle_contacts, planar_gallery, tilted_tripod
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -82,21 +72,21 @@ def main(argv: list[str] | None = None) -> None:
 
     print("\nExact Coulomb cones: fingers tilted by beta need tan(beta) < mu")
     for factor in (0.99, 1.01):
-        contacts = tripod(np.arctan(factor * args.mu), args.mu)
+        contacts = tilted_tripod(np.arctan(factor * args.mu), args.mu)
         pyramid = pg.force_closure(contacts, cone_edges=8)
         exact = pg.force_closure(contacts, cone="exact")
         print(f"  tan(beta) = {factor:.2f} mu: 8-edge pyramid says {pyramid.is_force_closure}, "
               f"exact cones say {exact.is_force_closure} (decided with {exact.cone_edges} edges)")  # fmt: skip
 
-    contacts = tripod(0.2, args.mu)
+    contacts = tilted_tripod(0.2, args.mu)
     closure = pg.force_closure(contacts)
     l1 = pg.ferrari_canny(contacts)  # torque scale "object": 1 / max |p| without an object
     scale = l1.torque_scale
     linf = pg.ferrari_canny(contacts, torque_scale=scale, norm="Linf")
     forces = pg.optimal_contact_forces(contacts, [0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
     print(f"\nQuality of a three-finger grasp of a 5 cm sphere (beta = 0.2 rad, mu = {args.mu}):")
-    print(f"  margin = {closure.margin:.4f}, epsilon L1 = {l1.epsilon:.4f} N, "
-          f"epsilon Linf = {linf.epsilon:.4f} N (torque scale {scale:.0f} 1/m)")  # fmt: skip
+    print(f"  epsilon L1 = {l1.epsilon:.4f} N, epsilon Linf = {linf.epsilon:.4f} N (torque scale "
+          f"{scale:.0f} 1/m); depth of closure (margin) {closure.margin:.4f}")  # fmt: skip
     print(f"  sigma_min(G) = {pg.min_singular_value(contacts, torque_scale=scale):.4f}, "
           f"isotropy = {pg.isotropy(contacts, torque_scale=scale):.4f}")  # fmt: skip
     print(f"  holding 1 kg: feasible = {forces.feasible}, |f| = {forces.norm:.3f} N, "

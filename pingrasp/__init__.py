@@ -12,8 +12,8 @@ Conventions (stated once, kept everywhere):
 The viewer (``pingrasp.viewer``) is optional and not imported here.
 """
 
-from . import cases as cases
 from . import dynamics as dynamics
+from . import seed_grasps as seed_grasps
 from . import surfaces as surfaces
 from ._qp import SolverSettings
 from ._version import __version__

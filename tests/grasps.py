@@ -26,13 +26,9 @@ def planar(points, normals, model="frictionless", mu=0.0):
 
 
 def tilted_tripod(beta: float, mu: float) -> list[pg.Contact]:
-    """Three fingers at 120 degrees on a sphere's equator, normals tilted up by beta."""
-    contacts = []
-    for angle in (0.3, 0.3 + 2 * np.pi / 3, 0.3 + 4 * np.pi / 3):
-        radial = np.array([np.cos(angle), np.sin(angle), 0.0])
-        normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
-        contacts.append(pg.Contact.from_point_normal(0.05 * radial, normal, "point_friction", mu))
-    return contacts
+    """The seed's tilted tripod (pingrasp.seed_grasps.tilted_tripod), turned by 0.3 rad so that no
+    contact lies on an axis."""
+    return pg.seed_grasps.tilted_tripod(beta, mu, phase=0.3)
 
 
 def random_batch(num: int, n: int, seed: int, noise: float = 0.3) -> tuple[np.ndarray, np.ndarray]:

@@ -189,7 +189,7 @@ def test_gauss_frame_is_a_contact_frame():
     contact = pg.Contact(g.frame, "point_friction", 0.5)
     np.testing.assert_allclose(contact.normal, -g.normal)  # z inward
     # The same frame as the seed's circle of problem 3 (x out of the page, angle from y_o).
-    seed = pg.cases.circle_contacts(0.035, [1.2])[0]
+    seed = pg.seed_grasps.circle_contacts(0.035, [1.2])[0]
     np.testing.assert_allclose(contact.normal, seed.normal, atol=1e-15)
 
 

@@ -31,6 +31,10 @@ tangent.
 two on the x faces, three on the y faces and two on the z faces, off-centre so that the normals'
 moments point every way. Their wrenches positively span R^6 (force closure with frictionless
 fingers), the fewest possible: six never do (seed problem 4.4).
+
+**Tilted tripod (problem 4).** Three point contacts with friction at 120 degrees on the equator of a
+sphere, their inward normals tilted up by beta: force closure exactly while the tilt keeps the
+weight's direction inside the cones (:func:`tilted_tripod`).
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ __all__ = [
     "circle_contacts",
     "planar_gallery",
     "rectangle_contacts",
+    "tilted_tripod",
 ]
 
 #: Side name -> (point / l, inward normal) for the rectangle of sides 2l x l.
@@ -212,3 +217,23 @@ def planar_gallery(l: float = 0.1, r: float = 0.05) -> list[tuple[str, list[Cont
             "friction lets the fingers push tangentially: they can now resist a torque",
         ),
     ]
+
+
+def tilted_tripod(
+    beta: float, mu: float, *, radius: float = 0.05, phase: float = 0.0
+) -> list[Contact]:
+    """Three fingers at 120 degrees on the equator of a sphere, normals tilted up by ``beta``.
+
+    Contact i is at the angle ``phase + 2 pi i / 3`` about :math:`z_o`, at the distance ``radius``
+    [m]; its inward normal is :math:`-\\cos\\beta\\, e_r + \\sin\\beta\\, e_z` [rad for beta and
+    phase].
+    """
+    radius = check_positive(radius, "radius", "[m]")
+    contacts = []
+    for angle in (phase, phase + 2 * np.pi / 3, phase + 4 * np.pi / 3):
+        radial = np.array([np.cos(angle), np.sin(angle), 0.0])
+        normal = -np.cos(beta) * radial + np.sin(beta) * np.array([0.0, 0.0, 1.0])
+        contacts.append(
+            Contact.from_point_normal(radius * radial, normal, ContactModel.POINT_FRICTION, mu)
+        )
+    return contacts
