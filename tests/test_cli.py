@@ -107,14 +107,18 @@ def test_score_file(tmp_path):
         ("[1, 2]", "JSON object at the top level"),
     ],
 )
-def test_bad_grasp_files_end_in_one_line(tmp_path, content, message):
+def test_bad_grasp_files_end_in_one_line(tmp_path, content, message, capsys):
+    # In-process (cli.main, as the console script calls it); the exit status and the one-line
+    # message through a real process are checked by test_bad_arguments_end_in_one_line below.
+    from pingrasp.cli import main
+
     path = tmp_path / "bad.json"
     path.write_text(content)
-    result = pingrasp("score", str(path), cwd=tmp_path)
-    assert result.returncode == 2
-    assert message in result.stderr
-    assert "Traceback" not in result.stderr
-    assert result.stderr.strip().count("\n") == 0 and result.stderr.startswith("pingrasp: error:")
+    assert main(["score", str(path)]) == 2
+    stderr = capsys.readouterr().err
+    assert message in stderr
+    assert "Traceback" not in stderr
+    assert stderr.strip().count("\n") == 0 and stderr.startswith("pingrasp: error:")
 
 
 @pytest.mark.parametrize(
