@@ -54,6 +54,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -70,6 +71,7 @@ __all__ = [
     "RANK_TOL",
     "SOLVERS",
     "ClosureResult",
+    "ClosureStatus",
     "force_closure",
     "planar_edges",
     "positively_spans",
@@ -176,11 +178,15 @@ def primitive_wrenches(
     return _wrench_set(_check_contacts(contacts), cone_edges, planar, outer)[0]
 
 
+#: The statuses of a closure verdict (:attr:`ClosureResult.status`).
+ClosureStatus = Literal["force_closure", "not_force_closure", "boundary", "degenerate", "undecided"]
+
+
 @dataclass(frozen=True, eq=False)
 class GaugeOutcome:
     """What the gauge LP says of one wrench set (internal; :class:`ClosureResult` is public)."""
 
-    status: str
+    status: ClosureStatus
     gauge: float
     alpha: np.ndarray | None
     separator: np.ndarray | None
@@ -322,15 +328,17 @@ def certify(
         if sigma_min is None:
             sigma_min = float(smallest_singular_values(W[None])[0])
         certificate = float(alpha.min() - np.linalg.norm(W @ alpha) / sigma_min)
-        status = "force_closure" if certificate > 0.0 else "boundary"
+        status: ClosureStatus = "force_closure" if certificate > 0.0 else "boundary"
         return GaugeOutcome(
             status, 1.0 - margin, alpha, None, certificate, solver_status, iterations
         )
     norm = float(np.linalg.norm(y))
     u = -y / norm if norm > 0 else np.zeros_like(y)
     certificate = float((W.T @ u).min()) if norm > 0 else -np.inf
-    status = "not_force_closure" if margin < -tol and certificate > 0.0 else "boundary"
-    return GaugeOutcome(status, 1.0 - margin, None, u, certificate, solver_status, iterations)
+    verdict: ClosureStatus = (
+        "not_force_closure" if margin < -tol and certificate > 0.0 else "boundary"
+    )
+    return GaugeOutcome(verdict, 1.0 - margin, None, u, certificate, solver_status, iterations)
 
 
 def smallest_singular_values(W: np.ndarray) -> np.ndarray:
@@ -445,7 +453,7 @@ class ClosureResult:
 
     is_force_closure: bool
     margin: float
-    status: str
+    status: ClosureStatus
     internal_forces: np.ndarray | None
     unresisted_wrench: np.ndarray | None
     certificate: float
@@ -479,7 +487,7 @@ def _kernel_outcome(
         planar = W.shape[0] == 3
         u = condition_dual(-y[0] / norm, centre, scale, planar)
         u /= np.linalg.norm(u)
-        status = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
+        status: ClosureStatus = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
         return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0)
     return None
 
@@ -529,7 +537,7 @@ def _result(
     cone_edges: int,
     wrench_dim: int,
     iterations: int,
-    status: str | None = None,
+    status: ClosureStatus | None = None,
 ) -> ClosureResult:
     closure = outcome.status == "force_closure" and status is None
     forces = None

@@ -16,6 +16,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -505,7 +506,7 @@ class ForceResult:
     error: str | None = None
 
     @property
-    def status(self) -> str:
+    def status(self) -> Literal["feasible", "infeasible", "failed"]:
         """``"feasible"``, ``"infeasible"`` or ``"failed"``."""
         if self.error is not None:
             return "failed"

@@ -591,6 +591,11 @@ class Scene:
         """The :class:`SceneState` at q (the scene itself is no longer changed: use :meth:`at`)."""
         return self.at(q)
 
+    @property
+    def object_frame_id(self) -> int:
+        """The index of the object's body frame in :attr:`model` (its geometries hang from it)."""
+        return self._object_frame_id
+
     def _object_corners(self) -> np.ndarray:
         """The corners of the object geometry's bounding box, in the object frame (8, 3) [m]."""
         shape = self.object_shape

@@ -238,7 +238,7 @@ class GraspViewer:
 
     def _object_nodes(self) -> list[str]:
         """The meshcat paths of the object's visual geometries."""
-        frame = self.scene._object_frame_id
+        frame = self.scene.object_frame_id
         return [
             f"{self.robot.viewerVisualGroupName}/{g.name}"
             for g in self.scene.visual_model.geometryObjects
