@@ -26,6 +26,7 @@ from dataclasses import dataclass, fields
 from typing import overload
 
 import numpy as np
+import numpy.typing as npt
 
 from ._kernels import (
     BOUNDARY,
@@ -96,8 +97,8 @@ SEPARATION_STEPS = 24
 
 
 def batch_primitive_wrenches(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     mu: float | np.ndarray,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
@@ -139,7 +140,7 @@ def batch_primitive_wrenches(
         E1 = friction_cone_edges(model, 1.0, cone_edges, torsion_mu) - E0
         W = blocks @ E0 + mus[:, None, None, None] * (blocks @ E1)
         return G, W.reshape(num, d, n * E0.shape[1])
-    rotations = batch_contact_rotations(inward_normals, x_axes)
+    rotations = batch_contact_rotations(np.asarray(inward_normals, dtype=np.float64), x_axes)
     if per_grasp:
         E0 = planar_edges(rotations, model, 0.0)
         E = E0 + mus[:, None, None, None] * (planar_edges(rotations, model, 1.0) - E0)
@@ -723,8 +724,8 @@ def _split(points, inward_normals, x_axes, chunk_size):
 
 
 def score_grasps(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     executor=None,
     chunk_size: int = CHUNK_SIZE,
@@ -830,9 +831,9 @@ def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:
 
 
 def batch_optimal_contact_forces(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
-    external_wrenches: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
+    external_wrenches: npt.ArrayLike,
     *,
     executor=None,
     chunk_size: int = CHUNK_SIZE,

@@ -50,6 +50,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction, check_positive
@@ -135,8 +136,8 @@ def _dexgraspbench_frame(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def peer_wrenches(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     convention: str,
     *,
     mu: float,
@@ -232,8 +233,8 @@ def peer_wrenches(
 
 
 def peer_epsilon(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     convention: str,
     *,
     mu: float,

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ._validation import as_array, as_unit_vectors, check_points
 from .contact import Contact, ContactModel, basis_rows, tangent_basis
@@ -184,8 +185,8 @@ def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) ->
 
 
 def batch_grasp_map(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     model: ContactModel | str | Sequence[ContactModel | str],
     *,
     planar: bool = False,

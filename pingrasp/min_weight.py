@@ -39,6 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import linprog
 
 from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction
@@ -83,8 +84,8 @@ def _frame_jacobians(n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
 
 
 def min_weight(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     mu: float,
     cone_edges: int = 4,

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial import ConvexHull, QhullError
 
 from ._kernels import OK as KERNEL_OK
@@ -611,7 +612,7 @@ FORCE_QP_ITERATIONS = 300
 
 def optimal_contact_forces(
     contacts: Sequence[Contact],
-    external_wrench: np.ndarray,
+    external_wrench: npt.ArrayLike,
     *,
     cone_edges: int = 8,
     planar: bool = False,

@@ -39,6 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ._validation import as_array, check_int, check_nonnegative
@@ -111,8 +112,8 @@ def _rotations(omega: np.ndarray) -> np.ndarray:
 
 
 def perturbed_grasps(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     mu: float,
     mu_sigma: float = 0.0,
@@ -151,8 +152,8 @@ def perturbed_grasps(
 
 
 def robust_quality(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     mu: float,
     mu_sigma: float = 0.0,
@@ -262,8 +263,8 @@ class ClosureTolerance:
 
 
 def closure_tolerances(
-    points: np.ndarray,
-    inward_normals: np.ndarray,
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
     *,
     mu: float,
     cone_edges: int = 8,

@@ -25,6 +25,7 @@ map of its own, which changes no result).
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ._validation import as_float_array, check_positive
 from .errors import InvalidInputError, ShapeError
@@ -56,7 +57,7 @@ def object_torque_scale(object_radius: float) -> float:
 
 def torque_scales(
     torque_scale: float | np.ndarray | str,
-    points: np.ndarray,
+    points: npt.ArrayLike,
     *,
     object_radius: float | None = None,
 ) -> np.ndarray:
