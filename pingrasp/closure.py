@@ -467,29 +467,27 @@ class ClosureResult:
 
 def _kernel_outcome(
     W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
-) -> GaugeOutcome | None:
+) -> tuple[GaugeOutcome | None, bool]:
     """One compiled pass (:func:`pingrasp._kernels.batch_closure`: conditioning, rank screen,
-    simplex, certificate checks) for one wrench set W (d, k) as built; None where it does not
-    decide (a doubtful rank, or an answer it does not certify)."""
-    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, batch_closure
+    simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
+    it does not decide, and whether the simplex ran (the rank screen passed)."""
+    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, batch_closure
 
     code, margin, certificate, alpha, y = batch_closure(
         W[None], np.reshape(centre, (1, 3)), np.reshape(scale, 1), tol
     )
     verdict, m = int(code[0]), float(margin[0])
+    ran = verdict != RANK_DOUBTFUL
     if verdict == CLOSURE:
         return GaugeOutcome("force_closure", 1.0 - m, alpha[0], None, float(certificate[0]),
-                            "KERNEL_OPTIMAL", 0)  # fmt: skip
-    if verdict in (NOT_CLOSURE, BOUNDARY):
-        norm = float(np.linalg.norm(y[0]))
-        if norm == 0.0:
-            return None
-        planar = W.shape[0] == 3
-        u = condition_dual(-y[0] / norm, centre, scale, planar)
-        u /= np.linalg.norm(u)
-        status: ClosureStatus = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
-        return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0)
-    return None
+                            "KERNEL_OPTIMAL", 0), ran  # fmt: skip
+    norm = float(np.linalg.norm(y[0]))
+    if verdict not in (NOT_CLOSURE, BOUNDARY) or norm == 0.0:
+        return None, ran
+    u = condition_dual(-y[0] / norm, centre, scale, W.shape[0] == 3)
+    u /= np.linalg.norm(u)
+    status: ClosureStatus = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
+    return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0), ran
 
 
 def closure_outcome(
@@ -504,9 +502,11 @@ def closure_outcome(
     the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
     centre, scale = conditioning(points)
     if solver == "kernel":
-        outcome = _kernel_outcome(W, centre, scale, tol)
+        outcome, ran = _kernel_outcome(W, centre, scale, tol)
         if outcome is not None:
             return outcome
+        if ran:  # the simplex ran and did not certify: running it again would not either
+            solver = "proxsuite"
     outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol, solver=solver)
     if outcome.separator is None:
         return outcome
