@@ -134,21 +134,29 @@ def contact_edges(
     return planar_edges(contact.oMc.rotation, contact.model, contact.mu)
 
 
+def contact_edge_list(
+    contacts: Sequence[Contact], cone_edges: int, *, planar: bool, outer: bool = False
+) -> list[np.ndarray]:
+    """:func:`contact_edges` of each contact; in space, contacts that share model and coefficients
+    share one array (built once: a single grasp call pays per distinct cone, not per contact)."""
+    if planar:
+        return [contact_edges(c, cone_edges, planar=True, outer=outer) for c in contacts]
+    built: dict[tuple, np.ndarray] = {}
+    edges = []
+    for c in contacts:
+        key = (c.model._value_, c.mu, c.torsion_mu)  # (a str hashes faster than an Enum)
+        if key not in built:
+            built[key] = contact_edges(c, cone_edges, outer=outer)
+        edges.append(built[key])
+    return edges
+
+
 def _wrench_set(
     contacts: list[Contact], cone_edges: int, planar: bool, outer: bool
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Primitive wrenches W (d, k) and the per-contact edge matrices E_i (m_i, k_i)."""
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    if planar:
-        edges = [contact_edges(c, cone_edges, planar=True, outer=outer) for c in contacts]
-    else:  # the pyramids of contacts that share model and coefficients are one array
-        cache: dict[tuple, np.ndarray] = {}
-        edges = []
-        for c in contacts:
-            key = (c.model._value_, c.mu, c.torsion_mu)  # (a str hashes faster than an Enum)
-            if key not in cache:
-                cache[key] = contact_edges(c, cone_edges, outer=outer)
-            edges.append(cache[key])
+    edges = contact_edge_list(contacts, cone_edges, planar=planar, outer=outer)
     columns, start = [], 0
     for contact, E in zip(contacts, edges, strict=True):
         columns.append(G[:, start : start + contact.m] @ E)

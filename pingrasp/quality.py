@@ -38,7 +38,7 @@ from .closure import (
     RANK_TOL,
     _wrench_set,
     closure_outcome,
-    contact_edges,
+    contact_edge_list,
     planar_tangents,
 )
 from .contact import Contact, ContactModel
@@ -667,16 +667,7 @@ def cone_matrices(
     """Block-diagonal halfspaces C (:math:`C f \\ge 0`) and edges E (:math:`f = E\\alpha`) of the
     contacts' (inscribed or planar) friction cones."""
     contacts = _check_contacts(contacts)
-    if planar:
-        edges = [contact_edges(c, cone_edges, planar=True) for c in contacts]
-    else:  # one array per distinct cone, so that block_diag sees identical blocks
-        distinct: dict[tuple, np.ndarray] = {}
-        edges = []
-        for c in contacts:
-            key = (c.model._value_, c.mu, c.torsion_mu)
-            if key not in distinct:
-                distinct[key] = contact_edges(c, cone_edges)
-            edges.append(distinct[key])
+    edges = contact_edge_list(contacts, cone_edges, planar=planar)
     halfspaces = [
         cone_halfspaces(
             c.model,
