@@ -17,6 +17,7 @@ Both draw on a ``matplotlib.figure.Figure`` (no pyplot, no display needed) and r
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
@@ -29,7 +30,7 @@ from .grasp import _check_contacts, scale_torques
 from .quality import ferrari_canny
 from .scaling import TORQUE_SCALE_RULE
 
-__all__ = ["plot_grasp", "plot_scores", "plot_wrench_space", "wrench_space_slices"]
+__all__ = ["WrenchSlices", "plot_grasp", "plot_scores", "plot_wrench_space", "wrench_space_slices"]
 
 
 def _figure():
@@ -40,28 +41,45 @@ def _figure():
     return Figure
 
 
+@dataclass(frozen=True, eq=False)
+class WrenchSlices:
+    """The force and torque slices of a grasp's L1 wrench space (:func:`wrench_space_slices`).
+
+    Attributes:
+        forces: vertices of the force slice (torque = 0), or the forces' projection (p, 3) [N].
+        torques: vertices of the torque slice (force = 0), or the scaled torques' projection
+            (q, 3) [N].
+        epsilon: the grasp's epsilon (0 when not force closure) [N].
+        torque_scale: the torque scale of the wrench space [1/m].
+        sliced: whether these are slices (force closure) or projections.
+    """
+
+    forces: np.ndarray
+    torques: np.ndarray
+    epsilon: float
+    torque_scale: float
+    sliced: bool
+
+
 def wrench_space_slices(
     contacts: Sequence[Contact],
     *,
     cone_edges: int = 8,
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
-) -> tuple[np.ndarray, np.ndarray, float, bool]:
-    """Vertices of the force slice (torque = 0) and the torque slice (force = 0) of the L1 GWS.
+) -> WrenchSlices:
+    """The force slice (torque = 0) and the torque slice (force = 0) of the L1 GWS.
 
-    Returns:
-        ``(force_vertices (p, 3) [N], torque_vertices (q, 3) [N], epsilon [N], sliced)``; when the
-        grasp is not force closure the origin is not inside the hull, the slices may be empty, and
-        the projections of the wrenches are returned instead (``sliced`` False).
+    When the grasp is not force closure the origin is not inside the hull, the slices may be empty,
+    and the projections of the wrenches are returned instead (``sliced`` False).
     """
     contacts = _check_contacts(contacts)
     quality = ferrari_canny(contacts, cone_edges=cone_edges, torque_scale=torque_scale,
                             object_radius=object_radius)  # fmt: skip
-    W = scale_torques(
-        primitive_wrenches(contacts, cone_edges=cone_edges), quality.torque_scale, False
-    )
+    scale = quality.torque_scale
+    W = scale_torques(primitive_wrenches(contacts, cone_edges=cone_edges), scale, False)
     if quality.epsilon <= 0.0:
-        return W[:3].T, W[3:].T, 0.0, False
+        return WrenchSlices(W[:3].T, W[3:].T, 0.0, scale, False)
     equations = ConvexHull(W.T).equations  # a . w + b <= 0 inside
     slices = []
     for rows in (slice(0, 3), slice(3, 6)):  # keep those coordinates, set the others to 0
@@ -71,7 +89,7 @@ def wrench_space_slices(
         except QhullError:  # pragma: no cover - the origin is interior for force closure
             vertices = np.zeros((0, 3))
         slices.append(vertices)
-    return slices[0], slices[1], quality.epsilon, True
+    return WrenchSlices(slices[0], slices[1], quality.epsilon, scale, True)
 
 
 def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
@@ -107,11 +125,11 @@ def plot_wrench_space(
         A ``matplotlib.figure.Figure`` with two 3-D panels.
     """
     figure = _figure()(figsize=(10, 5), dpi=100)
-    forces, torques, epsilon, sliced = wrench_space_slices(
+    space = wrench_space_slices(
         contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
     )
-    scale = ferrari_canny(contacts, cone_edges=cone_edges, torque_scale=torque_scale,
-                          object_radius=object_radius).torque_scale  # fmt: skip
+    forces, torques, epsilon, sliced = space.forces, space.torques, space.epsilon, space.sliced
+    scale = space.torque_scale
     kind = "slice" if sliced else "projection (not force closure)"
     for index, (vertices, label, axes) in enumerate(
         ((forces, "force", ("f_x", "f_y", "f_z")), (torques, "torque", ("s t_x", "s t_y", "s t_z")))

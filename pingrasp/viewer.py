@@ -35,7 +35,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import check_positive
 from .contact import Contact, ContactModel
-from .errors import ViewerError
+from .errors import PingraspError, ViewerError
 
 __all__ = [
     "SERVER_START_TIMEOUT",
@@ -338,10 +338,11 @@ class GraspViewer:
         from .plots import wrench_space_slices
 
         try:
-            forces, _, epsilon, sliced = wrench_space_slices(list(contacts))
-        except Exception:  # e.g. a wrench set too large for qhull: draw the scene without it
+            space = wrench_space_slices(list(contacts))
+        except PingraspError:  # e.g. a wrench set too large for qhull: draw the scene without it
             return
-        if not sliced or len(forces) < 4:
+        forces, epsilon = space.forces, space.epsilon
+        if not space.sliced or len(forces) < 4:
             return
         scale = (radius / float(np.abs(forces).max())) if hull_scale is None else hull_scale
         points = forces * scale

@@ -65,9 +65,11 @@ def test_score_csv_and_plot_from_the_command(tmp_path):
 
 def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
     contacts = tilted_tripod(0.3, 0.6)
-    forces, torques, epsilon, sliced = plots.wrench_space_slices(contacts)
-    assert sliced and epsilon > 0
+    space = plots.wrench_space_slices(contacts)
+    forces, torques, epsilon = space.forces, space.torques, space.epsilon
+    assert space.sliced and epsilon > 0
     quality = pg.ferrari_canny(contacts)
+    assert space.torque_scale == quality.torque_scale
     W = pg.primitive_wrenches(contacts)
     W[3:] *= quality.torque_scale
     equations = ConvexHull(W.T).equations
@@ -90,7 +92,7 @@ def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
     assert red.mean() > 0.0005
     # Not force closure: projections, said so.
     flat = plots.wrench_space_slices(contacts[:2])
-    assert flat[3] is False and flat[2] == 0.0
+    assert flat.sliced is False and flat.epsilon == 0.0
     with pytest.raises(pg.InvalidInputError):
         plots.plot_scores("not scores")
 
