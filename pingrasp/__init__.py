@@ -47,6 +47,7 @@ from .errors import (
     PenetrationError,
     PingraspError,
     ShapeError,
+    SimulationError,
     SingularChartError,
     SolverError,
     UnknownContactModelError,
@@ -84,11 +85,21 @@ from .robust import (
 from .sampling import sample_contacts, surface_samples
 from .scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
+from .simulation import (
+    DEXGRASPBENCH_HOLD,
+    HOLD_DIRECTIONS,
+    ContactSimulator,
+    HoldPhase,
+    HoldResult,
+    simulate_hold,
+)
 from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 
 __all__ = [
+    "DEXGRASPBENCH_HOLD",
     "DEXNET_DEFAULTS",
     "DEXNET_OBJECT_DEFAULTS",
+    "HOLD_DIRECTIONS",
     "PLANAR_ROWS",
     "SHIPPED_HANDS",
     "TORQUE_SCALE_RULE",
@@ -98,6 +109,7 @@ __all__ = [
     "CommandError",
     "Contact",
     "ContactModel",
+    "ContactSimulator",
     "DynamicsError",
     "EmptyGraspError",
     "EpsilonResult",
@@ -109,6 +121,8 @@ __all__ = [
     "GraspScores",
     "Hand",
     "HandGrasp",
+    "HoldPhase",
+    "HoldResult",
     "HullError",
     "InternalForces",
     "InvalidFrictionError",
@@ -130,6 +144,7 @@ __all__ = [
     "SceneContacts",
     "SceneState",
     "ShapeError",
+    "SimulationError",
     "SingularChartError",
     "SolverError",
     "SolverSettings",
@@ -167,6 +182,7 @@ __all__ = [
     "robust_quality_in_scene",
     "sample_contacts",
     "score_grasps",
+    "simulate_hold",
     "surface_samples",
     "tangent_basis",
     "torque_scales",

@@ -31,6 +31,7 @@ __all__ = [
     "PenetrationError",
     "PingraspError",
     "ShapeError",
+    "SimulationError",
     "SingularChartError",
     "SolverError",
     "UnknownContactModelError",
@@ -237,6 +238,28 @@ class SolverError(PingraspError, RuntimeError):
             f"{dual_residual:.3g}); loosen eps_abs or raise max_iter in SolverSettings, and "
             "report the problem data kept in this error's .data if it persists"
         )
+
+
+class SimulationError(PingraspError, RuntimeError):
+    """A contact simulation could not go on: its step diverged or its contact solver did not
+    converge. Nothing about the grasp can be concluded from it (it is never reported as "held").
+
+    Attributes:
+        reason: what went wrong, and how to fix it.
+        time: simulated time at the failing step [s].
+        dt: the time step [s].
+        residuals: the contact solver's residuals at exit (``primal``, ``dual``,
+            ``complementarity``), empty when the solver was not the cause.
+    """
+
+    def __init__(
+        self, reason: str, time: float, dt: float, residuals: dict[str, float] | None = None
+    ) -> None:
+        self.reason = reason
+        self.time = float(time)
+        self.dt = float(dt)
+        self.residuals = dict(residuals or {})
+        super().__init__(f"simulation stopped at t = {time:.4g} s (dt = {dt:.3g} s): {reason}")
 
 
 class HullError(PingraspError, RuntimeError):

@@ -596,6 +596,11 @@ class Scene:
         """The index of the object's body frame in :attr:`model` (its geometries hang from it)."""
         return self._object_frame_id
 
+    @property
+    def object_geometry_id(self) -> int:
+        """The index of the object's collision geometry in :attr:`collision_model`."""
+        return self._object_geom
+
     def _object_corners(self) -> np.ndarray:
         """The corners of the object geometry's bounding box, in the object frame (8, 3) [m]."""
         shape = self.object_shape

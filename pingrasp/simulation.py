@@ -1,0 +1,777 @@
+"""Does the grasp hold? Time-stepping with Coulomb friction on Pinocchio 4's constraint solvers.
+
+One step of :class:`ContactSimulator` (velocity level, impulses, semi-implicit Euler):
+
+1. coal finds the contacts: every pair ``(a, b)`` closer than the margin gives the points of its
+   contact patch (``coal.computeContactPatch``: four corners for a box face on a plane), each with
+   its signed gap d [m] and a frame whose z is coal's normal, from body a into body b.
+2. The free velocity, with a joint PD controller integrated implicitly (so a stiff controller
+   cannot make the step unstable):
+
+   .. math::
+
+       \\tilde M = M + h K_d + h^2 K_p, \\qquad
+       v_{free} = \\tilde M^{-1} \\big(M v + h(\\tau + K_p (q^* \\ominus q) - b(q, v) + \\tau_{ext})\\big).
+
+3. One :class:`pinocchio.PointContactConstraintModel` per contact point (Coulomb cone of
+   coefficient mu) and the Delassus matrix :math:`G = J \\tilde M^{-1} J^T`, with
+   :math:`J = J_b - J_a` the relative velocity of the two bodies at the point, in the contact frame.
+   Pinocchio's ADMM solver (or PGS) solves the nonlinear complementarity problem
+
+   .. math::
+
+       \\lambda \\in K_\\mu, \\quad \\sigma = G\\lambda + g, \\quad
+       \\sigma + \\mu \\|\\sigma_T\\| e_z \\in K_\\mu^*, \\quad \\lambda^T \\sigma = 0, \\qquad
+       g = J v_{free} + \\frac{1}{h}\\,[0, 0, \\bar d],
+
+   for the contact impulses :math:`\\lambda` [N s] (on body b, in the contact frame); the gap term
+   :math:`\\bar d = d` for an open gap (it may close in one step) and :math:`\\beta d` for a
+   penetration (pushed out at the rate :math:`\\beta / h`). Then
+   :math:`v^+ = v_{free} + \\tilde M^{-1} J^T \\lambda` and :math:`q^+ = q \\oplus h v^+`.
+
+:func:`simulate_hold` runs DexGraspBench's protocol on a hand and a free object with it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+import scipy.linalg
+
+from ._validation import as_array, check_friction, check_nonnegative, check_positive
+from .errors import InvalidInputError, SimulationError
+from .scene import HandGrasp, Scene
+
+__all__ = [
+    "DEXGRASPBENCH_HOLD",
+    "HOLD_DIRECTIONS",
+    "ContactSimulator",
+    "HoldPhase",
+    "HoldResult",
+    "SimContacts",
+    "SimStep",
+    "simulate_hold",
+]
+
+#: DexGraspBench's success test (``fc_mocap.py``, config ``trans_thre``/``angle_thre``, mu 0.6,
+#: kp 5): the object must move less than 5 cm and turn less than 15 degrees under an external force
+#: ``10 * obj_mass`` [N] (a disturbance of 10 [m/s^2] times the object's mass), held 2 s in each
+#: of the 6 directions.
+DEXGRASPBENCH_HOLD = {
+    "mu": 0.6,
+    "disturbance": 10.0,
+    "max_translation": 0.05,
+    "max_rotation": 15.0,
+    "duration": 2.0,
+    "stiffness": 5.0,
+}
+
+#: The six disturbance directions, in the world (hand root) frame: -x, +x, -y, +y, -z, +z.
+HOLD_DIRECTIONS = np.array(
+    [[-1.0, 0, 0], [1.0, 0, 0], [0, -1.0, 0], [0, 1.0, 0], [0, 0, -1.0], [0, 0, 1.0]]
+)
+
+_EZ = np.array([0.0, 0.0, 1.0])
+_ADMM_RULES = (pin.ADMMUpdateRule.SPECTRAL, pin.ADMMUpdateRule.LINEAR, pin.ADMMUpdateRule.OSQP)
+
+
+def _frame_with_z(point: np.ndarray, normal: np.ndarray) -> pin.SE3:
+    """A frame at ``point`` whose z axis is the unit vector ``normal``."""
+    rotation = pin.Quaternion.FromTwoVectors(_EZ, normal).matrix()
+    return pin.SE3(rotation, point)
+
+
+@dataclass(frozen=True, eq=False)
+class SimContacts:
+    """The contact points coal found at one configuration.
+
+    Attributes:
+        pairs: the index, in the simulator's ``pairs``, of each point's geometry pair.
+        joints: (joint of body a, joint of body b) per point.
+        frames: ``wMc`` per point: z along the normal from body a into body b.
+        gaps: signed distance of the two surfaces at each point [m] (negative: penetration).
+    """
+
+    pairs: tuple[int, ...]
+    joints: tuple[tuple[int, int], ...]
+    frames: tuple[pin.SE3, ...]
+    gaps: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+
+@dataclass(frozen=True, eq=False)
+class SimStep:
+    """One step of :class:`ContactSimulator`.
+
+    Attributes:
+        q: configuration after the step [rad, m].
+        v: velocity after the step [rad/s, m/s].
+        contacts: the contacts the step used (found at the configuration before it).
+        impulses: contact impulses :math:`\\lambda` (k, 3) on body b, in the contact frames
+            [N s]; ``impulses / dt`` are the mean contact forces over the step [N].
+        velocities: relative velocities :math:`\\sigma = J v^+` at the contacts (k, 3), contact
+            frames [m/s] (tangential part: sliding).
+        iterations: iterations of the contact solver (0 without contact).
+        residuals: the solver's ``primal``, ``dual`` and ``complementarity`` residuals.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    contacts: SimContacts
+    impulses: np.ndarray
+    velocities: np.ndarray
+    iterations: int
+    residuals: dict[str, float] = field(default_factory=dict)
+
+
+class ContactSimulator:
+    """Time-stepping of a Pinocchio model with frictional unilateral contacts (see the module).
+
+    Args:
+        model: the Pinocchio model (its ``gravity`` is used).
+        collision_model: its coal geometry.
+        pairs: geometry index pairs ``(a, b)`` that may touch; impulses act on b, normals point from
+            a into b (put the pushing body, a finger or the ground, first).
+        mu: Coulomb friction coefficient of every contact [-].
+        dt: time step [s].
+        margin: contacts are taken within this distance [m] (coal's security margin).
+        solver: ``"admm"`` (Pinocchio's ADMM) or ``"pgs"`` (projected Gauss-Seidel).
+        tol: absolute and relative feasibility and complementarity tolerance of the solver.
+        max_iterations: iteration limit of the solver.
+        baumgarte: fraction of a penetration pushed out per step [-] (in [0, 1]).
+        stiffness: joint PD stiffness :math:`K_p` per velocity coordinate (nv,) [N m/rad], or one
+            number; 0 where there is no controller.
+        damping: joint PD damping :math:`K_d` (nv,) [N m s/rad], or one number.
+
+    Raises:
+        InvalidInputError: a pair index out of range, a pair on one joint, a bad number.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        collision_model: pin.GeometryModel,
+        pairs: Sequence[tuple[int, int]],
+        *,
+        mu: float = 0.6,
+        dt: float = 2e-3,
+        margin: float = 1e-3,
+        solver: str = "admm",
+        tol: float = 1e-9,
+        max_iterations: int = 2000,
+        baumgarte: float = 0.2,
+        stiffness: npt.ArrayLike = 0.0,
+        damping: npt.ArrayLike = 0.0,
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.collision_model = collision_model
+        self.geometry_data = pin.GeometryData(collision_model)
+        self.mu = check_friction(mu, "mu")
+        self.dt = check_positive(dt, "dt", "[s]")
+        self.margin = check_positive(margin, "margin", "[m]")
+        self.baumgarte = check_nonnegative(baumgarte, "baumgarte")
+        if self.baumgarte > 1.0:
+            raise InvalidInputError(f"baumgarte must be in [0, 1], got {self.baumgarte!r}")
+        if solver not in ("admm", "pgs"):
+            raise InvalidInputError(f"solver must be 'admm' or 'pgs', got {solver!r}")
+        self.solver = solver
+        self.tol = check_positive(tol, "tol")
+        if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
+            raise InvalidInputError(f"max_iterations must be an int, got {max_iterations!r}")
+        if max_iterations < 1:
+            raise InvalidInputError(f"max_iterations must be >= 1, got {max_iterations!r}")
+        self.max_iterations = int(max_iterations)
+        nv, ngeom = model.nv, len(collision_model.geometryObjects)
+        self.stiffness = self._gains(stiffness, "stiffness", nv)
+        self.damping = self._gains(damping, "damping", nv)
+        checked = []
+        for pair in pairs:
+            a, b = (int(i) for i in pair)
+            if not (0 <= a < ngeom and 0 <= b < ngeom):
+                raise InvalidInputError(
+                    f"geometry pair {pair!r} is out of range: the model has {ngeom} geometries"
+                )
+            ja = collision_model.geometryObjects[a].parentJoint
+            jb = collision_model.geometryObjects[b].parentJoint
+            if ja == jb:
+                raise InvalidInputError(
+                    f"geometry pair {pair!r}: both geometries are on joint {ja}"
+                )
+            checked.append((a, b))
+        self.pairs = tuple(checked)
+        # Bounding spheres (centre in the geometry frame, radius): a pair farther apart than the
+        # sum of its radii plus the margin cannot touch, and skips coal's narrow phase.
+        self._spheres = []
+        for g in collision_model.geometryObjects:
+            g.geometry.computeLocalAABB()
+            radius = float(g.geometry.aabb_radius)
+            centre = np.array(g.geometry.aabb_center, dtype=float)
+            self._spheres.append((centre, radius if np.isfinite(radius) else np.inf))
+        self._request = coal.CollisionRequest()
+        self._request.security_margin = self.margin
+        self._request.num_max_contacts = 1
+        self._patch_request = coal.ContactPatchRequest()
+        self._distance_request = coal.DistanceRequest()
+        self._meshes = [
+            isinstance(g.geometry, coal.BVHModelBase) for g in collision_model.geometryObjects
+        ]
+        if solver == "admm":
+            self._solver = pin.ADMMConstraintSolver()
+            self._settings = pin.ADMMSolverSettings()
+            # The spectral rho rule converges where the default (OSQP's) stalls: on a singular
+            # Delassus matrix, e.g. a fingertip and its phalanx on one face. When it does not, the
+            # linear rule, then OSQP's, are tried before giving up.
+            self._settings.admm_update_rule = pin.ADMMUpdateRule.SPECTRAL
+        else:
+            self._solver = pin.PGSConstraintSolver()
+            self._settings = pin.PGSSolverSettings()
+        for name in ("absolute_feasibility_tol", "relative_feasibility_tol",
+                     "absolute_complementarity_tol", "relative_complementarity_tol"):  # fmt: skip
+            setattr(self._settings, name, self.tol)
+        self._settings.max_iterations = self.max_iterations
+
+    @staticmethod
+    def _gains(value: npt.ArrayLike, name: str, nv: int) -> np.ndarray:
+        array = np.asarray(as_array(value, (None,) if np.ndim(value) else (), name), dtype=float)
+        gains = np.full(nv, float(array)) if array.ndim == 0 else as_array(array, (nv,), name)
+        if np.any(gains < 0):
+            raise InvalidInputError(f"{name} must be >= 0, got {gains!r}")
+        return gains
+
+    def _check_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        return as_array(q, (self.model.nq,), "q"), as_array(v, (self.model.nv,), "v")
+
+    def _transform(self, geometry: int) -> coal.Transform3s:
+        oMg = self.geometry_data.oMg[geometry]
+        return coal.Transform3s(oMg.rotation, oMg.translation)
+
+    def detect(self, q: npt.ArrayLike) -> SimContacts:
+        """The contact points at q: coal's contact patch of every pair within the margin."""
+        q = as_array(q, (self.model.nq,), "q")
+        pin.forwardKinematics(self.model, self.data, q)
+        return self._detect()
+
+    def _detect(self) -> SimContacts:
+        """The contacts at the configuration of ``self.data`` (kinematics already run)."""
+        model, gmodel = self.model, self.collision_model
+        pin.updateGeometryPlacements(model, self.data, gmodel, self.geometry_data)
+        pairs, joints, frames, gaps = [], [], [], []
+        oMg, spheres = self.geometry_data.oMg, self._spheres
+        for k, (a, b) in enumerate(self.pairs):
+            (ca, ra), (cb, rb) = spheres[a], spheres[b]
+            if ra + rb < np.inf:
+                apart = float(np.linalg.norm(oMg[a].act(ca) - oMg[b].act(cb))) - ra - rb
+                if apart > self.margin:
+                    continue
+            ga, gb = gmodel.geometryObjects[a], gmodel.geometryObjects[b]
+            ta, tb = self._transform(a), self._transform(b)
+            found = (
+                self._mesh_contact(ga.geometry, ta, gb.geometry, tb)
+                if self._meshes[a] or self._meshes[b]
+                else self._patch_contacts(ga.geometry, ta, gb.geometry, tb)
+            )
+            for point, normal, gap in found:
+                pairs.append(k)
+                joints.append((ga.parentJoint, gb.parentJoint))
+                frames.append(_frame_with_z(point, normal))
+                gaps.append(gap)
+        return SimContacts(tuple(pairs), tuple(joints), tuple(frames), np.array(gaps))
+
+    def _patch_contacts(
+        self, shape_a, ta, shape_b, tb
+    ) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """Convex shapes: the points of coal's contact patch, with its normal (a into b)."""
+        result = coal.CollisionResult()
+        coal.collide(shape_a, ta, shape_b, tb, self._request, result)
+        if not result.isCollision():
+            return []
+        patches = coal.ContactPatchResult(self._patch_request)
+        coal.computeContactPatch(shape_a, ta, shape_b, tb, result, self._patch_request, patches)
+        found = []
+        for i in range(patches.numContactPatches()):
+            patch = patches.getContactPatch(i)
+            normal, gap = np.array(patch.getNormal()), float(patch.penetration_depth)
+            found += [(np.array(patch.getPoint(j)), normal, gap) for j in range(patch.size())]
+        return found
+
+    def _mesh_contact(self, shape_a, ta, shape_b, tb) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """A triangle mesh (not convex): one point, between coal's witness points, with coal's
+        distance normal (a into b; the patch normal of a mesh follows its triangles' winding)."""
+        result = coal.DistanceResult()
+        gap = coal.distance(shape_a, ta, shape_b, tb, self._distance_request, result)
+        if gap > self.margin:
+            return []
+        normal = np.array(result.normal, dtype=float)
+        norm = float(np.linalg.norm(normal))
+        if not norm > 0.0:  # pragma: no cover - coal gives a normal for every pair it measures
+            return []
+        point = 0.5 * (np.array(result.getNearestPoint1()) + np.array(result.getNearestPoint2()))
+        return [(point, normal / norm, float(gap))]
+
+    def generalized_force(self, joint: int, force: npt.ArrayLike) -> np.ndarray:
+        """The generalized force (nv,) of a force [N] in the world frame applied at the centre of
+        mass of the body of ``joint``, at the configuration of the last step or :meth:`detect`."""
+        force = as_array(force, (3,), "force")
+        data = self.data
+        com = data.oMi[joint].act(self.model.inertias[joint].lever)
+        local = data.oMi[joint].actInv(pin.Force(force, np.cross(com, force)))
+        J = pin.getJointJacobian(self.model, data, joint, pin.LOCAL)
+        return J.T @ local.vector
+
+    def step(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        tau: npt.ArrayLike | None = None,
+        *,
+        q_target: npt.ArrayLike | None = None,
+        tau_ext: npt.ArrayLike | None = None,
+        contacts: SimContacts | None = None,
+    ) -> SimStep:
+        """Advance one step of ``dt`` from (q, v).
+
+        Args:
+            q: configuration (nq,); v: velocity (nv,).
+            tau: joint torques (nv,) [N m], zero by default (none on a free-flyer).
+            q_target: the PD controller's target configuration (nq,), q by default.
+            tau_ext: other generalized forces (nv,), e.g. :meth:`generalized_force`.
+            contacts: use these contacts instead of detecting them at q (e.g. with their gaps
+                set to 0, to compare with a bilateral solution).
+
+        Raises:
+            SimulationError: the solver did not converge, or the state is no longer finite.
+        """
+        model, data, h = self.model, self.data, self.dt
+        q, v = self._check_state(q, v)
+        tau = np.zeros(model.nv) if tau is None else as_array(tau, (model.nv,), "tau")
+        force = tau.copy()
+        if tau_ext is not None:
+            force += as_array(tau_ext, (model.nv,), "tau_ext")
+        if q_target is not None:
+            target = as_array(q_target, (model.nq,), "q_target")
+            force += self.stiffness * pin.difference(model, q, target)
+        pin.computeJointJacobians(model, data, q)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        b = pin.nle(model, data, q, v)
+        M_implicit = M + np.diag(h * self.damping + h * h * self.stiffness)
+        factor = np.linalg.cholesky(M_implicit)
+        v_free = _cho_solve(factor, M @ v + h * (force - b))
+        if contacts is None:
+            contacts = self._detect()
+        elif not isinstance(contacts, SimContacts):
+            raise InvalidInputError(f"contacts must be SimContacts, got {type(contacts).__name__}")
+        k = len(contacts)
+        if k == 0:
+            v_next, impulses, velocities, iterations, residuals = v_free, np.zeros((0, 3)), np.zeros((0, 3)), 0, {}  # fmt: skip
+        else:
+            v_next, impulses, velocities, iterations, residuals = self._solve_contacts(
+                contacts, factor, v_free
+            )
+        if not (np.all(np.isfinite(v_next))):
+            raise SimulationError("the velocity is no longer finite: use a smaller dt", 0.0, h)
+        q_next = pin.integrate(model, q, h * v_next)
+        return SimStep(q_next, v_next, contacts, impulses, velocities, iterations, residuals)
+
+    def _solve_contacts(self, contacts: SimContacts, factor: np.ndarray, v_free: np.ndarray):
+        model, data, h = self.model, self.data, self.dt
+        cmodels = pin.StdVec_ConstraintModel()
+        cdatas = pin.StdVec_ConstraintData()
+        rows = []
+        for (ja, jb), wMc in zip(contacts.joints, contacts.frames, strict=True):
+            point = pin.PointContactConstraintModel(
+                model, ja, data.oMi[ja].actInv(wMc), jb, data.oMi[jb].actInv(wMc)
+            )
+            point.setFriction(self.mu)
+            cmodel = pin.ConstraintModel(point)
+            cdata = cmodel.createData()
+            cmodel.calc(model, data, cdata)
+            rows.append(cmodel.jacobian(model, data, cdata))
+            cmodels.append(cmodel)
+            cdatas.append(cdata)
+        J = np.vstack(rows)
+        MinvJT = _cho_solve(factor, J.T)
+        G = J @ MinvJT
+        G = 0.5 * (G + G.T)
+        g = J @ v_free
+        gaps = contacts.gaps
+        g[2::3] += np.where(gaps > 0.0, gaps, self.baumgarte * gaps) / h
+        if self.solver == "admm":
+            for rule in _ADMM_RULES:
+                self._settings.admm_update_rule = rule
+                result = pin.ADMMSolverResult()
+                # ADMM changes the Delassus operator it is given: a fresh one per attempt.
+                self._solver.solve(
+                    pin.DelassusOperatorDense(G), g, cmodels, cdatas, self._settings, result
+                )
+                if result.converged:
+                    break
+        else:
+            result = pin.PGSSolverResult()
+            self._solver.solve(
+                pin.DelassusOperatorDense(G), g, cmodels, cdatas, self._settings, result
+            )
+        residuals = {
+            "primal": float(result.primal_feasibility),
+            "dual": float(result.dual_feasibility),
+            "complementarity": float(result.complementarity),
+        }
+        if not result.converged:
+            raise SimulationError(
+                f"the {self.solver.upper()} contact solver did not converge in "
+                f"{result.iterations} iterations on {len(contacts)} contact points (ADMM: with each of "
+                "its rho rules); raise "
+                "max_iterations or loosen tol",
+                0.0,
+                h,
+                residuals,
+            )
+        impulses = np.array(result.retrieveConstraintImpulses())
+        v_next = v_free + MinvJT @ impulses
+        velocities = G @ impulses + g
+        return (
+            v_next,
+            impulses.reshape(-1, 3),
+            velocities.reshape(-1, 3),
+            int(result.iterations),
+            residuals,
+        )
+
+
+def _cho_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve :math:`L L^T x = rhs` with the lower Cholesky factor L."""
+    return scipy.linalg.cho_solve((factor, True), rhs)
+
+
+# --- The hold test ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class HoldPhase:
+    """One phase of :func:`simulate_hold`: from the grasp, gravity and one disturbance.
+
+    Attributes:
+        direction: the disturbance direction (3,) in the world frame, or None (gravity only).
+        held: the object stayed within both thresholds for the whole phase.
+        times: time of each recorded state (N,) [s], from 0.
+        object_poses: the object frame in the world at each time, ``[x, y, z, qx, qy, qz, qw]``
+            (N, 7) [m, -].
+        translation: distance of the object's origin from its start, per time (N,) [m].
+        rotation: angle of the object's rotation from its start, per time (N,) [deg].
+        forces: per step, the mean contact forces on the object over the step (k, 3), world
+            frame [N] (k varies with the contacts found).
+        points: per step, the contact points (k, 3), world frame [m].
+        normal_force: the sum of the normal contact forces per step (N - 1,) [N].
+        slip: per geometry pair that touched, the sliding distance accumulated over the phase,
+            :math:`\\sum_t h \\max_c \\|\\sigma_T\\|` [m].
+        steps: steps run (fewer than planned when the object left the thresholds).
+    """
+
+    direction: np.ndarray | None
+    held: bool
+    times: np.ndarray
+    object_poses: np.ndarray
+    translation: np.ndarray
+    rotation: np.ndarray
+    forces: tuple[np.ndarray, ...] = field(repr=False)
+    points: tuple[np.ndarray, ...] = field(repr=False)
+    normal_force: np.ndarray = field(repr=False)
+    slip: dict[int, float]
+    steps: int
+
+    @property
+    def max_slip(self) -> float:
+        """The largest accumulated slip of any touching pair in the phase [m]."""
+        return max(self.slip.values(), default=0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class HoldResult:
+    """The outcome of :func:`simulate_hold`.
+
+    Attributes:
+        held: the grasp held in every phase (gravity alone, then each disturbance direction).
+        phases: the phases run, gravity first (with ``stop_early``, the run ends at the first
+            phase that does not hold).
+        max_translation: largest distance of the object from its start over all phases [m].
+        max_rotation: largest rotation of the object over all phases [deg].
+        max_slip: largest accumulated slip at any contact pair in any phase [m].
+        mass: the object's mass used [kg]; disturbance: the force applied [N].
+        dt: the time step [s]; steps: steps simulated in all.
+        settings: the parameters of the run (thresholds, mu, squeeze, gains, solver).
+    """
+
+    held: bool
+    phases: tuple[HoldPhase, ...]
+    max_translation: float
+    max_rotation: float
+    max_slip: float
+    mass: float
+    disturbance: float
+    dt: float
+    steps: int
+    settings: dict = field(repr=False)
+
+
+def _pose7(M: pin.SE3) -> np.ndarray:
+    return pin.SE3ToXYZQUAT(M)
+
+
+def _object_model(scene: Scene, mass: float | None) -> tuple[pin.Model, int, float]:
+    """A copy of the scene's model, the object's mass set to ``mass`` (same shape)."""
+    model = pin.Model(scene.model)
+    joint = model.frames[scene.object_frame_id].parentJoint
+    inertia = model.inertias[joint]
+    if mass is not None:
+        ratio = mass / inertia.mass
+        model.inertias[joint] = pin.Inertia(mass, inertia.lever, inertia.inertia * ratio)
+    return model, joint, float(model.inertias[joint].mass)
+
+
+def simulate_hold(
+    scene: Scene,
+    grasp: HandGrasp | npt.ArrayLike,
+    *,
+    duration: float = DEXGRASPBENCH_HOLD["duration"],
+    dt: float = 2e-3,
+    disturbance: float = DEXGRASPBENCH_HOLD["disturbance"],
+    mu: float = DEXGRASPBENCH_HOLD["mu"],
+    squeeze: float | None = None,
+    object_mass: float | None = None,
+    max_translation: float = DEXGRASPBENCH_HOLD["max_translation"],
+    max_rotation: float = DEXGRASPBENCH_HOLD["max_rotation"],
+    stiffness: float = DEXGRASPBENCH_HOLD["stiffness"],
+    damping: float = 0.1,
+    gravity: float = 9.81,
+    margin: float = 1e-3,
+    max_penetration: float | None = None,
+    solver: str = "admm",
+    tol: float = 1e-7,
+    max_iterations: int = 2000,
+    stop_early: bool = True,
+) -> HoldResult:
+    """Does the hand hold the object? DexGraspBench's test, simulated with Coulomb friction.
+
+    The hand's joints are held by a PD controller (stiffness ``stiffness``, damping ``damping``,
+    gravity compensated) whose target is the grasp's configuration pushed in by the squeeze:
+    :math:`q^* = q_g + K_p^{-1} J_h^T f_s`, with :math:`f_s` the normal force ``squeeze`` at each
+    contact of the grasp, so that while the object stays put each contact is pressed with about
+    that force. The object is free. Seven phases, each from the grasp at rest and lasting
+    ``duration``: gravity alone, then gravity and a force of ``disturbance`` times the object's
+    mass at its centre of mass along each of :data:`HOLD_DIRECTIONS` (world frame). A phase holds
+    while the object's origin stays within ``max_translation`` of its start and its rotation within
+    ``max_rotation``; the grasp holds if every phase does. Each step re-detects the contacts with
+    coal and solves them with Pinocchio's ADMM (:class:`ContactSimulator`).
+
+    DexGraspBench applies ``10 * obj_mass`` [N] (its ``fc_mocap.py``), about the object's weight:
+    that is ``disturbance=10`` [m/s^2] here; pass ``disturbance=98.1`` for ten weights.
+
+    Args:
+        scene: a scene with ``free_object=True``.
+        grasp: a :class:`~pingrasp.scene.HandGrasp` (from :meth:`~pingrasp.scene.Scene.close_hand`)
+            or a configuration (nq,) at which the hand touches the object.
+        duration: length of each phase [s].
+        dt: time step [s]; the object, pushed by gravity and the disturbance, must not travel more
+            than ``margin`` in one step from rest (:math:`(g + a) h^2 \\le` margin).
+        disturbance: the disturbing force per unit of object mass [m/s^2] (0: gravity only).
+        mu: Coulomb friction coefficient of every hand-object contact [-].
+        squeeze: normal force per contact the controller presses with [N]; default
+            :math:`m (g + a) / (\\mu k)` for k contacts (their friction can just carry the load
+            if the load is shared).
+        object_mass: the object's mass [kg], its inertia scaled to match (default: the scene's).
+        max_translation: the allowed displacement [m]; max_rotation: the allowed rotation [deg].
+        stiffness: PD stiffness of every hand joint [N m/rad]; damping: [N m s/rad].
+        gravity: g [m/s^2] along -z of the world frame.
+        margin: contact detection distance [m].
+        max_penetration: a contact deeper than this stops the run with an error [m] (default a
+            tenth of the object's radius).
+        solver: ``"admm"`` or ``"pgs"`` (Pinocchio's constraint solvers).
+        tol, max_iterations: the contact solver's tolerance and iteration limit per step.
+        stop_early: stop at the first phase that does not hold (the verdict is then known).
+
+    Raises:
+        InvalidInputError: a fixed object, a grasp that does not touch the object, a bad number,
+            a dt too large for the margin.
+        SimulationError: the contact solver did not converge, or a contact penetrated deeper than
+            ``max_penetration`` (the step is too coarse): never reported as held.
+    """
+    if not isinstance(scene, Scene):
+        raise InvalidInputError(f"scene must be a pingrasp Scene, got {type(scene).__name__}")
+    if not scene.free_object:
+        raise InvalidInputError(
+            "simulate_hold needs a free object: load_scene(..., free_object=True)"
+        )
+    duration = check_positive(duration, "duration", "[s]")
+    dt = check_positive(dt, "dt", "[s]")
+    disturbance = check_nonnegative(disturbance, "disturbance", "[m/s^2]")
+    gravity = check_nonnegative(gravity, "gravity", "[m/s^2]")
+    margin = check_positive(margin, "margin", "[m]")
+    max_translation = check_positive(max_translation, "max_translation", "[m]")
+    max_rotation = check_positive(max_rotation, "max_rotation", "[deg]")
+    stiffness = check_positive(stiffness, "stiffness", "[N m/rad]")
+    damping = check_nonnegative(damping, "damping", "[N m s/rad]")
+    if object_mass is not None:
+        object_mass = check_positive(object_mass, "object_mass", "[kg]")
+    if not isinstance(stop_early, bool):
+        raise InvalidInputError(f"stop_early must be a bool, got {stop_early!r}")
+    if dt > duration:
+        raise InvalidInputError(f"dt = {dt} s is longer than the phase ({duration} s)")
+    if (gravity + disturbance) * dt * dt > margin:
+        limit = np.sqrt(margin / max(gravity + disturbance, 1e-300))
+        raise InvalidInputError(
+            f"dt = {dt} s is too large: in one step from rest the object would move "
+            f"{(gravity + disturbance) * dt * dt:.3g} m, more than the contact margin {margin} m, "
+            f"so contacts would be found too late; use dt <= {limit:.3g} s or a larger margin"
+        )
+    q0 = grasp.q if isinstance(grasp, HandGrasp) else grasp
+    q0 = scene._check_q(q0).copy()
+    depth_limit = (
+        0.1 * scene.object_radius
+        if max_penetration is None
+        else check_positive(max_penetration, "max_penetration", "[m]")
+    )
+    model, object_joint, mass = _object_model(scene, object_mass)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
+    nh = model.nv - 6
+    gains = np.concatenate([np.full(nh, stiffness), np.zeros(6)])
+    damp = np.concatenate([np.full(nh, damping), np.zeros(6)])
+    target_geom = scene.object_geometry_id
+    pairs = [
+        (i, target_geom)
+        for i, g in enumerate(scene.collision_model.geometryObjects)
+        if g.parentJoint != object_joint and i != target_geom
+    ]
+    sim = ContactSimulator(
+        model, scene.collision_model, pairs, mu=mu, dt=dt, margin=margin, solver=solver, tol=tol,
+        max_iterations=max_iterations, stiffness=gains, damping=damp,
+    )  # fmt: skip
+    start = sim.detect(q0)
+    if len(start) == 0:
+        raise InvalidInputError(
+            f"the grasp does not touch the object: no hand geometry is within {margin} m of it at "
+            "this configuration; close the hand first (Scene.close_hand)"
+        )
+    # The squeeze: J_h^T f_s at the grasp, f_s = squeeze along each contact normal (on the object).
+    if squeeze is None:
+        squeeze = mass * (gravity + disturbance) / (mu * len(start)) if mu > 0 else 1.0
+    squeeze = check_nonnegative(squeeze, "squeeze", "[N]")
+    push = np.zeros(model.nv)
+    pin.computeJointJacobians(model, sim.data, q0)
+    for (ja, _), wMc in zip(start.joints, start.frames, strict=True):
+        J = pin.getFrameJacobian(model, sim.data, ja, sim.data.oMi[ja].actInv(wMc), pin.LOCAL)
+        push += J[:3].T @ (squeeze * _EZ)  # balances the object's reaction -f_s z on the finger
+    q_target = pin.integrate(model, q0, np.where(gains > 0, push / np.maximum(gains, 1e-300), 0.0))
+    settings = {
+        "mu": mu, "squeeze": squeeze, "stiffness": stiffness, "damping": damping,
+        "max_translation": max_translation, "max_rotation": max_rotation, "solver": solver,
+        "duration": duration, "margin": margin, "gravity": gravity,
+    }  # fmt: skip
+    phases = []
+    steps_total = 0
+    n_steps = max(1, round(duration / dt))
+    for direction in [None, *HOLD_DIRECTIONS]:
+        phase = _run_phase(
+            sim, q0, q_target, object_joint, nh, direction, mass * disturbance, n_steps,
+            max_translation, max_rotation, depth_limit,
+        )  # fmt: skip
+        phases.append(phase)
+        steps_total += phase.steps
+        if stop_early and not phase.held:
+            break
+    return HoldResult(
+        held=all(p.held for p in phases) and len(phases) == 1 + len(HOLD_DIRECTIONS),
+        phases=tuple(phases),
+        max_translation=max(float(p.translation.max()) for p in phases),
+        max_rotation=max(float(p.rotation.max()) for p in phases),
+        max_slip=max(p.max_slip for p in phases),
+        mass=mass,
+        disturbance=mass * disturbance,
+        dt=dt,
+        steps=steps_total,
+        settings=settings,
+    )
+
+
+def _run_phase(
+    sim: ContactSimulator,
+    q0: np.ndarray,
+    q_target: np.ndarray,
+    object_joint: int,
+    nh: int,
+    direction: np.ndarray | None,
+    force: float,
+    n_steps: int,
+    max_translation: float,
+    max_rotation: float,
+    depth_limit: float,
+) -> HoldPhase:
+    model, data, dt = sim.model, sim.data, sim.dt
+    q, v = q0.copy(), np.zeros(model.nv)
+    pin.forwardKinematics(model, data, q)
+    wMo0 = pin.SE3(data.oMi[object_joint])
+    poses, translation, rotation = [_pose7(wMo0)], [0.0], [0.0]
+    forces: list[np.ndarray] = []
+    points: list[np.ndarray] = []
+    normal: list[float] = []
+    slip: dict[int, float] = {}
+    held = True
+    for i in range(n_steps):
+        pin.computeJointJacobians(model, data, q)
+        tau = np.zeros(model.nv)
+        tau[:nh] = pin.computeGeneralizedGravity(model, data, q)[:nh]
+        tau_ext = None
+        if direction is not None and force > 0.0:
+            tau_ext = sim.generalized_force(object_joint, force * direction)
+        try:
+            step = sim.step(q, v, tau, q_target=q_target, tau_ext=tau_ext)
+        except SimulationError as exc:
+            raise SimulationError(exc.reason, i * dt, dt, exc.residuals) from exc
+        if len(step.contacts) and step.contacts.gaps.min() < -depth_limit:
+            raise SimulationError(
+                f"a contact penetrated {-step.contacts.gaps.min():.3g} m, deeper than "
+                f"max_penetration = {depth_limit:.3g} m: the step is too coarse for these "
+                f"contacts; use a smaller dt (try {dt / 4:.3g} s)",
+                i * dt,
+                dt,
+            )
+        q, v = step.q, step.v
+        frames = step.contacts.frames
+        world = [f.rotation @ i for f, i in zip(frames, step.impulses, strict=True)]
+        forces.append(np.array(world).reshape(-1, 3) / dt)
+        points.append(np.array([f.translation for f in frames]).reshape(-1, 3))
+        normal.append(float(step.impulses[:, 2].sum()) / dt)
+        sliding: dict[int, float] = {}
+        for pair, speed in zip(step.contacts.pairs, np.linalg.norm(step.velocities[:, :2], axis=1), strict=True):  # fmt: skip
+            sliding[pair] = max(sliding.get(pair, 0.0), float(speed))
+        for pair, speed in sliding.items():
+            slip[pair] = slip.get(pair, 0.0) + speed * dt
+        pin.forwardKinematics(model, data, q)
+        wMo = data.oMi[object_joint]
+        poses.append(_pose7(wMo))
+        translation.append(float(np.linalg.norm(wMo.translation - wMo0.translation)))
+        rotation.append(float(np.degrees(np.linalg.norm(pin.log3(wMo0.rotation.T @ wMo.rotation)))))
+        if translation[-1] >= max_translation or rotation[-1] >= max_rotation:
+            held = False
+            break
+    steps = len(forces)
+    return HoldPhase(
+        direction=None if direction is None else direction.copy(),
+        held=held,
+        times=dt * np.arange(steps + 1),
+        object_poses=np.array(poses),
+        translation=np.array(translation),
+        rotation=np.array(rotation),
+        forces=tuple(forces),
+        points=tuple(points),
+        normal_force=np.array(normal),
+        slip=slip,
+        steps=steps,
+    )

@@ -1,0 +1,255 @@
+"""Frictional contact simulation: closed forms, Pinocchio's bilateral dynamics, energy, the hold."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pingrasp.errors import InvalidInputError, SimulationError
+from pingrasp.scene import load_scene
+from pingrasp.simulation import (
+    DEXGRASPBENCH_HOLD,
+    HOLD_DIRECTIONS,
+    ContactSimulator,
+    SimContacts,
+    simulate_hold,
+)
+
+G = 9.81
+
+
+def box_on_plane(mass=2.0, side=(0.2, 0.1, 0.05), tilt=0.0):
+    """A free box resting on the plane z = 0; an incline of ``tilt`` [rad] is the plane with
+    gravity turned about y (the box slides along +x)."""
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "box")
+    model.appendBodyToJoint(joint, pin.Inertia.FromBox(mass, *side), pin.SE3.Identity())
+    model.gravity = pin.Motion(G * np.array([np.sin(tilt), 0.0, -np.cos(tilt)]), np.zeros(3))
+    geometry = pin.GeometryModel()
+    plane = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    geometry.addGeometryObject(pin.GeometryObject("ground", 0, pin.SE3.Identity(), plane))
+    geometry.addGeometryObject(
+        pin.GeometryObject("box", joint, pin.SE3.Identity(), coal.Box(*side))
+    )
+    q = pin.neutral(model)
+    q[2] = side[2] / 2
+    return model, geometry, q
+
+
+def run(sim, q, v, steps):
+    for _ in range(steps):
+        step = sim.step(q, v)
+        q, v = step.q, step.v
+    return q, v, step
+
+
+@pytest.mark.parametrize(("solver", "tol", "rel"), [("admm", 1e-9, 1e-7), ("pgs", 1e-7, 1e-4)])
+def test_box_rests_on_a_plane_with_its_weight_on_the_four_corners(solver, tol, rel):
+    """(PGS converges slowly on the four redundant corners: a looser tolerance and accuracy.)"""
+    model, geometry, q = box_on_plane(mass=2.0)
+    sim = ContactSimulator(
+        model, geometry, [(0, 1)], mu=0.5, dt=1e-3, solver=solver, tol=tol, max_iterations=20000
+    )
+    q, v, step = run(sim, q, np.zeros(6), 200)
+    assert len(step.contacts) == 4  # coal's patch: the four corners of the bottom face
+    corners = np.array([f.translation[:2] for f in step.contacts.frames])
+    assert np.allclose(np.sort(np.abs(corners), axis=0), [[0.1, 0.05]] * 4, atol=1e-9)
+    forces = step.impulses / sim.dt
+    assert np.sum(forces[:, 2]) == pytest.approx(2.0 * G, rel=rel)
+    # Tangential forces may cancel pairwise (the four corners are statically indeterminate).
+    assert np.allclose(forces[:, :2].sum(axis=0), 0.0, atol=rel * G)
+    assert np.allclose(v, 0.0, atol=rel)
+    assert q[2] == pytest.approx(0.025, abs=1e-6)
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.7])
+@pytest.mark.parametrize("ratio", [0.5, 0.9, 1.1, 1.6])
+def test_block_on_an_incline_sticks_below_atan_mu_and_slides_at_g_sin_minus_mu_cos(mu, ratio):
+    """tan(theta) = ratio * mu: below 1 it sticks, above it slides with a = g (sin - mu cos)."""
+    theta = np.arctan(ratio * mu)
+    model, geometry, q = box_on_plane(mass=1.3, tilt=theta)
+    dt, steps = 1e-3, 300
+    sim = ContactSimulator(model, geometry, [(0, 1)], mu=mu, dt=dt)
+    q, v, step = run(sim, q, np.zeros(6), steps)
+    expected = max(0.0, G * (np.sin(theta) - mu * np.cos(theta)))
+    assert v[0] == pytest.approx(expected * steps * dt, abs=1e-7)
+    assert q[0] == pytest.approx(expected * dt * dt * steps * (steps + 1) / 2, abs=1e-8)
+    assert np.allclose(v[1:], 0.0, atol=1e-7)
+    forces = step.impulses.sum(axis=0) / dt  # the plane holds the weight across the slope
+    assert forces[2] == pytest.approx(1.3 * G * np.cos(theta), rel=1e-6)
+    friction = -1.3 * G * np.sin(theta) if ratio < 1 else -mu * forces[2]
+    assert forces[0] == pytest.approx(friction, rel=1e-5)
+
+
+def test_without_friction_sliding_and_spinning_go_on_and_an_impact_keeps_the_tangential_motion():
+    model, geometry, q0 = box_on_plane(mass=1.0)
+    sim = ContactSimulator(model, geometry, [(0, 1)], mu=0.0, dt=1e-3)
+    v = np.array([0.8, -0.3, 0.0, 0.0, 0.0, 2.0])  # sliding and spinning about the normal
+    q, v_end, step = run(sim, q0, v, 400)
+    assert len(step.contacts) == 4
+    # No friction: no torque about the normal, and no force along the plane: the centre keeps its
+    # world velocity (v is in the turning box frame: to the first order of the step there).
+    assert np.allclose(v_end[3:], v[3:], atol=1e-12)
+    R = pin.XYZQUATToSE3(q).rotation
+    assert np.allclose(R @ v_end[:3], v[:3], atol=1e-3)
+    assert abs(v_end[2]) < 1e-12
+
+    q, v_end, _ = run(sim, q0, np.array([0.8, -0.3, 0, 0, 0, 0]), 400)  # sliding alone: exact
+    assert np.allclose(v_end, [0.8, -0.3, 0, 0, 0, 0], atol=1e-12)
+    assert q[:3] == pytest.approx([0.8 * 0.4, -0.3 * 0.4, 0.025], abs=1e-9)
+
+    data = model.createData()
+    q = q0.copy()
+    q[2] = 0.1  # dropped from 7.5 cm while sliding
+    v = np.array([0.5, 0.2, 0.0, 0.0, 0.0, 0.0])
+    energy = [pin.computeMechanicalEnergy(model, data, q, v)]
+    for _ in range(300):
+        step = sim.step(q, v)
+        q, v = step.q, step.v
+        energy.append(pin.computeMechanicalEnergy(model, data, q, v))
+    assert np.allclose(v, [0.5, 0.2, 0, 0, 0, 0], atol=1e-9)  # the impact took the normal part
+    assert q[2] == pytest.approx(0.025, abs=1e-6)
+    assert np.all(np.diff(energy) <= 1e-10 * energy[0])  # never grows: the impact is inelastic
+    rest = 0.5 * (0.5**2 + 0.2**2) + G * 0.025
+    assert energy[-1] == pytest.approx(rest, rel=1e-6)
+
+
+def test_a_stuck_grasp_step_equals_pinocchio_bilateral_constraint_dynamics():
+    """At rest with the gaps closed and the contact forces inside their cones, the impulses of one
+    step are dt times the forces of Pinocchio's constraintDynamics with 3-D point contacts."""
+    scene = load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    model = scene.model
+    og = scene.object_geometry_id
+    object_joint = model.frames[scene.object_frame_id].parentJoint
+    pairs = [(i, og) for i in range(len(scene.collision_model.geometryObjects)) if i != og]
+    dt = 1e-3
+    sim = ContactSimulator(model, scene.collision_model, pairs, mu=0.9, dt=dt, tol=1e-12)
+    found = sim.detect(grasp.q)
+    contacts = SimContacts(found.pairs, found.joints, found.frames, np.zeros(len(found)))
+    # Squeeze: every finger pushes 3 N along its contact normal, gravity compensated.
+    data = model.createData()
+    pin.computeJointJacobians(model, data, grasp.q)
+    tau = pin.computeGeneralizedGravity(model, data, grasp.q)
+    tau[-6:] = 0.0
+    for (ja, _), wMc in zip(contacts.joints, contacts.frames, strict=True):
+        J = pin.getFrameJacobian(model, data, ja, data.oMi[ja].actInv(wMc), pin.LOCAL)
+        tau += J[:3].T @ np.array([0.0, 0.0, 3.0])
+    step = sim.step(grasp.q, np.zeros(model.nv), tau, contacts=contacts)
+
+    cms = pin.StdVec_RigidConstraintModel()
+    for (ja, jb), wMc in zip(contacts.joints, contacts.frames, strict=True):
+        assert jb == object_joint
+        cms.append(pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, ja,
+                                            data.oMi[ja].actInv(wMc), jb,
+                                            data.oMi[jb].actInv(wMc), pin.LOCAL))  # fmt: skip
+    cds = pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        cds.append(cm.createData())
+    pin.initConstraintDynamics(model, data, cms, cds)
+    a = pin.constraintDynamics(model, data, grasp.q, np.zeros(model.nv), tau, cms, cds,
+                               pin.ProximalSettings(1e-14, 0.0, 1))  # fmt: skip
+    bilateral = -np.array([d.contact_force.linear for d in cds])  # on the object
+    mu_needed = np.linalg.norm(bilateral[:, :2], axis=1) / bilateral[:, 2]
+    assert np.all(mu_needed < 0.9)  # the bilateral forces are inside the cones: nothing slips
+    assert np.allclose(
+        step.impulses / dt, bilateral, rtol=1e-7, atol=1e-7 * np.abs(bilateral).max()
+    )
+    assert np.allclose(step.v / dt, a, atol=1e-6 * np.abs(a).max())
+
+
+def test_simulator_bad_input():
+    model, geometry, q = box_on_plane()
+    with pytest.raises(InvalidInputError, match="out of range"):
+        ContactSimulator(model, geometry, [(0, 5)])
+    with pytest.raises(InvalidInputError, match="solver"):
+        ContactSimulator(model, geometry, [(0, 1)], solver="lcp")
+    with pytest.raises(InvalidInputError, match="dt"):
+        ContactSimulator(model, geometry, [(0, 1)], dt=-1.0)
+    with pytest.raises(InvalidInputError, match="max_iterations"):
+        ContactSimulator(model, geometry, [(0, 1)], max_iterations=True)
+    sim = ContactSimulator(model, geometry, [(0, 1)], max_iterations=1, tol=1e-14)
+    with pytest.raises(SimulationError, match="did not converge") as err:
+        run(sim, q, np.zeros(6), 3)
+    assert set(err.value.residuals) == {"primal", "dual", "complementarity"}
+    assert err.value.residuals["primal"] > 0 or err.value.residuals["dual"] > 0
+
+
+@pytest.fixture(scope="module")
+def box_grasp():
+    scene = load_scene("box", free_object=True)
+    return scene, scene.close_hand()
+
+
+def test_the_shipped_box_grasp_holds_and_its_contacts_carry_the_object(box_grasp):
+    scene, grasp = box_grasp
+    result = simulate_hold(scene, grasp, duration=0.3)
+    assert result.held and len(result.phases) == 7
+    assert result.max_translation < DEXGRASPBENCH_HOLD["max_translation"]
+    assert result.max_rotation < DEXGRASPBENCH_HOLD["max_rotation"]
+    assert result.disturbance == pytest.approx(10.0 * scene.object_inertia.mass)
+    # Quasi-static at the end of the gravity phase: the contact forces carry the weight.
+    phase = result.phases[0]
+    assert [list(p.direction) for p in result.phases[1:]] == HOLD_DIRECTIONS.tolist()
+    assert phase.times[-1] == pytest.approx(0.3)
+    assert len(phase.forces) == len(phase.points) == phase.steps == len(phase.normal_force)
+    mass = scene.object_inertia.mass
+    assert np.allclose(phase.forces[-1].sum(axis=0), [0, 0, mass * 9.81], atol=0.01 * mass * 9.81)
+    # and their moment about the centre of mass balances
+    com = pin.XYZQUATToSE3(phase.object_poses[-1]).act(scene.object_inertia.lever)
+    moment = np.cross(phase.points[-1] - com, phase.forces[-1]).sum(axis=0)
+    assert np.linalg.norm(moment) < 0.01 * mass * 9.81 * scene.object_radius
+
+
+def test_without_friction_the_box_slips_out_of_the_hand(box_grasp):
+    scene, grasp = box_grasp
+    result = simulate_hold(scene, grasp, duration=0.3, mu=0.0)
+    assert not result.held and len(result.phases) == 1  # stopped at the gravity phase
+    phase = result.phases[0]
+    assert phase.translation[-1] >= 0.05 and phase.object_poses[-1, 2] < phase.object_poses[0, 2]
+    drop = phase.object_poses[0, 2] - phase.object_poses[-1, 2]
+    assert drop == pytest.approx(0.05, abs=0.01)  # it fell straight down
+    assert 0.01 < phase.max_slip <= drop + 1e-3  # it slid along the fingers while they touched
+
+
+def test_admm_and_pgs_agree_on_the_hold(box_grasp):
+    """PGS stalls at a complementarity of about 4e-5 on this grasp: it checks ADMM's trajectory to
+    half a millimetre and half a degree (1% of the thresholds)."""
+    scene, grasp = box_grasp
+    admm = simulate_hold(scene, grasp, duration=0.1, stop_early=False)
+    pgs = simulate_hold(
+        scene, grasp, duration=0.1, stop_early=False, solver="pgs", tol=1e-4, max_iterations=20000
+    )
+    assert admm.held == pgs.held
+    for a, b in zip(admm.phases, pgs.phases, strict=True):
+        assert np.allclose(a.object_poses[:, :3], b.object_poses[:, :3], atol=5e-4)
+        assert np.allclose(a.rotation, b.rotation, atol=0.5)
+
+
+def test_simulate_hold_refuses_what_it_cannot_simulate(box_grasp):
+    scene, grasp = box_grasp
+    with pytest.raises(InvalidInputError, match="free object"):
+        fixed = load_scene("box")
+        simulate_hold(fixed, fixed.close_hand())
+    with pytest.raises(InvalidInputError, match="does not touch"):
+        simulate_hold(scene, scene.neutral())
+    with pytest.raises(InvalidInputError, match="too large"):
+        simulate_hold(scene, grasp, dt=0.02)
+    with pytest.raises(InvalidInputError):
+        simulate_hold(scene, grasp, mu="0.5")
+    with pytest.raises(InvalidInputError):
+        simulate_hold(scene, grasp, duration=float("nan"))
+    with pytest.raises(SimulationError, match="did not converge") as err:
+        simulate_hold(scene, grasp, duration=0.05, max_iterations=1, tol=1e-14)
+    assert err.value.residuals
+    with pytest.raises(SimulationError, match="smaller dt"):
+        simulate_hold(scene, grasp, duration=0.05, max_penetration=1e-9)
+
+
+def test_object_mass_sets_the_disturbance(box_grasp):
+    scene, grasp = box_grasp
+    result = simulate_hold(scene, grasp, duration=0.02, object_mass=0.1, stop_early=False)
+    assert result.mass == pytest.approx(0.1) and result.disturbance == pytest.approx(1.0)
+    assert scene.object_inertia.mass != pytest.approx(0.1)  # the scene is left as it was
