@@ -45,6 +45,7 @@ __all__ = [
     "constrained_dynamics",
     "grasp_dynamics",
     "holding_torques",
+    "pinocchio_constraint_dynamics",
     "pinocchio_contact_dynamics",
 ]
 
@@ -402,6 +403,75 @@ def pinocchio_contact_dynamics(
     )
     forces = -np.concatenate([d.contact_force.linear for d in datas])
     return GraspDynamics(np.array(a[:-6]), np.array(a[-6:]), forces)
+
+
+def pinocchio_constraint_dynamics(
+    scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contacts, *, tol: float = 1e-12
+) -> GraspDynamics:
+    """The same motion from Pinocchio 4's constraint API: a bilateral
+    ``PointAnchorConstraintModel`` per contact, solved by ``ADMMConstraintSolver``.
+
+    With :math:`J = J_{object} - J_{finger}` from the constraint models (contact frames), the
+    Delassus matrix :math:`G = J M^{-1} J^T` and the drift :math:`\\gamma` that ``calc`` leaves in
+    ``constraint_acceleration_error`` after kinematics at zero joint acceleration, ADMM finds the
+    forces on the object with :math:`G f + J M^{-1}(\\tau - b) + \\gamma = 0`; then
+    :math:`\\ddot q = M^{-1}(\\tau - b + J^T f)`.
+
+    Where the contacts stick (:math:`J v = 0`, the case of a grasp) it equals
+    :func:`grasp_dynamics` and :func:`pinocchio_contact_dynamics`. Where they slide, Pinocchio 4's
+    anchor constraint differentiates the relative velocity in its own constraint frame, not as the
+    relative classical acceleration of the legacy 3-D contact, and the velocity terms differ.
+
+    Args:
+        tol: the ADMM feasibility tolerance.
+
+    Raises:
+        DynamicsError: ADMM did not converge (its residuals are in the message).
+    """
+
+    if isinstance(contacts, HandGrasp):
+        contacts = contacts.scene_contacts
+    q, v, tau_full = _check_grasp_state(scene, q, v, tau)
+    tol = check_positive(tol, "tol")
+    model, data = scene.model, scene.model.createData()
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.computeJointJacobians(model, data, q)
+    models, datas = pin.StdVec_ConstraintModel(), pin.StdVec_ConstraintData()
+    rows, bias = [], []
+    for jf, fMc, jo, oMc in _contact_placements(scene, q, contacts):
+        constraint = pin.ConstraintModel(pin.PointAnchorConstraintModel(model, jf, fMc, jo, oMc))
+        cdata = constraint.createData()
+        constraint.calc(model, data, cdata)
+        rows.append(constraint.jacobian(model, data, cdata))
+        bias.append(np.array(cdata.extract().constraint_acceleration_error))
+        models.append(constraint)
+        datas.append(cdata)
+    J = np.vstack(rows)
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    b = pin.nle(model, data, q, v)
+    free = np.linalg.solve(M, tau_full - b)
+    MinvJT = np.linalg.solve(M, J.T)
+    G = J @ MinvJT
+    settings = pin.ADMMSolverSettings()
+    for name in ("absolute_feasibility_tol", "relative_feasibility_tol",
+                 "absolute_complementarity_tol", "relative_complementarity_tol"):  # fmt: skip
+        setattr(settings, name, tol)
+    settings.max_iterations = 10_000
+    result = pin.ADMMSolverResult()
+    pin.ADMMConstraintSolver().solve(
+        pin.DelassusOperatorDense(0.5 * (G + G.T)), J @ free + np.concatenate(bias), models,
+        datas, settings, result,
+    )  # fmt: skip
+    if not result.converged:
+        raise DynamicsError(
+            f"Pinocchio's ADMM did not converge in {result.iterations} iterations (primal "
+            f"residual {result.primal_feasibility:.3g}, dual {result.dual_feasibility:.3g}); "
+            "loosen tol"
+        )
+    forces = np.array(result.retrieveConstraintImpulses())
+    a = free + MinvJT @ forces
+    return GraspDynamics(a[:-6], a[-6:], forces)
 
 
 def holding_torques(scene, q: np.ndarray, contacts, forces: np.ndarray) -> np.ndarray:

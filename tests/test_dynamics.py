@@ -14,6 +14,7 @@ from pingrasp.dynamics import (
     constrained_dynamics,
     grasp_dynamics,
     holding_torques,
+    pinocchio_constraint_dynamics,
     pinocchio_contact_dynamics,
 )
 
@@ -147,6 +148,29 @@ def test_grasp_dynamics_equal_pinocchio_contact_dynamics(held):
             np.testing.assert_allclose(ours.qddot, theirs.qddot, atol=1e-8)
             np.testing.assert_allclose(
                 ours.object_acceleration, theirs.object_acceleration, atol=1e-8
+            )
+
+
+def test_pinocchio_4_constraint_api_agrees_where_the_contacts_stick(held):
+    """Pinocchio 4's PointAnchorConstraintModel + ADMM, against our KKT solve and the legacy
+    constraintDynamics, at velocities that keep the contacts (J v = 0)."""
+    scene, grasp = held
+    rng = np.random.default_rng(11)
+    J = scene.hand_jacobian(grasp.q, grasp)
+    J[:, -6:] = -pg.grasp_map(grasp.contacts).T
+    for _ in range(4):
+        v = 0.5 * rng.normal(size=scene.model.nv)
+        v -= np.linalg.pinv(J) @ (J @ v)
+        tau = 0.2 * rng.normal(size=scene.model.nv - 6)
+        new = pinocchio_constraint_dynamics(scene, grasp.q, v, tau, grasp)
+        for reference in (
+            grasp_dynamics(scene, grasp.q, v, tau, grasp),
+            pinocchio_contact_dynamics(scene, grasp.q, v, tau, grasp),
+        ):
+            np.testing.assert_allclose(new.forces, reference.forces, atol=1e-8)
+            np.testing.assert_allclose(new.qddot, reference.qddot, atol=1e-8)
+            np.testing.assert_allclose(
+                new.object_acceleration, reference.object_acceleration, atol=1e-8
             )
 
 
