@@ -45,6 +45,7 @@ __all__ = [
     "GraspPlan",
     "PlannedGrasp",
     "plan_grasps",
+    "random_grasps",
 ]
 
 #: Deepest accepted penetration of a planned grasp [m].
@@ -415,3 +416,35 @@ def plan_grasps(
         timings=timings,
         reason=reason,
     )
+
+
+def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> list[HandGrasp]:
+    """The hand closed at ``n`` random approach poses, as the planner samples them: the baseline
+    a planner is measured against, and a mixed set (good, poor, missed) for testing metrics.
+
+    Each pose turns a random direction of the object onto the hand's approach axis, with a random
+    roll about it, a random offset along it (within 0.3 object radii) and a random preshape;
+    poses where the open hand already touches the object are skipped (so fewer than ``n`` may
+    come back).
+
+    Args:
+        scene: a scene with a free object.
+        n: approach poses to try.
+        seed: the random seed.
+        mu: friction coefficient of the contacts made [-].
+
+    Returns:
+        The :class:`~pingrasp.scene.HandGrasp` of each pose that could be closed, object pose in q.
+    """
+    if not isinstance(scene, Scene) or not scene.free_object:
+        raise InvalidInputError("random_grasps needs a Scene with a free object (free_object=True)")
+    n = check_int(n, "n", 1, 10_000_000)
+    mu = check_friction(mu, "mu")
+    planner = _Planner(scene, mu, "epsilon", np.random.default_rng(seed), math.inf)
+    grasps = []
+    for _ in range(n):
+        candidate = planner.random()
+        planner.close(candidate)
+        if candidate.grasp is not None:
+            grasps.append(candidate.grasp)
+    return grasps

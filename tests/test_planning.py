@@ -14,7 +14,7 @@ import pytest
 
 import pingrasp as pg
 from pingrasp.cli import main
-from pingrasp.planning import MAX_PENETRATION, plan_grasps
+from pingrasp.planning import MAX_PENETRATION, plan_grasps, random_grasps
 from pingrasp.sampling import antipodal, sample_contacts, surface_samples
 
 SPHERE_RADIUS = 0.04
@@ -148,3 +148,20 @@ def test_plan_command_writes_a_grasp_file_that_score_reads_back(tmp_path, capsys
         assert row["epsilon"] == pytest.approx(grasp["epsilon"], rel=1e-9)
     assert main(["plan", "--object", "box", "-n", "0"]) == 2
     assert "-n must be >= 1" in capsys.readouterr().err
+
+
+def test_random_grasps_close_the_hand_at_reproducible_random_poses():
+    scene = pg.load_scene("sphere", free_object=True)
+    first = random_grasps(scene, 6, seed=4)
+    again = random_grasps(scene, 6, seed=4)
+    assert 0 < len(first) <= 6 and len(first) == len(again)
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a.q, b.q)
+    poses = {tuple(np.round(g.q[-7:], 9)) for g in first}
+    assert len(poses) == len(first)  # each at its own object pose
+    for g in first:  # a closed hand: every finger reports how it ended
+        assert set(g.finger_status) == set(scene.hand.finger_names)
+    with pytest.raises(pg.InvalidInputError):
+        random_grasps(pg.load_scene("sphere"), 3)
+    with pytest.raises(pg.InvalidInputError):
+        random_grasps(scene, 0)

@@ -80,3 +80,11 @@ def test_readme_demo_output_is_the_real_output():
         ]
 
     assert masked(result.stdout) == masked(block)
+
+
+def test_readme_simulation_example_prints_what_it_says(capsys):
+    block = python_blocks()[3]
+    exec(compile(block, str(README), "exec"), {})
+    printed = capsys.readouterr().out.strip()
+    claimed = re.search(r"^# (True .*? deg)", block, flags=re.M).group(1)
+    assert printed == claimed
