@@ -1,6 +1,6 @@
 """How well does each analytic grasp metric predict that a grasp holds in simulation?
 
-    python benchmarks/bench_predict.py [--grasps 60] [--duration 0.25] [--workers 2] [--json]
+    python benchmarks/bench_predict.py [--grasps 90] [--duration 0.25] [--workers 2] [--json]
 
 For each shipped hand with fingers (three_finger, allegro) and each shipped object: the planner's
 distinct force-closure grasps (``plan_grasps``, ``--grasps`` samples and as many annealing steps)
@@ -82,11 +82,13 @@ def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
     row["margin"] = float(ours.margin[0])
     row["epsilon"] = float(ours.epsilon[0])
     for convention in ("dexnet", "graspit", "dexgraspbench"):
-        peer = pg.score_grasps(points, normals, mu=MU, object_radius=radius,
-                               convention=convention, extent=extent)  # fmt: skip
+        peer = pg.score_grasps(
+            points, normals, mu=MU, object_radius=radius, convention=convention, extent=extent
+        )
         row[f"epsilon_{convention}"] = float(peer.epsilon[0])
-    robust = pg.robust_quality(points, normals, mu=MU, object_radius=radius, seed=0,
-                               **pg.DEXNET_DEFAULTS)  # fmt: skip
+    robust = pg.robust_quality(
+        points, normals, mu=MU, object_radius=radius, seed=0, **pg.DEXNET_DEFAULTS
+    )
     row["robust_p_closure"] = float(robust.p_force_closure[0])
     row["robust_epsilon_p5"] = float(robust.epsilon_p5[0])
     row["min_weight"] = float(
@@ -124,8 +126,13 @@ def evaluate(task: tuple[str, str, int, float, int]) -> dict:
         simulated += result.steps * result.dt
         row["held"] = bool(result.held)
         rows.append(row)
-    return {"rows": rows, "failed": failed, "untouched": untouched,
-            "sim_seconds": sim_seconds, "simulated_seconds": simulated}  # fmt: skip
+    return {
+        "rows": rows,
+        "failed": failed,
+        "untouched": untouched,
+        "sim_seconds": sim_seconds,
+        "simulated_seconds": simulated,
+    }
 
 
 def summarise(rows: list[dict]) -> dict[str, dict[str, float]]:
@@ -147,7 +154,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--grasps",
         type=int,
-        default=60,
+        default=90,
         help="random grasps (and planner samples) per hand and object",
     )
     parser.add_argument("--duration", type=float, default=0.25, help="length of each phase [s]")
@@ -171,9 +178,11 @@ def main(argv: list[str] | None = None) -> None:
     sim_seconds = sum(p["sim_seconds"] for p in parts)
     simulated = sum(p["simulated_seconds"] for p in parts)
     held = np.array([r["held"] for r in rows], dtype=bool)
-    print(f"{len(rows)} grasps simulated ({sum(r['source'] == 'planned' for r in rows)} planned), "
-          f"{held.mean():.1%} held; {sum(p['failed'] for p in parts)} simulation failures, "
-          f"{sum(p['untouched'] for p in parts)} grasps touching nothing left out")  # fmt: skip
+    print(
+        f"{len(rows)} grasps simulated ({sum(r['source'] == 'planned' for r in rows)} planned), "
+        f"{held.mean():.1%} held; {sum(p['failed'] for p in parts)} simulation failures, "
+        f"{sum(p['untouched'] for p in parts)} grasps touching nothing left out"
+    )
     for hand in args.hands:
         for obj in args.objects:
             mine = [r for r in rows if r["hand"] == hand and r["object"] == obj]
@@ -188,21 +197,27 @@ def main(argv: list[str] | None = None) -> None:
         )
     per_grasp = sim_seconds / max(len(rows), 1)
     per_second = sim_seconds / max(simulated, 1e-12)
-    print(f"\nsimulation: {per_grasp:.3f} s per grasp, {per_second:.2f} s of compute per simulated "
-          f"second (dt 4 ms, {args.workers} workers; wall {wall:.0f} s)")  # fmt: skip
+    print(
+        f"\nsimulation: {per_grasp:.3f} s per grasp, {per_second:.2f} s of compute per simulated "
+        f"second (dt 4 ms, {args.workers} workers; wall {wall:.0f} s)"
+    )
     if args.json:
-        print(json.dumps({
-            "grasps": len(rows),
-            "held_rate": float(held.mean()) if len(rows) else float("nan"),
-            "auc_epsilon": summary["epsilon"]["auc"],
-            "auc_closure": summary["closure"]["auc"],
-            "s_per_grasp": per_grasp,
-            "s_per_simulated_second": per_second,
-            "auc": {m: s["auc"] for m, s in summary.items()},
-            "auc_force_closure": {m: s["auc_force_closure"] for m, s in summary.items()},
-            "top_decile_held": {m: s["top_decile_held"] for m, s in summary.items()},
-            "wall_seconds": wall,
-        }))  # fmt: skip
+        print(
+            json.dumps(
+                {
+                    "grasps": len(rows),
+                    "held_rate": float(held.mean()) if len(rows) else float("nan"),
+                    "auc_epsilon": summary["epsilon"]["auc"],
+                    "auc_closure": summary["closure"]["auc"],
+                    "s_per_grasp": per_grasp,
+                    "s_per_simulated_second": per_second,
+                    "auc": {m: s["auc"] for m, s in summary.items()},
+                    "auc_force_closure": {m: s["auc_force_closure"] for m, s in summary.items()},
+                    "top_decile_held": {m: s["top_decile_held"] for m, s in summary.items()},
+                    "wall_seconds": wall,
+                }
+            )
+        )
 
 
 if __name__ == "__main__":

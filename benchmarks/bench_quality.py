@@ -72,8 +72,15 @@ def linprog_closure(points: np.ndarray, normals: np.ndarray) -> bool:
     c[k] = -1.0
     A_eq = np.vstack([np.hstack([W, np.zeros((d, 1))]), np.r_[np.ones(k), 0.0]])
     A_ub = np.hstack([-np.eye(k), np.ones((k, 1))])
-    result = linprog(c, A_ub=A_ub, b_ub=np.zeros(k), A_eq=A_eq, b_eq=np.r_[np.zeros(d), 1.0],
-                     bounds=[(None, None)] * (k + 1), method="highs")  # fmt: skip
+    result = linprog(
+        c,
+        A_ub=A_ub,
+        b_ub=np.zeros(k),
+        A_eq=A_eq,
+        b_eq=np.r_[np.zeros(d), 1.0],
+        bounds=[(None, None)] * (k + 1),
+        method="highs",
+    )
     return result.status == 0 and -k * result.fun > 1e-6
 
 
@@ -169,7 +176,10 @@ def single_call_medians() -> dict:
     gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
 
     def contacts():
-        return [pg.Contact.from_point_normal(p, n, "point_friction", MU) for p, n in zip(points, normals, strict=True)]  # fmt: skip
+        return [
+            pg.Contact.from_point_normal(p, n, "point_friction", MU)
+            for p, n in zip(points, normals, strict=True)
+        ]
 
     pg.force_closure(contacts())
     pg.optimal_contact_forces(contacts(), gravity)
@@ -251,18 +261,32 @@ def main(argv: list[str] | None = None) -> dict:
     counts = {"verdict": 0, "forces": 0, "linprog": 0, "hull": 0, "cold": 0}
     for points, normals in groups:
         num = len(points)
-        fast, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES,
-                        margin=False, epsilon=False)  # fmt: skip
+        fast, t = timed(
+            pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, margin=False, epsilon=False
+        )
         totals["verdict"] += t
         full, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
         totals["margin"] += t
-        eps, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES,
-                       torque_scale=TORQUE_SCALE, margin=False)  # fmt: skip
+        eps, t = timed(
+            pg.score_grasps,
+            points,
+            normals,
+            mu=MU,
+            cone_edges=EDGES,
+            torque_scale=TORQUE_SCALE,
+            margin=False,
+        )
         totals["epsilon"] += t
         counts["verdict"] += num
         closure = np.flatnonzero(fast.is_force_closure)
-        forces, t = timed(pg.batch_optimal_contact_forces, points[closure], normals[closure],
-                          gravity, mu=MU, cone_edges=EDGES)  # fmt: skip
+        forces, t = timed(
+            pg.batch_optimal_contact_forces,
+            points[closure],
+            normals[closure],
+            gravity,
+            mu=MU,
+            cone_edges=EDGES,
+        )
         totals["forces"] += t
         counts["forces"] += len(closure)
 
@@ -311,16 +335,27 @@ def main(argv: list[str] | None = None) -> dict:
             np.array_equal(margins > 1e-6, scores.is_force_closure[subset])
         )
         closure = np.flatnonzero(scores.is_force_closure)
-        forces, t = best_of(3, pg.batch_optimal_contact_forces, points[closure], normals[closure],
-                          gravity, mu=MU, cone_edges=EDGES)  # fmt: skip
+        forces, t = best_of(
+            3,
+            pg.batch_optimal_contact_forces,
+            points[closure],
+            normals[closure],
+            gravity,
+            mu=MU,
+            cone_edges=EDGES,
+        )
         ours_forces += t
         n_forces += len(closure)
         few = closure[: args.baseline]
         G, _ = batch_primitive_wrenches(points[few], normals[few], mu=MU, cone_edges=EDGES)
         C = block_halfspaces(
-            [pg.Contact.from_point_normal(p, n, "point_friction", MU) for p, n in zip(points[0], normals[0], strict=True)],
-            EDGES, False,
-        )  # fmt: skip
+            [
+                pg.Contact.from_point_normal(p, n, "point_friction", MU)
+                for p, n in zip(points[0], normals[0], strict=True)
+            ],
+            EDGES,
+            False,
+        )
         norms, t = best_of(3, daqp_loop, G, C, gravity)
         theirs_forces += t
         n_theirs_forces += len(few)
@@ -330,8 +365,15 @@ def main(argv: list[str] | None = None) -> dict:
             or ok.sum() == 0
         )
         fc = closure[: args.baseline]
-        _, t = best_of(3, pg.score_grasps, points[fc], normals[fc], mu=MU, cone_edges=EDGES,
-                     torque_scale=TORQUE_SCALE)  # fmt: skip
+        _, t = best_of(
+            3,
+            pg.score_grasps,
+            points[fc],
+            normals[fc],
+            mu=MU,
+            cone_edges=EDGES,
+            torque_scale=TORQUE_SCALE,
+        )
         eps_ours += t
         _, t = best_of(3, loop, hull_epsilon, points, normals, fc)
         eps_qhull += t
@@ -345,11 +387,13 @@ def main(argv: list[str] | None = None) -> dict:
         "peak_kb_per_grasp": peak_kb_per_grasp(args.memory, rng),
         **single_call_medians(),
     }
-    print(f"exact kernels: closure {kernel['us_per_grasp_closure']:.1f} us/grasp "
-          f"({kernel['closure_vs_highspy']:.1f}x a reused highspy), forces "
-          f"{kernel['us_per_grasp_forces']:.1f} us/grasp ({kernel['forces_vs_daqp']:.2f}x a daqp loop), "
-          f"epsilon {kernel['epsilon_vs_qhull']:.2f}x qhull on the same grasps, peak "
-          f"{kernel['peak_kb_per_grasp']:.3f} KB/grasp over {args.memory} grasps")  # fmt: skip
+    print(
+        f"exact kernels: closure {kernel['us_per_grasp_closure']:.1f} us/grasp "
+        f"({kernel['closure_vs_highspy']:.1f}x a reused highspy), forces "
+        f"{kernel['us_per_grasp_forces']:.1f} us/grasp ({kernel['forces_vs_daqp']:.2f}x a daqp loop), "
+        f"epsilon {kernel['epsilon_vs_qhull']:.2f}x qhull on the same grasps, peak "
+        f"{kernel['peak_kb_per_grasp']:.3f} KB/grasp over {args.memory} grasps"
+    )
 
     ratios = {
         "closure_speedup": rate(totals["verdict"], counts["verdict"])
@@ -362,20 +406,50 @@ def main(argv: list[str] | None = None) -> dict:
         / rate(base["cold"], counts["cold"]),
     }
     rows = [
-        ("closure verdict", totals["verdict"], counts["verdict"], "linprog loop", base["linprog"], counts["linprog"]),
-        ("closure + margin", totals["margin"], counts["verdict"], "linprog loop", base["linprog"], counts["linprog"]),
-        ("closure + epsilon", totals["epsilon"], counts["verdict"], "ConvexHull loop", base["hull"], counts["hull"]),
-        ("optimal forces", totals["forces"], counts["forces"], "cold proxsuite loop", base["cold"], counts["cold"]),
-    ]  # fmt: skip
+        (
+            "closure verdict",
+            totals["verdict"],
+            counts["verdict"],
+            "linprog loop",
+            base["linprog"],
+            counts["linprog"],
+        ),
+        (
+            "closure + margin",
+            totals["margin"],
+            counts["verdict"],
+            "linprog loop",
+            base["linprog"],
+            counts["linprog"],
+        ),
+        (
+            "closure + epsilon",
+            totals["epsilon"],
+            counts["verdict"],
+            "ConvexHull loop",
+            base["hull"],
+            counts["hull"],
+        ),
+        (
+            "optimal forces",
+            totals["forces"],
+            counts["forces"],
+            "cold proxsuite loop",
+            base["cold"],
+            counts["cold"],
+        ),
+    ]
     print(
         f"{'task':<18} {'pingrasp [grasps/s]':>20} {'baseline':<20} {'[grasps/s]':>11} {'speed-up':>9}"
     )
     for (task, t, n, name, bt, bn), ratio in zip(rows, ratios.values(), strict=True):
         print(f"{task:<18} {rate(t, n):>20,.0f} {name:<20} {rate(bt, bn):>11,.0f} {ratio:>8.1f}x")
     agree = all(agreement.values())
-    print(f"verdicts agree: {agree} {agreement}  ({counts['verdict']} candidates, baselines on "
-          f"{counts['linprog']}; the cold proxsuite loop failed on {baseline_failures} of "
-          f"{counts['cold']} force problems, pingrasp on {ours_failures} of {counts['forces']})")  # fmt: skip
+    print(
+        f"verdicts agree: {agree} {agreement}  ({counts['verdict']} candidates, baselines on "
+        f"{counts['linprog']}; the cold proxsuite loop failed on {baseline_failures} of "
+        f"{counts['cold']} force problems, pingrasp on {ours_failures} of {counts['forces']})"
+    )
     summary = {
         **{k: round(v, 2) for k, v in ratios.items()},
         **{k: round(v, 3) for k, v in kernel.items()},

@@ -34,13 +34,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     args = parser.parse_args(argv)
     rows = []
-    print(f"{'hand':>13} {'object':>9} {'urdf [ms]':>10} {'load [ms]':>10} {'close [ms]':>11} "
-          f"{'contacts':>9} {'closure':>8}")  # fmt: skip
+    print(
+        f"{'hand':>13} {'object':>9} {'urdf [ms]':>10} {'load [ms]':>10} {'close [ms]':>11} "
+        f"{'contacts':>9} {'closure':>8}"
+    )
     for hand_name in SHIPPED_HANDS:
         hand = load_hand(hand_name)
         dirs = [str(p) for p in list(hand.source.parents)[:6]]
-        urdf, _ = best_of(args.repeat, lambda h=hand, d=dirs: pin.buildModelsFromUrdf(str(h.source),
-                          package_dirs=d))  # fmt: skip
+        urdf, _ = best_of(
+            args.repeat,
+            lambda h=hand, d=dirs: pin.buildModelsFromUrdf(str(h.source), package_dirs=d),
+        )
         for obj in SHIPPED_OBJECTS:
             try:
                 load, scene = best_of(
@@ -52,11 +56,21 @@ def main(argv: list[str] | None = None) -> None:
                 continue
             close, grasp = best_of(args.repeat, scene.close_hand)
             verdict = pg.force_closure(grasp.contacts).status if grasp.contacts else "no contact"
-            rows.append({"hand": hand_name, "object": obj, "urdf_ms": 1e3 * urdf,
-                         "load_ms": 1e3 * load, "close_ms": 1e3 * close,
-                         "contacts": len(grasp.contacts), "closure": verdict})  # fmt: skip
-            print(f"{hand_name:>13} {obj:>9} {1e3 * urdf:10.1f} {1e3 * load:10.1f} {1e3 * close:11.1f} "
-                  f"{len(grasp.contacts):9d} {verdict:>8}")  # fmt: skip
+            rows.append(
+                {
+                    "hand": hand_name,
+                    "object": obj,
+                    "urdf_ms": 1e3 * urdf,
+                    "load_ms": 1e3 * load,
+                    "close_ms": 1e3 * close,
+                    "contacts": len(grasp.contacts),
+                    "closure": verdict,
+                }
+            )
+            print(
+                f"{hand_name:>13} {obj:>9} {1e3 * urdf:10.1f} {1e3 * load:10.1f} {1e3 * close:11.1f} "
+                f"{len(grasp.contacts):9d} {verdict:>8}"
+            )
     if args.json:
         print(json.dumps(rows))
 

@@ -67,16 +67,20 @@ def main(argv: list[str] | None = None) -> None:
         f"  random 6-finger frictionless grasps that are force closure: {closures} of {args.trials}"
     )
     box = pg.force_closure(box_seven_contacts())
-    print(f"  the 7-finger frictionless box grasp: force closure = {box.is_force_closure}, "
-          f"margin = {box.margin:.4f}")  # fmt: skip
+    print(
+        f"  the 7-finger frictionless box grasp: force closure = {box.is_force_closure}, "
+        f"margin = {box.margin:.4f}"
+    )
 
     print("\nExact Coulomb cones: fingers tilted by beta need tan(beta) < mu")
     for factor in (0.99, 1.01):
         contacts = tilted_tripod(np.arctan(factor * args.mu), args.mu)
         pyramid = pg.force_closure(contacts, cone_edges=8)
         exact = pg.force_closure(contacts, cone="exact")
-        print(f"  tan(beta) = {factor:.2f} mu: 8-edge pyramid says {pyramid.is_force_closure}, "
-              f"exact cones say {exact.is_force_closure} (decided with {exact.cone_edges} edges)")  # fmt: skip
+        print(
+            f"  tan(beta) = {factor:.2f} mu: 8-edge pyramid says {pyramid.is_force_closure}, "
+            f"exact cones say {exact.is_force_closure} (decided with {exact.cone_edges} edges)"
+        )
 
     contacts = tilted_tripod(0.2, args.mu)
     closure = pg.force_closure(contacts)
@@ -85,12 +89,18 @@ def main(argv: list[str] | None = None) -> None:
     linf = pg.ferrari_canny(contacts, torque_scale=scale, norm="Linf")
     forces = pg.optimal_contact_forces(contacts, [0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
     print(f"\nQuality of a three-finger grasp of a 5 cm sphere (beta = 0.2 rad, mu = {args.mu}):")
-    print(f"  epsilon L1 = {l1.epsilon:.4f} N, epsilon Linf = {linf.epsilon:.4f} N (torque scale "
-          f"{scale:.0f} 1/m); depth of closure (margin) {closure.margin:.4f}")  # fmt: skip
-    print(f"  sigma_min(G) = {pg.min_singular_value(contacts, torque_scale=scale):.4f}, "
-          f"isotropy = {pg.isotropy(contacts, torque_scale=scale):.4f}")  # fmt: skip
-    print(f"  holding 1 kg: feasible = {forces.feasible}, |f| = {forces.norm:.3f} N, "
-          f"normal forces = {forces.forces[2::3]} N")  # fmt: skip
+    print(
+        f"  epsilon L1 = {l1.epsilon:.4f} N, epsilon Linf = {linf.epsilon:.4f} N (torque scale "
+        f"{scale:.0f} 1/m); depth of closure (margin) {closure.margin:.4f}"
+    )
+    print(
+        f"  sigma_min(G) = {pg.min_singular_value(contacts, torque_scale=scale):.4f}, "
+        f"isotropy = {pg.isotropy(contacts, torque_scale=scale):.4f}"
+    )
+    print(
+        f"  holding 1 kg: feasible = {forces.feasible}, |f| = {forces.norm:.3f} N, "
+        f"normal forces = {forces.forces[2::3]} N"
+    )
 
 
 if __name__ == "__main__":

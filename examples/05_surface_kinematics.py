@@ -53,8 +53,10 @@ def main(argv: list[str] | None = None) -> None:
     )
     tan = -np.tan(args.u) / args.rho
     print(f"  T_p = {g.torsion + 0.0}, closed form [0, -tan(u)/rho] = [0, {tan:.5f}]")
-    print(f"  outward normal n = {g.normal}; Gauss frame (det {np.linalg.det(g.frame.rotation):.3f}):\n"
-          f"{g.frame.rotation}")  # fmt: skip
+    print(
+        f"  outward normal n = {g.normal}; Gauss frame (det {np.linalg.det(g.frame.rotation):.3f}):\n"
+        f"{g.frame.rotation}"
+    )
 
     print(f"\nPath (eq. 32) with w_u = {args.wu}, w_v = {args.wv}: alpha(t) = (w_u t, w_v t)")
     print(
@@ -76,9 +78,11 @@ def main(argv: list[str] | None = None) -> None:
             pin.log6(here.inverse() * frames[1]).vector
             - pin.log6(here.inverse() * frames[0]).vector
         ) / (2 * h)
-        print(f"{t:5.2f} {np.array2string(alpha, precision=4):>20} {np.array2string(alpha_dot, precision=4):>20} "
-              f"{np.array2string(V.linear, precision=4):>30} {np.array2string(V.angular, precision=4):>30} "
-              f"{np.abs(V.vector - finite).max():14.1e}")  # fmt: skip
+        print(
+            f"{t:5.2f} {np.array2string(alpha, precision=4):>20} {np.array2string(alpha_dot, precision=4):>20} "
+            f"{np.array2string(V.linear, precision=4):>30} {np.array2string(V.angular, precision=4):>30} "
+            f"{np.abs(V.vector - finite).max():14.1e}"
+        )
     print(
         "  closed forms: v = (rho w_u, rho cos(u) w_v, 0), omega = (cos(u) w_v, -w_u, -sin(u) w_v)"
     )
@@ -94,8 +98,14 @@ def main(argv: list[str] | None = None) -> None:
     for _ in range(1000):  # one second of pure rolling, midpoint steps
         r1 = montana_rates(sphere, finger, alpha_o, alpha_f, psi, np.r_[np.zeros(3), omega])
         mid_f = alpha_f + 0.5 * dt * r1.alpha_f_dot
-        r2 = montana_rates(sphere, finger, alpha_o + 0.5 * dt * r1.alpha_o_dot, mid_f, psi + 0.5 * dt * r1.psi_dot,
-                           np.r_[np.zeros(3), omega])  # fmt: skip
+        r2 = montana_rates(
+            sphere,
+            finger,
+            alpha_o + 0.5 * dt * r1.alpha_o_dot,
+            mid_f,
+            psi + 0.5 * dt * r1.psi_dot,
+            np.r_[np.zeros(3), omega],
+        )
         oMf = oMf * pin.exp6(finger.geometry(*mid_f).frame.act(pin.Motion(np.zeros(3), omega)) * dt)
         alpha_o, alpha_f, psi = (
             alpha_o + dt * r2.alpha_o_dot,
@@ -103,8 +113,10 @@ def main(argv: list[str] | None = None) -> None:
             psi + dt * r2.psi_dot,
         )
     gap = np.linalg.norm(sphere.chart(*alpha_o) - oMf.act(finger.chart(*alpha_f)))
-    print(f"\nRolling a fingertip of radius {0.2 * args.rho} for 1 s: contact moved to alpha_o = {alpha_o}, "
-          f"gap between the contact points {gap:.1e} m")  # fmt: skip
+    print(
+        f"\nRolling a fingertip of radius {0.2 * args.rho} for 1 s: contact moved to alpha_o = {alpha_o}, "
+        f"gap between the contact points {gap:.1e} m"
+    )
 
     if args.html:
         draw(sphere, args.wu, args.wv, args.html)

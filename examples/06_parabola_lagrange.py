@@ -66,10 +66,14 @@ def main(argv: list[str] | None = None) -> None:
     stride = max(1, len(trajectory.times) // 10)
     for i in range(0, len(trajectory.times), stride):
         x, y = trajectory.q[i]
-        print(f"{trajectory.times[i]:6.2f} {x:9.5f} {y:9.5f} {trajectory.constraint_drift[i]:14.2e} "
-              f"{trajectory.energy_error[i]:12.2e}")  # fmt: skip
-    print(f"max constraint drift {trajectory.constraint_drift.max():.2e} m (bound 1e-8), "
-          f"max energy error {np.abs(trajectory.energy_error).max():.2e} J (bound 1e-6)")  # fmt: skip
+        print(
+            f"{trajectory.times[i]:6.2f} {x:9.5f} {y:9.5f} {trajectory.constraint_drift[i]:14.2e} "
+            f"{trajectory.energy_error[i]:12.2e}"
+        )
+    print(
+        f"max constraint drift {trajectory.constraint_drift.max():.2e} m (bound 1e-8), "
+        f"max energy error {np.abs(trajectory.energy_error).max():.2e} J (bound 1e-6)"
+    )
 
 
 if __name__ == "__main__":

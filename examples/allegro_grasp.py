@@ -43,9 +43,11 @@ def main(argv: list[str] | None = None) -> None:
         eps = pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
         hold = pg.optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
         mass = scene.object_inertia.mass * 1e3
-        print(f"   {len(grasp.contacts)} contacts; force closure: "
-              f"{'yes' if closure.is_force_closure else 'no'} ({closure.status}); "
-              f"epsilon {eps.epsilon:.4f} N (torque scale {eps.torque_scale:.1f} 1/m)")  # fmt: skip
+        print(
+            f"   {len(grasp.contacts)} contacts; force closure: "
+            f"{'yes' if closure.is_force_closure else 'no'} ({closure.status}); "
+            f"epsilon {eps.epsilon:.4f} N (torque scale {eps.torque_scale:.1f} 1/m)"
+        )
         if hold.feasible:
             print(f"   holds its {mass:.0f} g with |f| = {hold.norm:.3f} N")
         else:

@@ -37,9 +37,11 @@ def main(argv: list[str] | None = None) -> None:
             grasp = scene.close_hand(model=args.model, mu=args.mu, torsion_mu=args.torsion_mu)
         except pg.PingraspError as exc:
             parser.error(str(exc))
-        print(f"== {name}: fingers touching {', '.join(grasp.fingers) or 'none'}"
-              + (f"; missed {', '.join(grasp.missed)}" if grasp.missed else "")
-              + (f"; blocked {', '.join(grasp.blocked)}" if grasp.blocked else ""))  # fmt: skip
+        print(
+            f"== {name}: fingers touching {', '.join(grasp.fingers) or 'none'}"
+            + (f"; missed {', '.join(grasp.missed)}" if grasp.missed else "")
+            + (f"; blocked {', '.join(grasp.blocked)}" if grasp.blocked else "")
+        )
         print("   q =", grasp.q)
         for finger, contact in zip(grasp.fingers, grasp.contacts, strict=True):
             gap = grasp.scene_contacts.distances[finger] * 1e3
@@ -54,8 +56,10 @@ def main(argv: list[str] | None = None) -> None:
             print(G + 0.0)
         closure = pg.force_closure(grasp.contacts)
         epsilon = pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
-        print(f"   epsilon {epsilon.epsilon:.4f} N (L1, torque scale 1/{1 / epsilon.torque_scale:.3f} m); "
-              f"force closure: {closure.is_force_closure} ({closure.status}), depth {closure.margin:.4f}")  # fmt: skip
+        print(
+            f"   epsilon {epsilon.epsilon:.4f} N (L1, torque scale 1/{1 / epsilon.torque_scale:.3f} m); "
+            f"force closure: {closure.is_force_closure} ({closure.status}), depth {closure.margin:.4f}"
+        )
         if not closure.is_force_closure:
             print(f"   unresisted wrench: {closure.unresisted_wrench}")
         weight = scene.gravity_wrench(grasp.q)

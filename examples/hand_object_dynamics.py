@@ -43,19 +43,23 @@ def main(argv: list[str] | None = None) -> None:
         tau = 0.2 * rng.normal(size=nv - 6)
         ours = grasp_dynamics(scene, q, v, tau, grasp)
         theirs = pinocchio_contact_dynamics(scene, q, v, tau, grasp)
-        print(f"{trial:5d} {np.abs(ours.forces).max():12.4f} {np.abs(ours.qddot).max():12.4f} "
-              f"{np.abs(ours.forces - theirs.forces).max():10.1e} "
-              f"{np.abs(ours.qddot - theirs.qddot).max():10.1e} "
-              f"{np.abs(ours.object_acceleration - theirs.object_acceleration).max():10.1e}")  # fmt: skip
+        print(
+            f"{trial:5d} {np.abs(ours.forces).max():12.4f} {np.abs(ours.qddot).max():12.4f} "
+            f"{np.abs(ours.forces - theirs.forces).max():10.1e} "
+            f"{np.abs(ours.qddot - theirs.qddot).max():10.1e} "
+            f"{np.abs(ours.object_acceleration - theirs.object_acceleration).max():10.1e}"
+        )
 
     weight = scene.gravity_wrench(q)
     hold = pg.optimal_contact_forces(grasp.contacts, weight)
     tau = holding_torques(scene, q, grasp, hold.forces)
     still = pinocchio_contact_dynamics(scene, q, np.zeros(nv), tau, grasp)
     print(f"\nstatic hold of {scene.object_inertia.mass * 1e3:.0f} g: tau = {tau.round(4)} N m")
-    print(f"  Pinocchio accelerations: hand {np.abs(still.qddot).max():.1e}, "
-          f"object {np.abs(still.object_acceleration).max():.1e}; "
-          f"|f - f*| = {np.abs(still.forces - hold.forces).max():.1e} N")  # fmt: skip
+    print(
+        f"  Pinocchio accelerations: hand {np.abs(still.qddot).max():.1e}, "
+        f"object {np.abs(still.object_acceleration).max():.1e}; "
+        f"|f - f*| = {np.abs(still.forces - hold.forces).max():.1e} N"
+    )
 
 
 if __name__ == "__main__":

@@ -371,8 +371,11 @@ def _score_chunk(
         flat = np.zeros(num, dtype=bool)
         flat[doubtful] = [o is not None for o in degenerate_outcomes(W[doubtful])]
         status[flat] = "degenerate"
-        for value, name in ((CLOSURE, "force_closure"), (NOT_CLOSURE, "not_force_closure"),
-                            (BOUNDARY, "boundary")):  # fmt: skip
+        for value, name in (
+            (CLOSURE, "force_closure"),
+            (NOT_CLOSURE, "not_force_closure"),
+            (BOUNDARY, "boundary"),
+        ):
             status[code == value] = name
         won = code == CLOSURE
         closure[won] = True
@@ -624,8 +627,17 @@ def _forces_chunk(
         # Infeasible, hard or a zero wrench: decided alone, with the certificate QP, as the
         # one-grasp function does.
         try:
-            result = solve_forces(G[index], C_all[index], E_all[index], wrenches[index],
-                                  points[index], planar, feasibility_tol, settings, "proxsuite")  # fmt: skip
+            result = solve_forces(
+                G[index],
+                C_all[index],
+                E_all[index],
+                wrenches[index],
+                points[index],
+                planar,
+                feasibility_tol,
+                settings,
+                "proxsuite",
+            )
         except SolverError as error:
             result = failed_forces(m, error)
         _store(out, index, result)
@@ -756,13 +768,17 @@ def score_grasps(
     convention = options.pop("convention", "pingrasp")
     peer_options = {k: options.pop(k) for k in ("extent", "soft_finger_radius") if k in options}
     if convention != "pingrasp":
-        return _peer_scores(points, inward_normals, convention, options, peer_options,
-                            executor, chunk_size, x_axes)  # fmt: skip
+        return _peer_scores(
+            points, inward_normals, convention, options, peer_options, executor, chunk_size, x_axes
+        )
     points = as_array(points, (None, None, 3), "points")
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
     # One scale per grasp, resolved once for the whole batch, then chunked with the grasps.
-    scales = torque_scales(options.pop("torque_scale", TORQUE_SCALE_RULE), points,
-                           object_radius=options.pop("object_radius", None))  # fmt: skip
+    scales = torque_scales(
+        options.pop("torque_scale", TORQUE_SCALE_RULE),
+        points,
+        object_radius=options.pop("object_radius", None),
+    )
     if "mu" not in options:
         raise InvalidInputError("score_grasps needs mu, the friction coefficient [-]")
     mu = options.pop("mu")
@@ -808,13 +824,23 @@ def _peer_scores(
     scale = options.pop("torque_scale", None)
     scale = None if isinstance(scale, str) else scale
     options["epsilon"] = False
-    scores = score_grasps(points, normals, executor=executor, chunk_size=chunk_size,
-                          x_axes=x_axes, **options)  # fmt: skip
+    scores = score_grasps(
+        points, normals, executor=executor, chunk_size=chunk_size, x_axes=x_axes, **options
+    )
     points = np.asarray(points, dtype=np.float64)
     normals = np.asarray(normals, dtype=np.float64)
-    peers = [peer_epsilon(p, n, convention, mu=mu, cone_edges=options.get("cone_edges", 8),
-                          torque_scale=scale, **peer_options)
-             for p, n in zip(points, normals, strict=True)]  # fmt: skip
+    peers = [
+        peer_epsilon(
+            p,
+            n,
+            convention,
+            mu=mu,
+            cone_edges=options.get("cone_edges", 8),
+            torque_scale=scale,
+            **peer_options,
+        )
+        for p, n in zip(points, normals, strict=True)
+    ]
     return dataclasses.replace(
         scores,
         epsilon=np.array([r.epsilon for r in peers]),

@@ -152,8 +152,14 @@ def analyze(
     if hold.feasible:
         labelled, start = [], 0
         for finger, link, contact in zip(sc.fingers, sc.links, grasp.contacts, strict=True):
-            labelled.append({"finger": finger, "link": link, "frame": "contact (z inward normal)",
-                             "force": hold.forces[start : start + contact.m].tolist()})  # fmt: skip
+            labelled.append(
+                {
+                    "finger": finger,
+                    "link": link,
+                    "frame": "contact (z inward normal)",
+                    "force": hold.forces[start : start + contact.m].tolist(),
+                }
+            )
             start += contact.m
         report["contact_forces"] = labelled
     _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
@@ -215,16 +221,20 @@ def _print_report(report: dict) -> None:
     else:
         print(f"  no forces in the cones hold the object's weight ({mass:.0f} g)")
     verdict = "yes" if report["force_closure"] else "no"
-    print(f"  force closure: {verdict} ({report['status']}), depth of closure "
-          f"{report['margin']:.4f} (invariant under linear maps of wrench space; not a quality)")  # fmt: skip
+    print(
+        f"  force closure: {verdict} ({report['status']}), depth of closure "
+        f"{report['margin']:.4f} (invariant under linear maps of wrench space; not a quality)"
+    )
     if report["unresisted_wrench"] is not None:
         print(f"  unresisted wrench: {np.round(report['unresisted_wrench'], 4).tolist()}")
     if "skipped" in report.get("static_check", {}):
         print(f"  dynamics check skipped: {report['static_check']['skipped']}")
     elif "static_check" in report:
         check = report["static_check"]
-        print(f"  dynamics check (Pinocchio constraintDynamics with tau = C + J_h^T f*): max acceleration "
-              f"{check['max_acceleration']:.1e}, force difference {check['max_force_difference']:.1e} N")  # fmt: skip
+        print(
+            f"  dynamics check (Pinocchio constraintDynamics with tau = C + J_h^T f*): max acceleration "
+            f"{check['max_acceleration']:.1e}, force difference {check['max_force_difference']:.1e} N"
+        )
 
 
 def _write_html(report: dict, path: Path, progress: bool) -> None:
@@ -237,11 +247,14 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
         "mu": report["mu"],
     }
     if "epsilon" in report:
-        info["epsilon"] = (f"{report['epsilon']:.4f} N (L1, torque scale "
-                           f"{report['torque_scale']:.1f} 1/m)")  # fmt: skip
+        info["epsilon"] = (
+            f"{report['epsilon']:.4f} N (L1, torque scale {report['torque_scale']:.1f} 1/m)"
+        )
     if report.get("forces") is not None:
-        info["holding forces"] = (f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
-                                  f"{report['object_mass'] * 1e3:.0f} g")  # fmt: skip
+        info["holding forces"] = (
+            f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
+            f"{report['object_mass'] * 1e3:.0f} g"
+        )
     with GraspViewer(report["_scene"]) as viewer:
         viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"], info=info)
         html = viewer.static_html()
@@ -252,8 +265,14 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
 
 
 def cmd_demo(args) -> int:
-    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=not args.quiet,
-                     total=5 if args.no_html else 6, hand=args.hand)  # fmt: skip
+    report = analyze(
+        args.object,
+        pose=_pose(args.pose),
+        mu=args.mu,
+        progress=not args.quiet,
+        total=5 if args.no_html else 6,
+        hand=args.hand,
+    )
     _print_report(report)
     if not args.no_html:
         _write_html(report, Path(args.html), not args.quiet)
@@ -262,9 +281,18 @@ def cmd_demo(args) -> int:
 
 
 def cmd_analyze(args) -> int:
-    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, model=args.contact_model,
-                     progress=not args.json, hand=args.hand, convex=args.convex, scale=args.scale,
-                     torsion_mu=args.torsion_mu, total=6 if args.html else 5)  # fmt: skip
+    report = analyze(
+        args.object,
+        pose=_pose(args.pose),
+        mu=args.mu,
+        model=args.contact_model,
+        progress=not args.json,
+        hand=args.hand,
+        convex=args.convex,
+        scale=args.scale,
+        torsion_mu=args.torsion_mu,
+        total=6 if args.html else 5,
+    )
     if args.json:
         print(json.dumps(_public(report)))
     else:
@@ -304,11 +332,18 @@ def _score(args, grasp_file, executor) -> int:
             part = indices[start : start + chunk]
             points = np.array([parsed[i][0] for i in part])
             normals = np.array([parsed[i][1] for i in part])
-            scores = score_grasps(points, normals, mu=grasp_file.mu, model=grasp_file.model,
-                                  cone_edges=grasp_file.cone_edges, torsion_mu=grasp_file.torsion_mu,
-                                  torque_scale=rule, object_radius=grasp_file.object_radius,
-                                  executor=executor,
-                                  chunk_size=max(64, -(-len(part) // (2 * args.workers))))  # fmt: skip
+            scores = score_grasps(
+                points,
+                normals,
+                mu=grasp_file.mu,
+                model=grasp_file.model,
+                cone_edges=grasp_file.cone_edges,
+                torsion_mu=grasp_file.torsion_mu,
+                torque_scale=rule,
+                object_radius=grasp_file.object_radius,
+                executor=executor,
+                chunk_size=max(64, -(-len(part) // (2 * args.workers))),
+            )
             for k, j in enumerate(part):
                 results[j] = {
                     "index": j,
@@ -325,8 +360,12 @@ def _score(args, grasp_file, executor) -> int:
             if show:
                 width = 30
                 filled = int(width * done / len(parsed))
-                print(f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{len(parsed)} grasps",
-                      end="", file=sys.stderr, flush=True)  # fmt: skip
+                print(
+                    f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{len(parsed)} grasps",
+                    end="",
+                    file=sys.stderr,
+                    flush=True,
+                )
     if show:
         print(file=sys.stderr)
     rows = [r for r in results if r is not None]
@@ -339,21 +378,34 @@ def _score(args, grasp_file, executor) -> int:
     else:
         # Epsilon (L1) leads, with the torque scale it was measured at; the margin is printed as
         # the depth of closure, a verdict's robustness (it does not grow with mu), not a quality.
-        print(f"{'grasp':>8} {'contacts':>8} {'closure':>8} {'epsilon L1 [N]':>14} "
-              f"{'at [1/m]':>9} {'depth':>7}  status")  # fmt: skip
+        print(
+            f"{'grasp':>8} {'contacts':>8} {'closure':>8} {'epsilon L1 [N]':>14} "
+            f"{'at [1/m]':>9} {'depth':>7}  status"
+        )
         for r in results:
             if r is None:  # pragma: no cover - every grasp was scored above
                 continue
             depth = "-" if r["margin"] is None else f"{r['margin']:.4f}"
             eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.5f}"
-            print(f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
-                  f"{eps:>14} {r['torque_scale']:>9.2f} {depth:>7}  {r['status']}")  # fmt: skip
+            print(
+                f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
+                f"{eps:>14} {r['torque_scale']:>9.2f} {depth:>7}  {r['status']}"
+            )
     return 0
 
 
 #: Columns of ``pingrasp score --csv``.
-CSV_COLUMNS = ("id", "index", "contacts", "force_closure", "status", "epsilon", "torque_scale",
-               "margin", "why")  # fmt: skip
+CSV_COLUMNS = (
+    "id",
+    "index",
+    "contacts",
+    "force_closure",
+    "status",
+    "epsilon",
+    "torque_scale",
+    "margin",
+    "why",
+)
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
@@ -409,8 +461,12 @@ def _bar(stream_enabled: bool):
         last[0] = now
         width = 30
         filled = int(width * done / max(total, 1))
-        print(f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} candidates",
-              end="", file=sys.stderr, flush=True)  # fmt: skip
+        print(
+            f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} candidates",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
 
     return draw
 
@@ -422,15 +478,24 @@ def cmd_plan(args) -> int:
     if args.n <= 0:
         raise CommandError(f"-n must be >= 1, got {args.n}")
     scene = load_scene(args.object, hand=args.hand, free_object=True)
-    plan = plan_grasps(scene, n_samples=args.n, seed=args.seed, time_budget=args.time_budget,
-                       mu=args.mu, progress=_bar(True))  # fmt: skip
+    plan = plan_grasps(
+        scene,
+        n_samples=args.n,
+        seed=args.seed,
+        time_budget=args.time_budget,
+        mu=args.mu,
+        progress=_bar(True),
+    )
     print(file=sys.stderr)
     top = plan.grasps[: args.top]
     ids: list[str | int] = [f"plan-{k}" for k in range(len(top))]
-    document = grasp_document([np.array([c.point for c in g.contacts]) for g in top],
-                              [np.array([c.normal for c in g.contacts]) for g in top],
-                              mu=args.mu, object_radius=scene.object_radius,
-                              ids=ids)  # fmt: skip
+    document = grasp_document(
+        [np.array([c.point for c in g.contacts]) for g in top],
+        [np.array([c.normal for c in g.contacts]) for g in top],
+        mu=args.mu,
+        object_radius=scene.object_radius,
+        ids=ids,
+    )
     if top:
         try:
             Path(args.out).write_text(json.dumps(document, indent=1))
@@ -453,25 +518,37 @@ def cmd_plan(args) -> int:
         }
         for k, g in enumerate(top)
     ]
-    summary = {"object": scene.object_name, "hand": scene.hand.name, "closed": plan.closed,
-               "skipped": plan.skipped, "distinct_force_closure": len(plan.grasps),
-               "elapsed": plan.elapsed, "timings": plan.timings, "reason": plan.reason,
-               "grasp_file": str(args.out) if top else None, "grasps": rows}  # fmt: skip
+    summary = {
+        "object": scene.object_name,
+        "hand": scene.hand.name,
+        "closed": plan.closed,
+        "skipped": plan.skipped,
+        "distinct_force_closure": len(plan.grasps),
+        "elapsed": plan.elapsed,
+        "timings": plan.timings,
+        "reason": plan.reason,
+        "grasp_file": str(args.out) if top else None,
+        "grasps": rows,
+    }
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"pingrasp plan: {scene.hand.name} hand on the {scene.object_name}: {plan.closed} "
-              f"candidates closed ({plan.skipped} skipped) in {plan.elapsed:.1f} s, "
-              f"{len(plan.grasps)} distinct force-closure grasps")  # fmt: skip
+        print(
+            f"pingrasp plan: {scene.hand.name} hand on the {scene.object_name}: {plan.closed} "
+            f"candidates closed ({plan.skipped} skipped) in {plan.elapsed:.1f} s, "
+            f"{len(plan.grasps)} distinct force-closure grasps"
+        )
         if plan.reason:
             print(f"  {plan.reason}")
         for row in rows:
             holding = (
                 "-" if row["holding_force_norm"] is None else f"{row['holding_force_norm']:.3f}"
             )
-            print(f"  {row['id']:>8}  epsilon {row['epsilon']:.4f} N (L1, torque scale "
-                  f"{row['torque_scale']:.1f} 1/m)  holding |f| {holding} N  "
-                  f"{row['contacts']:>2} contacts  depth {row['margin']:.3f}")  # fmt: skip
+            print(
+                f"  {row['id']:>8}  epsilon {row['epsilon']:.4f} N (L1, torque scale "
+                f"{row['torque_scale']:.1f} 1/m)  holding |f| {holding} N  "
+                f"{row['contacts']:>2} contacts  depth {row['margin']:.3f}"
+            )
         if top:
             print(f"  grasp file: {args.out} (pingrasp score {args.out})")
     if args.html and top:
@@ -526,8 +603,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="close the hand on an object, report, write an HTML view")
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     demo.add_argument("--hand", default="three_finger", help=hands)
-    demo.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-                      help="object pose in the hand's root frame [m, rad]")  # fmt: skip
+    demo.add_argument(
+        "--pose",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="object pose in the hand's root frame [m, rad]",
+    )
     demo.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
@@ -538,31 +620,58 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--object", required=True, help=objects)
     an.add_argument("--hand", default="three_finger", help=hands)
     an.add_argument("--convex", action="store_true", help="use a mesh through its convex hull")
-    an.add_argument("--torsion-mu", type=float, default=0.0,
-                    help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)")  # fmt: skip
+    an.add_argument(
+        "--torsion-mu",
+        type=float,
+        default=0.0,
+        help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)",
+    )
     an.add_argument("--html", default=None, help="also write the scene as one HTML file")
-    an.add_argument("--scale", type=float, default=1.0,
-                    help="multiply a mesh's coordinates by this (0.001 for millimetres)")  # fmt: skip
-    an.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-                    help="object pose in the palm frame [m, rad]")  # fmt: skip
+    an.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="multiply a mesh's coordinates by this (0.001 for millimetres)",
+    )
+    an.add_argument(
+        "--pose",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="object pose in the palm frame [m, rad]",
+    )
     an.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
-    an.add_argument("--contact-model", default="point_friction",
-                    help="frictionless, point_friction or soft_finger")  # fmt: skip
+    an.add_argument(
+        "--contact-model",
+        default="point_friction",
+        help="frictionless, point_friction or soft_finger",
+    )
     an.add_argument("--json", action="store_true", help="machine-readable output")
     an.set_defaults(run=cmd_analyze)
 
-    score = sub.add_parser("score", help="score grasps from a JSON file (see 'pingrasp score --help')",
-                           description="Score grasps given as contact points and inward normals.\n\n"
-                           + grasp_file_module.__doc__.split("\n\n", 1)[1],
-                           formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    score = sub.add_parser(
+        "score",
+        help="score grasps from a JSON file (see 'pingrasp score --help')",
+        description="Score grasps given as contact points and inward normals.\n\n"
+        + grasp_file_module.__doc__.split("\n\n", 1)[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     score.add_argument("file", help="the JSON grasp file")
     score.add_argument("--json", action="store_true", help="machine-readable output")
-    score.add_argument("--workers", type=int, default=1,
-                       help="score in this many processes (results are the same, bit for bit)")  # fmt: skip
-    score.add_argument("--csv", metavar="FILE",
-                       help="also write the scores as CSV, one row per grasp, with its id")  # fmt: skip
-    score.add_argument("--plot", metavar="FILE",
-                       help='also draw the epsilon distribution and closure rate (PNG; needs "pingrasp[plot]")')  # fmt: skip
+    score.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="score in this many processes (results are the same, bit for bit)",
+    )
+    score.add_argument(
+        "--csv", metavar="FILE", help="also write the scores as CSV, one row per grasp, with its id"
+    )
+    score.add_argument(
+        "--plot",
+        metavar="FILE",
+        help='also draw the epsilon distribution and closure rate (PNG; needs "pingrasp[plot]")',
+    )
     score.set_defaults(run=cmd_score)
 
     plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")
@@ -591,9 +700,12 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     view.add_argument("--hand", default="three_finger", help=hands)
     view.add_argument(
-        "--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        "--pose",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
         help="object pose in the hand's root frame [m, rad]",
-    )  # fmt: skip
+    )
     view.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     view.add_argument(
         "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"

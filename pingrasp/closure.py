@@ -379,8 +379,9 @@ def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
             out.append(None)
             continue
         margin = 1.0 - float(beta[b].sum())
-        outcome = certify(W[b], margin, beta[b] + margin / k, y[b], tol, float(sigma_min[b]),
-                          "KERNEL_OPTIMAL", 0)  # fmt: skip
+        outcome = certify(
+            W[b], margin, beta[b] + margin / k, y[b], tol, float(sigma_min[b]), "KERNEL_OPTIMAL", 0
+        )
         out.append(None if outcome.status == "boundary" and abs(margin) > tol else outcome)
     return out
 
@@ -487,8 +488,9 @@ def _kernel_outcome(
     verdict, m = int(code[0]), float(margin[0])
     ran = verdict != RANK_DOUBTFUL
     if verdict == CLOSURE:
-        return GaugeOutcome("force_closure", 1.0 - m, alpha[0], None, float(certificate[0]),
-                            "KERNEL_OPTIMAL", 0), ran  # fmt: skip
+        return GaugeOutcome(
+            "force_closure", 1.0 - m, alpha[0], None, float(certificate[0]), "KERNEL_OPTIMAL", 0
+        ), ran
     norm = float(np.linalg.norm(y[0]))
     if verdict not in (NOT_CLOSURE, BOUNDARY) or norm == 0.0:
         return None, ran

@@ -246,9 +246,16 @@ def peer_epsilon(
     """A peer tool's epsilon of one grasp (see the module docstring and :func:`peer_wrenches`)."""
     from .closure import closure_outcome
 
-    W, scale = peer_wrenches(points, inward_normals, convention, mu=mu, cone_edges=cone_edges,
-                             soft_finger_radius=soft_finger_radius, extent=extent,
-                             torque_scale=torque_scale)  # fmt: skip
+    W, scale = peer_wrenches(
+        points,
+        inward_normals,
+        convention,
+        mu=mu,
+        cone_edges=cone_edges,
+        soft_finger_radius=soft_finger_radius,
+        extent=extent,
+        torque_scale=torque_scale,
+    )
     nan = np.full(6, np.nan)
     if convention == "dexgraspbench":
         try:
@@ -259,8 +266,15 @@ def peer_epsilon(
         nearest = int(np.argmin(offsets))
         eps = float(min(2.0, offsets[nearest]))
         inside = eps > 1e-12
-        return PeerEpsilon(eps if inside else 0.0, 2.0 - eps, convention, scale, inside,
-                           hull.equations[nearest, :-1] if inside else nan, len(offsets))  # fmt: skip
+        return PeerEpsilon(
+            eps if inside else 0.0,
+            2.0 - eps,
+            convention,
+            scale,
+            inside,
+            hull.equations[nearest, :-1] if inside else nan,
+            len(offsets),
+        )
     if convention == "graspit":
         try:
             hull = ConvexHull(W.T, qhull_options="Qx C-0.0001")
@@ -278,5 +292,6 @@ def peer_epsilon(
         offsets = hull.equations[:, -1]
     nearest = int(np.argmin(-offsets))
     eps = float(-offsets[nearest])
-    return PeerEpsilon(eps, eps, convention, scale, True, hull.equations[nearest, :-1],
-                       len(offsets))  # fmt: skip
+    return PeerEpsilon(
+        eps, eps, convention, scale, True, hull.equations[nearest, :-1], len(offsets)
+    )

@@ -454,15 +454,23 @@ def pinocchio_constraint_dynamics(
     MinvJT = np.linalg.solve(M, J.T)
     G = J @ MinvJT
     settings = pin.ADMMSolverSettings()
-    for name in ("absolute_feasibility_tol", "relative_feasibility_tol",
-                 "absolute_complementarity_tol", "relative_complementarity_tol"):  # fmt: skip
+    for name in (
+        "absolute_feasibility_tol",
+        "relative_feasibility_tol",
+        "absolute_complementarity_tol",
+        "relative_complementarity_tol",
+    ):
         setattr(settings, name, tol)
     settings.max_iterations = 10_000
     result = pin.ADMMSolverResult()
     pin.ADMMConstraintSolver().solve(
-        pin.DelassusOperatorDense(0.5 * (G + G.T)), J @ free + np.concatenate(bias), models,
-        datas, settings, result,
-    )  # fmt: skip
+        pin.DelassusOperatorDense(0.5 * (G + G.T)),
+        J @ free + np.concatenate(bias),
+        models,
+        datas,
+        settings,
+        result,
+    )
     if not result.converged:
         raise DynamicsError(
             f"Pinocchio's ADMM did not converge in {result.iterations} iterations (primal "

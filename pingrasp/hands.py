@@ -321,8 +321,13 @@ def _finger(model: pin.Model, name: str, spec: object) -> Finger:
     )
 
 
-def _carve(model: pin.Model, collision: pin.GeometryModel, visual: pin.GeometryModel,
-           root: str, joints: list[str]) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:  # fmt: skip
+def _carve(
+    model: pin.Model,
+    collision: pin.GeometryModel,
+    visual: pin.GeometryModel,
+    root: str,
+    joints: list[str],
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """A hand that stands alone, cut out of a larger model (a gripper on an arm).
 
     The new model's universe is the frame ``root`` (fixed there, its body's inertia with it); each
@@ -352,9 +357,16 @@ def _carve(model: pin.Model, collision: pin.GeometryModel, visual: pin.GeometryM
         if model.parents[j] != base_joint:
             raise ModelError(f"carve: {name} is not a child of {root}'s joint")
         q = model.joints[j].idx_q
-        new = hand.addJoint(0, model.joints[j], jMr.actInv(model.jointPlacements[j]), name,
-                            model.effortLimit[q : q + 1], model.velocityLimit[q : q + 1],
-                            model.lowerPositionLimit[q : q + 1], model.upperPositionLimit[q : q + 1])  # fmt: skip
+        new = hand.addJoint(
+            0,
+            model.joints[j],
+            jMr.actInv(model.jointPlacements[j]),
+            name,
+            model.effortLimit[q : q + 1],
+            model.velocityLimit[q : q + 1],
+            model.lowerPositionLimit[q : q + 1],
+            model.upperPositionLimit[q : q + 1],
+        )
         hand.appendBodyToJoint(new, model.inertias[j], pin.SE3.Identity())
         joint_frame = hand.addJointFrame(new, new_root)
         for frame in model.frames:
@@ -374,8 +386,15 @@ def _carve(model: pin.Model, collision: pin.GeometryModel, visual: pin.GeometryM
             else:
                 placement = g.placement
                 frame_id = hand.getFrameId(model.frames[g.parentFrame].name)
-            copy = pin.GeometryObject(g.name, mapping[g.parentJoint], frame_id, placement, g.geometry,
-                                      g.meshPath, g.meshScale)  # fmt: skip
+            copy = pin.GeometryObject(
+                g.name,
+                mapping[g.parentJoint],
+                frame_id,
+                placement,
+                g.geometry,
+                g.meshPath,
+                g.meshScale,
+            )
             copy.meshColor = g.meshColor
             carved.addGeometryObject(copy)
         out.append(carved)

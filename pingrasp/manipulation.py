@@ -110,20 +110,23 @@ def internal_forces(
     C = block_halfspaces(contacts, cone_edges, planar)
     m = G.shape[1]
     # Variables (f, t): minimise -t s.t. G f = 0, sum f_z = 1, t 1 - C f <= 0, t <= 1.
-    A_eq = np.vstack([np.hstack([G, np.zeros((G.shape[0], 1))]),
-                      np.append(_normal_rows(contacts), 0.0)])  # fmt: skip
+    A_eq = np.vstack(
+        [np.hstack([G, np.zeros((G.shape[0], 1))]), np.append(_normal_rows(contacts), 0.0)]
+    )
     b_eq = np.append(np.zeros(G.shape[0]), 1.0)
     A_ub = np.hstack([-C, np.ones((C.shape[0], 1))])
     cost = np.zeros(m + 1)
     cost[-1] = -1.0
     bounds = [(None, None)] * m + [(None, 1.0)]
-    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(len(C)), A_eq=A_eq, b_eq=b_eq, bounds=bounds,
-                     method="highs")  # fmt: skip
+    result = linprog(
+        cost, A_ub=A_ub, b_ub=np.zeros(len(C)), A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs"
+    )
     if result.status == 2:  # infeasible: no internal force with positive normal force at all
         return InternalForces(basis, None, -np.inf, rank, result.message)
     if result.status != 0:
-        raise SolverError("internal squeeze LP (HiGHS)", str(result.message), int(result.nit),
-                          np.nan, np.nan)  # fmt: skip
+        raise SolverError(
+            "internal squeeze LP (HiGHS)", str(result.message), int(result.nit), np.nan, np.nan
+        )
     f, depth = result.x[:m], float(result.x[-1])
     return InternalForces(basis, f if depth >= 0 else None, depth, rank, result.message)
 

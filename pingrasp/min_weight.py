@@ -113,8 +113,12 @@ def min_weight(
     s = torque_scale_of(torque_scale, points, object_radius=object_radius)
     theta = 2 * np.pi * np.arange(k) / k
     frames = [_frame_jacobians(n) for n in normals]
-    forces = np.array([[n + mu * (np.cos(t) * x + np.sin(t) * y) for t in theta]
-                       for n, (x, y, _, _) in zip(normals, frames, strict=True)])  # fmt: skip
+    forces = np.array(
+        [
+            [n + mu * (np.cos(t) * x + np.sin(t) * y) for t in theta]
+            for n, (x, y, _, _) in zip(normals, frames, strict=True)
+        ]
+    )
     torques = s * np.cross(points[:, None, :], forces)
     W = np.concatenate([forces, torques], axis=2).reshape(-1, 6).T  # (6, n k)
     m_total = W.shape[1]
@@ -123,12 +127,19 @@ def min_weight(
     A_ub = np.hstack([-np.eye(m_total), np.ones((m_total, 1))])
     cost = np.zeros(m_total + 1)
     cost[-1] = -1.0
-    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(m_total), A_eq=A_eq,
-                     b_eq=np.append(np.zeros(6), 1.0),
-                     bounds=[(None, None)] * m_total + [(None, 1.0)], method="highs")  # fmt: skip
+    result = linprog(
+        cost,
+        A_ub=A_ub,
+        b_ub=np.zeros(m_total),
+        A_eq=A_eq,
+        b_eq=np.append(np.zeros(6), 1.0),
+        bounds=[(None, None)] * m_total + [(None, 1.0)],
+        method="highs",
+    )
     if result.status != 0:
-        raise SolverError("min-weight LP (HiGHS)", str(result.message), int(result.nit),
-                          np.nan, np.nan)  # fmt: skip
+        raise SolverError(
+            "min-weight LP (HiGHS)", str(result.message), int(result.nit), np.nan, np.nan
+        )
     alpha = result.x[:m_total]
     marginals = np.asarray(result.eqlin.marginals)[:6]
     m_f, m_t = marginals[:3], marginals[3:]

@@ -74,8 +74,9 @@ def wrench_space_slices(
     and the projections of the wrenches are returned instead (``sliced`` False).
     """
     contacts = _check_contacts(contacts)
-    quality = ferrari_canny(contacts, cone_edges=cone_edges, torque_scale=torque_scale,
-                            object_radius=object_radius)  # fmt: skip
+    quality = ferrari_canny(
+        contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
+    )
     scale = quality.torque_scale
     W = scale_torques(primitive_wrenches(contacts, cone_edges=cone_edges), scale, False)
     if quality.epsilon <= 0.0:
@@ -98,8 +99,15 @@ def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
     if len(vertices) >= 4:
         try:
             hull = ConvexHull(vertices)
-            ax.add_collection3d(Poly3DCollection(vertices[hull.simplices], alpha=0.12,
-                                                 facecolor=colour, edgecolor=colour, linewidth=0.2))  # fmt: skip
+            ax.add_collection3d(
+                Poly3DCollection(
+                    vertices[hull.simplices],
+                    alpha=0.12,
+                    facecolor=colour,
+                    edgecolor=colour,
+                    linewidth=0.2,
+                )
+            )
         except QhullError:
             pass
     ax.scatter(*vertices.T, s=6, color=colour)
@@ -107,8 +115,13 @@ def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
 
 def _draw_ball(ax, radius: float) -> None:
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
-    ax.plot_wireframe(radius * np.cos(u) * np.sin(v), radius * np.sin(u) * np.sin(v),
-                      radius * np.cos(v), color="red", linewidth=1.2)  # fmt: skip
+    ax.plot_wireframe(
+        radius * np.cos(u) * np.sin(v),
+        radius * np.sin(u) * np.sin(v),
+        radius * np.cos(v),
+        color="red",
+        linewidth=1.2,
+    )
 
 
 def plot_wrench_space(
@@ -176,8 +189,9 @@ def plot_scores(scores: GraspScores, *, title: str | None = None):
     ax2 = figure.add_subplot(1, 2, 2)
     statuses, counts = np.unique(scores.status, return_counts=True)
     ax2.bar(range(len(statuses)), counts, color="tab:green")
-    ax2.set_xticks(range(len(statuses)), [str(s).replace("_", " ") for s in statuses],
-                   rotation=20, fontsize=8)  # fmt: skip
+    ax2.set_xticks(
+        range(len(statuses)), [str(s).replace("_", " ") for s in statuses], rotation=20, fontsize=8
+    )
     rate = float(closure.mean()) if len(closure) else 0.0
     ax2.set_title(f"status: closure rate {rate:.1%} of {len(closure)}")
     figure.suptitle(title or "pingrasp score")

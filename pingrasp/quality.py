@@ -247,8 +247,9 @@ def ferrari_canny(
         An :class:`EpsilonResult`.
     """
     if convention != "pingrasp":
-        return _peer_ferrari_canny(contacts, convention, cone_edges, norm, torque_scale, planar,
-                                   extent, soft_finger_radius)  # fmt: skip
+        return _peer_ferrari_canny(
+            contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+        )
     contacts = _check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     points = np.array([c.oMc.translation for c in contacts])
@@ -292,12 +293,25 @@ def _peer_ferrari_canny(
             "(Dex-Net's soft fingers: soft_finger_radius=)"
         )
     scale = None if isinstance(torque_scale, str) else torque_scale
-    peer = peer_epsilon(np.array([c.point for c in contacts]),
-                        np.array([c.normal for c in contacts]), convention, mu=contacts[0].mu,
-                        cone_edges=cone_edges, soft_finger_radius=soft_finger_radius,
-                        extent=extent, torque_scale=scale)  # fmt: skip
-    return EpsilonResult(peer.epsilon, peer.weakest_wrench, "L1", peer.torque_scale,
-                         peer.num_facets, convention, peer.reported)  # fmt: skip
+    peer = peer_epsilon(
+        np.array([c.point for c in contacts]),
+        np.array([c.normal for c in contacts]),
+        convention,
+        mu=contacts[0].mu,
+        cone_edges=cone_edges,
+        soft_finger_radius=soft_finger_radius,
+        extent=extent,
+        torque_scale=scale,
+    )
+    return EpsilonResult(
+        peer.epsilon,
+        peer.weakest_wrench,
+        "L1",
+        peer.torque_scale,
+        peer.num_facets,
+        convention,
+        peer.reported,
+    )
 
 
 def gws_volume(
@@ -326,10 +340,15 @@ def gws_volume(
         if norm != "L1" or planar or len({c.mu for c in contacts}) != 1:
             raise InvalidInputError(f"the {convention} volume is the spatial L1 one, one mu")
         scale = None if isinstance(torque_scale, str) else torque_scale
-        W, _ = peer_wrenches(np.array([c.point for c in contacts]),
-                             np.array([c.normal for c in contacts]), convention,
-                             mu=contacts[0].mu, cone_edges=cone_edges, extent=extent,
-                             torque_scale=scale)  # fmt: skip
+        W, _ = peer_wrenches(
+            np.array([c.point for c in contacts]),
+            np.array([c.normal for c in contacts]),
+            convention,
+            mu=contacts[0].mu,
+            cone_edges=cone_edges,
+            extent=extent,
+            torque_scale=scale,
+        )
         options = "Qx C-0.0001" if convention == "graspit" else None
         try:
             return float(ConvexHull(W.T, qhull_options=options).volume)
@@ -736,8 +755,15 @@ def daqp_forces_many(
         upper[:d] = lower[:d] = -F_s[b]
         x, _, flag, info = daqp.solve(H, zero, A, upper, lower, sense)
         if flag == _DAQP_OPTIMAL and np.all(np.isfinite(x)):
-            out[b] = QPSolution(np.asarray(x), np.zeros(d), np.zeros(rows), "DAQP_OPTIMAL",
-                                int(info["iterations"]), 0.0, 0.0)  # fmt: skip
+            out[b] = QPSolution(
+                np.asarray(x),
+                np.zeros(d),
+                np.zeros(rows),
+                "DAQP_OPTIMAL",
+                int(info["iterations"]),
+                0.0,
+                0.0,
+            )
     return out
 
 
@@ -785,12 +811,25 @@ def solve_forces(
     F_s /= second
     magnitude = first * second
     if solver == "kernel":
-        status, x = batch_min_norm_forces(G[None], centre[None], np.reshape(scale, 1), C[None],
-                                          np.zeros(1, dtype=np.int64), F_s[None])  # fmt: skip
+        status, x = batch_min_norm_forces(
+            G[None],
+            centre[None],
+            np.reshape(scale, 1),
+            C[None],
+            np.zeros(1, dtype=np.int64),
+            F_s[None],
+        )
         if status[0] == KERNEL_OK:
             f = magnitude * x[0]
-            return ForceResult(True, f, _scaled_norm(f), _scaled_norm(G @ f + external_wrench),
-                               None, "KERNEL_OPTIMAL", 0)  # fmt: skip
+            return ForceResult(
+                True,
+                f,
+                _scaled_norm(f),
+                _scaled_norm(G @ f + external_wrench),
+                None,
+                "KERNEL_OPTIMAL",
+                0,
+            )
     G_s = condition(G, centre, scale, planar)
     forces_qp = force_problem(G_s, C, F_s)
     if solver == "daqp":

@@ -206,8 +206,15 @@ def robust_quality(
     ]
     samples = check_int(samples, "samples", 1, MAX_SAMPLES)
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
-    options = dict(model=model, cone_edges=cone_edges, torsion_mu=torsion_mu, epsilon=epsilon,
-                   margin=False, executor=executor, chunk_size=chunk_size)  # fmt: skip
+    options = dict(
+        model=model,
+        cone_edges=cone_edges,
+        torsion_mu=torsion_mu,
+        epsilon=epsilon,
+        margin=False,
+        executor=executor,
+        chunk_size=chunk_size,
+    )
     num = points.shape[0]
     if not any(sigmas):  # deterministic: the unperturbed verdict and epsilon, exactly
         scores = score_grasps(points, normals, mu=mu, torque_scale=scales, x_axes=x_axes, **options)
@@ -220,11 +227,20 @@ def robust_quality(
             samples=1,
             seed=seed,
         )
-    moved, turned, x, mus = perturbed_grasps(points, normals, mu=mu, mu_sigma=sigmas[0],
-                                             position_sigma=sigmas[1], normal_sigma=sigmas[2],
-                                             samples=samples, seed=seed, x_axes=x_axes)  # fmt: skip
-    scores = score_grasps(moved, turned, mu=mus, torque_scale=np.repeat(scales, samples),
-                          x_axes=x, **options)  # fmt: skip
+    moved, turned, x, mus = perturbed_grasps(
+        points,
+        normals,
+        mu=mu,
+        mu_sigma=sigmas[0],
+        position_sigma=sigmas[1],
+        normal_sigma=sigmas[2],
+        samples=samples,
+        seed=seed,
+        x_axes=x_axes,
+    )
+    scores = score_grasps(
+        moved, turned, mu=mus, torque_scale=np.repeat(scales, samples), x_axes=x, **options
+    )
     closure = scores.is_force_closure.reshape(num, samples)
     failed = (scores.status == "failed").reshape(num, samples)
     eps = np.where(failed, np.nan, scores.epsilon.reshape(num, samples))
@@ -277,9 +293,16 @@ def closure_tolerances(
     points = as_array(points, (None, None, 3), "points")
     if np.ndim(mu) != 0:
         raise ShapeError("mu", "a number", np.shape(mu))
-    scores = score_grasps(points, inward_normals, mu=mu, cone_edges=cone_edges,
-                          torque_scale=torque_scale, object_radius=object_radius,
-                          x_axes=x_axes, margin=False)  # fmt: skip
+    scores = score_grasps(
+        points,
+        inward_normals,
+        mu=mu,
+        cone_edges=cone_edges,
+        torque_scale=torque_scale,
+        object_radius=object_radius,
+        x_axes=x_axes,
+        margin=False,
+    )
     if (scores.status == "failed").any():
         raise InvalidInputError(
             "the closure LP of some grasp did not solve, so no tolerance can be certified for it"
@@ -288,9 +311,12 @@ def closure_tolerances(
     edge = np.sqrt(1.0 + float(mu) ** 2)  # |f| of an inscribed pyramid edge (unit normal force)
     arm = np.sqrt(1.0 + (s * np.linalg.norm(points, axis=2).max(axis=1)) ** 2)
     return ClosureTolerance(
-        epsilon=eps, position=eps / (s * edge), rotation=eps / (edge * arm),
-        friction=eps / arm, torque_scale=s,
-    )  # fmt: skip
+        epsilon=eps,
+        position=eps / (s * edge),
+        rotation=eps / (edge * arm),
+        friction=eps / arm,
+        torque_scale=s,
+    )
 
 
 def perturbed_object_poses(
@@ -304,8 +330,12 @@ def perturbed_object_poses(
     """Poses ``pose * exp6([dt; dr])`` with dt ~ N(0, translation_sigma^2 I) [m] and
     dr ~ N(0, rotation_sigma^2 I) [rad]: the object moved in its own frame."""
     rng = np.random.default_rng(seed)
-    steps = np.hstack([translation_sigma * rng.standard_normal((samples, 3)),
-                       rotation_sigma * rng.standard_normal((samples, 3))])  # fmt: skip
+    steps = np.hstack(
+        [
+            translation_sigma * rng.standard_normal((samples, 3)),
+            rotation_sigma * rng.standard_normal((samples, 3)),
+        ]
+    )
     return [pose * pin.exp6(pin.Motion(step)) for step in steps]
 
 
@@ -349,8 +379,10 @@ def robust_quality_in_scene(
         raise InvalidInputError(
             "the object must be free to move: load the scene with free_object=True"
         )
-    sigmas = (check_nonnegative(translation_sigma, "translation_sigma", "[m]"),
-              check_nonnegative(rotation_sigma, "rotation_sigma", "[rad]"))  # fmt: skip
+    sigmas = (
+        check_nonnegative(translation_sigma, "translation_sigma", "[m]"),
+        check_nonnegative(rotation_sigma, "rotation_sigma", "[rad]"),
+    )
     samples = check_int(samples, "samples", 1, MAX_SAMPLES)
     q0 = np.asarray(grasp.q, dtype=float)
     radius = scene.object_radius
@@ -359,9 +391,13 @@ def robust_quality_in_scene(
         count = 1
     else:
         start = scene.neutral() if q_open is None else np.array(q_open, dtype=float)
-        poses = perturbed_object_poses(pin.XYZQUATToSE3(q0[-7:]),
-                                       translation_sigma=sigmas[0], rotation_sigma=sigmas[1],
-                                       samples=samples, seed=seed)  # fmt: skip
+        poses = perturbed_object_poses(
+            pin.XYZQUATToSE3(q0[-7:]),
+            translation_sigma=sigmas[0],
+            rotation_sigma=sigmas[1],
+            samples=samples,
+            seed=seed,
+        )
         sets = []
         for pose in poses:
             q = start.copy()
@@ -379,9 +415,14 @@ def robust_quality_in_scene(
         if found:
             groups.setdefault(len(found), []).append(s)
     for index in groups.values():
-        scores = score_grasps(np.array([[c.point for c in sets[s]] for s in index]),
-                              np.array([[c.normal for c in sets[s]] for s in index]),
-                              mu=mu, object_radius=radius, epsilon=epsilon, margin=False)  # fmt: skip
+        scores = score_grasps(
+            np.array([[c.point for c in sets[s]] for s in index]),
+            np.array([[c.normal for c in sets[s]] for s in index]),
+            mu=mu,
+            object_radius=radius,
+            epsilon=epsilon,
+            margin=False,
+        )
         closure[index] = scores.is_force_closure
         eps[index] = scores.epsilon
         failed[index] = scores.status == "failed"
@@ -392,6 +433,12 @@ def robust_quality_in_scene(
         p5 = float(np.percentile(eps[counted], 5.0))
     else:
         mean = p5 = np.nan
-    return RobustQuality(np.array([p]), np.array([mean]), np.array([p5]),
-                         np.array([1.0 / radius]), np.array([int(failed.sum())]), count,
-                         seed)  # fmt: skip
+    return RobustQuality(
+        np.array([p]),
+        np.array([mean]),
+        np.array([p5]),
+        np.array([1.0 / radius]),
+        np.array([int(failed.sum())]),
+        count,
+        seed,
+    )

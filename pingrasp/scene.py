@@ -619,8 +619,9 @@ class Scene:
 
         corners = self._object_corners()
         com = np.array(self.object_inertia.lever)
-        return ObjectExtent(com, corners.max(axis=0),
-                            float(np.linalg.norm(corners - com, axis=1).max()))  # fmt: skip
+        return ObjectExtent(
+            com, corners.max(axis=0), float(np.linalg.norm(corners - com, axis=1).max())
+        )
 
     @property
     def object_radius(self) -> float:
@@ -752,8 +753,14 @@ class Scene:
             for local in surface:
                 answer = coal.DistanceResult()
                 point = wMg.act(local)
-                d = coal.distance(probe, coal.Transform3s(np.eye(3), point), shape,
-                                  coal.Transform3s(wMs.rotation, wMs.translation), request, answer)  # fmt: skip
+                d = coal.distance(
+                    probe,
+                    coal.Transform3s(np.eye(3), point),
+                    shape,
+                    coal.Transform3s(wMs.rotation, wMs.translation),
+                    request,
+                    answer,
+                )
                 if 0.0 <= d <= tol:
                     found.append(self._witness(state, answer))
         chosen: list[tuple[np.ndarray, np.ndarray]] = []
@@ -825,9 +832,10 @@ class Scene:
             velocity[list(finger.q_indices)] = finger.synergy
             # A common step for the finger: its slowest joint crosses its range in `steps` steps.
             ranges = [
-                ((high[i] - low[i]) / abs(finger.synergy[k])) for k, i in enumerate(finger.q_indices)
+                ((high[i] - low[i]) / abs(finger.synergy[k]))
+                for k, i in enumerate(finger.q_indices)
                 if finger.synergy[k] != 0 and np.isfinite(high[i] - low[i])
-            ]  # fmt: skip
+            ]
             span = min(ranges) if ranges else 1.0
             velocity[list(finger.q_indices)] *= span / steps
         active = velocity != 0.0

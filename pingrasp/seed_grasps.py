@@ -172,7 +172,10 @@ def _planar(points, normals, model=ContactModel.FRICTIONLESS, mu=0.0) -> list[Co
     ]
 
 
-def planar_gallery(l: float = 0.1, r: float = 0.05) -> list[tuple[str, list[Contact], str]]:  # noqa: E741
+def planar_gallery(
+    l: float = 0.1,  # noqa: E741 - the seed's name
+    r: float = 0.05,
+) -> list[tuple[str, list[Contact], str]]:
     """Planar grasps for seed problem 4.1 (its figure is missing): (name, contacts, why).
 
     Rectangle 2l x l as in problem 2, circle B of radius r; every finger frictionless except the

@@ -233,8 +233,12 @@ class ContactSimulator:
         else:
             self._solver = pin.PGSConstraintSolver()
             self._settings = pin.PGSSolverSettings()
-        for name in ("absolute_feasibility_tol", "relative_feasibility_tol",
-                     "absolute_complementarity_tol", "relative_complementarity_tol"):  # fmt: skip
+        for name in (
+            "absolute_feasibility_tol",
+            "relative_feasibility_tol",
+            "absolute_complementarity_tol",
+            "relative_complementarity_tol",
+        ):
             setattr(self._settings, name, self.tol)
         self._settings.max_iterations = self.max_iterations
 
@@ -371,7 +375,13 @@ class ContactSimulator:
             raise InvalidInputError(f"contacts must be SimContacts, got {type(contacts).__name__}")
         k = len(contacts)
         if k == 0:
-            v_next, impulses, velocities, iterations, residuals = v_free, np.zeros((0, 3)), np.zeros((0, 3)), 0, {}  # fmt: skip
+            v_next, impulses, velocities, iterations, residuals = (
+                v_free,
+                np.zeros((0, 3)),
+                np.zeros((0, 3)),
+                0,
+                {},
+            )
         else:
             v_next, impulses, velocities, iterations, residuals = self._solve_contacts(
                 contacts, factor, v_free
@@ -554,8 +564,8 @@ def simulate_hold(
     margin: float = 1e-3,
     max_penetration: float | None = None,
     solver: str = "admm",
-    tol: float = 1e-7,
-    max_iterations: int = 2000,
+    tol: float = 1e-6,
+    max_iterations: int = 5000,
     stop_early: bool = True,
 ) -> HoldResult:
     """Does the hand hold the object? DexGraspBench's test, simulated with Coulomb friction.
@@ -594,7 +604,8 @@ def simulate_hold(
         max_penetration: a contact deeper than this stops the run with an error [m] (default a
             tenth of the object's radius).
         solver: ``"admm"`` or ``"pgs"`` (Pinocchio's constraint solvers).
-        tol, max_iterations: the contact solver's tolerance and iteration limit per step.
+        tol, max_iterations: the contact solver's tolerance (Pinocchio's default; with redundant
+            contacts ADMM's residuals level off near 1e-7) and iteration limit per step.
         stop_early: stop at the first phase that does not hold (the verdict is then known).
 
     Raises:
@@ -650,9 +661,18 @@ def simulate_hold(
         if g.parentJoint != object_joint and i != target_geom
     ]
     sim = ContactSimulator(
-        model, scene.collision_model, pairs, mu=mu, dt=dt, margin=margin, solver=solver, tol=tol,
-        max_iterations=max_iterations, stiffness=gains, damping=damp,
-    )  # fmt: skip
+        model,
+        scene.collision_model,
+        pairs,
+        mu=mu,
+        dt=dt,
+        margin=margin,
+        solver=solver,
+        tol=tol,
+        max_iterations=max_iterations,
+        stiffness=gains,
+        damping=damp,
+    )
     start = sim.detect(q0)
     if len(start) == 0:
         raise InvalidInputError(
@@ -670,18 +690,34 @@ def simulate_hold(
         push += J[:3].T @ (squeeze * _EZ)  # balances the object's reaction -f_s z on the finger
     q_target = pin.integrate(model, q0, np.where(gains > 0, push / np.maximum(gains, 1e-300), 0.0))
     settings = {
-        "mu": mu, "squeeze": squeeze, "stiffness": stiffness, "damping": damping,
-        "max_translation": max_translation, "max_rotation": max_rotation, "solver": solver,
-        "duration": duration, "margin": margin, "gravity": gravity,
-    }  # fmt: skip
+        "mu": mu,
+        "squeeze": squeeze,
+        "stiffness": stiffness,
+        "damping": damping,
+        "max_translation": max_translation,
+        "max_rotation": max_rotation,
+        "solver": solver,
+        "duration": duration,
+        "margin": margin,
+        "gravity": gravity,
+    }
     phases = []
     steps_total = 0
     n_steps = max(1, round(duration / dt))
     for direction in [None, *HOLD_DIRECTIONS]:
         phase = _run_phase(
-            sim, q0, q_target, object_joint, nh, direction, mass * disturbance, n_steps,
-            max_translation, max_rotation, depth_limit,
-        )  # fmt: skip
+            sim,
+            q0,
+            q_target,
+            object_joint,
+            nh,
+            direction,
+            mass * disturbance,
+            n_steps,
+            max_translation,
+            max_rotation,
+            depth_limit,
+        )
         phases.append(phase)
         steps_total += phase.steps
         if stop_early and not phase.held:
@@ -749,7 +785,9 @@ def _run_phase(
         points.append(np.array([f.translation for f in frames]).reshape(-1, 3))
         normal.append(float(step.impulses[:, 2].sum()) / dt)
         sliding: dict[int, float] = {}
-        for pair, speed in zip(step.contacts.pairs, np.linalg.norm(step.velocities[:, :2], axis=1), strict=True):  # fmt: skip
+        for pair, speed in zip(
+            step.contacts.pairs, np.linalg.norm(step.velocities[:, :2], axis=1), strict=True
+        ):
             sliding[pair] = max(sliding.get(pair, 0.0), float(speed))
         for pair, speed in sliding.items():
             slip[pair] = slip.get(pair, 0.0) + speed * dt

@@ -327,8 +327,13 @@ class Ellipsoid(Surface):
     name = "ellipsoid"
 
     def __init__(self, a: float, b: float, c: float) -> None:
-        self.axes = np.array([check_positive(a, "a", "[m]"), check_positive(b, "b", "[m]"),
-                              check_positive(c, "c", "[m]")])  # fmt: skip
+        self.axes = np.array(
+            [
+                check_positive(a, "a", "[m]"),
+                check_positive(b, "b", "[m]"),
+                check_positive(c, "c", "[m]"),
+            ]
+        )
 
     def chart(self, u, v):
         return self.axes * np.array([np.cos(u) * np.cos(v), np.cos(u) * np.sin(v), np.sin(u)])

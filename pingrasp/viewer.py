@@ -149,9 +149,11 @@ def _arrow(length: float, radius: float) -> list[tuple[mg.Geometry, np.ndarray]]
     shaft = max(length - head, 1e-9)
     return [
         (mg.Cylinder(shaft, radius), mt.translation_matrix([0.0, shaft / 2, 0.0])),
-        (mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius),
-         mt.translation_matrix([0.0, shaft + head / 2, 0.0])),
-    ]  # fmt: skip
+        (
+            mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius),
+            mt.translation_matrix([0.0, shaft + head / 2, 0.0]),
+        ),
+    ]
 
 
 def draw_frame(node, homogeneous: np.ndarray, length: float, width: float | None = None) -> None:
@@ -397,8 +399,13 @@ class GraspViewer:
         self.close()
 
 
-def grid_html(scene, configurations: Sequence[np.ndarray], *, spacing: float | None = None,
-              columns: int | None = None) -> str:  # fmt: skip
+def grid_html(
+    scene,
+    configurations: Sequence[np.ndarray],
+    *,
+    spacing: float | None = None,
+    columns: int | None = None,
+) -> str:
     """Several configurations of one scene side by side, as one self-contained HTML page.
 
     Each configuration (e.g. a planner's top grasps: the hand fixed, the object where the grasp

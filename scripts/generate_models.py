@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import coal
 import numpy as np
 from scipy.spatial import ConvexHull
 
@@ -80,21 +81,27 @@ def primitive_link(name, geometry, mass, diag, xyz, rgba):
 def joint(name, kind, parent, child, xyz, rpy=(0.0, 0.0, 0.0), axis=None, limits=None):
     out = f'  <joint name="{name}" type="{kind}">\n'
     out += f'    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
-    out += f'    <origin xyz="{xyz[0]:.6g} {xyz[1]:.6g} {xyz[2]:.6g}" rpy="{rpy[0]:.6g} {rpy[1]:.6g} {rpy[2]:.9g}"/>\n'
+    out += f'    <origin xyz="{xyz[0]:.6g} {xyz[1]:.6g} {xyz[2]:.6g}" '
+    out += f'rpy="{rpy[0]:.6g} {rpy[1]:.6g} {rpy[2]:.9g}"/>\n'
     if axis is not None:
         out += f'    <axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>\n'
     if limits is not None:
         lower, upper, effort, velocity = limits
-        out += f'    <limit lower="{lower}" upper="{upper}" effort="{effort}" velocity="{velocity}"/>\n'
+        out += f'    <limit lower="{lower}" upper="{upper}" '
+        out += f'effort="{effort}" velocity="{velocity}"/>\n'
     return out + "  </joint>\n"
 
 
 def cylinder_link(name, r, h, density, rgba):
     mass = density * np.pi * r * r * h
     return primitive_link(
-        name, f'<cylinder radius="{r}" length="{h}"/>', mass, cylinder_inertia(mass, r, h),
-        (0.0, 0.0, h / 2), rgba,
-    )  # fmt: skip
+        name,
+        f'<cylinder radius="{r}" length="{h}"/>',
+        mass,
+        cylinder_inertia(mass, r, h),
+        (0.0, 0.0, h / 2),
+        rgba,
+    )
 
 
 def hand() -> str:
@@ -103,27 +110,59 @@ def hand() -> str:
     palm_mass = ALUMINIUM * x * y * z * 0.4  # a hollow palm: 40 % of a solid block
     out = '<?xml version="1.0"?>\n<robot name="three_finger_hand">\n'
     out += primitive_link(
-        "palm", f'<box size="{x} {y} {z}"/>', palm_mass, box_inertia(palm_mass, x, y, z),
-        (0.0, 0.0, -z / 2), grey,
-    )  # fmt: skip
+        "palm",
+        f'<box size="{x} {y} {z}"/>',
+        palm_mass,
+        box_inertia(palm_mass, x, y, z),
+        (0.0, 0.0, -z / 2),
+        grey,
+    )
     for finger, (base, yaw, spreads) in FINGERS.items():
         out += cylinder_link(f"{finger}_knuckle", *KNUCKLE, ALUMINIUM, dark)
         if spreads:
-            out += joint(f"{finger}_spread_joint", "revolute", "palm", f"{finger}_knuckle", base,
-                         (0, 0, yaw), (0, 0, 1), (-0.6, 0.6, 2.0, 2.0))  # fmt: skip
+            out += joint(
+                f"{finger}_spread_joint",
+                "revolute",
+                "palm",
+                f"{finger}_knuckle",
+                base,
+                (0, 0, yaw),
+                (0, 0, 1),
+                (-0.6, 0.6, 2.0, 2.0),
+            )
         else:
             out += joint(
                 f"{finger}_base_joint", "fixed", "palm", f"{finger}_knuckle", base, (0, 0, yaw)
             )
         out += cylinder_link(f"{finger}_proximal", *PROXIMAL, ALUMINIUM, grey)
-        out += joint(f"{finger}_proximal_joint", "revolute", f"{finger}_knuckle", f"{finger}_proximal",
-                     (0, 0, KNUCKLE[1]), axis=(1, 0, 0), limits=(-0.2, 1.8, 3.0, 2.0))  # fmt: skip
+        out += joint(
+            f"{finger}_proximal_joint",
+            "revolute",
+            f"{finger}_knuckle",
+            f"{finger}_proximal",
+            (0, 0, KNUCKLE[1]),
+            axis=(1, 0, 0),
+            limits=(-0.2, 1.8, 3.0, 2.0),
+        )
         out += cylinder_link(f"{finger}_distal", *DISTAL, ALUMINIUM, grey)
-        out += joint(f"{finger}_distal_joint", "revolute", f"{finger}_proximal", f"{finger}_distal",
-                     (0, 0, PROXIMAL[1]), axis=(1, 0, 0), limits=(0.0, 1.6, 2.0, 2.0))  # fmt: skip
+        out += joint(
+            f"{finger}_distal_joint",
+            "revolute",
+            f"{finger}_proximal",
+            f"{finger}_distal",
+            (0, 0, PROXIMAL[1]),
+            axis=(1, 0, 0),
+            limits=(0.0, 1.6, 2.0, 2.0),
+        )
         tip_mass = PLASTIC * 4 / 3 * np.pi * TIP_RADIUS**3
-        out += primitive_link(f"{finger}_tip", f'<sphere radius="{TIP_RADIUS}"/>', tip_mass,
-                              sphere_inertia(tip_mass, TIP_RADIUS), (0, 0, 0), tip)  # fmt: skip
+        out += primitive_link(
+            f"{finger}_tip",
+            f'<sphere radius="{TIP_RADIUS}"/>',
+            tip_mass,
+            sphere_inertia(tip_mass, TIP_RADIUS),
+            (0, 0, 0),
+            tip,
+        )
         out += joint(
             f"{finger}_tip_joint", "fixed", f"{finger}_distal", f"{finger}_tip", (0, 0, DISTAL[1])
         )
@@ -144,21 +183,35 @@ def gripper() -> str:
     palm_mass = ALUMINIUM * x * y * z * 0.4
     out = '<?xml version="1.0"?>\n<robot name="parallel_jaw_gripper">\n'
     out += primitive_link(
-        "palm", f'<box size="{x} {y} {z}"/>', palm_mass, box_inertia(palm_mass, x, y, z),
-        (0.0, 0.0, -z / 2), grey,
-    )  # fmt: skip
+        "palm",
+        f'<box size="{x} {y} {z}"/>',
+        palm_mass,
+        box_inertia(palm_mass, x, y, z),
+        (0.0, 0.0, -z / 2),
+        grey,
+    )
     px, py, pz = PAD
     pad_mass = ALUMINIUM * px * py * pz
     for name, side in (("left", 1.0), ("right", -1.0)):
         # The jaw frame sits on the pad's inner face, at mid-height; the pad extends outwards.
         centre = (0.0, side * py / 2, 0.0)
         out += primitive_link(
-            f"{name}_jaw", f'<box size="{px} {py} {pz}"/>', pad_mass,
-            box_inertia(pad_mass, px, py, pz), centre, pad_colour,
-        )  # fmt: skip
-        out += joint(f"{name}_jaw_joint", "prismatic", "palm", f"{name}_jaw",
-                     (0.0, side * JAW_OPENING, 0.01 + pz / 2), axis=(0, -side, 0),
-                     limits=(0.0, JAW_TRAVEL, 50.0, 0.1))  # fmt: skip
+            f"{name}_jaw",
+            f'<box size="{px} {py} {pz}"/>',
+            pad_mass,
+            box_inertia(pad_mass, px, py, pz),
+            centre,
+            pad_colour,
+        )
+        out += joint(
+            f"{name}_jaw_joint",
+            "prismatic",
+            "palm",
+            f"{name}_jaw",
+            (0.0, side * JAW_OPENING, 0.01 + pz / 2),
+            axis=(0, -side, 0),
+            limits=(0.0, JAW_TRAVEL, 50.0, 0.1),
+        )
     return out + "</robot>\n"
 
 
@@ -204,7 +257,8 @@ def main() -> None:
     (ROOT / "meshes").mkdir(parents=True, exist_ok=True)
     (ROOT / "three_finger_hand.urdf").write_text(hand())
     (ROOT / "parallel_jaw_gripper.urdf").write_text(gripper())
-    l, depth = 0.05, 0.04  # noqa: E741 - the seed's rectangle: sides 2l (x) and l (y), extruded along z
+    # The seed's rectangle: sides 2l (x) and l (y), extruded along z.
+    l, depth = 0.05, 0.04  # noqa: E741
     mass = PLASTIC * 2 * l * l * depth
     (ROOT / "objects" / "box.urdf").write_text(
         object_urdf(
@@ -231,16 +285,14 @@ def main() -> None:
         object_urdf("sphere", f'<sphere radius="{r}"/>', mass, sphere_inertia(mass, r))
     )
     hull = write_stl(ROOT / "meshes" / "bottle.stl", bottle_points())
-    mass = PLASTIC * hull.volume
-    # Inertia of the hull about its origin frame from a fine sample of its interior.
-    rng = np.random.default_rng(0)
-    low, high = hull.points.min(axis=0), hull.points.max(axis=0)
-    samples = rng.uniform(low, high, size=(400_000, 3))
-    inside = (samples @ hull.equations[:, :3].T + hull.equations[:, 3] <= 0).all(axis=1)
-    pts = samples[inside]
-    com = pts.mean(axis=0)
-    centred = pts - com
-    inertia = mass * (np.eye(3) * (centred**2).sum(axis=1).mean() - centred.T @ centred / len(pts))
+    # Mass, centre and inertia of the closed mesh from coal's exact moments (the divergence
+    # theorem over its triangles), as pingrasp.scene does for a bare mesh.
+    mesh = coal.MeshLoader().load(str(ROOT / "meshes" / "bottle.stl"))
+    mass = PLASTIC * float(mesh.computeVolume())
+    com = np.array(mesh.computeCOM())
+    inertia = PLASTIC * np.array(mesh.computeMomentofInertiaRelatedToCOM())
+    if abs(mass - PLASTIC * hull.volume) > 1e-6 * mass:  # the STL keeps 10 digits
+        raise RuntimeError(f"coal's bottle volume differs from qhull's: {mass} vs {hull.volume}")
     bottle = (
         '<?xml version="1.0"?>\n<robot name="bottle">\n  <link name="object">\n'
         + inertial(mass, np.diag(inertia), com)

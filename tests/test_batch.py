@@ -46,9 +46,15 @@ def contacts_of(points, normals, model, mu, torsion_mu=0.0):
 def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver):
     points, normals = candidates(n, 80, n, planar)
     scores = pg.score_grasps(
-        points, normals, mu=0.5, model=model, torque_scale=20.0, torsion_mu=0.003, planar=planar,
+        points,
+        normals,
+        mu=0.5,
+        model=model,
+        torque_scale=20.0,
+        torsion_mu=0.003,
+        planar=planar,
         solver=solver,
-    )  # fmt: skip
+    )
     settled = scores.settled_by_rank + scores.settled_by_certificate
     assert settled + scores.solved + scores.solved_by_kernel == 80
     for b in range(80):
@@ -153,8 +159,9 @@ def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
         parallel = pg.score_grasps(
             points, normals, mu=0.5, torque_scale=20.0, executor=executor, chunk_size=64
         )
-        forces = pg.batch_optimal_contact_forces(points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5,
-                                                 executor=executor, chunk_size=64)  # fmt: skip
+        forces = pg.batch_optimal_contact_forces(
+            points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5, executor=executor, chunk_size=64
+        )
     for other in (chunked, parallel):
         for field in ("is_force_closure", "margin", "epsilon", "status"):
             np.testing.assert_array_equal(getattr(other, field), getattr(serial, field))
@@ -168,8 +175,9 @@ def test_a_dask_cluster_on_loopback_gives_the_same_scores():
     distributed = pytest.importorskip("distributed")
     points, normals = candidates(5, 200, 3)
     serial = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:  # fmt: skip
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         with distributed.Client(cluster) as client:
             remote = pg.score_grasps(
                 points, normals, mu=0.5, torque_scale=20.0, executor=client, chunk_size=50

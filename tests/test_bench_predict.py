@@ -52,8 +52,21 @@ def test_top_decile_hold_rate_is_the_mean_over_random_tie_breaks(pairs):
 
 
 def test_a_small_run_ends_with_the_json_the_readme_quotes(capsys):
-    bench.main(["--grasps", "3", "--hands", "three_finger", "--objects", "sphere",
-                "--workers", "1", "--duration", "0.05", "--json"])  # fmt: skip
+    bench.main(
+        [
+            "--grasps",
+            "3",
+            "--hands",
+            "three_finger",
+            "--objects",
+            "sphere",
+            "--workers",
+            "1",
+            "--duration",
+            "0.05",
+            "--json",
+        ]
+    )
     last = capsys.readouterr().out.strip().splitlines()[-1]
     result = json.loads(last)
     assert {"grasps", "held_rate", "auc_epsilon", "auc_closure", "s_per_grasp"} <= set(result)

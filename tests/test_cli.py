@@ -153,8 +153,11 @@ def listening(process: psutil.Process) -> list:
 def test_view_serves_on_loopback_only_and_stops(tmp_path):
     process = subprocess.Popen(
         [*BASE, "view", "--object", "sphere", "--seconds", "60"],
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd=tmp_path,
-    )  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        cwd=tmp_path,
+    )
     try:
         line = read_line(process)
         assert "meshcat viewer at http://127.0.0.1:" in line
@@ -237,7 +240,10 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
     np.testing.assert_allclose([s["torque_scale"] for s in scores], api.torque_scale, rtol=1e-15)
     np.testing.assert_allclose([s["epsilon"] for s in scores], api.epsilon, rtol=1e-12)
     for b in range(12):  # ... and the one-grasp function agrees at the same (default) rule
-        contacts = [pg.Contact.from_point_normal(p, n, "point_friction", 0.6) for p, n in zip(points[b], normals[b], strict=True)]  # fmt: skip
+        contacts = [
+            pg.Contact.from_point_normal(p, n, "point_friction", 0.6)
+            for p, n in zip(points[b], normals[b], strict=True)
+        ]
         single = pg.ferrari_canny(contacts)
         assert single.torque_scale == pytest.approx(api.torque_scale[b], rel=1e-15)
         assert single.epsilon == pytest.approx(api.epsilon[b], rel=1e-9, abs=1e-12)

@@ -28,8 +28,15 @@ def linprog_margin(W: np.ndarray) -> float:
     A_eq = np.vstack([np.hstack([W, np.zeros((d, 1))]), np.r_[np.ones(k), 0.0]])
     b_eq = np.r_[np.zeros(d), 1.0]
     A_ub = np.hstack([-np.eye(k), np.ones((k, 1))])
-    result = linprog(c, A_ub=A_ub, b_ub=np.zeros(k), A_eq=A_eq, b_eq=b_eq,
-                     bounds=[(None, None)] * (k + 1), method="highs")  # fmt: skip
+    result = linprog(
+        c,
+        A_ub=A_ub,
+        b_ub=np.zeros(k),
+        A_eq=A_eq,
+        b_eq=b_eq,
+        bounds=[(None, None)] * (k + 1),
+        method="highs",
+    )
     if result.status == 2:
         return -np.inf
     assert result.status == 0, result.message
@@ -134,20 +141,24 @@ L = 0.1  # the rectangle is 2L x L
 def test_gallery_rectangle_side_centres_cannot_resist_a_torque():
     # Every normal passes through the centre: no contact force has a moment about z, so a pure
     # torque tau_z is unresisted (the planar wrenches span only the force plane).
-    result = pg.force_closure(rectangle_contacts(L, ("left", "top", "right", "bottom"),
-                                                 model="frictionless", mu=0.0), planar=True)  # fmt: skip
+    result = pg.force_closure(
+        rectangle_contacts(L, ("left", "top", "right", "bottom"), model="frictionless", mu=0.0),
+        planar=True,
+    )
     assert not result.is_force_closure and result.status == "degenerate"
     np.testing.assert_allclose(np.abs(result.unresisted_wrench), [0, 0, 1], atol=1e-12)
 
 
 def test_gallery_rectangle_two_opposite_fingers_cannot_resist_sideways_pull():
     # Left and right fingers push along x only: a force along y (and any torque) is unresisted.
-    result = pg.force_closure(rectangle_contacts(L, ("left", "right"), model="frictionless"),
-                              planar=True)  # fmt: skip
+    result = pg.force_closure(
+        rectangle_contacts(L, ("left", "right"), model="frictionless"), planar=True
+    )
     assert not result.is_force_closure
     u = result.unresisted_wrench
-    W = pg.primitive_wrenches(rectangle_contacts(L, ("left", "right"), model="frictionless"),
-                              planar=True)  # fmt: skip
+    W = pg.primitive_wrenches(
+        rectangle_contacts(L, ("left", "right"), model="frictionless"), planar=True
+    )
     assert abs(u[0]) < 1e-12 and not balanceable(W, u)
 
 
@@ -171,8 +182,9 @@ def test_gallery_rectangle_offset_fingers_are_force_closure():
     result = pg.force_closure(contacts, planar=True)
     assert result.is_force_closure
     assert result.margin == pytest.approx(linprog_margin(W), abs=1e-6)
-    np.testing.assert_allclose(result.internal_forces / result.internal_forces[0],
-                               [1, 1, 0.5, 0.5], atol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(
+        result.internal_forces / result.internal_forces[0], [1, 1, 0.5, 0.5], atol=1e-6
+    )
 
 
 @pytest.mark.parametrize("n", [3, 4, 8])

@@ -174,16 +174,21 @@ def test_scene_extent_feeds_the_peers_rules():
 
 def test_graspit_volume_is_qhulls_volume_of_its_wrenches():
     cs = pg.seed_grasps.circle_contacts(0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5)
-    W = np.array([
-        np.r_[f, np.cross(c.point - EXTENT.centre_of_mass, f) / EXTENT.max_radius]
-        for c in cs
-        for f in [
-            c.normal + 0.5 * (np.cos(2 * np.pi * j / 8) * x + np.sin(2 * np.pi * j / 8) * y)
-            for x in [np.cross(c.normal, [1.0, 0, 0]) / np.linalg.norm(np.cross(c.normal, [1.0, 0, 0]))]
-            for y in [np.cross(c.normal, x) / np.linalg.norm(np.cross(c.normal, x))]
-            for j in range(8)
+    W = np.array(
+        [
+            np.r_[f, np.cross(c.point - EXTENT.centre_of_mass, f) / EXTENT.max_radius]
+            for c in cs
+            for f in [
+                c.normal + 0.5 * (np.cos(2 * np.pi * j / 8) * x + np.sin(2 * np.pi * j / 8) * y)
+                for x in [
+                    np.cross(c.normal, [1.0, 0, 0])
+                    / np.linalg.norm(np.cross(c.normal, [1.0, 0, 0]))
+                ]
+                for y in [np.cross(c.normal, x) / np.linalg.norm(np.cross(c.normal, x))]
+                for j in range(8)
+            ]
         ]
-    ])  # fmt: skip
+    )
     expected = ConvexHull(W, qhull_options="Qx C-0.0001").volume
     assert pg.gws_volume(cs, convention="graspit", extent=EXTENT) == pytest.approx(
         expected, rel=1e-12

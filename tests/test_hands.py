@@ -43,9 +43,10 @@ def test_the_franka_hand_is_carved_out_of_the_panda_arm():
     import importlib.metadata
 
     arm_urdf = next(
-        f for f in importlib.metadata.distribution("example-robot-data").files
+        f
+        for f in importlib.metadata.distribution("example-robot-data").files
         if str(f).endswith("panda_description/urdf/panda.urdf")
-    )  # fmt: skip
+    )
     arm = pin.buildModelFromUrdf(str(arm_urdf.locate()))
     data, hand_data = arm.createData(), hand.model.createData()
     q_arm = pin.neutral(arm)
@@ -76,11 +77,23 @@ def test_fingers_are_discovered_from_the_tree():
     [
         ("teapot_hand", None, "unknown hand"),
         ("allegro", {"fingerz": {}}, "unknown keys"),
-        ("allegro", {"fingers": {"index": {"joints": ["nope"], "tip": "link_3.0_tip"}}}, "no joint 'nope'"),
+        (
+            "allegro",
+            {"fingers": {"index": {"joints": ["nope"], "tip": "link_3.0_tip"}}},
+            "no joint 'nope'",
+        ),
         ("allegro", {"fingers": {"index": {"joints": ["joint_0.0"], "tip": "x"}}}, "no frame 'x'"),
-        ("allegro", {"fingers": {"index": {"joints": ["joint_0.0"], "tip": "link_3.0_tip", "synergy": [0]}}}, "synergy is zero"),
+        (
+            "allegro",
+            {
+                "fingers": {
+                    "index": {"joints": ["joint_0.0"], "tip": "link_3.0_tip", "synergy": [0]}
+                }
+            },
+            "synergy is zero",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_hands_are_refused(spec, description, message):
     with pytest.raises(pg.ModelError, match=message):
         load_hand(spec, description)
@@ -147,8 +160,11 @@ def closest_on_triangles(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 def slotted_block() -> np.ndarray:
     """A 6 x 6 x 5 cm block with a 2 cm wide, 3 cm deep slot along y through its top (non-convex)."""
-    boxes = [((-0.03, -0.03, -0.025), (-0.01, 0.03, 0.025)), ((0.01, -0.03, -0.025), (0.03, 0.03, 0.025)),
-             ((-0.01, -0.03, -0.025), (0.01, 0.03, -0.005))]  # fmt: skip
+    boxes = [
+        ((-0.03, -0.03, -0.025), (-0.01, 0.03, 0.025)),
+        ((0.01, -0.03, -0.025), (0.03, 0.03, 0.025)),
+        ((-0.01, -0.03, -0.025), (0.01, 0.03, -0.005)),
+    ]
     triangles = []
     for low, high in boxes:
         centre, half = (np.add(low, high)) / 2, (np.subtract(high, low)) / 2
@@ -177,9 +193,15 @@ def test_contacts_lie_on_the_real_surface_of_a_non_convex_mesh(tmp_path):
         request, result = pg.scene.coal.DistanceRequest(), pg.scene.coal.DistanceResult()
         sphere = pg.scene.coal.Sphere(0.001)
         distances.append(
-            pg.scene.coal.distance(sphere, pg.scene.coal.Transform3s(np.eye(3), probe),
-                                   scene.object_shape, pg.scene.coal.Transform3s(), request, result)
-        )  # fmt: skip
+            pg.scene.coal.distance(
+                sphere,
+                pg.scene.coal.Transform3s(np.eye(3), probe),
+                scene.object_shape,
+                pg.scene.coal.Transform3s(),
+                request,
+                result,
+            )
+        )
     brute = closest_on_triangles(probe, triangles).min() - 0.001
     assert distances[0] == pytest.approx(brute, abs=1e-6)  # the mesh, as it is: down to the slot
     assert distances[1] == pytest.approx(0.035 - 0.025 - 0.001, abs=1e-6)  # the hull's lid

@@ -102,9 +102,15 @@ def _kkt_holds(G: np.ndarray, C: np.ndarray, F: np.ndarray, f: np.ndarray) -> bo
 
 @pytest.mark.parametrize(
     ("model", "n", "planar"),
-    [("point_friction", 3, False), ("point_friction", 4, False), ("point_friction", 6, False),
-     ("soft_finger", 3, False), ("frictionless", 14, False), ("point_friction", 3, True)],
-)  # fmt: skip
+    [
+        ("point_friction", 3, False),
+        ("point_friction", 4, False),
+        ("point_friction", 6, False),
+        ("soft_finger", 3, False),
+        ("frictionless", 14, False),
+        ("point_friction", 3, True),
+    ],
+)
 def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar):
     points, normals = random_batch(n, 120, 30 + n)
     if planar:
@@ -124,7 +130,10 @@ def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar
     np.testing.assert_allclose(kernel.norm[feasible], record.norm[feasible], rtol=1e-5)
     G = batch_grasp_map(points, normals, model, planar=planar)
     for b in feasible[:40]:
-        contacts = [pg.Contact.from_point_normal(p, v, model, 0.5, 0.01) for p, v in zip(points[b], normals[b], strict=True)]  # fmt: skip
+        contacts = [
+            pg.Contact.from_point_normal(p, v, model, 0.5, 0.01)
+            for p, v in zip(points[b], normals[b], strict=True)
+        ]
         C = pg.quality.block_halfspaces(contacts, 8, planar)
         assert _kkt_holds(G[b], C, wrench, kernel.forces[b])
     for b in np.flatnonzero(~kernel.feasible):  # the same certificate as the solver of record

@@ -22,7 +22,10 @@ def test_value_is_the_closure_margin_over_k(seed):
     # the same wrenches (4-edge pyramids, torques about the origin times the torque scale).
     points, normals = grasp(seed)
     result = pg.min_weight(points, normals, mu=0.5, torque_scale=20.0)
-    contacts = [pg.Contact.from_point_normal(p, n, "point_friction", 0.5) for p, n in zip(points, normals, strict=True)]  # fmt: skip
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
+        for p, n in zip(points, normals, strict=True)
+    ]
     closure = pg.force_closure(contacts, cone_edges=4)
     assert (result.value > 1e-9) == closure.is_force_closure
     if closure.is_force_closure:

@@ -99,8 +99,15 @@ def test_epsilon_l1_random_grasps_against_radial_lps():
             u *= 0.999 * result.epsilon / np.linalg.norm(u)
             k = W.shape[1]
             # u = W a with a >= 0, sum a <= 1: inside the L1 grasp wrench space.
-            lp = linprog(np.zeros(k), A_eq=W, b_eq=u, A_ub=np.ones((1, k)), b_ub=[1.0],
-                         bounds=[(0, None)] * k, method="highs")  # fmt: skip
+            lp = linprog(
+                np.zeros(k),
+                A_eq=W,
+                b_eq=u,
+                A_ub=np.ones((1, k)),
+                b_ub=[1.0],
+                bounds=[(0, None)] * k,
+                method="highs",
+            )
             assert lp.status == 0
     assert checked >= 5
 

@@ -71,8 +71,11 @@ def test_readme_demo_output_is_the_real_output():
     block = README.read_text().split("```text\n", 1)[1].split("```", 1)[0]
     result = subprocess.run(
         [sys.executable, "-m", "pingrasp.cli", "demo", "--no-html", "--quiet"],
-        capture_output=True, text=True, timeout=120, check=True,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
 
     def masked(text: str) -> list[str]:  # rounding-level numbers (1e-13) vary across machines
         return [

@@ -91,8 +91,9 @@ def test_closure_tolerances_never_exceed_the_monte_carlo_radius():
                 frames = _rotations(sizes[:, None, None] * axis) @ frames
             else:
                 mus = np.maximum(mu + sizes * rng.choice([-1.0, 1.0], size=60), 0.0)
-            scores = pg.score_grasps(P, frames[..., :, 2], mu=mus, x_axes=frames[..., :, 0],
-                                     epsilon=False, margin=False)  # fmt: skip
+            scores = pg.score_grasps(
+                P, frames[..., :, 2], mu=mus, x_axes=frames[..., :, 0], epsilon=False, margin=False
+            )
             lost = ~scores.is_force_closure
             radius = sizes[lost].min() if lost.any() else np.inf
             assert radius >= bound, (b, kind, radius, bound)
@@ -103,9 +104,14 @@ def test_closure_tolerances_never_exceed_the_monte_carlo_radius():
 def test_robust_quality_refuses_bad_input():
     points, normals = grasps(2, 3, 5)
     for bad in (
-        dict(mu_sigma=-0.1), dict(position_sigma=np.nan), dict(normal_sigma="0.1"),
-        dict(samples=0), dict(samples=10**6), dict(samples=2.5), dict(torque_scale="dexnet"),
-    ):  # fmt: skip
+        dict(mu_sigma=-0.1),
+        dict(position_sigma=np.nan),
+        dict(normal_sigma="0.1"),
+        dict(samples=0),
+        dict(samples=10**6),
+        dict(samples=2.5),
+        dict(torque_scale="dexnet"),
+    ):
         with pytest.raises(pg.PingraspError):
             pg.robust_quality(points, normals, mu=0.5, **bad)
     with pytest.raises(pg.ShapeError):
@@ -120,10 +126,16 @@ def test_scene_form_equals_a_loop_of_closing_and_single_calls():
     scene = pg.load_scene("cylinder", free_object=True)
     grasp = scene.close_hand(mu=0.5)
     radius = scene.object_radius
-    result = pg.robust_quality_in_scene(scene, grasp, mu=0.5, translation_sigma=0.008,
-                                        rotation_sigma=0.05, samples=12, seed=4)  # fmt: skip
-    poses = pg.robust.perturbed_object_poses(pin.XYZQUATToSE3(grasp.q[-7:]), translation_sigma=0.008,
-                                             rotation_sigma=0.05, samples=12, seed=4)  # fmt: skip
+    result = pg.robust_quality_in_scene(
+        scene, grasp, mu=0.5, translation_sigma=0.008, rotation_sigma=0.05, samples=12, seed=4
+    )
+    poses = pg.robust.perturbed_object_poses(
+        pin.XYZQUATToSE3(grasp.q[-7:]),
+        translation_sigma=0.008,
+        rotation_sigma=0.05,
+        samples=12,
+        seed=4,
+    )
     verdicts, epsilons = [], []
     for pose in poses:
         q = scene.neutral()

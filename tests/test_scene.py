@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -240,12 +241,15 @@ def test_grasp_constraint_against_pinocchio_contact_constraints():
         wMc = wMo * contact.oMc
         constraints.append(
             pin.RigidConstraintModel(
-                pin.ContactType.CONTACT_3D, model,
-                finger_joint, state.data.oMi[finger_joint].inverse() * wMc,
-                object_joint, state.data.oMi[object_joint].inverse() * wMc,
+                pin.ContactType.CONTACT_3D,
+                model,
+                finger_joint,
+                state.data.oMi[finger_joint].inverse() * wMc,
+                object_joint,
+                state.data.oMi[object_joint].inverse() * wMc,
                 pin.LOCAL,
             )
-        )  # fmt: skip
+        )
     datas = pin.StdVec_RigidConstraintData()
     for constraint in constraints:
         datas.append(constraint.createData())
@@ -318,3 +322,14 @@ def test_gravity_wrench_is_the_weight_at_the_centre_of_mass():
     oMcom = pin.SE3(pose.rotation.T, inertia.lever)  # COM frame with world-parallel axes, in o
     expected = oMcom.act(weight_at_com).vector
     np.testing.assert_allclose(scene.gravity_wrench(scene.neutral()), expected, atol=1e-12)
+
+
+def test_the_shipped_bottle_has_the_exact_inertia_of_its_mesh():
+    """scripts/generate_models.py writes coal's exact mesh moments (no sampling): the URDF's
+    inertia equals the mesh's at the URDF's mean density, to the 6 digits the URDF keeps."""
+    scene = pg.load_scene("bottle")
+    mesh = coal.MeshLoader().load(str(models_dir() / "meshes" / "bottle.stl"))
+    density = scene.object_inertia.mass / mesh.computeVolume()
+    np.testing.assert_allclose(scene.object_inertia.lever, mesh.computeCOM(), atol=1e-7)
+    inertia = density * np.asarray(mesh.computeMomentofInertiaRelatedToCOM())
+    np.testing.assert_allclose(scene.object_inertia.inertia, inertia, rtol=1e-5, atol=1e-11)

@@ -142,15 +142,24 @@ def test_a_stuck_grasp_step_equals_pinocchio_bilateral_constraint_dynamics():
     cms = pin.StdVec_RigidConstraintModel()
     for (ja, jb), wMc in zip(contacts.joints, contacts.frames, strict=True):
         assert jb == object_joint
-        cms.append(pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, ja,
-                                            data.oMi[ja].actInv(wMc), jb,
-                                            data.oMi[jb].actInv(wMc), pin.LOCAL))  # fmt: skip
+        cms.append(
+            pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_3D,
+                model,
+                ja,
+                data.oMi[ja].actInv(wMc),
+                jb,
+                data.oMi[jb].actInv(wMc),
+                pin.LOCAL,
+            )
+        )
     cds = pin.StdVec_RigidConstraintData()
     for cm in cms:
         cds.append(cm.createData())
     pin.initConstraintDynamics(model, data, cms, cds)
-    a = pin.constraintDynamics(model, data, grasp.q, np.zeros(model.nv), tau, cms, cds,
-                               pin.ProximalSettings(1e-14, 0.0, 1))  # fmt: skip
+    a = pin.constraintDynamics(
+        model, data, grasp.q, np.zeros(model.nv), tau, cms, cds, pin.ProximalSettings(1e-14, 0.0, 1)
+    )
     bilateral = -np.array([d.contact_force.linear for d in cds])  # on the object
     mu_needed = np.linalg.norm(bilateral[:, :2], axis=1) / bilateral[:, 2]
     assert np.all(mu_needed < 0.9)  # the bilateral forces are inside the cones: nothing slips

@@ -211,8 +211,11 @@ def roll(object_surface, finger_surface, alpha_o, alpha_f, psi, omega, duration=
             return montana_rates(object_surface, finger_surface, st[0], st[1], st[2], twist)
 
         r1 = rates(state, t)
-        mid = (state[0] + 0.5 * dt * r1.alpha_o_dot, state[1] + 0.5 * dt * r1.alpha_f_dot,
-               state[2] + 0.5 * dt * r1.psi_dot)  # fmt: skip
+        mid = (
+            state[0] + 0.5 * dt * r1.alpha_o_dot,
+            state[1] + 0.5 * dt * r1.alpha_f_dot,
+            state[2] + 0.5 * dt * r1.psi_dot,
+        )
         r2 = rates(mid, t + 0.5 * dt)
         fMc = finger_surface.geometry(*mid[1]).frame
         oMf = oMf * pin.exp6(fMc.act(pin.Motion(np.zeros(3), omega(t + 0.5 * dt))) * dt)

@@ -19,11 +19,20 @@ from pingrasp.viewer import GraspViewer, LocalMeshcatServer
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-    "--window-size=900,650", "--virtual-time-budget=8000",
-]  # fmt: skip
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--window-size=900,650",
+    "--virtual-time-budget=8000",
+]
 
 
 def test_server_listens_on_loopback_only_and_is_shut_down():
@@ -44,8 +53,12 @@ def exported(tmp_path_factory):
     grasp = scene.close_hand()
     hold = pg.optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
     with GraspViewer(scene) as viewer:
-        viewer.show(grasp.q, grasp.contacts, hold.forces,
-                    info={"force closure": "yes", "epsilon": "0.0669 N", "mu": 0.5})  # fmt: skip
+        viewer.show(
+            grasp.q,
+            grasp.contacts,
+            hold.forces,
+            info={"force closure": "yes", "epsilon": "0.0669 N", "mu": 0.5},
+        )
         html = viewer.static_html()
         pid = viewer.server.process.pid
     assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
@@ -63,8 +76,18 @@ def test_static_html_is_self_contained(exported):
 def screenshot(html: Path, png: Path) -> None:
     profile = tempfile.mkdtemp()
     try:
-        subprocess.run([CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--screenshot={png}",
-                        html.as_uri()], capture_output=True, timeout=120, check=True)  # fmt: skip
+        subprocess.run(
+            [
+                CHROMIUM,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--screenshot={png}",
+                html.as_uri(),
+            ],
+            capture_output=True,
+            timeout=120,
+            check=True,
+        )
     finally:
         shutil.rmtree(profile, ignore_errors=True)
 

@@ -11,10 +11,32 @@ from hypothesis import strategies as st
 
 #: Values that are not real numbers, or not finite: every numeric parameter must refuse them.
 NOT_REAL = [
-    "0.5", "1", "", "nan", b"1", True, False, np.bool_(True), 1 + 0j, 0.5 + 1e-3j, np.complex128(1),
-    None, [0.5], (0.5,), {"mu": 0.5}, object(), 10**400, float("nan"), float("inf"), -float("inf"),
-    np.array("0.5"), np.array(True), np.array(1 + 2j), np.array([0.5, 0.5]), np.float64("nan"),
-]  # fmt: skip
+    "0.5",
+    "1",
+    "",
+    "nan",
+    b"1",
+    True,
+    False,
+    np.bool_(True),
+    1 + 0j,
+    0.5 + 1e-3j,
+    np.complex128(1),
+    None,
+    [0.5],
+    (0.5,),
+    {"mu": 0.5},
+    object(),
+    10**400,
+    float("nan"),
+    float("inf"),
+    -float("inf"),
+    np.array("0.5"),
+    np.array(True),
+    np.array(1 + 2j),
+    np.array([0.5, 0.5]),
+    np.float64("nan"),
+]
 
 #: Real values in every accepted form, all equal to 0.5.
 HALF = [0.5, np.float64(0.5), np.float32(0.5), np.array(0.5), np.array(0.5, dtype=np.float32)]
@@ -50,12 +72,29 @@ json_values = st.recursive(
 )
 keys = st.one_of(
     st.sampled_from(
-        ["mu", "mu ", "Mu", "model", "modle", "torsion_mu", "cone_edges", "cone_edge",
-         "torque_scale", "torque-scale", "friction", "grasps", "contacts", "id", "point", "normal",
-         "points", "normals"]
+        [
+            "mu",
+            "mu ",
+            "Mu",
+            "model",
+            "modle",
+            "torsion_mu",
+            "cone_edges",
+            "cone_edge",
+            "torque_scale",
+            "torque-scale",
+            "friction",
+            "grasps",
+            "contacts",
+            "id",
+            "point",
+            "normal",
+            "points",
+            "normals",
+        ]
     ),
     st.text(max_size=10),
-)  # fmt: skip
+)
 
 
 def _paths(document: object, prefix: tuple = ()) -> list[tuple]:
@@ -83,11 +122,20 @@ def grasp_documents(draw: st.DrawFn) -> object:
         st.sampled_from(
             [
                 {"mu": 0.5, "contacts": RING},
-                {"mu": 0.4, "model": "soft_finger", "torsion_mu": 0.001, "grasps": [{"contacts": RING}]},
-                {"cone_edges": 6, "torque_scale": 20.0, "grasps": [{"id": "a", "contacts": RING}, {"contacts": RING[:2]}]},
+                {
+                    "mu": 0.4,
+                    "model": "soft_finger",
+                    "torsion_mu": 0.001,
+                    "grasps": [{"contacts": RING}],
+                },
+                {
+                    "cone_edges": 6,
+                    "torque_scale": 20.0,
+                    "grasps": [{"id": "a", "contacts": RING}, {"contacts": RING[:2]}],
+                },
             ]
         )
-    )  # fmt: skip
+    )
     document = copy.deepcopy(document)
     for _ in range(draw(st.integers(0, 3))):
         paths = _paths(document)

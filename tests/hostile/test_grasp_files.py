@@ -57,11 +57,13 @@ SILENT_BEFORE = [
     ({"torque_scale": 0, "contacts": RING}, "torque_scale: must be > 0"),
     ({"model": "glue", "contacts": RING}, "is not one of"),
     ({"contacts": [{"point": [0, 0, 1e7], "normal": [0, 0, 1]}]}, "farther than 1e+06 m"),
-    ({"grasps": [{"contacts": RING}, {"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}]},
-     "grasps[1].contacts[0].normal is the zero vector"),
+    (
+        {"grasps": [{"contacts": RING}, {"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}]},
+        "grasps[1].contacts[0].normal is the zero vector",
+    ),
     ({"grasps": [{"contacts": RING, "id": [1]}]}, "grasps[0].id: must be a string or integer"),
     ([RING], "expected a JSON object"),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("document", "message"), SILENT_BEFORE)
@@ -146,9 +148,13 @@ def test_any_document_is_scored_or_refused_in_one_line(tmp_path_factory, documen
         assert len(rows) == len(parsed.points)
         # The file's settings were used, not defaults: re-score the first grasp by hand.
         first = pg.score_grasps(
-            parsed.points[0][None], parsed.normals[0][None], mu=parsed.mu, model=parsed.model,
-            cone_edges=parsed.cone_edges, torsion_mu=parsed.torsion_mu,
-        )  # fmt: skip
+            parsed.points[0][None],
+            parsed.normals[0][None],
+            mu=parsed.mu,
+            model=parsed.model,
+            cone_edges=parsed.cone_edges,
+            torsion_mu=parsed.torsion_mu,
+        )
         assert rows[0]["force_closure"] == bool(first.is_force_closure[0])
     else:
         assert_one_line_error(status, err.getvalue())

@@ -67,13 +67,22 @@ def test_urdf_objects_load_iff_physical(tmp_path_factory, mass, inertia, kind, s
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        (urdf("0.2", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>', inertial=False), "mass 0 kg"),
-        (urdf("nan", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>'), "could not parse the URDF"),
-        (urdf("abc", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>'), "could not parse the URDF"),
+        (
+            urdf("0.2", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>', inertial=False),
+            "mass 0 kg",
+        ),
+        (
+            urdf("nan", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>'),
+            "could not parse the URDF",
+        ),
+        (
+            urdf("abc", (1e-4, 1e-4, 1e-4), '<box size="0.05 0.05 0.05"/>'),
+            "could not parse the URDF",
+        ),
         ("<robot><link", "could not"),
         ("not xml at all", "could not"),
     ],
-)  # fmt: skip
+)
 def test_broken_urdfs_are_one_error(tmp_path, capfd, text, message):
     path = tmp_path / "thing.urdf"
     path.write_text(text)

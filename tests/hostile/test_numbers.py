@@ -23,20 +23,32 @@ SCENE = pg.load_scene("box")
 CALLS = {
     "Contact mu": lambda v: pg.Contact(CONTACTS[0].oMc, "point_friction", v),
     "Contact torsion_mu": lambda v: pg.Contact(CONTACTS[0].oMc, "soft_finger", 0.5, v),
-    "from_point_normal point": lambda v: pg.Contact.from_point_normal([v, 0, 0], [0, 0, 1], "point_friction", 0.5),
+    "from_point_normal point": lambda v: pg.Contact.from_point_normal(
+        [v, 0, 0], [0, 0, 1], "point_friction", 0.5
+    ),
     "ferrari_canny torque_scale": lambda v: pg.ferrari_canny(CONTACTS, torque_scale=v),
     "force_closure tol": lambda v: pg.force_closure(CONTACTS, tol=v),
-    "optimal_contact_forces feasibility_tol": lambda v: pg.optimal_contact_forces(CONTACTS, np.zeros(6), feasibility_tol=v),
-    "optimal_contact_forces wrench": lambda v: pg.optimal_contact_forces(CONTACTS, [0, 0, v, 0, 0, 0]),
-    "score_grasps mu": lambda v: pg.score_grasps(np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=v),
+    "optimal_contact_forces feasibility_tol": lambda v: pg.optimal_contact_forces(
+        CONTACTS, np.zeros(6), feasibility_tol=v
+    ),
+    "optimal_contact_forces wrench": lambda v: pg.optimal_contact_forces(
+        CONTACTS, [0, 0, v, 0, 0, 0]
+    ),
+    "score_grasps mu": lambda v: pg.score_grasps(
+        np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=v
+    ),
     # (three grasps: one scale per grasp, an array of shape (3,), is a valid torque_scale too)
-    "score_grasps torque_scale": lambda v: pg.score_grasps(np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=0.5, torque_scale=v),
+    "score_grasps torque_scale": lambda v: pg.score_grasps(
+        np.repeat(POINTS, 3, 0), np.repeat(NORMALS, 3, 0), mu=0.5, torque_scale=v
+    ),
     "score_grasps tol": lambda v: pg.score_grasps(POINTS, NORMALS, mu=0.5, tol=v),
-    "batch forces feasibility_tol": lambda v: pg.batch_optimal_contact_forces(POINTS, NORMALS, np.zeros(6), mu=0.5, feasibility_tol=v),
+    "batch forces feasibility_tol": lambda v: pg.batch_optimal_contact_forces(
+        POINTS, NORMALS, np.zeros(6), mu=0.5, feasibility_tol=v
+    ),
     "gravity_wrench gravity": lambda v: SCENE.gravity_wrench(SCENE.neutral(), gravity=v),
     "contacts tol": lambda v: SCENE.contacts(SCENE.neutral(), tol=v),
     "in_friction_cone mu": lambda v: pg.in_friction_cone([0, 0, 1], "point_friction", v),
-}  # fmt: skip
+}
 
 INTEGER_CALLS = {
     "force_closure cone_edges": lambda v: pg.force_closure(CONTACTS, cone_edges=v),
@@ -98,10 +110,15 @@ def test_any_scalar_gives_a_result_or_a_pingrasp_error(value):
 
 @pytest.mark.parametrize(
     "value",
-    [np.array([[[1 + 1j, 0, 0]] * 3]), np.ones((1, 3, 3), dtype=bool), np.full((1, 3, 3), "a"),
-     [[[0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]], np.zeros((1, 3, 3), dtype=object)],
+    [
+        np.array([[[1 + 1j, 0, 0]] * 3]),
+        np.ones((1, 3, 3), dtype=bool),
+        np.full((1, 3, 3), "a"),
+        [[[0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]],
+        np.zeros((1, 3, 3), dtype=object),
+    ],
     ids=["complex", "bool", "str", "ragged", "object"],
-)  # fmt: skip
+)
 def test_arrays_of_the_wrong_kind_are_refused(value):
     with pytest.raises(pg.PingraspError):
         pg.score_grasps(value, NORMALS, mu=0.5)

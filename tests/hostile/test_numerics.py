@@ -71,8 +71,11 @@ def test_closure_does_not_depend_on_the_unit_of_length(scale):
     np.testing.assert_array_equal(scaled.is_force_closure, reference.is_force_closure)
     np.testing.assert_allclose(scaled.margin, reference.margin, atol=1e-7)
     single = pg.force_closure(
-        [pg.Contact.from_point_normal(p, n, "point_friction", 0.5) for p, n in zip(scale * points[0], normals[0], strict=True)]
-    )  # fmt: skip
+        [
+            pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
+            for p, n in zip(scale * points[0], normals[0], strict=True)
+        ]
+    )
     assert single.is_force_closure == reference.is_force_closure[0]
 
 
@@ -206,8 +209,10 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
     import scipy.optimize
 
     monkeypatch.setattr(
-        scipy.optimize, "linprog", lambda *a, **k: scipy.optimize.OptimizeResult(status=4, message="forced")
-    )  # fmt: skip
+        scipy.optimize,
+        "linprog",
+        lambda *a, **k: scipy.optimize.OptimizeResult(status=4, message="forced"),
+    )
     failed = pg.score_grasps(
         points, normals, mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
     )

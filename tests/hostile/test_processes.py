@@ -23,8 +23,11 @@ from ..test_cli import BASE, listening, read_line
 def start_view(tmp_path) -> tuple[subprocess.Popen, list[psutil.Process]]:
     process = subprocess.Popen(
         [*BASE, "view", "--object", "sphere", "--seconds", "120"],
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd=tmp_path,
-    )  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        cwd=tmp_path,
+    )
     line = read_line(process)
     assert "meshcat viewer at http://127.0.0.1:" in line, line
     servers = psutil.Process(process.pid).children(recursive=True)
@@ -96,18 +99,30 @@ def test_only_loopback_names_are_served():
 
 @pytest.mark.parametrize(
     ("value", "loopback"),
-    [("127.0.0.1:7000", True), ("localhost", True), ("[::1]:7000", True), ("http://[::1]:70", True),
-     ("LOCALHOST:1", True), ("127.0.0.1.attacker.example", False), ("localhost.attacker", False),
-     ("", False), (None, False), ("http://10.0.0.1", False), ("[::1", False)],
-)  # fmt: skip
+    [
+        ("127.0.0.1:7000", True),
+        ("localhost", True),
+        ("[::1]:7000", True),
+        ("http://[::1]:70", True),
+        ("LOCALHOST:1", True),
+        ("127.0.0.1.attacker.example", False),
+        ("localhost.attacker", False),
+        ("", False),
+        (None, False),
+        ("http://10.0.0.1", False),
+        ("[::1", False),
+    ],
+)
 def test_loopback_names(value, loopback):
     assert is_loopback_host(value) is loopback
 
 
 def test_a_server_that_fails_is_a_viewer_error(monkeypatch):
     monkeypatch.setattr(
-        LocalMeshcatServer, "command", (sys.executable, "-c", "import sys; sys.exit('no bridge here')")
-    )  # fmt: skip
+        LocalMeshcatServer,
+        "command",
+        (sys.executable, "-c", "import sys; sys.exit('no bridge here')"),
+    )
     with pytest.raises(ViewerError, match="no bridge here"):
         LocalMeshcatServer(timeout=20)
 
@@ -115,7 +130,7 @@ def test_a_server_that_fails_is_a_viewer_error(monkeypatch):
 def test_a_server_that_hangs_is_a_viewer_error_in_time(monkeypatch):
     monkeypatch.setattr(
         LocalMeshcatServer, "command", (sys.executable, "-c", "import time; time.sleep(60)")
-    )  # fmt: skip
+    )
     start = time.monotonic()
     with pytest.raises(ViewerError, match="no address within 1 s"):
         LocalMeshcatServer(timeout=1.0)

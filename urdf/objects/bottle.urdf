@@ -2,9 +2,9 @@
 <robot name="bottle">
   <link name="object">
     <inertial>
-      <origin xyz="-0.00577553 -4.06499e-05 2.71804e-05" rpy="0 0 0"/>
+      <origin xyz="-0.00570755 2.17635e-12 -1.34607e-12" rpy="0 0 0"/>
       <mass value="0.357343"/>
-      <inertia ixx="0.000145303" ixy="0" ixz="0" iyy="0.000456573" iyz="0" izz="0.000457102"/>
+      <inertia ixx="0.000145449" ixy="0" ixz="0" iyy="0.000456296" iyz="0" izz="0.000456296"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
