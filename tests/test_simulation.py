@@ -262,3 +262,29 @@ def test_object_mass_sets_the_disturbance(box_grasp):
     result = simulate_hold(scene, grasp, duration=0.02, object_mass=0.1, stop_early=False)
     assert result.mass == pytest.approx(0.1) and result.disturbance == pytest.approx(1.0)
     assert scene.object_inertia.mass != pytest.approx(0.1)  # the scene is left as it was
+
+
+@pytest.mark.parametrize("ratio", [0.5, 1.1, 1.6])
+def test_the_incline_agrees_with_mujoco_elliptic_cones(ratio):
+    """A second simulator: MuJoCo (elliptic cones, near-hard contacts with impratio 100) on the
+    same block and slope. MuJoCo's contacts are soft: it creeps where ours sticks exactly, and
+    slides within a few percent of g (sin - mu cos) t."""
+    mujoco = pytest.importorskip("mujoco")
+    mu, dt, steps = 0.3, 1e-3, 300
+    theta = np.arctan(ratio * mu)
+    gravity = G * np.array([np.sin(theta), 0.0, -np.cos(theta)])
+    xml = f"""<mujoco><option timestep="{dt}" cone="elliptic" impratio="100"
+        gravity="{gravity[0]} {gravity[1]} {gravity[2]}"/><worldbody>
+        <geom type="plane" size="5 5 0.1" friction="{mu} 0 0" condim="3"/>
+        <body pos="0 0 0.025"><freejoint/>
+        <geom type="box" size="0.1 0.05 0.025" mass="1.3" friction="{mu} 0 0" condim="3"/>
+        </body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    model, geometry, q = box_on_plane(mass=1.3, tilt=theta)
+    _, v, _ = run(ContactSimulator(model, geometry, [(0, 1)], mu=mu, dt=dt), q, np.zeros(6), steps)
+    closed_form = max(0.0, G * (np.sin(theta) - mu * np.cos(theta))) * steps * dt
+    assert v[0] == pytest.approx(closed_form, abs=1e-7)
+    assert d.qvel[0] == pytest.approx(v[0], rel=0.03, abs=1e-4)
