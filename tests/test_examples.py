@@ -153,3 +153,18 @@ def test_allegro_grasp_example(capsys):
     out = capsys.readouterr().out
     assert out.count("force closure: yes") == 4
     assert "link_1.0, link_3.0_tip" in out  # a proximal phalanx and the fingertip of one finger
+
+
+def test_hold_simulation_example():
+    out = run("hold_simulation.py", "--object", "box", "--duration", "0.1")
+    rows = [
+        line.split()
+        for line in out.splitlines()
+        if line.split()[:1] and line.split()[0] in ("gravity", "-x", "+x", "-y", "+y", "-z", "+z")
+    ]
+    assert [r[0] for r in rows] == ["gravity", "-x", "+x", "-y", "+y", "-z", "+z"]
+    held = out.strip().splitlines()[-1]
+    assert held.startswith("held: ") and (held.split()[1] == "True") == all(
+        r[1] == "yes" for r in rows
+    )
+    assert all(float(r[2]) < 50 and float(r[3]) < 15 for r in rows if r[1] == "yes")

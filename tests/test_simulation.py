@@ -288,3 +288,24 @@ def test_the_incline_agrees_with_mujoco_elliptic_cones(ratio):
     closed_form = max(0.0, G * (np.sin(theta) - mu * np.cos(theta))) * steps * dt
     assert v[0] == pytest.approx(closed_form, abs=1e-7)
     assert d.qvel[0] == pytest.approx(v[0], rel=0.03, abs=1e-4)
+
+
+def test_a_force_at_the_centre_of_mass_accelerates_a_free_body_without_turning_it():
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "body")
+    lever = np.array([0.03, -0.02, 0.01])  # the centre of mass off the joint origin
+    inertia = pin.Inertia(2.0, lever, np.diag([0.01, 0.02, 0.03]))
+    model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    model.gravity = pin.Motion.Zero()
+    sim = ContactSimulator(model, pin.GeometryModel(), [], dt=1e-3)
+    q = pin.neutral(model)
+    q[3:7] = pin.Quaternion(pin.AngleAxis(0.7, np.array([1.0, 2.0, 3.0]) / np.sqrt(14))).coeffs()
+    v, force = np.zeros(6), np.array([1.0, -2.0, 0.5])
+    for _ in range(100):
+        sim.detect(q)  # kinematics at q, as generalized_force reads it
+        pin.computeJointJacobians(model, sim.data, q)
+        step = sim.step(q, v, tau_ext=sim.generalized_force(joint, force))
+        q, v = step.q, step.v
+    R = pin.XYZQUATToSE3(q).rotation
+    np.testing.assert_allclose(R @ (v[:3] + np.cross(v[3:], lever)), force / 2.0 * 0.1, atol=1e-12)
+    np.testing.assert_allclose(v[3:], 0.0, atol=1e-12)
