@@ -16,8 +16,8 @@ import json
 
 import numpy as np
 
-from pingrasp.planning import plan_grasps
-from pingrasp.scene import SHIPPED_OBJECTS, load_scene
+from pingrasp.planning.planner import plan_grasps
+from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
 HANDS = ("three_finger", "allegro")
 

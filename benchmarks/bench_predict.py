@@ -28,8 +28,8 @@ from scipy.stats import rankdata
 
 import pingrasp as pg
 from pingrasp.errors import PingraspError, SimulationError
-from pingrasp.planning import random_grasps
-from pingrasp.scene import SHIPPED_OBJECTS, load_scene
+from pingrasp.planning.planner import random_grasps
+from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
 HANDS = ("three_finger", "allegro")
 MU = 0.6

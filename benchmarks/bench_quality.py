@@ -44,9 +44,9 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
 import pingrasp as pg
-from pingrasp._wrench import condition, conditioning
-from pingrasp.batch import batch_primitive_wrenches
-from pingrasp.quality import block_halfspaces
+from pingrasp.analysis.batch import batch_primitive_wrenches
+from pingrasp.analysis.forces import block_halfspaces
+from pingrasp.core._wrench import condition, conditioning
 
 MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05
 

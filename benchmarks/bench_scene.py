@@ -15,8 +15,8 @@ import time
 import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.hands import SHIPPED_HANDS, load_hand
-from pingrasp.scene import SHIPPED_OBJECTS
+from pingrasp.scene.hands import SHIPPED_HANDS, load_hand
+from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 
 def best_of(repeat: int, call) -> tuple[float, object]:

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.surfaces import Sphere, contact_rotation, montana_rates
+from pingrasp.geometry.surfaces import Sphere, contact_rotation, montana_rates
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -128,7 +128,7 @@ def draw(sphere: Sphere, wu: float, wv: float, path: str) -> None:
     import meshcat
     import meshcat.geometry as mg
 
-    from pingrasp.viewer import LocalMeshcatServer, draw_frame, draw_path
+    from pingrasp.viz.viewer import LocalMeshcatServer, draw_frame, draw_path
 
     times = np.linspace(0.0, 2.0, 200)
     points = np.array([sphere.chart(wu * t, wv * t) for t in times]).T

@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.scene import SHIPPED_OBJECTS
+from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 
 def main(argv: list[str] | None = None) -> None:

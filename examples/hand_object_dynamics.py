@@ -18,7 +18,7 @@ import numpy as np
 
 import pingrasp as pg
 from pingrasp.dynamics import grasp_dynamics, holding_torques, pinocchio_contact_dynamics
-from pingrasp.scene import SHIPPED_OBJECTS
+from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 import pingrasp as pg
-from pingrasp.scene import SHIPPED_OBJECTS
+from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -9,17 +9,35 @@ Conventions (stated once, kept everywhere):
   are expressed in the object frame (``oMc``).
 - SI units: metres, newtons, newton-metres, radians.
 
-The viewer (``pingrasp.viewer``) is optional and not imported here.
+The viewer (``pingrasp.viz.viewer``) is optional and not imported here.
 """
 
 from . import dynamics as dynamics
 from . import seed_grasps as seed_grasps
-from . import surfaces as surfaces
 from ._qp import SolverSettings
 from ._version import __version__
-from .batch import BatchForces, GraspScores, batch_optimal_contact_forces, score_grasps
-from .closure import ClosureResult, force_closure, positively_spans, primitive_wrenches
-from .contact import (
+from .analysis.batch import BatchForces, GraspScores, batch_optimal_contact_forces, score_grasps
+from .analysis.closure import ClosureResult, force_closure, positively_spans, primitive_wrenches
+from .analysis.forces import ForceResult, optimal_contact_forces
+from .analysis.manipulation import (
+    InternalForces,
+    ManipulabilityEllipsoids,
+    internal_forces,
+    is_manipulable,
+    manipulability_ellipsoids,
+)
+from .analysis.min_weight import MinWeight, min_weight
+from .analysis.quality import EpsilonResult, ferrari_canny, gws_volume, isotropy, min_singular_value
+from .analysis.robust import (
+    DEXNET_DEFAULTS,
+    DEXNET_OBJECT_DEFAULTS,
+    ClosureTolerance,
+    RobustQuality,
+    closure_tolerances,
+    robust_quality,
+    robust_quality_in_scene,
+)
+from .core.contact import (
     Contact,
     ContactModel,
     contact_frame,
@@ -27,6 +45,17 @@ from .contact import (
     in_friction_cone,
     tangent_basis,
     wrench_basis,
+)
+from .core.grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
+from .core.scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
+from .core.spatial import adjoint, hat, transform_wrench, vee, wrench_transform
+from .dynamics.simulation import (
+    DEXGRASPBENCH_HOLD,
+    HOLD_DIRECTIONS,
+    ContactSimulator,
+    HoldPhase,
+    HoldResult,
+    simulate_hold,
 )
 from .errors import (
     CommandError,
@@ -53,47 +82,11 @@ from .errors import (
     UnknownContactModelError,
     ViewerError,
 )
-from .grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
-from .hands import SHIPPED_HANDS, Finger, Hand, load_hand
-from .manipulation import (
-    InternalForces,
-    ManipulabilityEllipsoids,
-    internal_forces,
-    is_manipulable,
-    manipulability_ellipsoids,
-)
-from .min_weight import MinWeight, min_weight
-from .planning import GraspPlan, PlannedGrasp, plan_grasps
-from .quality import (
-    EpsilonResult,
-    ForceResult,
-    ferrari_canny,
-    gws_volume,
-    isotropy,
-    min_singular_value,
-    optimal_contact_forces,
-)
-from .robust import (
-    DEXNET_DEFAULTS,
-    DEXNET_OBJECT_DEFAULTS,
-    ClosureTolerance,
-    RobustQuality,
-    closure_tolerances,
-    robust_quality,
-    robust_quality_in_scene,
-)
-from .sampling import sample_contacts, surface_samples
-from .scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
-from .scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
-from .simulation import (
-    DEXGRASPBENCH_HOLD,
-    HOLD_DIRECTIONS,
-    ContactSimulator,
-    HoldPhase,
-    HoldResult,
-    simulate_hold,
-)
-from .spatial import adjoint, hat, transform_wrench, vee, wrench_transform
+from .geometry import surfaces as surfaces
+from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
+from .planning.sampling import sample_contacts, surface_samples
+from .scene.hands import SHIPPED_HANDS, Finger, Hand, load_hand
+from .scene.scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
 
 __all__ = [
     "DEXGRASPBENCH_HOLD",

@@ -21,18 +21,19 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from . import __version__
 from . import grasp_file as grasp_file_module
-from .batch import STATUS_REASONS, score_grasps
-from .closure import force_closure
-from .contact import ContactModel
+from ._version import __version__
+from .analysis.batch import STATUS_REASONS, score_grasps
+from .analysis.closure import force_closure
+from .analysis.forces import optimal_contact_forces
+from .analysis.quality import ferrari_canny
+from .core.contact import ContactModel
+from .core.grasp import grasp_map
+from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
-from .grasp import grasp_map
 from .grasp_file import load_grasp_file
-from .hands import SHIPPED_HANDS
-from .quality import ferrari_canny, optimal_contact_forces
-from .scaling import TORQUE_SCALE_RULE
-from .scene import SHIPPED_OBJECTS, load_scene
+from .scene.hands import SHIPPED_HANDS
+from .scene.scene import SHIPPED_OBJECTS, load_scene
 
 __all__ = [
     "DEFAULT_OBJECT",
@@ -138,7 +139,7 @@ def analyze(
         else closure.unresisted_wrench.tolist(),
     )
     _progress(progress, 4, total, "epsilon (qhull) and optimal forces against gravity")
-    # The torque scale of pingrasp.scaling's rule with the object known: 1 / its radius.
+    # The torque scale of pingrasp.core.scaling's rule with the object known: 1 / its radius.
     quality = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
     report["epsilon"] = quality.epsilon
     report["torque_scale"] = quality.torque_scale
@@ -170,7 +171,7 @@ def analyze(
         # are statically indeterminate, and rigid contact dynamics has no unique solution.
         report["static_check"] = {"skipped": "statically indeterminate contacts"}
     elif hold.feasible and all(c.m == 3 for c in grasp.contacts):
-        from .dynamics import holding_torques, pinocchio_contact_dynamics
+        from .dynamics.grasp_dynamics import holding_torques, pinocchio_contact_dynamics
 
         nv = scene.model.nv
         tau = holding_torques(scene, grasp.q, grasp, hold.forces)
@@ -238,7 +239,7 @@ def _print_report(report: dict) -> None:
 
 
 def _write_html(report: dict, path: Path, progress: bool) -> None:
-    from .viewer import GraspViewer
+    from .viz.viewer import GraspViewer
 
     _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
     info = {
@@ -320,7 +321,7 @@ def _score(args, grasp_file, executor) -> int:
     by_size: dict[int, list[int]] = {}
     for i, (points, _) in enumerate(parsed):
         by_size.setdefault(len(points), []).append(i)
-    # The file's torque scale, else the rule of pingrasp.scaling (1 / object_radius when the file
+    # The file's torque scale, else the rule of pingrasp.core.scaling (1 / object_radius when the file
     # gives it, else 1 / max |p| per grasp): one array of scales per call, never a split by scale.
     rule = TORQUE_SCALE_RULE if grasp_file.torque_scale is None else grasp_file.torque_scale
     # Chunks of 512 grasps keep the progress bar (on stderr, also with --json) moving at least
@@ -422,8 +423,8 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def _write_score_plot(path: Path, rows: list[dict], source: str) -> None:
-    from .batch import GraspScores
-    from .plots import plot_scores
+    from .analysis.batch import GraspScores
+    from .viz.plots import plot_scores
 
     def column(key: str) -> np.ndarray:
         return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
@@ -473,7 +474,7 @@ def _bar(stream_enabled: bool):
 
 def cmd_plan(args) -> int:
     from .grasp_file import grasp_document
-    from .planning import plan_grasps
+    from .planning.planner import plan_grasps
 
     if args.n <= 0:
         raise CommandError(f"-n must be >= 1, got {args.n}")
@@ -552,7 +553,7 @@ def cmd_plan(args) -> int:
         if top:
             print(f"  grasp file: {args.out} (pingrasp score {args.out})")
     if args.html and top:
-        from .viewer import grid_html
+        from .viz.viewer import grid_html
 
         configurations = []
         for g in top:
@@ -572,11 +573,11 @@ def _interrupt(signum, frame) -> None:
 
 
 def cmd_view(args) -> int:
-    from .viewer import GraspViewer
+    from .viz.viewer import GraspViewer
 
     report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True, hand=args.hand)
     # SIGTERM and SIGHUP stop the viewer as Ctrl-C does (the server also ends by itself when this
-    # process dies of anything, SIGKILL included: see pingrasp._meshcat_server).
+    # process dies of anything, SIGKILL included: see pingrasp.viz._meshcat_server).
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _interrupt)
     with GraspViewer(report["_scene"]) as viewer:

@@ -46,7 +46,7 @@ from ._validation import (
     check_points,
     check_positive,
 )
-from .contact import ContactModel
+from .core.contact import ContactModel
 from .errors import GraspFileError, InvalidInputError
 
 __all__ = [
@@ -76,7 +76,7 @@ class GraspFile:
         torsion_mu: torsional friction coefficient [m].
         cone_edges: edges of each friction pyramid.
         torque_scale: the file's torque scale [1/m], or None (then the rule of
-            :mod:`pingrasp.scaling`: 1 / ``object_radius`` if given, else 1 / max |p| per grasp).
+            :mod:`pingrasp.core.scaling`: 1 / ``object_radius`` if given, else 1 / max |p| per grasp).
         object_radius: the object's bounding-sphere radius about its origin [m], or None.
         ids: one id per grasp (the file's ``id``, or the grasp's index).
         points: per grasp, contact points of shape (n_i, 3) [m].

@@ -44,7 +44,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._validation import as_array, check_friction, check_positive
-from .contact import Contact, ContactModel
+from .core.contact import Contact, ContactModel
 from .errors import InvalidInputError
 
 __all__ = [

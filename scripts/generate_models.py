@@ -286,7 +286,7 @@ def main() -> None:
     )
     hull = write_stl(ROOT / "meshes" / "bottle.stl", bottle_points())
     # Mass, centre and inertia of the closed mesh from coal's exact moments (the divergence
-    # theorem over its triangles), as pingrasp.scene does for a bare mesh.
+    # theorem over its triangles), as pingrasp.scene.scene does for a bare mesh.
     mesh = coal.MeshLoader().load(str(ROOT / "meshes" / "bottle.stl"))
     mass = PLASTIC * float(mesh.computeVolume())
     com = np.array(mesh.computeCOM())

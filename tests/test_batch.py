@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from pingrasp.batch import batch_primitive_wrenches, interior_certified, separated
+from pingrasp.analysis.batch import batch_primitive_wrenches, interior_certified, separated
 
 from .test_closure import linprog_closure, linprog_margin
 

@@ -1,5 +1,5 @@
 """Peers' epsilon (Dex-Net, GraspIt!, DexGraspBench) against re-derivations written here from their
-published definitions (the source files named in pingrasp.conventions), on the seed's rectangle and
+published definitions (the source files named in pingrasp.analysis.conventions), on the seed's rectangle and
 circle grasps and on random grasps."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from scipy.optimize import nnls
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp.conventions import ObjectExtent, peer_epsilon
+from pingrasp.analysis.conventions import ObjectExtent, peer_epsilon
 
 
 def grasps():

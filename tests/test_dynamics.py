@@ -8,7 +8,6 @@ import pytest
 
 import pingrasp as pg
 from pingrasp.dynamics import (
-    DynamicsError,
     HolonomicConstraint,
     ParticleOnParabola,
     constrained_dynamics,
@@ -17,6 +16,7 @@ from pingrasp.dynamics import (
     pinocchio_constraint_dynamics,
     pinocchio_contact_dynamics,
 )
+from pingrasp.errors import DynamicsError
 
 
 def finite_jacobian(h, q, step=1e-7):

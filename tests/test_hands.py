@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import warnings
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import pingrasp as pg
 from pingrasp.cli import main
-from pingrasp.hands import SHIPPED_HANDS, load_hand, models_dir
+from pingrasp.scene.hands import SHIPPED_HANDS, load_hand, models_dir
 
 from .hostile.test_models import cube, stl
 from .test_closure import linprog_closure
@@ -190,14 +191,14 @@ def test_contacts_lie_on_the_real_surface_of_a_non_convex_mesh(tmp_path):
     assert hull.object_geometry == "convex hull"
     distances = []
     for scene in (pg.load_scene(path), hull):
-        request, result = pg.scene.coal.DistanceRequest(), pg.scene.coal.DistanceResult()
-        sphere = pg.scene.coal.Sphere(0.001)
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        sphere = coal.Sphere(0.001)
         distances.append(
-            pg.scene.coal.distance(
+            coal.distance(
                 sphere,
-                pg.scene.coal.Transform3s(np.eye(3), probe),
+                coal.Transform3s(np.eye(3), probe),
                 scene.object_shape,
-                pg.scene.coal.Transform3s(),
+                coal.Transform3s(),
                 request,
                 result,
             )

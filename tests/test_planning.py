@@ -14,8 +14,8 @@ import pytest
 
 import pingrasp as pg
 from pingrasp.cli import main
-from pingrasp.planning import MAX_PENETRATION, plan_grasps, random_grasps
-from pingrasp.sampling import antipodal, sample_contacts, surface_samples
+from pingrasp.planning.planner import MAX_PENETRATION, plan_grasps, random_grasps
+from pingrasp.planning.sampling import antipodal, sample_contacts, surface_samples
 
 SPHERE_RADIUS = 0.04
 BOX_HALF = np.array([0.05, 0.025, 0.02])

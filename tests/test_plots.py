@@ -12,8 +12,8 @@ from PIL import Image
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp import plots
 from pingrasp.grasp_file import grasp_document
+from pingrasp.viz import plots
 
 from .grasps import random_batch, tilted_tripod
 from .test_cli import pingrasp
@@ -55,7 +55,7 @@ def test_score_csv_and_plot_from_the_command(tmp_path):
         assert row["status"] == score["status"]
         assert float(row["epsilon"]) == score["epsilon"]
         assert float(row["torque_scale"]) == score["torque_scale"]
-        assert row["why"] == score["why"] == pg.batch.STATUS_REASONS[score["status"]]
+        assert row["why"] == score["why"] == pg.analysis.batch.STATUS_REASONS[score["status"]]
     image = np.asarray(Image.open(tmp_path / "out.png").convert("RGB"))
     assert image.shape[0] > 200 and image.shape[1] > 400
     blue = (image[..., 2] > 150) & (image[..., 0] < 100)  # the histogram's bars (tab:blue)

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 import pingrasp as pg
-from pingrasp.robust import _rotations, perturbed_grasps
+from pingrasp.analysis.robust import _rotations, perturbed_grasps
 
 from .grasps import random_batch
 
@@ -72,7 +72,7 @@ def test_closure_tolerances_never_exceed_the_monte_carlo_radius():
     closure = tolerance.epsilon > 0
     assert closure.sum() >= 10
     rng = np.random.default_rng(4)
-    rotations = pg.grasp.batch_contact_rotations(normals)
+    rotations = pg.core.grasp.batch_contact_rotations(normals)
     lost_beyond = 0
     for b in np.flatnonzero(closure)[:10]:
         for kind in ("position", "rotation", "friction"):
@@ -129,7 +129,7 @@ def test_scene_form_equals_a_loop_of_closing_and_single_calls():
     result = pg.robust_quality_in_scene(
         scene, grasp, mu=0.5, translation_sigma=0.008, rotation_sigma=0.05, samples=12, seed=4
     )
-    poses = pg.robust.perturbed_object_poses(
+    poses = pg.analysis.robust.perturbed_object_poses(
         pin.XYZQUATToSE3(grasp.q[-7:]),
         translation_sigma=0.008,
         rotation_sigma=0.05,

@@ -1,4 +1,4 @@
-"""The torque-scale rule of pingrasp.scaling, everywhere it is used."""
+"""The torque-scale rule of pingrasp.core.scaling, everywhere it is used."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp.scene import SHIPPED_OBJECTS, load_scene, models_dir
+from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene, models_dir
 
 FINGERS = ("f1", "f2", "thumb")
 
@@ -29,7 +29,7 @@ def grasp(request):
 
 def test_models_load_without_urdfdom_warnings():
     code = (
-        "from pingrasp.scene import load_scene, SHIPPED_OBJECTS\n"
+        "from pingrasp.scene.scene import load_scene, SHIPPED_OBJECTS\n"
         "for name in SHIPPED_OBJECTS:\n"
         "    load_scene(name, free_object=True)\n"
     )

@@ -7,15 +7,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp.errors import InvalidInputError, SimulationError
-from pingrasp.scene import load_scene
-from pingrasp.simulation import (
+from pingrasp.dynamics.simulation import (
     DEXGRASPBENCH_HOLD,
     HOLD_DIRECTIONS,
     ContactSimulator,
     SimContacts,
     simulate_hold,
 )
+from pingrasp.errors import InvalidInputError, SimulationError
+from pingrasp.scene.scene import load_scene
 
 G = 9.81
 

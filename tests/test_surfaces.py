@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import pingrasp as pg
-from pingrasp.surfaces import (
+from pingrasp.geometry.surfaces import (
     ChartSurface,
     Cylinder,
     Ellipsoid,

@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 
 import pingrasp as pg
-from pingrasp.viewer import GraspViewer, LocalMeshcatServer
+from pingrasp.viz.viewer import GraspViewer, LocalMeshcatServer
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMIUM_FLAGS = [

@@ -14,8 +14,8 @@ from urllib.parse import urlsplit
 import psutil
 import pytest
 
-from pingrasp._meshcat_server import is_loopback_host
-from pingrasp.viewer import LocalMeshcatServer, ViewerError
+from pingrasp.viz._meshcat_server import is_loopback_host
+from pingrasp.viz.viewer import LocalMeshcatServer, ViewerError
 
 from ..test_cli import BASE, listening, read_line
 

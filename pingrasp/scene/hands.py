@@ -41,9 +41,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._validation import as_array
+from ..errors import InvalidTypeError, ModelError
 from ._urdf import load_urdf
-from ._validation import as_array
-from .errors import InvalidTypeError, ModelError
 
 __all__ = ["SHIPPED_HANDS", "Finger", "Hand", "load_hand", "models_dir"]
 
@@ -58,7 +58,7 @@ def models_dir() -> Path:
             return installed
     except ModuleNotFoundError:  # pragma: no cover - a checkout without install
         pass
-    checkout = Path(__file__).resolve().parents[1] / "urdf"
+    checkout = Path(__file__).resolve().parents[2] / "urdf"
     if (checkout / "three_finger_hand.urdf").is_file():
         return checkout
     raise ModelError(  # pragma: no cover - a broken install
@@ -471,7 +471,7 @@ def finger_sequence(hand: Hand, fingers: Sequence[str] | None) -> list[Finger]:
         )
     unknown = [f for f in fingers if f not in hand.finger_names]
     if unknown:
-        from .errors import InvalidInputError
+        from ..errors import InvalidInputError
 
         raise InvalidInputError(
             f"unknown fingers {unknown}; the hand's fingers are {hand.finger_names}"

@@ -7,7 +7,7 @@ module builds each tool's wrench set from contact points and inward normals exac
 does, and measures it as the tool does; :func:`peer_epsilon` returns the epsilon and also the number
 the tool itself reports (its sentinel or transform). pingrasp's own convention is
 :func:`pingrasp.ferrari_canny` (inscribed pyramids, torques about the object origin, the torque-scale
-rule of :mod:`pingrasp.scaling`).
+rule of :mod:`pingrasp.core.scaling`).
 
 For a contact at p with inward unit normal n, friction coefficient mu, k edges, tangent basis
 (t1, t2) and angles :math:`\\theta_j = 2\\pi j / k`:
@@ -53,8 +53,14 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import ConvexHull, QhullError
 
-from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction, check_positive
-from .errors import InvalidInputError
+from .._validation import (
+    as_array,
+    as_unit_vectors,
+    check_edge_count,
+    check_friction,
+    check_positive,
+)
+from ..errors import InvalidInputError
 
 __all__ = ["CONVENTIONS", "ObjectExtent", "PeerEpsilon", "peer_epsilon", "peer_wrenches"]
 

@@ -7,12 +7,12 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 1. the grasp maps and primitive wrenches of all grasps are built with array operations;
 2. grasps whose wrench hull is not full dimensional are settled by one batched rank test;
 3. with ``solver="kernel"`` (the default) every other grasp goes to the compiled exact simplex
-   (:mod:`pingrasp._kernels`), certified in one vectorised pass;
+   (:mod:`pingrasp.analysis._kernels`), certified in one vectorised pass;
 4. what the kernel leaves, or everything with ``solver="proxsuite"``: grasps that are clearly not
    force closure are settled by a certificate (a few vectorised Gilbert steps towards the point of
    the hull nearest the origin give a candidate u, and :math:`\\min_j w_j^T u > 0`, checked
    exactly, proves the origin is outside the hull), and the rest get the gauge LP of
-   :mod:`pingrasp.closure`, solved together by proxsuite's ``solve_in_parallel`` (HiGHS where
+   :mod:`pingrasp.analysis.closure`, solved together by proxsuite's ``solve_in_parallel`` (HiGHS where
    proxsuite fails);
 5. qhull runs only for the grasps that are force closure;
 6. the grasps go through in chunks of :data:`CHUNK_SIZE`, serially or on an executor.
@@ -28,6 +28,22 @@ from typing import overload
 import numpy as np
 import numpy.typing as npt
 
+from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
+from .._validation import (
+    as_array,
+    as_float_array,
+    check_bool,
+    check_edge_count,
+    check_friction,
+    check_int,
+    check_settings,
+    check_tolerance,
+)
+from ..core._wrench import condition, conditioning
+from ..core.contact import ContactModel, friction_cone_edges
+from ..core.grasp import batch_contact_rotations, batch_grasp_map, scale_torques
+from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
+from ..errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
 from ._kernels import (
     BOUNDARY,
     CLOSURE,
@@ -38,18 +54,6 @@ from ._kernels import (
     batch_closure,
     batch_min_norm_forces,
 )
-from ._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
-from ._validation import (
-    as_array,
-    as_float_array,
-    check_bool,
-    check_edge_count,
-    check_friction,
-    check_int,
-    check_settings,
-    check_tolerance,
-)
-from ._wrench import condition, conditioning
 from .closure import (
     MARGIN_TOL,
     check_solver,
@@ -59,26 +63,19 @@ from .closure import (
     planar_edges,
     planar_tangents,
 )
-from .contact import ContactModel, friction_cone_edges
 from .conventions import CONVENTIONS, peer_epsilon
-from .errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
-from .grasp import batch_contact_rotations, batch_grasp_map, scale_torques
-from .quality import (
+from .forces import (
     FORCE_SOLVERS,
-    NORMS,
     ForceResult,
     block_diag,
-    check_hull_size,
     cone_halfspaces,
     daqp_forces_many,
     failed_forces,
     force_problem,
-    hull_epsilon,
-    minkowski_vertices,
     scaled_norms,
     solve_forces,
 )
-from .scaling import TORQUE_SCALE_RULE, torque_scales
+from .quality import NORMS, check_hull_size, hull_epsilon, minkowski_vertices
 
 __all__ = [
     "CHUNK_SIZE",
@@ -111,7 +108,7 @@ def batch_primitive_wrenches(
 
     ``mu`` is one coefficient [-] for all grasps, or one per grasp (B,). Equal, grasp by grasp, to
     :func:`~pingrasp.grasp_map` and
-    :func:`~pingrasp.closure.primitive_wrenches` of the contacts
+    :func:`~pingrasp.analysis.closure.primitive_wrenches` of the contacts
     ``Contact.from_point_normal(points[b, i], inward_normals[b, i], model, mu, torsion_mu,
     x_axis=x_axes[b, i])``.
     """
@@ -229,7 +226,7 @@ class GraspScores:
         epsilon: Ferrari-Canny epsilon, 0 when not force closure, NaN if not asked for or failed
             (B,) [N].
         torque_scale: the torque scale each epsilon was measured at (B,) [1/m]
-            (:mod:`pingrasp.scaling`).
+            (:mod:`pingrasp.core.scaling`).
         status: per grasp, one of :data:`STATUSES`: as :class:`~pingrasp.ClosureResult.status`, or
             ``"failed"`` when neither proxsuite nor HiGHS solved its LP (its verdict is then
             ``False`` and means nothing; the other grasps are unaffected) (B,).
@@ -303,7 +300,7 @@ def _score_chunk(
         model: the contact model of every contact.
         cone_edges: edges of each friction pyramid (inscribed).
         torque_scale: multiplies the torque rows for epsilon: a number [1/m], one per grasp (B,)
-            [1/m], or ``"object"`` (:mod:`pingrasp.scaling`); the values used are
+            [1/m], or ``"object"`` (:mod:`pingrasp.core.scaling`); the values used are
             ``GraspScores.torque_scale``.
         object_radius: the object's bounding-sphere radius about its origin [m], for ``"object"``.
         torsion_mu: torsional friction coefficient [m] (soft fingers).
@@ -358,7 +355,7 @@ def _score_chunk(
 
     settled = by_kernel = 0
     if solver == "kernel":
-        # One compiled pass (pingrasp._kernels.batch_closure): the rank screen, the simplex and
+        # One compiled pass (pingrasp.analysis._kernels.batch_closure): the rank screen, the simplex and
         # its certification; the exact rank test for the sets the screen doubts, proxsuite (below)
         # for what the kernel does not certify.
         code, kernel_margins, _, _, _ = batch_closure(raw, centre, scale, tol)
@@ -442,11 +439,11 @@ def _score_chunk(
 @dataclass(frozen=True, eq=False)
 class BatchForces(Sequence[ForceResult]):
     r"""The optimal contact forces of a batch of grasps, as arrays; also a sequence of
-    :class:`~pingrasp.quality.ForceResult` (``forces[b]`` builds grasp b's on demand).
+    :class:`~pingrasp.analysis.forces.ForceResult` (``forces[b]`` builds grasp b's on demand).
 
     Attributes:
         feasible: whether forces in the cones balance each grasp's wrench (B,).
-        forces: the minimum-norm forces (as :class:`~pingrasp.quality.ForceResult`), NaN rows where
+        forces: the minimum-norm forces (as :class:`~pingrasp.analysis.forces.ForceResult`), NaN rows where
             ``status="failed"`` (B, m) [N, N m].
         norm: their 2-norms (B,) [N].
         residual: :math:`\|G f + F_{ext}\|` (B,) [N, N m].
@@ -543,7 +540,7 @@ def _forces_chunk(
         mu, model, cone_edges, torsion_mu, planar, x_axes: as in :func:`score_grasps`.
         feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
-        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp._kernels`, all
+        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp.analysis._kernels`, all
             grasps at once), ``"daqp"`` (one active-set solve per grasp) or ``"proxsuite"``
             (``solve_in_parallel``); whichever it is, proxsuite decides what the first pass leaves.
 
@@ -757,7 +754,7 @@ def score_grasps(
         chunk_size: grasps per chunk.
         **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``,
             ``object_radius``, ``convention`` (with ``extent``, ``soft_finger_radius``: a
-            peer's epsilon, :mod:`pingrasp.conventions`), ``torsion_mu``,
+            peer's epsilon, :mod:`pingrasp.analysis.conventions`), ``torsion_mu``,
             ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``, ``settings``, ``solver`` (see
             :func:`_score_chunk`).
 
@@ -808,7 +805,7 @@ def score_grasps(
 def _peer_scores(
     points, normals, convention, options, peer_options, executor, chunk_size, x_axes
 ) -> GraspScores:
-    """score_grasps with a peer's epsilon (:mod:`pingrasp.conventions`): pingrasp's verdicts and
+    """score_grasps with a peer's epsilon (:mod:`pingrasp.analysis.conventions`): pingrasp's verdicts and
     margins, and each grasp's epsilon as that tool computes it (one qhull per grasp)."""
     if convention not in CONVENTIONS:
         raise InvalidInputError(
@@ -879,7 +876,7 @@ def batch_optimal_contact_forces(
 
     Returns:
         A :class:`BatchForces` (arrays, and a sequence of one
-        :class:`~pingrasp.quality.ForceResult` per grasp).
+        :class:`~pingrasp.analysis.forces.ForceResult` per grasp).
     """
     x_axes = options.pop("x_axes", None)
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)

@@ -18,7 +18,7 @@ function that takes ``torque_scale`` resolves it here:
 
 The value used is reported in every result (``EpsilonResult.torque_scale``,
 ``GraspScores.torque_scale``). The closure verdict and margin need no scale: they are invariant under
-any invertible linear map of wrench space (:mod:`pingrasp._wrench` conditions the solves with a
+any invertible linear map of wrench space (:mod:`pingrasp.core._wrench` conditions the solves with a
 map of its own, which changes no result).
 """
 
@@ -27,8 +27,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ._validation import as_float_array, check_positive
-from .errors import InvalidInputError, ShapeError
+from .._validation import as_float_array, check_positive
+from ..errors import InvalidInputError, ShapeError
 
 __all__ = [
     "TORQUE_SCALE_RULE",

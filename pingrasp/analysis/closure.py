@@ -58,12 +58,12 @@ from typing import Literal
 
 import numpy as np
 
-from ._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_lp_highs, solve_qp
-from ._validation import as_array, check_bool, check_edge_count, check_settings, check_tolerance
-from ._wrench import condition, condition_dual, conditioning
-from .contact import Contact, ContactModel, friction_cone_edges
-from .errors import InvalidInputError, SolverError
-from .grasp import _check_contacts, grasp_map, planar_grasp_map
+from .._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_lp_highs, solve_qp
+from .._validation import as_array, check_bool, check_edge_count, check_settings, check_tolerance
+from ..core._wrench import condition, condition_dual, conditioning
+from ..core.contact import Contact, ContactModel, friction_cone_edges
+from ..core.grasp import _check_contacts, grasp_map, planar_grasp_map
+from ..errors import InvalidInputError, SolverError
 
 __all__ = [
     "CONES",
@@ -477,7 +477,7 @@ class ClosureResult:
 def _kernel_outcome(
     W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
 ) -> tuple[GaugeOutcome | None, bool]:
-    """One compiled pass (:func:`pingrasp._kernels.batch_closure`: conditioning, rank screen,
+    """One compiled pass (:func:`pingrasp.analysis._kernels.batch_closure`: conditioning, rank screen,
     simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
     it does not decide, and whether the simplex ran (the rank screen passed)."""
     from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, batch_closure
@@ -508,7 +508,7 @@ def closure_outcome(
     tol: float = MARGIN_TOL,
     solver: str = "kernel",
 ) -> GaugeOutcome:
-    """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp._wrench`: torques about
+    """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp.core._wrench`: torques about
     the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
     centre, scale = conditioning(points)
     if solver == "kernel":
@@ -604,7 +604,7 @@ def force_closure(
         max_cone_edges: the refinement limit for ``cone="exact"``.
         tol: margin within which the grasp counts as on the boundary [-].
         settings: proxsuite tolerances and limits.
-        solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp._kernels`), certified like
+        solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp.analysis._kernels`), certified like
             any answer, with proxsuite where it does not certify; ``"proxsuite"``: proxsuite only
             (the solver of record; the tests check one against the other).
 

@@ -12,7 +12,7 @@ force 1 N that lies deepest inside the (inscribed) cones,
     \\max_{f, t}\\ t \\quad \\text{s.t.} \\quad G f = 0,\\quad C f \\ge t \\mathbf 1,\\quad
     \\textstyle\\sum_i f_{i,z} = 1,
 
-with C the unit cone halfspace rows of :func:`~pingrasp.quality.cone_halfspaces` (t is then the
+with C the unit cone halfspace rows of :func:`~pingrasp.analysis.forces.cone_halfspaces` (t is then the
 smallest distance of f from a cone facet [N]). t > 0 with G onto is exactly force closure (for the
 pyramids), which the tests check against :func:`~pingrasp.force_closure`.
 
@@ -43,11 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from ._validation import as_float_array, check_bool, check_edge_count
-from .contact import Contact, ContactModel
-from .errors import InvalidInputError, ShapeError, SolverError
-from .grasp import _check_contacts, grasp_map, planar_grasp_map
-from .quality import block_halfspaces
+from .._validation import as_float_array, check_bool, check_edge_count
+from ..core.contact import Contact, ContactModel
+from ..core.grasp import _check_contacts, grasp_map, planar_grasp_map
+from ..errors import InvalidInputError, ShapeError, SolverError
+from .forces import block_halfspaces
 
 __all__ = [
     "InternalForces",

@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ._validation import as_array, check_se3
-from .errors import InvalidInputError
+from .._validation import as_array, check_se3
+from ..errors import InvalidInputError
 
 __all__ = [
     "SKEW_TOL",

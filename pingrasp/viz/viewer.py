@@ -1,6 +1,6 @@
 """meshcat views of a grasp: hand, object, contact frames, friction cones, forces, wrench hull.
 
-Optional: ``import pingrasp.viewer`` (``pingrasp`` itself does not import it). The meshcat server is
+Optional: ``import pingrasp.viz.viewer`` (``pingrasp`` itself does not import it). The meshcat server is
 started by :class:`LocalMeshcatServer` and listens on 127.0.0.1 only (meshcat's stock server binds
 every interface). The robot is drawn with Pinocchio's ``MeshcatVisualizer``.
 
@@ -33,9 +33,9 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
-from ._validation import check_positive
-from .contact import Contact, ContactModel
-from .errors import PingraspError, ViewerError
+from .._validation import check_positive
+from ..core.contact import Contact, ContactModel
+from ..errors import PingraspError, ViewerError
 
 __all__ = [
     "SERVER_START_TIMEOUT",
@@ -65,12 +65,12 @@ class LocalMeshcatServer:
     """
 
     #: The server's command line (a test may point it at a server that fails).
-    command: tuple[str, ...] = (sys.executable, "-u", "-m", "pingrasp._meshcat_server")
+    command: tuple[str, ...] = (sys.executable, "-u", "-m", "pingrasp.viz._meshcat_server")
 
     def __init__(self, timeout: float = SERVER_START_TIMEOUT) -> None:
         timeout = check_positive(timeout, "timeout", "[s]")
         # stdin is a pipe whose write end only this process holds: when it ends, however it ends,
-        # the server reads end-of-file and exits (see pingrasp._meshcat_server).
+        # the server reads end-of-file and exits (see pingrasp.viz._meshcat_server).
         self.process = subprocess.Popen(
             list(self.command),
             stdout=subprocess.PIPE,
@@ -208,7 +208,7 @@ class GraspViewer:
     """A scene and its grasp in meshcat.
 
     Args:
-        scene: a :class:`~pingrasp.scene.Scene`.
+        scene: a :class:`~pingrasp.scene.scene.Scene`.
         server: a running :class:`LocalMeshcatServer`; one is started (and owned) if None.
     """
 
@@ -445,7 +445,8 @@ def notebook_html(scene, q, contacts: Sequence[Contact] = (), *, hold: bool = Fa
     forces = None
     info = None
     if contacts and hold:
-        from .quality import ferrari_canny, optimal_contact_forces
+        from ..analysis.forces import optimal_contact_forces
+        from ..analysis.quality import ferrari_canny
 
         result = optimal_contact_forces(list(contacts), scene.gravity_wrench(q))
         forces = result.forces if result.feasible else None

@@ -48,8 +48,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._validation import as_array, check_positive
-from .errors import InvalidInputError, NotOnSurfaceError, SingularChartError
+from .._validation import as_array, check_positive
+from ..errors import InvalidInputError, NotOnSurfaceError, SingularChartError
 
 __all__ = [
     "SINGULAR_TOL",

@@ -43,9 +43,9 @@ import numpy.typing as npt
 import pinocchio as pin
 import scipy.linalg
 
-from ._validation import as_array, check_friction, check_nonnegative, check_positive
-from .errors import InvalidInputError, SimulationError
-from .scene import HandGrasp, Scene
+from .._validation import as_array, check_friction, check_nonnegative, check_positive
+from ..errors import InvalidInputError, SimulationError
+from ..scene.scene import HandGrasp, Scene
 
 __all__ = [
     "DEXGRASPBENCH_HOLD",
@@ -586,7 +586,7 @@ def simulate_hold(
 
     Args:
         scene: a scene with ``free_object=True``.
-        grasp: a :class:`~pingrasp.scene.HandGrasp` (from :meth:`~pingrasp.scene.Scene.close_hand`)
+        grasp: a :class:`~pingrasp.scene.scene.HandGrasp` (from :meth:`~pingrasp.scene.scene.Scene.close_hand`)
             or a configuration (nq,) at which the hand touches the object.
         duration: length of each phase [s].
         dt: time step [s]; the object, pushed by gravity and the disturbance, must not travel more

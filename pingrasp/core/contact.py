@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import (
+from .._validation import (
     as_array,
     as_unit_vectors,
     check_edge_count,
@@ -42,7 +42,7 @@ from ._validation import (
     check_points,
     check_se3,
 )
-from .errors import InvalidNormalError, UnknownContactModelError
+from ..errors import InvalidNormalError, UnknownContactModelError
 
 __all__ = [
     "Contact",

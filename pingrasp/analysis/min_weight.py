@@ -42,9 +42,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linprog
 
-from ._validation import as_array, as_unit_vectors, check_edge_count, check_friction
-from .errors import SolverError
-from .scaling import TORQUE_SCALE_RULE, torque_scale_of
+from .._validation import as_array, as_unit_vectors, check_edge_count, check_friction
+from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
+from ..errors import SolverError
 
 __all__ = ["MinWeight", "min_weight"]
 
@@ -99,7 +99,7 @@ def min_weight(
         inward_normals: unit inward normals (n, 3).
         mu: friction coefficient [-].
         cone_edges: edges of each pyramid (FRoGGeR's ``ns``, default 4 as there).
-        torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.scaling`).
+        torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.core.scaling`).
 
     Raises:
         SolverError: HiGHS did not solve the LP.

@@ -11,7 +11,7 @@ about its origin, is :math:`F_o = G f` with the grasp map (seed eq. 13)
 
 The seed writes the blocks :math:`\\mathrm{Ad}^T_{g_{oc_i}}`; the matrix meant is the wrench transform
 of eq. (4), :math:`[[R, 0], [\\hat p R, R]]` with :math:`(p, R) = g_{oc_i}`, which is
-:math:`\\mathrm{Ad}^T` of :math:`g_{oc_i}^{-1}` (see :mod:`pingrasp.spatial`).
+:math:`\\mathrm{Ad}^T` of :math:`g_{oc_i}^{-1}` (see :mod:`pingrasp.core.spatial`).
 
 **Planar grasps.** When every contact point lies in the object's x-y plane and every normal in that
 plane, the object's motions of interest are the planar twists :math:`(v_x, v_y, \\omega_z)`, and the
@@ -31,15 +31,15 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ._validation import as_array, as_unit_vectors, check_points
-from .contact import Contact, ContactModel, basis_rows, tangent_basis
-from .errors import (
+from .._validation import as_array, as_unit_vectors, check_points
+from ..errors import (
     EmptyGraspError,
     InvalidNormalError,
     InvalidTypeError,
     NotPlanarError,
     ShapeError,
 )
+from .contact import Contact, ContactModel, basis_rows, tangent_basis
 
 __all__ = [
     "PLANAR_ROWS",

@@ -1,4 +1,4 @@
-"""A meshcat server that listens on 127.0.0.1 only (run as ``python -m pingrasp._meshcat_server``).
+"""A meshcat server that listens on 127.0.0.1 only (run as ``python -m pingrasp.viz._meshcat_server``).
 
 meshcat's own server binds its HTTP port on every interface, with no option to change it. This one is
 meshcat's ``ZMQWebSocketBridge`` with three changes:

@@ -24,8 +24,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ._validation import check_friction, check_int
-from .errors import InvalidInputError, ModelError
+from .._validation import check_friction, check_int
+from ..errors import InvalidInputError, ModelError
 
 __all__ = ["antipodal", "sample_contacts", "surface_samples"]
 
@@ -104,7 +104,7 @@ def _samples_in_geometry_frame(
 
 
 def _shape_of(obj: object) -> tuple[coal.CollisionGeometry, pin.SE3]:
-    from .scene import Scene, load_scene
+    from ..scene.scene import Scene, load_scene
 
     if isinstance(obj, Scene):
         return obj.object_shape, obj.oMg
@@ -189,7 +189,7 @@ def sample_contacts(
         good = np.flatnonzero(antipodal(pairs_p, pairs_n, mu))
         chosen = rng.permutation(good)[:n_grasps]
         return pairs_p[chosen], pairs_n[chosen]
-    from .batch import score_grasps
+    from ..analysis.batch import score_grasps
 
     found_p: list[np.ndarray] = []
     found_n: list[np.ndarray] = []

@@ -11,7 +11,7 @@ surface normal, the z axis of the contact frame; contact frames are expressed in
 **Objects as they are.** A mesh is used as a mesh (a coal BVH): contact points lie on the real
 surface, also of non-convex objects. ``convex=True`` uses its true convex hull instead (coal's
 ``buildConvexHull``), and the scene says so (``Scene.object_geometry``). Physically impossible
-objects are refused (:func:`~pingrasp.scene.check_object`); an open mesh gets a warning and the mass
+objects are refused (:func:`~pingrasp.scene.scene.check_object`); an open mesh gets a warning and the mass
 of its convex hull; a mesh whose extent is above 2 m or below 5 mm gets a warning that names
 ``scale``.
 
@@ -34,8 +34,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ._urdf import captured_stderr, load_urdf
-from ._validation import (
+from .._validation import (
     as_array,
     check_bool,
     check_friction,
@@ -44,14 +43,15 @@ from ._validation import (
     check_positive,
     check_se3,
 )
-from .contact import Contact, ContactModel, basis_rows
-from .errors import (
+from ..core.contact import Contact, ContactModel, basis_rows
+from ..errors import (
     FrameNotFoundError,
     InvalidInputError,
     InvalidTypeError,
     ModelError,
     PenetrationError,
 )
+from ._urdf import captured_stderr, load_urdf
 from .hands import Hand, finger_sequence, load_hand, models_dir
 
 __all__ = [
@@ -291,7 +291,7 @@ class HandGrasp:
         gravity), the viewer's static page in an iframe."""
         if self.scene is None:
             return f"<pre>{self!r}</pre>"
-        from .viewer import notebook_html
+        from ..viz.viewer import notebook_html
 
         return notebook_html(self.scene, self.q, self.contacts, hold=True)
 
@@ -355,7 +355,7 @@ class Scene:
     """A hand and an object, loaded into Pinocchio and coal. Build it with :func:`load_scene`.
 
     Attributes:
-        hand: the :class:`~pingrasp.hands.Hand`.
+        hand: the :class:`~pingrasp.scene.hands.Hand`.
         model: the Pinocchio model (hand joints first, then the object's free-flyer if any).
         collision_model: coal collision geometry of hand and object.
         visual_model: visual geometry of hand and object.
@@ -611,11 +611,11 @@ class Scene:
 
     @property
     def object_extent(self):
-        """The object's :class:`~pingrasp.conventions.ObjectExtent` (centre of mass, bounding box
+        """The object's :class:`~pingrasp.analysis.conventions.ObjectExtent` (centre of mass, bounding box
         maximum corner, max radius about the centre of mass), for the peers' torque rules. The
         box and the radius come from the geometry's bounding box (for a mesh the radius is then an
         upper bound of GraspIt!'s, which takes the farthest vertex)."""
-        from .conventions import ObjectExtent
+        from ..analysis.conventions import ObjectExtent
 
         corners = self._object_corners()
         com = np.array(self.object_inertia.lever)
@@ -628,7 +628,7 @@ class Scene:
         """The radius of the object's bounding sphere about its frame origin [m]: the largest
         distance from the origin of a corner of its collision geometry's bounding box (in the
         geometry frame, mapped to the object frame). ``1 / object_radius`` is the torque scale of
-        :mod:`pingrasp.scaling` for grasps of this object."""
+        :mod:`pingrasp.core.scaling` for grasps of this object."""
         return float(np.linalg.norm(self._object_corners(), axis=1).max())
 
     def gravity_wrench(self, q: object, gravity: float = 9.81) -> np.ndarray:
@@ -654,7 +654,7 @@ class Scene:
     def _repr_html_(self) -> str:
         """In Jupyter: the hand and the object at :meth:`neutral`, the viewer's static page in an
         iframe."""
-        from .viewer import notebook_html
+        from ..viz.viewer import notebook_html
 
         return notebook_html(self, self.neutral())
 
@@ -997,8 +997,8 @@ def load_scene(
         obj: a shipped object's name (``"box"``, ``"cylinder"``, ``"sphere"``, ``"bottle"``), or the
             path to a URDF with a single link and collision geometry, or to a mesh (.stl, .obj, .dae,
             .ply).
-        hand: a shipped hand's name (:data:`~pingrasp.hands.SHIPPED_HANDS`), a hand URDF's path, or
-            a :class:`~pingrasp.hands.Hand`.
+        hand: a shipped hand's name (:data:`~pingrasp.scene.hands.SHIPPED_HANDS`), a hand URDF's path, or
+            a :class:`~pingrasp.scene.hands.Hand`.
         object_pose: the object frame in the hand's root frame, ``wMo`` (default: the hand's
             default object placement).
         palm_pose: the hand's root frame in the object frame, ``oMw`` (the inverse of
@@ -1007,7 +1007,7 @@ def load_scene(
             entries of q, and starts at the object's pose).
         convex: use a mesh through its convex hull instead of as it is.
         scale: multiply a mesh's coordinates by this (e.g. 0.001 for a mesh in millimetres) [-].
-        hand_description: a description for a hand URDF (see :mod:`pingrasp.hands`).
+        hand_description: a description for a hand URDF (see :mod:`pingrasp.scene.hands`).
 
     Raises:
         ModelError: unknown object or hand, unreadable or malformed file, impossible object.

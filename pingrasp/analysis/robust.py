@@ -12,7 +12,7 @@ the grasp; :func:`robust_quality` does the same, batched on pingrasp's exact ker
 - one :math:`\\mu + N(0, \\sigma_\\mu^2)` per sample, clipped at 0 [-].
 
 For each grasp it reports the probability of force closure and the mean and 5th percentile of
-epsilon (L1, at the grasp's torque scale of :mod:`pingrasp.scaling`, fixed before perturbing). With
+epsilon (L1, at the grasp's torque scale of :mod:`pingrasp.core.scaling`, fixed before perturbing). With
 every sigma 0 it gives the deterministic verdict and epsilon exactly (no sampling).
 
 :func:`closure_tolerances` gives, from epsilon alone, perturbations that a force-closure grasp
@@ -37,18 +37,21 @@ perturbation within them loses closure (the Monte-Carlo radius is never below th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import as_array, check_int, check_nonnegative
+from .._validation import as_array, check_int, check_nonnegative
+from ..core.contact import ContactModel
+from ..core.grasp import batch_contact_rotations
+from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
+from ..errors import InvalidInputError, ShapeError
 from .batch import CHUNK_SIZE, score_grasps
-from .contact import ContactModel
-from .errors import InvalidInputError, ShapeError
-from .grasp import batch_contact_rotations
-from .scaling import TORQUE_SCALE_RULE, torque_scales
-from .scene import HandGrasp, Scene
+
+if TYPE_CHECKING:  # the scene stage sits above analysis: no import at run time
+    from ..scene.scene import HandGrasp, Scene
 
 __all__ = [
     "DEXNET_DEFAULTS",
@@ -188,7 +191,7 @@ def robust_quality(
         samples: perturbations per grasp, 1 to 10,000.
         seed: seed of the perturbations (``numpy.random.default_rng``); None for fresh entropy.
         model, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps`.
-        torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.scaling`), applied to
+        torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.core.scaling`), applied to
             the unperturbed grasps.
         epsilon: compute the epsilon statistics (qhull per force-closure sample: the costly
             part); with False they are NaN.

@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
-from .batch import GraspScores
-from .closure import primitive_wrenches
-from .contact import Contact
-from .errors import InvalidInputError
-from .grasp import _check_contacts, scale_torques
-from .quality import ferrari_canny
-from .scaling import TORQUE_SCALE_RULE
+from ..analysis.batch import GraspScores
+from ..analysis.closure import primitive_wrenches
+from ..analysis.quality import ferrari_canny
+from ..core.contact import Contact
+from ..core.grasp import _check_contacts, scale_torques
+from ..core.scaling import TORQUE_SCALE_RULE
+from ..errors import InvalidInputError
 
 __all__ = ["WrenchSlices", "plot_grasp", "plot_scores", "plot_wrench_space", "wrench_space_slices"]
 
@@ -216,7 +216,7 @@ def plot_grasp(
     Returns:
         A ``matplotlib.figure.Figure``.
     """
-    from .closure import contact_edges
+    from ..analysis.closure import contact_edges
 
     contacts = _check_contacts(contacts)
     figure = _figure()(figsize=(6, 5), dpi=100)

@@ -12,7 +12,7 @@ hand's preshape and the object's placement in the hand's root frame, never a new
 3. **Score** every closed grasp: closure verdict, margin and epsilon in one batch per contact count
    (:func:`~pingrasp.score_grasps`), epsilon with the torque scale of the object
    (1 / the radius of its bounding sphere about its frame origin, :attr:`Scene.object_radius`:
-   the rule of :mod:`pingrasp.scaling` with the object known).
+   the rule of :mod:`pingrasp.core.scaling` with the object known).
 4. **Refine** the best ones by simulated annealing (as GraspIt!'s planner) over the same parameters:
    Gaussian steps whose size shrinks with the temperature, Metropolis acceptance on epsilon.
 
@@ -31,13 +31,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ._validation import check_friction, check_int, check_positive
-from .batch import score_grasps
-from .contact import Contact
-from .errors import InvalidInputError, PingraspError
-from .quality import ForceResult, optimal_contact_forces
-from .scaling import object_torque_scale
-from .scene import HandGrasp, Scene, load_scene
+from .._validation import check_friction, check_int, check_positive
+from ..analysis.batch import score_grasps
+from ..analysis.forces import ForceResult, optimal_contact_forces
+from ..core.contact import Contact
+from ..core.scaling import object_torque_scale
+from ..errors import InvalidInputError, PingraspError
+from ..scene.scene import HandGrasp, Scene, load_scene
 
 __all__ = [
     "MAX_PENETRATION",
@@ -434,7 +434,7 @@ def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> li
         mu: friction coefficient of the contacts made [-].
 
     Returns:
-        The :class:`~pingrasp.scene.HandGrasp` of each pose that could be closed, object pose in q.
+        The :class:`~pingrasp.scene.scene.HandGrasp` of each pose that could be closed, object pose in q.
     """
     if not isinstance(scene, Scene) or not scene.free_object:
         raise InvalidInputError("random_grasps needs a Scene with a free object (free_object=True)")

@@ -1,6 +1,6 @@
 """Compiled exact kernels (numba): the closure LP by a two-phase simplex, batched.
 
-The gauge LP of :mod:`pingrasp.closure`, :math:`\\max t` s.t. :math:`W\\alpha = 0`,
+The gauge LP of :mod:`pingrasp.analysis.closure`, :math:`\\max t` s.t. :math:`W\\alpha = 0`,
 :math:`\\mathbf 1^T\\alpha = 1`, :math:`\\alpha \\ge t`, becomes with :math:`\\alpha = \\beta + t\\mathbf 1`
 and :math:`t = (1 - \\mathbf 1^T\\beta)/k` the standard-form LP
 
@@ -361,7 +361,7 @@ def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
 @njit(cache=True)
 def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
     """Minimum-norm forces of one grasp (see above) into f; a kernel status. G is conditioned on
-    the fly (torques about ``centre``, times ``scale``: :mod:`pingrasp._wrench`); the cone rows
+    the fly (torques about ``centre``, times ``scale``: :mod:`pingrasp.core._wrench`); the cone rows
     are given by their nonzeros (``cols``, ``vals``: r x w)."""
     d, m = G.shape
     r, width = cols.shape
@@ -565,7 +565,7 @@ def batch_min_norm_forces(
 
     Args:
         G: grasp maps (B, d, m), d = 6 or 3 (planar), as built (conditioned here by ``centre``
-            (B, 3) and ``scale`` (B,), those of :func:`pingrasp._wrench.conditioning`).
+            (B, 3) and ``scale`` (B,), those of :func:`pingrasp.core._wrench.conditioning`).
         C: the distinct cone halfspace matrices (U, r, m) (C f >= 0).
         which: the row of C of each grasp (B,).
         F: external wrenches (B, d), conditioned and normalised.
@@ -642,7 +642,7 @@ def _jacobi_extremes(A: np.ndarray) -> tuple[float, float]:
 
 @njit(cache=True)
 def _condition_set(raw, centre, scale):
-    """The conditioned copy T w of a wrench set (d, k) (pingrasp._wrench: torques about the
+    """The conditioned copy T w of a wrench set (d, k) (pingrasp.core._wrench: torques about the
     centre, times the scale), spatial (d = 6) or planar (d = 3)."""
     d, k = raw.shape
     W = np.empty((d, k))
@@ -821,12 +821,12 @@ def batch_closure(
 ):
     """Certified closure verdicts of wrench sets W (B, d, k) as built (torques about the object
     origin), conditioned here by ``centre`` (B, 3) and ``scale`` (B,) of
-    :func:`pingrasp._wrench.conditioning`: (code (B,), margin (B,), certificate (B,), alpha (B, k),
+    :func:`pingrasp.core._wrench.conditioning`: (code (B,), margin (B,), certificate (B,), alpha (B, k),
     y (B, d)), the last three the witnesses in the conditioned coordinates (the polished internal
     force for closure; the dual, whose separator is -y/|y|, for the rest).
 
     Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified exactly as
-    :func:`pingrasp.closure.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
+    :func:`pingrasp.analysis.closure.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
     test decides: possibly degenerate), :data:`UNDECIDED` (proxsuite decides).
     """
     args = (

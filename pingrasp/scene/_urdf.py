@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from .errors import ModelError
+from ..errors import ModelError
 
 __all__ = ["captured_stderr", "load_urdf"]
 

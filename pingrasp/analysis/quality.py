@@ -1,0 +1,407 @@
+"""Grasp quality: Ferrari-Canny epsilon, the grasp wrench space volume, singular values of G
+(MLS §5.5). The optimal contact forces are in :mod:`pingrasp.analysis.forces`.
+
+**Torque scaling.** Forces [N] and torques [N m] are not commensurable, so every metric that mixes
+them multiplies the torque rows of the wrenches by a torque scale [1/m] before measuring, resolved
+by the one rule of :mod:`pingrasp.core.scaling`: ``torque_scale`` is a number, or ``"object"`` (the
+default: 1 / the object's bounding-sphere radius when ``object_radius`` is given, else
+1 / max |p| over the grasp). The value used is in each result. The closure margin of
+:mod:`pingrasp.analysis.closure` needs no scaling: it is invariant under any linear map of wrench space.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .._qp import DEFAULT_SETTINGS, SolverSettings
+from .._validation import (
+    check_bool,
+    check_edge_count,
+    check_settings,
+    check_tolerance,
+)
+from ..core.contact import Contact, ContactModel
+from ..core.grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
+from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
+from ..errors import HullError, InvalidInputError
+from .closure import (
+    MARGIN_TOL,
+    RANK_TOL,
+    _wrench_set,
+    closure_outcome,
+)
+from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon, peer_wrenches
+
+__all__ = [
+    "MAX_L1_WRENCHES",
+    "MAX_LINF_SUMS",
+    "NORMS",
+    "EpsilonResult",
+    "ferrari_canny",
+    "gws_volume",
+    "hull_epsilon",
+    "isotropy",
+    "min_singular_value",
+]
+
+#: Norms of :func:`ferrari_canny`.
+NORMS = ("L1", "Linf")
+
+
+@dataclass(frozen=True, eq=False)
+class EpsilonResult:
+    """The Ferrari-Canny quality of a grasp.
+
+    Attributes:
+        epsilon: radius of the largest origin-centred ball in the grasp wrench space (torque rows
+            scaled), 0 when the grasp is not force closure [N].
+        weakest_wrench: the unit outward normal of the nearest facet (scaled wrench coordinates): the
+            direction in which the grasp can push back least; when not force closure, a wrench the
+            grasp cannot resist at all.
+        norm: ``"L1"`` (total normal force 1 N) or ``"Linf"`` (each normal force at most 1 N).
+        torque_scale: the scale applied to the torque rows [1/m].
+        num_facets: facets of the hull (0 when not force closure).
+        convention: whose definition of epsilon (:data:`pingrasp.analysis.conventions.CONVENTIONS`).
+        reported: the number that tool itself reports (its sentinel or transform, see
+            :mod:`pingrasp.analysis.conventions`); epsilon for pingrasp's own.
+    """
+
+    epsilon: float
+    weakest_wrench: np.ndarray
+    norm: str
+    torque_scale: float
+    num_facets: int
+    convention: str = "pingrasp"
+    reported: float | None = None
+
+
+def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
+    """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
+
+    Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
+    distance from the origin is :math:`-b`; the radius is the smallest. In 5-D and up qhull first
+    runs without pre-merging (``Q0``, about 3x faster), and that answer is kept only when every
+    facet supports all the points to rounding. Repeated points are merged
+    first. Wrench sets of many coplanar contacts (a pad along a face, several phalanges on one
+    cylinder) can be too degenerate for qhull's exact merging ("wide merge" errors): then the hull is
+    built from joggled input (``QJ``) and each of its facet normals a is measured against the
+    *original* points, :math:`h(a) = \\max_j a^T w_j`: every h(a) bounds epsilon from above and the
+    smallest is exact to the joggle's size (about 1e-11 relative).
+
+    Returns:
+        ``(epsilon, unit normal of the nearest facet, number of facets)``.
+
+    Raises:
+        HullError: qhull failed even on joggled input.
+    """
+    points = np.unique(points, axis=0)
+    if points.shape[1] >= 5:
+        # Without qhull's exact pre-merging (Q0) a 6-D hull of 32 wrenches takes about a third of
+        # the time. Its answer is kept only if every facet supports the points (none lies beyond
+        # it by more than rounding): then every facet plane is at least epsilon from the origin,
+        # the one through the nearest boundary point exactly epsilon. Otherwise qhull runs again
+        # with its default (merging) options.
+        try:
+            hull = ConvexHull(points, qhull_options="Q0")
+            equations = hull.equations
+            slack = points @ equations[:, :-1].T + equations[:, -1]
+            if slack.max() <= 1e-12 * max(1.0, float(np.abs(points).max())):
+                offsets = -equations[:, -1]
+                nearest = int(np.argmin(offsets))
+                return float(offsets[nearest]), equations[nearest, :-1].copy(), len(offsets)
+        except QhullError:
+            pass
+    try:
+        hull = ConvexHull(points)
+        offsets = -hull.equations[:, -1]
+    except QhullError:
+        try:
+            hull = ConvexHull(points, qhull_options="QJ")
+        # pragma: no cover - the callers establish a full-dimensional hull
+        except QhullError as exc:
+            raise HullError(str(exc).strip().splitlines()[0]) from exc
+        offsets = (points @ hull.equations[:, :-1].T).max(axis=0)
+    nearest = int(np.argmin(offsets))
+    return float(offsets[nearest]), hull.equations[nearest, :-1].copy(), len(offsets)
+
+
+def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
+    """Points (N, d) whose hull is the Minkowski sum of the hulls of ``{0} ∪ columns of each set``.
+
+    Sums are pruned to hull vertices after each step where the partial sum is full dimensional.
+    """
+    points = np.zeros((1, sets[0].shape[0]))
+    for wrenches in sets:
+        candidates = np.vstack([np.zeros((1, wrenches.shape[0])), wrenches.T])
+        points = (points[:, None, :] + candidates[None, :, :]).reshape(-1, wrenches.shape[0])
+        if (
+            points.shape[0] > 4 * points.shape[1]
+            and np.linalg.matrix_rank(points - points.mean(axis=0)) == points.shape[1]
+        ):
+            try:
+                points = points[ConvexHull(points).vertices]
+            except QhullError:  # pragma: no cover - nearly flat partial sum: keep every point
+                pass
+    return points
+
+
+#: Most primitive wrenches of an L1 grasp wrench space: qhull's 6-D hull of 1,024 points (128
+#: contacts of 8 edges) takes about 3 s here; 8,000 points took 6 minutes.
+MAX_L1_WRENCHES = 1024
+
+#: Most vertex sums of an Linf grasp wrench space, :math:`\\prod_i (k_i + 1)`: 4 contacts of 8
+#: edges (6,561) take about 16 s.
+MAX_LINF_SUMS = 9**4
+
+
+def check_hull_size(edge_counts: Sequence[int], norm: str) -> None:
+    """Refuse, before any work, a grasp wrench space too large for qhull in reasonable time.
+
+    Raises:
+        InvalidInputError: the L1 hull has more than :data:`MAX_L1_WRENCHES` points, or the Linf
+            Minkowski sum more than :data:`MAX_LINF_SUMS` candidate vertices.
+    """
+    if norm == "L1" and sum(edge_counts) > MAX_L1_WRENCHES:
+        raise InvalidInputError(
+            f"the L1 grasp wrench space would have {sum(edge_counts)} primitive wrenches, more than "
+            f"{MAX_L1_WRENCHES} (about 3 s of qhull); use fewer contacts or cone_edges"
+        )
+    sums = math.prod(k + 1 for k in edge_counts)
+    if norm == "Linf" and sums > MAX_LINF_SUMS:
+        raise InvalidInputError(
+            f"the Linf grasp wrench space is a Minkowski sum of {len(edge_counts)} contacts' cones with "
+            f"{sums} candidate vertices, more than {MAX_LINF_SUMS} (4 contacts of 8 edges, about 16 s); "
+            "use norm='L1', fewer contacts or fewer cone_edges"
+        )
+
+
+def ferrari_canny(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    norm: str = "L1",
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
+    tol: float = MARGIN_TOL,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+    convention: str = "pingrasp",
+    extent: ObjectExtent | None = None,
+    soft_finger_radius: float | None = None,
+) -> EpsilonResult:
+    """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
+
+    The grasp wrench space is, with the primitive wrenches :math:`w_{ij} = G_i e_{ij}` (torque rows
+    multiplied by ``torque_scale``),
+
+    .. math::
+
+        \\mathrm{GWS}_{L_1} = \\mathrm{conv} \\bigcup_i \\{w_{ij}\\}_j, \\qquad
+        \\mathrm{GWS}_{L_\\infty} = \\bigoplus_i \\mathrm{conv}(\\{0\\} \\cup \\{w_{ij}\\}_j),
+
+    (total normal force at most 1 N, or each normal force at most 1 N) and
+    :math:`\\epsilon = \\min_{\\text{facets}} \\operatorname{dist}(0, \\text{facet})`. Force closure is
+    decided first (:func:`~pingrasp.force_closure`): a grasp that is not (including every degenerate
+    grasp: one contact, a rank-deficient G, coplanar wrenches) has :math:`\\epsilon = 0` and qhull is
+    not called; otherwise the hull is full dimensional and qhull gives its facets.
+
+    Args:
+        contacts: the contacts.
+        cone_edges: edges of each friction pyramid (inscribed).
+        norm: ``"L1"`` or ``"Linf"``.
+        torque_scale: multiplies the torque rows [1/m], or ``"object"``
+            (:mod:`pingrasp.core.scaling`); the value used is ``EpsilonResult.torque_scale``.
+        object_radius: the object's bounding-sphere radius about its origin [m], for ``"object"``.
+        planar: use the planar wrench space :math:`(f_x, f_y, \\tau_z)` and the exact planar cones.
+        tol: closure margin tolerance, as in :func:`~pingrasp.force_closure`.
+        settings: proxsuite tolerances and limits for the closure test.
+        convention: ``"pingrasp"`` (this function's definition), or ``"dexnet"``, ``"graspit"``,
+            ``"dexgraspbench"``: that tool's epsilon, exactly as its source builds and measures
+            it (:mod:`pingrasp.analysis.conventions`; L1, spatial, one mu for all contacts; torque_scale
+            is then the tool's own number, or derived from ``extent`` by its rule).
+        extent: the object's centre of mass, bounding box and max radius, for the peers' rules.
+        soft_finger_radius: Dex-Net's soft-finger model with this finger radius [m].
+
+    Returns:
+        An :class:`EpsilonResult`.
+    """
+    if convention != "pingrasp":
+        return _peer_ferrari_canny(
+            contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+        )
+    contacts = _check_contacts(contacts)
+    cone_edges = check_edge_count(cone_edges)
+    points = np.array([c.oMc.translation for c in contacts])
+    torque_scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
+    planar = check_bool(planar, "planar")
+    tol = check_tolerance(tol)
+    settings = check_settings(settings)
+    if norm not in NORMS:
+        raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
+    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    check_hull_size([E.shape[1] for E in edges], norm)
+    outcome = closure_outcome(W, points, planar, settings, tol)
+    W = scale_torques(W, torque_scale, planar)
+    if outcome.status != "force_closure" and outcome.separator is not None:
+        separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
+        return EpsilonResult(0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0)
+    if norm == "L1":
+        points = W.T
+    else:
+        sizes = np.cumsum([0] + [E.shape[1] for E in edges])
+        points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
+    epsilon, normal, facets = hull_epsilon(points)
+    return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+
+
+def _peer_ferrari_canny(
+    contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+) -> EpsilonResult:
+    if convention not in CONVENTIONS:
+        raise InvalidInputError(
+            f"convention must be one of {', '.join(CONVENTIONS)}, got {convention!r}"
+        )
+    contacts = _check_contacts(contacts)
+    if norm != "L1" or planar:
+        raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon only")
+    if len({c.mu for c in contacts}) != 1 or any(
+        c.model is not ContactModel.POINT_FRICTION for c in contacts
+    ):
+        raise InvalidInputError(
+            f"the {convention} convention takes point contacts with friction, one mu for all "
+            "(Dex-Net's soft fingers: soft_finger_radius=)"
+        )
+    scale = None if isinstance(torque_scale, str) else torque_scale
+    peer = peer_epsilon(
+        np.array([c.point for c in contacts]),
+        np.array([c.normal for c in contacts]),
+        convention,
+        mu=contacts[0].mu,
+        cone_edges=cone_edges,
+        soft_finger_radius=soft_finger_radius,
+        extent=extent,
+        torque_scale=scale,
+    )
+    return EpsilonResult(
+        peer.epsilon,
+        peer.weakest_wrench,
+        "L1",
+        peer.torque_scale,
+        peer.num_facets,
+        convention,
+        peer.reported,
+    )
+
+
+def gws_volume(
+    contacts: Sequence[Contact],
+    *,
+    cone_edges: int = 8,
+    norm: str = "L1",
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
+    convention: str = "pingrasp",
+    extent: ObjectExtent | None = None,
+) -> float:
+    """The volume of the grasp wrench space, GraspIt!'s second quality measure (Miller and Allen,
+    1999): the d-dimensional volume of the hull of :func:`ferrari_canny`'s GWS (torque rows scaled,
+    :mod:`pingrasp.core.scaling`) [N^3 (N m s)^3 with s the torque scale, i.e. N^d in scaled units].
+
+    Unlike epsilon it is positive for any grasp whose wrenches span the space, force closure or
+    not (a large volume says the grasp resists many wrenches well, not that it resists all); it is
+    0 when the hull is flat. Scaling the torques by s multiplies it by :math:`s^3` (spatial) or s
+    (planar). With ``convention="graspit"`` (or another peer of :mod:`pingrasp.analysis.conventions`) it is
+    the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx C-0.0001``).
+    """
+    if convention != "pingrasp":
+        contacts = _check_contacts(contacts)
+        if norm != "L1" or planar or len({c.mu for c in contacts}) != 1:
+            raise InvalidInputError(f"the {convention} volume is the spatial L1 one, one mu")
+        scale = None if isinstance(torque_scale, str) else torque_scale
+        W, _ = peer_wrenches(
+            np.array([c.point for c in contacts]),
+            np.array([c.normal for c in contacts]),
+            convention,
+            mu=contacts[0].mu,
+            cone_edges=cone_edges,
+            extent=extent,
+            torque_scale=scale,
+        )
+        options = "Qx C-0.0001" if convention == "graspit" else None
+        try:
+            return float(ConvexHull(W.T, qhull_options=options).volume)
+        except QhullError:  # a flat set: GraspIt!'s "0 volume, quick exit"
+            return 0.0
+    contacts = _check_contacts(contacts)
+    cone_edges = check_edge_count(cone_edges)
+    planar = check_bool(planar, "planar")
+    if norm not in NORMS:
+        raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
+    points = np.array([c.oMc.translation for c in contacts])
+    scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
+    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    check_hull_size([E.shape[1] for E in edges], norm)
+    W = scale_torques(W, scale, planar)
+    if norm == "L1":
+        hull_points = W.T
+    else:
+        sizes = np.cumsum([0] + [E.shape[1] for E in edges])
+        hull_points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
+    centred = hull_points - hull_points.mean(axis=0)
+    sigma = np.linalg.svd(centred, compute_uv=False)
+    if len(sigma) < W.shape[0] or sigma[-1] <= RANK_TOL * sigma[0]:
+        return 0.0  # a flat hull
+    try:
+        return float(ConvexHull(hull_points).volume)
+    except QhullError:
+        return float(ConvexHull(hull_points, qhull_options="QJ").volume)
+
+
+def _singular_values(
+    contacts: Sequence[Contact],
+    torque_scale: float | str,
+    object_radius: float | None,
+    planar: bool,
+) -> np.ndarray:
+    contacts = _check_contacts(contacts)
+    points = np.array([c.oMc.translation for c in contacts])
+    scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
+    G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
+    G = scale_torques(G, scale, planar)
+    sigma = np.linalg.svd(G, compute_uv=False)
+    return np.pad(sigma, (0, G.shape[0] - sigma.size))  # fewer columns than rows: zeros
+
+
+def min_singular_value(
+    contacts: Sequence[Contact],
+    *,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
+) -> float:
+    """:math:`\\sigma_{\\min}(G)` with scaled torque rows (:mod:`pingrasp.core.scaling`): 0 when G is
+    rank deficient (MLS §5.5) [N per unit force]."""
+    return float(_singular_values(contacts, torque_scale, object_radius, planar)[-1])
+
+
+def isotropy(
+    contacts: Sequence[Contact],
+    *,
+    torque_scale: float | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    planar: bool = False,
+) -> float:
+    """:math:`\\sigma_{\\min}(G) / \\sigma_{\\max}(G)` in [0, 1], with scaled torque rows
+    (:mod:`pingrasp.core.scaling`)."""
+    sigma = _singular_values(contacts, torque_scale, object_radius, planar)
+    return float(sigma[-1] / sigma[0]) if sigma[0] > 0 else 0.0
+
+
+# --- Optimal contact forces ----------------------------------------------------------------------

@@ -1,0 +1,43 @@
+"""Dynamics: Lagrange multipliers (seed problem 6), hand-object grasp dynamics against Pinocchio,
+and the frictional hold simulation on Pinocchio 4's constraint solvers.
+"""
+
+from __future__ import annotations
+
+from .grasp_dynamics import GraspDynamics as GraspDynamics
+from .grasp_dynamics import grasp_dynamics as grasp_dynamics
+from .grasp_dynamics import holding_torques as holding_torques
+from .grasp_dynamics import pinocchio_constraint_dynamics as pinocchio_constraint_dynamics
+from .grasp_dynamics import pinocchio_contact_dynamics as pinocchio_contact_dynamics
+from .lagrange import HolonomicConstraint as HolonomicConstraint
+from .lagrange import ParticleOnParabola as ParticleOnParabola
+from .lagrange import Trajectory as Trajectory
+from .lagrange import constrained_dynamics as constrained_dynamics
+from .simulation import DEXGRASPBENCH_HOLD as DEXGRASPBENCH_HOLD
+from .simulation import HOLD_DIRECTIONS as HOLD_DIRECTIONS
+from .simulation import ContactSimulator as ContactSimulator
+from .simulation import HoldPhase as HoldPhase
+from .simulation import HoldResult as HoldResult
+from .simulation import SimContacts as SimContacts
+from .simulation import SimStep as SimStep
+from .simulation import simulate_hold as simulate_hold
+
+__all__ = [
+    "DEXGRASPBENCH_HOLD",
+    "HOLD_DIRECTIONS",
+    "ContactSimulator",
+    "GraspDynamics",
+    "HoldPhase",
+    "HoldResult",
+    "HolonomicConstraint",
+    "ParticleOnParabola",
+    "SimContacts",
+    "SimStep",
+    "Trajectory",
+    "constrained_dynamics",
+    "grasp_dynamics",
+    "holding_torques",
+    "pinocchio_constraint_dynamics",
+    "pinocchio_contact_dynamics",
+    "simulate_hold",
+]

@@ -1,0 +1,73 @@
+"""The package reads as the pipeline: every import points down the stages, never up."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pingrasp
+
+PACKAGE = Path(pingrasp.__file__).parent
+#: The stages, lowest first; a module may import its own stage and those before it.
+STAGES = {
+    "errors": 0,
+    "_validation": 0,
+    "_qp": 0,
+    "_version": 0,
+    "core": 1,
+    "analysis": 2,
+    "geometry": 3,
+    "scene": 4,
+    "planning": 5,
+    "dynamics": 6,
+    "viz": 7,
+    "grasp_file": 8,
+    "seed_grasps": 8,
+    "cli": 9,
+    "__init__": 10,
+}
+#: Imports up the stages, each inside a function and kept on purpose.
+LAZY_UPWARD = {("scene", "viz")}  # Scene/HandGrasp._repr_html_ draw with the viewer in Jupyter
+
+
+def stage_of(parts: tuple[str, ...]) -> str:
+    return parts[0] if len(parts) > 1 else parts[0].removesuffix(".py")
+
+
+def imports(path: Path):
+    """(imported module's stage, inside a function?) for each relative import, skipping those
+    under ``if TYPE_CHECKING:``."""
+    tree = ast.parse(path.read_text())
+    here = path.relative_to(PACKAGE).parts
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            skip.update(id(n) for n in ast.walk(node))
+    functions = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            functions.update(id(n) for n in ast.walk(node))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level and id(node) not in skip:
+            base = list(here[:-1])[: len(here) - node.level]
+            target = [*base, *(node.module.split(".") if node.module else [])]
+            if not target:  # from . import x (in pingrasp/__init__.py)
+                target = [node.names[0].name]
+            yield target[0], id(node) in functions
+
+
+def test_imports_point_down_the_pipeline():
+    upward = []
+    for path in PACKAGE.rglob("*.py"):
+        mine = stage_of(path.relative_to(PACKAGE).parts)
+        for target, lazy in imports(path):
+            if STAGES[target] > STAGES[mine] and not (lazy and (mine, target) in LAZY_UPWARD):
+                upward.append(f"{path.relative_to(PACKAGE)} imports {target}")
+    assert not upward, upward
+
+
+def test_every_module_declares_its_public_names():
+    missing = [
+        str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py") if "__all__" not in p.read_text()
+    ]
+    assert not missing, missing
