@@ -44,8 +44,8 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
 import pingrasp as pg
+from pingrasp.analysis._force_qp import block_halfspaces
 from pingrasp.analysis.batch import batch_primitive_wrenches
-from pingrasp.analysis.forces import block_halfspaces
 from pingrasp.core._wrench import condition, conditioning
 
 MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05

@@ -134,7 +134,7 @@ def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar
             pg.Contact.from_point_normal(p, v, model, 0.5, 0.01)
             for p, v in zip(points[b], normals[b], strict=True)
         ]
-        C = pg.analysis.forces.block_halfspaces(contacts, 8, planar)
+        C = pg.analysis._force_qp.block_halfspaces(contacts, 8, planar)
         assert _kkt_holds(G[b], C, wrench, kernel.forces[b])
     for b in np.flatnonzero(~kernel.feasible):  # the same certificate as the solver of record
         np.testing.assert_allclose(kernel.certificate[b], record.certificate[b], atol=1e-9)
@@ -152,7 +152,7 @@ def test_kernel_forces_near_the_closure_boundary_and_at_huge_scale():
         slow = pg.optimal_contact_forces(contacts, F, solver="daqp")
         assert fast.solver_status == "KERNEL_OPTIMAL" and fast.feasible
         assert fast.norm == pytest.approx(slow.norm, rel=1e-6)
-        C = pg.analysis.forces.block_halfspaces(contacts, 8, False)
+        C = pg.analysis._force_qp.block_halfspaces(contacts, 8, False)
         assert _kkt_holds(pg.grasp_map(contacts), C, F, fast.forces)
     huge = pg.optimal_contact_forces(tilted_tripod(0.2, mu), 1e200 * F)
     unit = pg.optimal_contact_forces(tilted_tripod(0.2, mu), F)

@@ -214,7 +214,7 @@ def test_optimal_forces_hold_the_object_and_match_slsqp(model):
     np.testing.assert_allclose(G @ result.forces, -F, atol=1e-7)
     for i, c in enumerate(contacts):
         assert c.contains(result.forces[i * c.m : (i + 1) * c.m], tol=1e-7)
-    C = pg.analysis.forces.block_halfspaces(contacts, 8, False)
+    C = pg.analysis._force_qp.block_halfspaces(contacts, 8, False)
     reference = slsqp_forces(G, C, F)
     assert result.norm == pytest.approx(np.linalg.norm(reference), rel=1e-5)
     np.testing.assert_allclose(result.forces, reference, atol=1e-5)
@@ -285,7 +285,7 @@ def test_hull_epsilon_fast_path_equals_qhull_with_merging():
 def test_block_diag_equals_scipys():
     import scipy.linalg
 
-    from pingrasp.analysis.forces import block_diag
+    from pingrasp.analysis._force_qp import block_diag
 
     rng = np.random.default_rng(1)
     blocks = [rng.normal(size=shape) for shape in ((8, 3), (1, 1), (10, 4), (2, 3))]

@@ -594,7 +594,7 @@ def batch_min_norm_forces(
 
 # --- Closure with its certification, compiled: rank screen, simplex, certificate checks -----------
 #
-# The same tests as closure.degenerate_outcomes (its cheap screen) and closure.certify, per
+# The same tests as _gauge.degenerate_outcomes (its cheap screen) and _gauge.certify, per
 # wrench set in one pass, with the symmetric eigenvalues of the small Gram matrices by cyclic Jacobi
 # rotations (exact to rounding for these 6 x 6 and 3 x 3 matrices) instead of one LAPACK call per
 # set. The checks stay independent of the simplex: they only read its answer.
@@ -826,7 +826,7 @@ def batch_closure(
     force for closure; the dual, whose separator is -y/|y|, for the rest).
 
     Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified exactly as
-    :func:`pingrasp.analysis.closure.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
+    :func:`pingrasp.analysis._gauge.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
     test decides: possibly degenerate), :data:`UNDECIDED` (proxsuite decides).
     """
     args = (

@@ -44,6 +44,22 @@ from ..core.contact import ContactModel, friction_cone_edges
 from ..core.grasp import batch_contact_rotations, batch_grasp_map, scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
+from ._force_qp import (
+    block_diag,
+    daqp_forces_many,
+    failed_forces,
+    force_problem,
+    scaled_norms,
+    solve_forces,
+)
+from ._gauge import (
+    check_solver,
+    degenerate_outcomes,
+    gauge_problem,
+    interpret_gauge,
+    planar_tangents,
+)
+from ._hull import check_hull_size, minkowski_vertices
 from ._kernels import (
     BOUNDARY,
     CLOSURE,
@@ -54,28 +70,10 @@ from ._kernels import (
     batch_closure,
     batch_min_norm_forces,
 )
-from .closure import (
-    MARGIN_TOL,
-    check_solver,
-    degenerate_outcomes,
-    gauge_problem,
-    interpret_gauge,
-    planar_edges,
-    planar_tangents,
-)
+from .closure import MARGIN_TOL, planar_edges
 from .conventions import CONVENTIONS, peer_epsilon
-from .forces import (
-    FORCE_SOLVERS,
-    ForceResult,
-    block_diag,
-    cone_halfspaces,
-    daqp_forces_many,
-    failed_forces,
-    force_problem,
-    scaled_norms,
-    solve_forces,
-)
-from .quality import NORMS, check_hull_size, hull_epsilon, minkowski_vertices
+from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
+from .quality import NORMS, hull_epsilon
 
 __all__ = [
     "CHUNK_SIZE",

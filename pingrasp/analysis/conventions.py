@@ -250,7 +250,7 @@ def peer_epsilon(
     torque_scale: float | None = None,
 ) -> PeerEpsilon:
     """A peer tool's epsilon of one grasp (see the module docstring and :func:`peer_wrenches`)."""
-    from .closure import closure_outcome
+    from ._gauge import closure_outcome
 
     W, scale = peer_wrenches(
         points,

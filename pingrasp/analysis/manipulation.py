@@ -44,10 +44,10 @@ import numpy as np
 from scipy.optimize import linprog
 
 from .._validation import as_float_array, check_bool, check_edge_count
-from ..core.contact import Contact, ContactModel
-from ..core.grasp import _check_contacts, grasp_map, planar_grasp_map
+from ..core.contact import Contact, ContactModel, check_contacts
+from ..core.grasp import grasp_map, planar_grasp_map
 from ..errors import InvalidInputError, ShapeError, SolverError
-from .forces import block_halfspaces
+from ._force_qp import block_halfspaces
 
 __all__ = [
     "InternalForces",
@@ -100,7 +100,7 @@ def internal_forces(
     Raises:
         SolverError: HiGHS did not solve the squeeze LP (never reported as "no squeeze").
     """
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)

@@ -12,7 +12,6 @@ default: 1 / the object's bounding-sphere radius when ``object_radius`` is given
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -26,16 +25,19 @@ from .._validation import (
     check_settings,
     check_tolerance,
 )
-from ..core.contact import Contact, ContactModel
-from ..core.grasp import _check_contacts, grasp_map, planar_grasp_map, scale_torques
+from ..core.contact import Contact, ContactModel, check_contacts
+from ..core.grasp import grasp_map, planar_grasp_map, scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
-from ..errors import HullError, InvalidInputError
-from .closure import (
-    MARGIN_TOL,
-    RANK_TOL,
-    _wrench_set,
-    closure_outcome,
+from ..errors import InvalidInputError
+from ._gauge import closure_outcome, wrench_set
+from ._hull import (
+    MAX_L1_WRENCHES,
+    MAX_LINF_SUMS,
+    check_hull_size,
+    hull_epsilon,
+    minkowski_vertices,
 )
+from .closure import MARGIN_TOL, RANK_TOL
 from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon, peer_wrenches
 
 __all__ = [
@@ -49,6 +51,7 @@ __all__ = [
     "isotropy",
     "min_singular_value",
 ]
+
 
 #: Norms of :func:`ferrari_canny`.
 NORMS = ("L1", "Linf")
@@ -79,106 +82,6 @@ class EpsilonResult:
     num_facets: int
     convention: str = "pingrasp"
     reported: float | None = None
-
-
-def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
-    """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
-
-    Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
-    distance from the origin is :math:`-b`; the radius is the smallest. In 5-D and up qhull first
-    runs without pre-merging (``Q0``, about 3x faster), and that answer is kept only when every
-    facet supports all the points to rounding. Repeated points are merged
-    first. Wrench sets of many coplanar contacts (a pad along a face, several phalanges on one
-    cylinder) can be too degenerate for qhull's exact merging ("wide merge" errors): then the hull is
-    built from joggled input (``QJ``) and each of its facet normals a is measured against the
-    *original* points, :math:`h(a) = \\max_j a^T w_j`: every h(a) bounds epsilon from above and the
-    smallest is exact to the joggle's size (about 1e-11 relative).
-
-    Returns:
-        ``(epsilon, unit normal of the nearest facet, number of facets)``.
-
-    Raises:
-        HullError: qhull failed even on joggled input.
-    """
-    points = np.unique(points, axis=0)
-    if points.shape[1] >= 5:
-        # Without qhull's exact pre-merging (Q0) a 6-D hull of 32 wrenches takes about a third of
-        # the time. Its answer is kept only if every facet supports the points (none lies beyond
-        # it by more than rounding): then every facet plane is at least epsilon from the origin,
-        # the one through the nearest boundary point exactly epsilon. Otherwise qhull runs again
-        # with its default (merging) options.
-        try:
-            hull = ConvexHull(points, qhull_options="Q0")
-            equations = hull.equations
-            slack = points @ equations[:, :-1].T + equations[:, -1]
-            if slack.max() <= 1e-12 * max(1.0, float(np.abs(points).max())):
-                offsets = -equations[:, -1]
-                nearest = int(np.argmin(offsets))
-                return float(offsets[nearest]), equations[nearest, :-1].copy(), len(offsets)
-        except QhullError:
-            pass
-    try:
-        hull = ConvexHull(points)
-        offsets = -hull.equations[:, -1]
-    except QhullError:
-        try:
-            hull = ConvexHull(points, qhull_options="QJ")
-        # pragma: no cover - the callers establish a full-dimensional hull
-        except QhullError as exc:
-            raise HullError(str(exc).strip().splitlines()[0]) from exc
-        offsets = (points @ hull.equations[:, :-1].T).max(axis=0)
-    nearest = int(np.argmin(offsets))
-    return float(offsets[nearest]), hull.equations[nearest, :-1].copy(), len(offsets)
-
-
-def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
-    """Points (N, d) whose hull is the Minkowski sum of the hulls of ``{0} ∪ columns of each set``.
-
-    Sums are pruned to hull vertices after each step where the partial sum is full dimensional.
-    """
-    points = np.zeros((1, sets[0].shape[0]))
-    for wrenches in sets:
-        candidates = np.vstack([np.zeros((1, wrenches.shape[0])), wrenches.T])
-        points = (points[:, None, :] + candidates[None, :, :]).reshape(-1, wrenches.shape[0])
-        if (
-            points.shape[0] > 4 * points.shape[1]
-            and np.linalg.matrix_rank(points - points.mean(axis=0)) == points.shape[1]
-        ):
-            try:
-                points = points[ConvexHull(points).vertices]
-            except QhullError:  # pragma: no cover - nearly flat partial sum: keep every point
-                pass
-    return points
-
-
-#: Most primitive wrenches of an L1 grasp wrench space: qhull's 6-D hull of 1,024 points (128
-#: contacts of 8 edges) takes about 3 s here; 8,000 points took 6 minutes.
-MAX_L1_WRENCHES = 1024
-
-#: Most vertex sums of an Linf grasp wrench space, :math:`\\prod_i (k_i + 1)`: 4 contacts of 8
-#: edges (6,561) take about 16 s.
-MAX_LINF_SUMS = 9**4
-
-
-def check_hull_size(edge_counts: Sequence[int], norm: str) -> None:
-    """Refuse, before any work, a grasp wrench space too large for qhull in reasonable time.
-
-    Raises:
-        InvalidInputError: the L1 hull has more than :data:`MAX_L1_WRENCHES` points, or the Linf
-            Minkowski sum more than :data:`MAX_LINF_SUMS` candidate vertices.
-    """
-    if norm == "L1" and sum(edge_counts) > MAX_L1_WRENCHES:
-        raise InvalidInputError(
-            f"the L1 grasp wrench space would have {sum(edge_counts)} primitive wrenches, more than "
-            f"{MAX_L1_WRENCHES} (about 3 s of qhull); use fewer contacts or cone_edges"
-        )
-    sums = math.prod(k + 1 for k in edge_counts)
-    if norm == "Linf" and sums > MAX_LINF_SUMS:
-        raise InvalidInputError(
-            f"the Linf grasp wrench space is a Minkowski sum of {len(edge_counts)} contacts' cones with "
-            f"{sums} candidate vertices, more than {MAX_LINF_SUMS} (4 contacts of 8 edges, about 16 s); "
-            "use norm='L1', fewer contacts or fewer cone_edges"
-        )
 
 
 def ferrari_canny(
@@ -235,7 +138,7 @@ def ferrari_canny(
         return _peer_ferrari_canny(
             contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
         )
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     points = np.array([c.oMc.translation for c in contacts])
     torque_scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
@@ -244,7 +147,7 @@ def ferrari_canny(
     settings = check_settings(settings)
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
-    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    W, edges = wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm)
     outcome = closure_outcome(W, points, planar, settings, tol)
     W = scale_torques(W, torque_scale, planar)
@@ -267,7 +170,7 @@ def _peer_ferrari_canny(
         raise InvalidInputError(
             f"convention must be one of {', '.join(CONVENTIONS)}, got {convention!r}"
         )
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     if norm != "L1" or planar:
         raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon only")
     if len({c.mu for c in contacts}) != 1 or any(
@@ -321,7 +224,7 @@ def gws_volume(
     the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx C-0.0001``).
     """
     if convention != "pingrasp":
-        contacts = _check_contacts(contacts)
+        contacts = check_contacts(contacts)
         if norm != "L1" or planar or len({c.mu for c in contacts}) != 1:
             raise InvalidInputError(f"the {convention} volume is the spatial L1 one, one mu")
         scale = None if isinstance(torque_scale, str) else torque_scale
@@ -339,14 +242,14 @@ def gws_volume(
             return float(ConvexHull(W.T, qhull_options=options).volume)
         except QhullError:  # a flat set: GraspIt!'s "0 volume, quick exit"
             return 0.0
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     points = np.array([c.oMc.translation for c in contacts])
     scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
-    W, edges = _wrench_set(contacts, cone_edges, planar, False)
+    W, edges = wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm)
     W = scale_torques(W, scale, planar)
     if norm == "L1":
@@ -370,7 +273,7 @@ def _singular_values(
     object_radius: float | None,
     planar: bool,
 ) -> np.ndarray:
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     points = np.array([c.oMc.translation for c in contacts])
     scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
@@ -402,6 +305,3 @@ def isotropy(
     (:mod:`pingrasp.core.scaling`)."""
     sigma = _singular_values(contacts, torque_scale, object_radius, planar)
     return float(sigma[-1] / sigma[0]) if sigma[0] > 0 else 0.0
-
-
-# --- Optimal contact forces ----------------------------------------------------------------------

@@ -7,6 +7,7 @@ from __future__ import annotations
 from .contact import Contact as Contact
 from .contact import ContactModel as ContactModel
 from .contact import basis_rows as basis_rows
+from .contact import check_contacts as check_contacts
 from .contact import contact_frame as contact_frame
 from .contact import friction_cone_edges as friction_cone_edges
 from .contact import in_friction_cone as in_friction_cone
@@ -43,6 +44,7 @@ __all__ = [
     "basis_rows",
     "batch_contact_rotations",
     "batch_grasp_map",
+    "check_contacts",
     "contact_frame",
     "friction_cone_edges",
     "grasp_map",

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import enum
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,12 +43,18 @@ from .._validation import (
     check_points,
     check_se3,
 )
-from ..errors import InvalidNormalError, UnknownContactModelError
+from ..errors import (
+    EmptyGraspError,
+    InvalidNormalError,
+    InvalidTypeError,
+    UnknownContactModelError,
+)
 
 __all__ = [
     "Contact",
     "ContactModel",
     "basis_rows",
+    "check_contacts",
     "contact_frame",
     "friction_cone_edges",
     "in_friction_cone",
@@ -391,3 +398,27 @@ class Contact:
             f"Contact(point={p}, normal={n}, model={self.model.value}, mu={self.mu:g}, "
             f"torsion_mu={self.torsion_mu:g})"
         )
+
+
+def check_contacts(contacts: Sequence[Contact]) -> list[Contact]:
+    """The contacts as a list, checked: a non-empty sequence of :class:`Contact`.
+
+    Raises:
+        InvalidTypeError: one Contact (not in a list), not a sequence, or an entry that is not a
+            Contact.
+        EmptyGraspError: no contacts.
+    """
+    if isinstance(contacts, Contact):
+        raise InvalidTypeError(
+            "contacts", "a sequence of pingrasp.Contact (wrap one in a list)", contacts
+        )
+    try:
+        contacts = list(contacts)
+    except TypeError as exc:
+        raise InvalidTypeError("contacts", "a sequence of pingrasp.Contact", contacts) from exc
+    if not contacts:
+        raise EmptyGraspError("the grasp has no contacts; pass at least one pingrasp.Contact")
+    for i, contact in enumerate(contacts):
+        if not isinstance(contact, Contact):
+            raise InvalidTypeError(f"contacts[{i}]", "a pingrasp.Contact", contact)
+    return contacts

@@ -35,11 +35,10 @@ from .._validation import as_array, as_unit_vectors, check_points
 from ..errors import (
     EmptyGraspError,
     InvalidNormalError,
-    InvalidTypeError,
     NotPlanarError,
     ShapeError,
 )
-from .contact import Contact, ContactModel, basis_rows, tangent_basis
+from .contact import Contact, ContactModel, basis_rows, check_contacts, tangent_basis
 
 __all__ = [
     "PLANAR_ROWS",
@@ -74,23 +73,6 @@ def scale_torques(
     scaled = np.array(wrenches, dtype=np.float64)
     scaled[torque_rows(planar)] *= torque_scale
     return scaled
-
-
-def _check_contacts(contacts: Sequence[Contact]) -> list[Contact]:
-    if isinstance(contacts, Contact):
-        raise InvalidTypeError(
-            "contacts", "a sequence of pingrasp.Contact (wrap one in a list)", contacts
-        )
-    try:
-        contacts = list(contacts)
-    except TypeError as exc:
-        raise InvalidTypeError("contacts", "a sequence of pingrasp.Contact", contacts) from exc
-    if not contacts:
-        raise EmptyGraspError("the grasp has no contacts; pass at least one pingrasp.Contact")
-    for i, contact in enumerate(contacts):
-        if not isinstance(contact, Contact):
-            raise InvalidTypeError(f"contacts[{i}]", "a pingrasp.Contact", contact)
-    return contacts
 
 
 def _check_planar(points: np.ndarray, normals: np.ndarray, tol: float) -> None:
@@ -149,7 +131,7 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
         EmptyGraspError: ``contacts`` is empty.
         InvalidTypeError: an element is not a :class:`~pingrasp.Contact`.
     """
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     return np.concatenate(
         [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.model._value_]] for c in contacts], axis=1
     )
@@ -177,7 +159,7 @@ def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) ->
     Raises:
         NotPlanarError: a contact is out of the plane.
     """
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     points = np.array([c.oMc.translation for c in contacts])
     normals = np.array([c.oMc.rotation[:, 2] for c in contacts])
     _check_planar(points, normals, tol)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from .hands import SHIPPED_HANDS as SHIPPED_HANDS
 from .hands import Finger as Finger
 from .hands import Hand as Hand
+from .hands import finger_sequence as finger_sequence
 from .hands import load_hand as load_hand
 from .hands import models_dir as models_dir
 from .scene import CONTACT_TOL as CONTACT_TOL
@@ -29,6 +30,7 @@ __all__ = [
     "SceneContacts",
     "SceneState",
     "check_object",
+    "finger_sequence",
     "load_hand",
     "load_scene",
     "models_dir",

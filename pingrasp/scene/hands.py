@@ -45,7 +45,7 @@ from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
 from ._urdf import load_urdf
 
-__all__ = ["SHIPPED_HANDS", "Finger", "Hand", "load_hand", "models_dir"]
+__all__ = ["SHIPPED_HANDS", "Finger", "Hand", "finger_sequence", "load_hand", "models_dir"]
 
 
 def models_dir() -> Path:

@@ -25,8 +25,8 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 from ..analysis.batch import GraspScores
 from ..analysis.closure import primitive_wrenches
 from ..analysis.quality import ferrari_canny
-from ..core.contact import Contact
-from ..core.grasp import _check_contacts, scale_torques
+from ..core.contact import Contact, check_contacts
+from ..core.grasp import scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE
 from ..errors import InvalidInputError
 
@@ -73,7 +73,7 @@ def wrench_space_slices(
     When the grasp is not force closure the origin is not inside the hull, the slices may be empty,
     and the projections of the wrenches are returned instead (``sliced`` False).
     """
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     quality = ferrari_canny(
         contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
     )
@@ -216,9 +216,9 @@ def plot_grasp(
     Returns:
         A ``matplotlib.figure.Figure``.
     """
-    from ..analysis.closure import contact_edges
+    from ..analysis._gauge import contact_edges
 
-    contacts = _check_contacts(contacts)
+    contacts = check_contacts(contacts)
     figure = _figure()(figsize=(6, 5), dpi=100)
     ax = figure.add_subplot(1, 1, 1, projection="3d")
     points = np.array([c.point for c in contacts])
