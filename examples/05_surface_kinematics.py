@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.geometry.surfaces import Sphere, contact_rotation, montana_rates
+from pingrasp.geometry.surfaces import Sphere, roll
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -88,30 +88,8 @@ def main(argv: list[str] | None = None) -> None:
     )
 
     finger = Sphere(0.2 * args.rho)
-    alpha_o, alpha_f, psi = np.array([0.2, 0.3]), np.array([-0.1, 1.0]), 0.4
-    oMf = (
-        sphere.geometry(*alpha_o).frame
-        * pin.SE3(contact_rotation(psi), np.zeros(3))
-        * finger.geometry(*alpha_f).frame.inverse()
-    )
-    dt, omega = 1e-3, np.array([2.0, 1.0, 0.0])
-    for _ in range(1000):  # one second of pure rolling, midpoint steps
-        r1 = montana_rates(sphere, finger, alpha_o, alpha_f, psi, np.r_[np.zeros(3), omega])
-        mid_f = alpha_f + 0.5 * dt * r1.alpha_f_dot
-        r2 = montana_rates(
-            sphere,
-            finger,
-            alpha_o + 0.5 * dt * r1.alpha_o_dot,
-            mid_f,
-            psi + 0.5 * dt * r1.psi_dot,
-            np.r_[np.zeros(3), omega],
-        )
-        oMf = oMf * pin.exp6(finger.geometry(*mid_f).frame.act(pin.Motion(np.zeros(3), omega)) * dt)
-        alpha_o, alpha_f, psi = (
-            alpha_o + dt * r2.alpha_o_dot,
-            alpha_f + dt * r2.alpha_f_dot,
-            psi + dt * r2.psi_dot,
-        )
+    rolled = roll(sphere, finger, [0.2, 0.3], [-0.1, 1.0], 0.4, np.array([2.0, 1.0, 0.0]))
+    alpha_o, alpha_f, oMf = rolled.alpha_o, rolled.alpha_f, rolled.oMf
     gap = np.linalg.norm(sphere.chart(*alpha_o) - oMf.act(finger.chart(*alpha_f)))
     print(
         f"\nRolling a fingertip of radius {0.2 * args.rho} for 1 s: contact moved to alpha_o = {alpha_o}, "

@@ -16,8 +16,8 @@ from pingrasp.geometry.surfaces import (
     SingularChartError,
     Sphere,
     Torus,
-    contact_rotation,
     montana_rates,
+    roll,
 )
 
 POINTS = [(0.3, 0.7), (-1.1, 2.5), (0.05, -0.4), (1.2, 4.0)]
@@ -193,49 +193,14 @@ def test_gauss_frame_is_a_contact_frame():
     np.testing.assert_allclose(contact.normal, seed.normal, atol=1e-15)
 
 
-def roll(object_surface, finger_surface, alpha_o, alpha_f, psi, omega, duration=1.0, dt=1e-3):
-    """Integrate Montana's equations for pure rolling (v = 0, omega_z = 0) and, independently, the
-    finger's placement from its body twist; second-order (midpoint) steps on both."""
-
-    def frames(ao, af, ps):
-        return object_surface.geometry(*ao).frame, finger_surface.geometry(*af).frame, ps
-
-    go, gf, _ = frames(alpha_o, alpha_f, psi)
-    oMf = go * pin.SE3(contact_rotation(psi), np.zeros(3)) * gf.inverse()
-    state = (np.array(alpha_o, float), np.array(alpha_f, float), float(psi))
-    for i in range(round(duration / dt)):
-        t = i * dt
-
-        def rates(st, time):
-            twist = np.concatenate([np.zeros(3), omega(time)])
-            return montana_rates(object_surface, finger_surface, st[0], st[1], st[2], twist)
-
-        r1 = rates(state, t)
-        mid = (
-            state[0] + 0.5 * dt * r1.alpha_o_dot,
-            state[1] + 0.5 * dt * r1.alpha_f_dot,
-            state[2] + 0.5 * dt * r1.psi_dot,
-        )
-        r2 = rates(mid, t + 0.5 * dt)
-        fMc = finger_surface.geometry(*mid[1]).frame
-        oMf = oMf * pin.exp6(fMc.act(pin.Motion(np.zeros(3), omega(t + 0.5 * dt))) * dt)
-        state = (
-            state[0] + dt * r2.alpha_o_dot,
-            state[1] + dt * r2.alpha_f_dot,
-            state[2] + dt * r2.psi_dot,
-        )
-    return state, oMf
-
-
 @pytest.mark.parametrize(
     "object_surface", [Sphere(0.05), Cylinder(0.035)], ids=["sphere", "cylinder"]
 )
 def test_rolling_keeps_the_contact(object_surface):
     finger = Sphere(0.011)
     omega = lambda t: np.array([3 * np.cos(2 * t), 2 * np.sin(3 * t), 0.0])  # noqa: E731
-    (alpha_o, alpha_f, _psi), oMf = roll(
-        object_surface, finger, [0.2, 0.3], [-0.1, 1.0], 0.4, omega
-    )
+    rolled = roll(object_surface, finger, [0.2, 0.3], [-0.1, 1.0], 0.4, omega)
+    alpha_o, alpha_f, oMf = rolled.alpha_o, rolled.alpha_f, rolled.oMf
     # The contact points coincide and the normals are opposite along the way (end of the run).
     on_object = object_surface.chart(*alpha_o)
     on_finger = oMf.act(finger.chart(*alpha_f))

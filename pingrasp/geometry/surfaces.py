@@ -60,6 +60,7 @@ __all__ = [
     "Ellipsoid",
     "NotOnSurfaceError",
     "Plane",
+    "Rolling",
     "SingularChartError",
     "Sphere",
     "Surface",
@@ -67,6 +68,7 @@ __all__ = [
     "Torus",
     "contact_rotation",
     "montana_rates",
+    "roll",
 ]
 
 #: Size of :math:`\\|c_u \\times c_v\\|`, relative to :math:`\\max(\\|c_u\\|, \\|c_v\\|)^2`, below
@@ -522,3 +524,84 @@ def montana_rates(
     alpha_o_dot = np.linalg.solve(g_o.metric, a_o)
     psi_dot = float(omega[2] + (g_f.torsion @ a_f)[0] + (g_o.torsion @ a_o)[0])
     return ContactRates(alpha_f_dot, alpha_o_dot, psi_dot)
+
+
+@dataclass(frozen=True, eq=False)
+class Rolling:
+    """The end of :func:`roll`: the contact coordinates and the finger's placement.
+
+    Attributes:
+        alpha_o, alpha_f: chart coordinates of the contact on the object and on the finger.
+        psi: the angle between the two contact frames [rad].
+        oMf: the finger's frame in the object frame, integrated from its body twist.
+    """
+
+    alpha_o: np.ndarray
+    alpha_f: np.ndarray
+    psi: float
+    oMf: pin.SE3
+
+
+def roll(
+    object_surface: Surface,
+    finger_surface: Surface,
+    alpha_o: np.ndarray,
+    alpha_f: np.ndarray,
+    psi: float,
+    omega: np.ndarray | Callable[[float], np.ndarray],
+    *,
+    duration: float = 1.0,
+    dt: float = 1e-3,
+) -> Rolling:
+    """Pure rolling (:math:`v = 0`, :math:`\\omega_z = 0`) of a finger surface on an object surface.
+
+    Integrates Montana's equations (:func:`montana_rates`) for the contact coordinates and,
+    separately, the finger's placement from its body twist
+    (:math:`{}^oM_f \\leftarrow {}^oM_f \\exp(h\\, {}^fM_c (0, \\omega))`), both with midpoint
+    steps. That the two stay consistent (the contact points coincide, the normals are opposite) is
+    a check of the equations.
+
+    Args:
+        object_surface, finger_surface: the two surfaces.
+        alpha_o, alpha_f, psi: the contact coordinates at the start.
+        omega: the rolling rate :math:`(\\omega_x, \\omega_y, 0)` in the finger's contact frame
+            [rad/s], constant or a function of time.
+        duration: [s]; dt: the step [s].
+    """
+    duration = check_positive(duration, "duration", "[s]")
+    dt = check_positive(dt, "dt", "[s]")
+    if callable(omega):
+        rate = omega
+    else:
+        constant = as_array(omega, (3,), "omega")
+
+        def rate(_t: float) -> np.ndarray:
+            return constant
+
+    ao = as_array(alpha_o, (2,), "alpha_o").copy()
+    af = as_array(alpha_f, (2,), "alpha_f").copy()
+    ps = float(as_array(psi, (), "psi"))
+    oMf = (
+        object_surface.geometry(*ao).frame
+        * pin.SE3(contact_rotation(ps), np.zeros(3))
+        * finger_surface.geometry(*af).frame.inverse()
+    )
+    for i in range(round(duration / dt)):
+        t = i * dt
+        twist = np.concatenate([np.zeros(3), rate(t)])
+        r1 = montana_rates(object_surface, finger_surface, ao, af, ps, twist)
+        mid_o, mid_f = ao + 0.5 * dt * r1.alpha_o_dot, af + 0.5 * dt * r1.alpha_f_dot
+        mid_psi = ps + 0.5 * dt * r1.psi_dot
+        w_mid = rate(t + 0.5 * dt)
+        r2 = montana_rates(
+            object_surface,
+            finger_surface,
+            mid_o,
+            mid_f,
+            mid_psi,
+            np.concatenate([np.zeros(3), w_mid]),
+        )
+        fMc = finger_surface.geometry(*mid_f).frame
+        oMf = oMf * pin.exp6(fMc.act(pin.Motion(np.zeros(3), w_mid)) * dt)
+        ao, af, ps = ao + dt * r2.alpha_o_dot, af + dt * r2.alpha_f_dot, ps + dt * r2.psi_dot
+    return Rolling(ao, af, ps, oMf)
