@@ -184,3 +184,37 @@ def test_a_dask_cluster_on_loopback_gives_the_same_scores():
             )
     for field in ("is_force_closure", "margin", "epsilon", "status"):
         np.testing.assert_array_equal(getattr(remote, field), getattr(serial, field))
+
+
+def test_linf_epsilon_of_a_batch_equals_the_single_grasp_function():
+    """norm="Linf" builds the Minkowski sum of the cones' edges: the same epsilon as
+    ferrari_canny(norm="Linf") grasp by grasp."""
+    points, normals = candidates(4, 6, 3)
+    scores = pg.score_grasps(points, normals, mu=0.5, norm="Linf", object_radius=0.05)
+    for b in range(len(points)):
+        single = pg.ferrari_canny(
+            contacts_of(points[b], normals[b], "point_friction", 0.5),
+            norm="Linf",
+            object_radius=0.05,
+        )
+        assert scores.epsilon[b] == pytest.approx(single.epsilon, rel=1e-9, abs=1e-12)
+        assert bool(scores.is_force_closure[b]) == (single.epsilon > 0)
+    assert np.any(scores.epsilon > 0)
+
+
+def test_batch_inputs_that_do_not_fit_are_refused():
+    points, normals = candidates(5, 4, 3)
+    with pytest.raises(pg.ShapeError, match="mu"):
+        pg.score_grasps(points, normals, mu=np.full(3, 0.5))
+    with pytest.raises(pg.ShapeError, match="inward_normals"):
+        pg.score_grasps(points, normals[:, :2], mu=0.5)
+    with pytest.raises(pg.InvalidInputError, match="needs mu"):
+        pg.score_grasps(points, normals)
+    with pytest.raises(pg.InvalidInputError, match="convention"):
+        pg.score_grasps(points, normals, mu=0.5, convention="graspit2")
+    with pytest.raises(pg.InvalidInputError, match="spatial L1 epsilon"):
+        pg.score_grasps(points, normals, mu=0.5, convention="dexnet", norm="Linf")
+    with pytest.raises(pg.ShapeError, match="external_wrenches"):
+        pg.batch_optimal_contact_forces(points, normals, mu=0.5, external_wrenches=np.ones((3, 6)))
+    with pytest.raises(pg.InvalidInputError, match="solver"):
+        pg.batch_optimal_contact_forces(points, normals, np.zeros(6), mu=0.5, solver="cvxopt")

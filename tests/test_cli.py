@@ -11,6 +11,8 @@ import time
 import psutil
 import pytest
 
+from pingrasp.cli import main
+
 COMMAND = shutil.which("pingrasp")
 BASE = [COMMAND] if COMMAND else [sys.executable, "-m", "pingrasp.cli"]
 
@@ -32,14 +34,17 @@ def pingrasp(*args: str, cwd, timeout: float = 120) -> subprocess.CompletedProce
     )
 
 
-def test_help_on_every_subcommand(tmp_path):
-    result = pingrasp("--help", cwd=tmp_path)
+def test_help_on_every_subcommand(tmp_path, capsys):
+    result = pingrasp("--help", cwd=tmp_path)  # the installed console script, in a real process
     assert result.returncode == 0
     for sub in ("demo", "analyze", "score", "view"):
         assert sub in result.stdout
-        help_ = pingrasp(sub, "--help", cwd=tmp_path)
-        assert help_.returncode == 0 and "usage: pingrasp " + sub in help_.stdout
-    assert '"grasps"' in pingrasp("score", "--help", cwd=tmp_path).stdout  # the file format
+        with pytest.raises(SystemExit) as done:
+            main([sub, "--help"])
+        assert done.value.code == 0 and "usage: pingrasp " + sub in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["score", "--help"])
+    assert '"grasps"' in capsys.readouterr().out  # the file format
 
 
 def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
@@ -56,16 +61,15 @@ def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
     assert "MeshCat" in html and len(html) > 100_000
 
 
-def test_analyze_json(tmp_path):
-    result = pingrasp("analyze", "--object", "box", "--mu", "0.4", "--json", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
+def test_analyze_json(capsys):
+    assert main(["analyze", "--object", "box", "--mu", "0.4", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
     assert report["object"] == "box" and report["mu"] == 0.4
     assert report["force_closure"] is True and len(report["contacts"]) == 3
     assert report["static_check"]["max_acceleration"] < 1e-8
 
 
-def test_score_file(tmp_path):
+def test_score_file(tmp_path, capsys):
     ring = [
         {"point": [0.05, 0, 0], "normal": [-1, 0, 0]},
         {"point": [-0.025, 0.0433, 0], "normal": [0.5, -0.866025403784, 0]},
@@ -77,15 +81,14 @@ def test_score_file(tmp_path):
     }
     path = tmp_path / "grasps.json"
     path.write_text(json.dumps(document))
-    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    scores = json.loads(result.stdout)
+    assert main(["score", str(path), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)
     assert [s["force_closure"] for s in scores] == [True, False, True]
     assert scores[0]["epsilon"] > 0 and scores[1]["epsilon"] == 0.0
     single = tmp_path / "one.json"
     single.write_text(json.dumps({"contacts": ring, "model": "soft_finger", "torsion_mu": 0.001}))
-    table = pingrasp("score", str(single), cwd=tmp_path)
-    assert table.returncode == 0 and "yes" in table.stdout
+    assert main(["score", str(single)]) == 0
+    assert "yes" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
@@ -110,8 +113,6 @@ def test_score_file(tmp_path):
 def test_bad_grasp_files_end_in_one_line(tmp_path, content, message, capsys):
     # In-process (cli.main, as the console script calls it); the exit status and the one-line
     # message through a real process are checked by test_bad_arguments_end_in_one_line below.
-    from pingrasp.cli import main
-
     path = tmp_path / "bad.json"
     path.write_text(content)
     assert main(["score", str(path)]) == 2
@@ -121,21 +122,31 @@ def test_bad_grasp_files_end_in_one_line(tmp_path, content, message, capsys):
     assert stderr.strip().count("\n") == 0 and stderr.startswith("pingrasp: error:")
 
 
+def test_bad_arguments_end_in_one_line_and_status_2_from_the_console_script(tmp_path):
+    result = pingrasp("score", "missing.json", cwd=tmp_path)
+    assert result.returncode == 2 and "no such file" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert [line for line in result.stderr.splitlines() if line.startswith("pingrasp: error:")]
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (("score", "missing.json"), "no such file"),
         (("analyze", "--object", "teapot"), "unknown object 'teapot'"),
         (("demo", "--object", "nowhere.urdf"), "unknown object"),
         (("analyze", "--object", "box", "--contact-model", "glue"), "unknown contact model"),
         (("analyze", "--object", "box", "--mu", "-0.5"), "friction coefficient >= 0"),
     ],
 )
-def test_bad_arguments_end_in_one_line(tmp_path, args, message):
-    result = pingrasp(*args, cwd=tmp_path)
-    assert result.returncode == 2 and message in result.stderr
-    assert "Traceback" not in result.stderr
-    assert [line for line in result.stderr.splitlines() if line.startswith("pingrasp: error:")]
+def test_bad_arguments_end_in_one_line(args, message, capsys):
+    try:
+        status = main(list(args))
+    except SystemExit as done:  # argparse's own refusals
+        status = done.code
+    assert status == 2
+    stderr = capsys.readouterr().err
+    assert message in stderr and "Traceback" not in stderr
+    assert [line for line in stderr.splitlines() if line.startswith("pingrasp: error:")]
 
 
 def listening(process: psutil.Process) -> list:
@@ -207,7 +218,7 @@ def test_analyze_options_in_process(tmp_path, capsys):
     assert "mu = 0.3" in capsys.readouterr().out
 
 
-def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkeypatch):
+def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkeypatch, capsys):
     # Grasps of different sizes: under the default rule each is measured at 1 / max |p| of its own
     # contacts, in ONE score_grasps call (no split by scale), and the CLI gives the API's numbers.
     import numpy as np
@@ -235,8 +246,9 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
     api = pg.score_grasps(points, normals, mu=0.6)
     np.testing.assert_allclose(api.torque_scale, 1.0 / np.linalg.norm(points, axis=2).max(axis=1))
     assert len(set(np.round(api.torque_scale, 6))) == 12  # twelve different scales
-    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
-    scores = json.loads(result.stdout)
+    capsys.readouterr()
+    assert cli.main(["score", str(path), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose([s["torque_scale"] for s in scores], api.torque_scale, rtol=1e-15)
     np.testing.assert_allclose([s["epsilon"] for s in scores], api.epsilon, rtol=1e-12)
     for b in range(12):  # ... and the one-grasp function agrees at the same (default) rule
@@ -250,13 +262,14 @@ def test_score_and_the_api_give_the_same_numbers_under_one_rule(tmp_path, monkey
     # With the object's radius in the file, every grasp is measured at 1 / radius.
     document["object_radius"] = 0.25
     path.write_text(json.dumps(document))
-    scores = json.loads(pingrasp("score", str(path), "--json", cwd=tmp_path).stdout)
+    assert cli.main(["score", str(path), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)
     assert {s["torque_scale"] for s in scores} == {4.0}
     same = pg.score_grasps(points, normals, mu=0.6, object_radius=0.25)
     np.testing.assert_allclose([s["epsilon"] for s in scores], same.epsilon, rtol=1e-12)
 
 
-def test_long_scores_show_progress_on_stderr_also_with_json(tmp_path):
+def test_long_scores_show_progress_on_stderr_also_with_json(tmp_path, capsys):
     import numpy as np
 
     from pingrasp.grasp_file import grasp_document
@@ -267,7 +280,7 @@ def test_long_scores_show_progress_on_stderr_also_with_json(tmp_path):
     normals = -points / 0.05
     path = tmp_path / "many.json"
     path.write_text(json.dumps(grasp_document(list(points), list(normals), mu=0.5)))
-    result = pingrasp("score", str(path), "--json", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    assert len(json.loads(result.stdout)) == 1100  # stdout stays pure JSON
-    assert "1100/1100 grasps" in result.stderr and "512/1100" in result.stderr
+    assert main(["score", str(path), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert len(json.loads(out)) == 1100  # stdout stays pure JSON
+    assert "1100/1100 grasps" in err and "512/1100" in err

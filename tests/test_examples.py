@@ -77,10 +77,18 @@ def test_problem3_example():
         ("03_circle_grasp_map.py", ["--r", "0"], "r must be > 0 [m]"),
     ],
 )
-def test_examples_reject_bad_arguments(script, args, message):
-    result = launch(script, *args)
+def test_examples_reject_bad_arguments(script, args, message, capsys):
+    with pytest.raises(SystemExit) as done:
+        run(script, *args)
+    assert done.value.code == 2
+    stderr = capsys.readouterr().err
+    assert message in stderr and "Traceback" not in stderr
+
+
+def test_an_example_refuses_bad_arguments_from_the_shell_too():
+    result = launch("02_rectangle_grasp_map.py", "--l", "-1")  # a real process: the exit status
     assert result.returncode == 2
-    assert message in result.stderr and "Traceback" not in result.stderr
+    assert "l must be > 0 [m]" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_problem4_example():
@@ -96,14 +104,15 @@ def test_problem4_example():
     assert "holding 1 kg: feasible = True" in out
 
 
-def test_hand_grasp_example():
+def test_hand_grasp_example(capsys):
     out = run("hand_grasp.py")
     for name in ("box", "cylinder", "sphere", "bottle"):
         assert f"== {name}: fingers touching f1, f2, thumb" in out
     assert out.count("force closure: True") == 4
     assert out.count("holding its") == 4
-    bad = launch("hand_grasp.py", "--objects", "teapot")
-    assert bad.returncode == 2 and "unknown object" in bad.stderr and "Traceback" not in bad.stderr
+    with pytest.raises(SystemExit) as done:
+        run("hand_grasp.py", "--objects", "teapot")
+    assert done.value.code == 2 and "unknown object" in capsys.readouterr().err
 
 
 def test_problem6_example():

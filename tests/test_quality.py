@@ -292,3 +292,17 @@ def test_block_diag_equals_scipys():
     np.testing.assert_array_equal(block_diag(blocks), scipy.linalg.block_diag(*blocks))
     same = [blocks[0]] * 3
     np.testing.assert_array_equal(block_diag(same), scipy.linalg.block_diag(*same))
+
+
+def test_the_force_qp_is_solved_again_in_full_when_its_short_solve_stops(monkeypatch):
+    """proxsuite first gets FORCE_QP_ITERATIONS; when that is not enough and the certificate QP
+    finds the wrench in reach, the QP is solved again with the full settings, not given up."""
+    import pingrasp.analysis._force_qp as force_qp
+
+    contacts = tilted_tripod(0.2, 0.5)
+    wrench = np.array([0.3, -0.2, -2.0, 0.01, 0.02, 0.0])
+    reference = pg.optimal_contact_forces(contacts, wrench, solver="kernel")
+    monkeypatch.setattr(force_qp, "FORCE_QP_ITERATIONS", 1)
+    again = pg.optimal_contact_forces(contacts, wrench, solver="proxsuite")
+    assert again.feasible and again.solver_status == "PROXQP_SOLVED"
+    np.testing.assert_allclose(again.forces, reference.forces, atol=1e-6)

@@ -333,3 +333,39 @@ def test_the_shipped_bottle_has_the_exact_inertia_of_its_mesh():
     np.testing.assert_allclose(scene.object_inertia.lever, mesh.computeCOM(), atol=1e-7)
     inertia = density * np.asarray(mesh.computeMomentofInertiaRelatedToCOM())
     np.testing.assert_allclose(scene.object_inertia.inertia, inertia, rtol=1e-5, atol=1e-11)
+
+
+TINY = """<?xml version="1.0"?>
+<robot name="tiny"><link name="object">
+  <inertial><origin xyz="0 0 0"/><mass value="0.01"/>
+    <inertia ixx="1e-7" ixy="0" ixz="0" iyy="1e-7" iyz="0" izz="1e-7"/></inertial>
+  <collision><geometry><sphere radius="0.004"/></geometry></collision>
+  <visual><geometry><sphere radius="0.004"/></geometry></visual>
+</link></robot>
+"""
+
+
+def test_fingers_that_meet_before_the_object_are_reported_blocked(tmp_path):
+    """An object too small for the hand: the Allegro's ring finger and thumb meet above it."""
+    path = tmp_path / "tiny.urdf"
+    path.write_text(TINY)
+    scene = pg.load_scene(path, hand="allegro")
+    grasp = scene.close_hand()
+    assert grasp.blocked and set(grasp.blocked) == set(grasp.blocked_by)
+    for finger in grasp.blocked:
+        assert grasp.finger_status[finger] == "blocked"
+        other = grasp.blocked_by[finger].removeprefix("finger ")
+        assert other in scene.hand.finger_names and other != finger
+        assert finger not in grasp.fingers  # a blocked finger holds nothing
+    # Every finger ends touched, missed or blocked: none is left in mid-air unreported.
+    assert set(grasp.finger_status.values()) <= {"touched", "missed", "blocked"}
+    assert set(grasp.missed) | set(grasp.blocked) | set(grasp.fingers) == set(
+        scene.hand.finger_names
+    )
+
+
+def test_closing_from_a_configuration_that_already_touches_is_refused():
+    scene = pg.load_scene("box")
+    grasp = scene.close_hand()
+    with pytest.raises(pg.InvalidInputError, match="already touches the object"):
+        scene.close_hand(grasp.q)
