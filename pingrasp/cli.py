@@ -265,7 +265,7 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
         raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
 
 
-def cmd_demo(args) -> int:
+def _cmd_demo(args) -> int:
     report = analyze(
         args.object,
         pose=_pose(args.pose),
@@ -281,7 +281,7 @@ def cmd_demo(args) -> int:
     return 0
 
 
-def cmd_analyze(args) -> int:
+def _cmd_analyze(args) -> int:
     report = analyze(
         args.object,
         pose=_pose(args.pose),
@@ -303,7 +303,7 @@ def cmd_analyze(args) -> int:
     return 0
 
 
-def cmd_score(args) -> int:
+def _cmd_score(args) -> int:
     if args.workers < 1:
         raise CommandError(f"--workers must be >= 1, got {args.workers}")
     grasp_file = load_grasp_file(args.file)
@@ -472,7 +472,7 @@ def _bar(stream_enabled: bool):
     return draw
 
 
-def cmd_plan(args) -> int:
+def _cmd_plan(args) -> int:
     from .grasp_file import grasp_document
     from .planning.planner import plan_grasps
 
@@ -572,7 +572,7 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-def cmd_view(args) -> int:
+def _cmd_view(args) -> int:
     from .viz.viewer import GraspViewer
 
     report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True, hand=args.hand)
@@ -615,7 +615,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
     demo.add_argument("--quiet", action="store_true", help="no progress lines")
-    demo.set_defaults(run=cmd_demo)
+    demo.set_defaults(run=_cmd_demo)
 
     an = sub.add_parser("analyze", help="analyse the hand's grasp of an object")
     an.add_argument("--object", required=True, help=objects)
@@ -648,7 +648,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="frictionless, point_friction or soft_finger",
     )
     an.add_argument("--json", action="store_true", help="machine-readable output")
-    an.set_defaults(run=cmd_analyze)
+    an.set_defaults(run=_cmd_analyze)
 
     score = sub.add_parser(
         "score",
@@ -673,7 +673,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help='also draw the epsilon distribution and closure rate (PNG; needs "pingrasp[plot]")',
     )
-    score.set_defaults(run=cmd_score)
+    score.set_defaults(run=_cmd_score)
 
     plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")
     plan.add_argument("--object", required=True, help=objects)
@@ -695,7 +695,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--html", default=None, help="write the top grasps as one HTML scene (a grid)"
     )
-    plan.set_defaults(run=cmd_plan)
+    plan.set_defaults(run=_cmd_plan)
 
     view = sub.add_parser("view", help="open the live meshcat viewer on a grasp (127.0.0.1)")
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
@@ -711,7 +711,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"
     )
-    view.set_defaults(run=cmd_view)
+    view.set_defaults(run=_cmd_view)
     return parser
 
 

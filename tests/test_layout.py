@@ -71,3 +71,27 @@ def test_every_module_declares_its_public_names():
         str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py") if "__all__" not in p.read_text()
     ]
     assert not missing, missing
+
+
+def test_every_public_name_is_declared_and_every_helper_is_private():
+    """A function or class defined in a public module is in its ``__all__`` or starts with "_"
+    (helpers shared between modules live in private modules, such as ``analysis/_gauge.py``)."""
+    undeclared = []
+    for path in PACKAGE.rglob("*.py"):
+        if path.name.startswith("_"):
+            continue
+        tree = ast.parse(path.read_text())
+        declared: set[str] = set()
+        for node in tree.body:
+            if isinstance(node, ast.Assign) and any(
+                getattr(t, "id", None) == "__all__" for t in node.targets
+            ):
+                declared = {e.value for e in node.value.elts}
+        undeclared += [
+            f"{path.relative_to(PACKAGE)}: {node.name}"
+            for node in tree.body
+            if isinstance(node, ast.FunctionDef | ast.ClassDef)
+            and not node.name.startswith("_")
+            and node.name not in declared
+        ]
+    assert not undeclared, undeclared

@@ -144,7 +144,7 @@ def batch_primitive_wrenches(
     return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
 
 
-def separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
+def _separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
     """Which wrench sets W (B, d, k) provably miss the origin: :math:`\\exists u: W^T u > 0`.
 
     Gilbert's algorithm from the centroid; after each step the current point u is tested with
@@ -169,7 +169,7 @@ def separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
     return proven
 
 
-def interior_certified(
+def _interior_certified(
     W: np.ndarray, steps: int = SEPARATION_STEPS, tol: float = MARGIN_TOL
 ) -> np.ndarray:
     """Which wrench sets W (B, d, k), of full rank d, provably have the origin inside their hull.
@@ -383,11 +383,11 @@ def _score_chunk(
         status[flat] = "degenerate"
         candidates = np.flatnonzero(~flat)
     if len(candidates):  # what the kernel left (or everything, with proxsuite)
-        outside = separated(W[candidates])
+        outside = _separated(W[candidates])
         candidates = candidates[~outside]
         settled += int(outside.sum())
     if not margin and len(candidates):
-        inside = interior_certified(W[candidates], tol=tol)
+        inside = _interior_certified(W[candidates], tol=tol)
         closure[candidates[inside]] = True
         margins[candidates[inside]] = np.nan
         status[candidates[inside]] = "force_closure"
