@@ -584,6 +584,10 @@ def simulate_hold(
     DexGraspBench applies ``10 * obj_mass`` [N] (its ``fc_mocap.py``), about the object's weight:
     that is ``disturbance=10`` [m/s^2] here; pass ``disturbance=98.1`` for ten weights.
 
+    Not modelled: contacts between fingers, or of the hand with itself (only hand-object pairs are
+    simulated), joint limits (the controller's target stays within a squeeze of the grasp) and
+    actuator torque limits.
+
     Args:
         scene: a scene with ``free_object=True``.
         grasp: a :class:`~pingrasp.scene.scene.HandGrasp` (from :meth:`~pingrasp.scene.scene.Scene.close_hand`)
