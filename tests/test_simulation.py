@@ -14,7 +14,7 @@ from pingrasp.dynamics.simulation import (
     SimContacts,
     simulate_hold,
 )
-from pingrasp.errors import InvalidInputError, SimulationError
+from pingrasp.errors import InvalidInputError, PingraspError, SimulationError
 from pingrasp.scene.scene import load_scene
 
 G = 9.81
@@ -309,3 +309,36 @@ def test_a_force_at_the_centre_of_mass_accelerates_a_free_body_without_turning_i
     R = pin.XYZQUATToSE3(q).rotation
     np.testing.assert_allclose(R @ (v[:3] + np.cross(v[3:], lever)), force / 2.0 * 0.1, atol=1e-12)
     np.testing.assert_allclose(v[3:], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("options", "error"),
+    [
+        ({"duration": "1"}, "real number"),
+        ({"duration": True}, "not booleans"),
+        ({"mu": True}, "friction coefficient"),
+        ({"squeeze": -1.0}, "squeeze must be >= 0"),
+        ({"stiffness": 0.0}, "stiffness must be > 0"),
+        ({"solver": "lcp"}, "'admm' or 'pgs'"),
+        ({"max_iterations": "10"}, "max_iterations must be an int"),
+        ({"stop_early": "yes"}, "stop_early must be a bool"),
+        ({"dt": float("inf")}, "NaN or infinite"),
+        ({"object_mass": 0.0}, "object_mass must be > 0"),
+        ({"max_rotation": -5}, "max_rotation must be > 0"),
+        ({"duration": 1e9}, "steps per phase is more than"),
+    ],
+)
+def test_simulate_hold_refuses_bad_numbers_with_a_clear_error(box_grasp, options, error):
+    scene, grasp = box_grasp
+    with pytest.raises(PingraspError, match=error):  # InvalidInputError, or InvalidTypeError
+        simulate_hold(scene, grasp, **options)
+
+
+def test_simulate_hold_refuses_bad_configurations(box_grasp):
+    scene, _ = box_grasp
+    with pytest.raises(InvalidInputError, match="shape"):
+        simulate_hold(scene, np.zeros(3))
+    with pytest.raises(InvalidInputError, match="NaN or infinite"):
+        simulate_hold(scene, np.full(scene.model.nq, np.nan))
+    with pytest.raises(InvalidInputError, match="pingrasp Scene"):
+        simulate_hold("box", np.zeros(3))

@@ -50,6 +50,7 @@ from ..scene.scene import HandGrasp, Scene
 __all__ = [
     "DEXGRASPBENCH_HOLD",
     "HOLD_DIRECTIONS",
+    "MAX_STEPS",
     "ContactSimulator",
     "HoldPhase",
     "HoldResult",
@@ -77,6 +78,9 @@ HOLD_DIRECTIONS = np.array(
 )
 
 _EZ = np.array([0.0, 0.0, 1.0])
+
+#: Most steps per phase of :func:`simulate_hold` (about 10 minutes of compute per phase here).
+MAX_STEPS = 1_000_000
 _ADMM_RULES = (pin.ADMMUpdateRule.SPECTRAL, pin.ADMMUpdateRule.LINEAR, pin.ADMMUpdateRule.OSQP)
 
 
@@ -639,6 +643,11 @@ def simulate_hold(
         raise InvalidInputError(f"stop_early must be a bool, got {stop_early!r}")
     if dt > duration:
         raise InvalidInputError(f"dt = {dt} s is longer than the phase ({duration} s)")
+    if duration / dt > MAX_STEPS:
+        raise InvalidInputError(
+            f"duration / dt = {duration / dt:.3g} steps per phase is more than {MAX_STEPS:,}; "
+            "shorten the phase or take a longer step"
+        )
     if (gravity + disturbance) * dt * dt > margin:
         limit = np.sqrt(margin / max(gravity + disturbance, 1e-300))
         raise InvalidInputError(
