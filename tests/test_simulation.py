@@ -173,6 +173,11 @@ def test_simulator_bad_input():
     model, geometry, q = box_on_plane()
     with pytest.raises(InvalidInputError, match="out of range"):
         ContactSimulator(model, geometry, [(0, 5)])
+    for pair in [("a", "b"), (0, True), (0,), 3]:
+        with pytest.raises(InvalidInputError, match="two geometry indices"):
+            ContactSimulator(model, geometry, [pair])
+    with pytest.raises(InvalidInputError, match="stiffness"):
+        ContactSimulator(model, geometry, [(0, 1)], stiffness=[1.0, 2.0])
     with pytest.raises(InvalidInputError, match="solver"):
         ContactSimulator(model, geometry, [(0, 1)], solver="lcp")
     with pytest.raises(InvalidInputError, match="dt"):

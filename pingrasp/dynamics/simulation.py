@@ -198,6 +198,14 @@ class ContactSimulator:
         self.damping = self._gains(damping, "damping", nv)
         checked = []
         for pair in pairs:
+            if (
+                not isinstance(pair, tuple | list)
+                or len(pair) != 2
+                or any(isinstance(i, bool) or not isinstance(i, int | np.integer) for i in pair)
+            ):
+                raise InvalidInputError(
+                    f"each pair must be two geometry indices (a, b), got {pair!r}"
+                )
             a, b = (int(i) for i in pair)
             if not (0 <= a < ngeom and 0 <= b < ngeom):
                 raise InvalidInputError(
