@@ -173,6 +173,10 @@ def test_simulator_bad_input():
     model, geometry, q = box_on_plane()
     with pytest.raises(InvalidInputError, match="out of range"):
         ContactSimulator(model, geometry, [(0, 5)])
+    with pytest.raises(InvalidInputError, match=r"pinocchio\.Model"):
+        ContactSimulator("box", geometry, [(0, 1)])
+    with pytest.raises(InvalidInputError, match="GeometryModel"):
+        ContactSimulator(model, None, [(0, 1)])
     for pair in [("a", "b"), (0, True), (0,), 3]:
         with pytest.raises(InvalidInputError, match="two geometry indices"):
             ContactSimulator(model, geometry, [pair])

@@ -174,6 +174,12 @@ class ContactSimulator:
         stiffness: npt.ArrayLike = 0.0,
         damping: npt.ArrayLike = 0.0,
     ) -> None:
+        if not isinstance(model, pin.Model):
+            raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        if not isinstance(collision_model, pin.GeometryModel):
+            raise InvalidInputError(
+                f"collision_model must be a pinocchio.GeometryModel, got {type(collision_model).__name__}"
+            )
         self.model = model
         self.data = model.createData()
         self.collision_model = collision_model
@@ -595,6 +601,9 @@ def simulate_hold(
 
     DexGraspBench applies ``10 * obj_mass`` [N] (its ``fc_mocap.py``), about the object's weight:
     that is ``disturbance=10`` [m/s^2] here; pass ``disturbance=98.1`` for ten weights.
+
+    Cost: about 0.3 s of compute per simulated second here (dt 2 ms, the three-finger hand on the
+    box; 0.27 s at dt 4 ms over the grasps of ``benchmarks/bench_predict.py``).
 
     Not modelled: contacts between fingers, or of the hand with itself (only hand-object pairs are
     simulated), joint limits (the controller's target stays within a squeeze of the grasp) and
