@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -248,6 +248,11 @@ CERTIFICATE_TOL = 1e-6
 FORCE_QP_ITERATIONS = 300
 
 
+def block_edges(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
+    """Block-diagonal edges E (:math:`f = E\alpha`) of the contacts' friction cones."""
+    return block_diag(contact_edge_list(contacts, cone_edges, planar=planar))
+
+
 def cone_matrices(
     contacts: Sequence[Contact], cone_edges: int, planar: bool
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -283,7 +288,18 @@ def block_diag(blocks: Sequence[np.ndarray]) -> np.ndarray:
 
 def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
     """Block-diagonal halfspace matrix C (C f >= 0) of all the contacts' cones."""
-    return cone_matrices(contacts, cone_edges, planar)[0]
+    return block_diag(
+        [
+            cone_halfspaces(
+                c.model,
+                c.mu,
+                cone_edges,
+                c.torsion_mu,
+                tangent=planar_tangents(c.oMc.rotation) if planar else None,
+            )
+            for c in check_contacts(contacts)
+        ]
+    )
 
 
 #: daqp's exit flag for an optimum.
@@ -338,7 +354,7 @@ def daqp_forces_many(
 def solve_forces(
     G: np.ndarray,
     C: np.ndarray,
-    edges: np.ndarray,
+    edges: np.ndarray | Callable[[], np.ndarray],
     external_wrench: np.ndarray,
     points: np.ndarray,
     planar: bool,
@@ -347,6 +363,9 @@ def solve_forces(
     solver: str = "kernel",
 ) -> ForceResult:
     r"""Decide and solve one force problem (G, halfspaces C, block edges E, F_ext).
+
+    ``edges`` may be a function that builds E: only the certificate needs it, so a single call
+    whose QP solves never builds it.
 
     With ``solver="kernel"`` the force QP goes first to the compiled least-distance NNLS
     (:func:`pingrasp.analysis._kernels.batch_min_norm_forces`), with ``solver="daqp"`` to daqp, a dual
@@ -409,6 +428,8 @@ def solve_forces(
         return forces_result(G, external_wrench, solve_qp(forces_qp, short), magnitude, forces_qp)
     except SolverError:
         pass
+    if callable(edges):
+        edges = edges()
     W_s = G_s @ edges
     certificate = solve_qp(certificate_problem(W_s, F_s), settings)
     distance = float(np.linalg.norm(certificate.x))

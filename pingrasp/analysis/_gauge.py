@@ -129,6 +129,11 @@ def wrench_set(
     """Primitive wrenches W (d, k) and the per-contact edge matrices E_i (m_i, k_i)."""
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
     edges = contact_edge_list(contacts, cone_edges, planar=planar, outer=outer)
+    first = edges[0]
+    if all(E is first for E in edges):  # one cone for all (the common case): one batched product
+        n, (m, k) = len(contacts), first.shape
+        blocks = G.reshape(G.shape[0], n, m).transpose(1, 0, 2) @ first  # (n, d, k): G_i E
+        return blocks.transpose(1, 0, 2).reshape(G.shape[0], n * k), edges
     columns, start = [], 0
     for contact, E in zip(contacts, edges, strict=True):
         columns.append(G[:, start : start + contact.m] @ E)

@@ -28,8 +28,9 @@ from ._force_qp import (
     FORCE_QP_ITERATIONS,
     FORCE_SOLVERS,
     ForceResult,
+    block_edges,
+    block_halfspaces,
     cone_halfspaces,
-    cone_matrices,
     solve_forces,
 )
 
@@ -89,6 +90,16 @@ def optimal_contact_forces(
     d = 3 if planar else 6
     external_wrench = as_array(external_wrench, (d,), "external_wrench")
     G = planar_grasp_map(contacts) if planar else grasp_map(contacts)
-    C, E = cone_matrices(contacts, cone_edges, planar)
+    C = block_halfspaces(contacts, cone_edges, planar)
     points = np.array([c.oMc.translation for c in contacts])
-    return solve_forces(G, C, E, external_wrench, points, planar, feasibility_tol, settings, solver)
+    return solve_forces(
+        G,
+        C,
+        lambda: block_edges(contacts, cone_edges, planar),  # for the certificate only
+        external_wrench,
+        points,
+        planar,
+        feasibility_tol,
+        settings,
+        solver,
+    )
