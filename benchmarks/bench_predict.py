@@ -8,8 +8,9 @@ and ``--grasps`` random closed grasps (``random_grasps``). Each grasp that touch
 simulated with :func:`pingrasp.simulate_hold` (DexGraspBench's protocol: a 100 g object, mu 0.6, a
 disturbance of 10 m/s^2 times the mass in each of 6 directions after gravity alone, 5 cm and 15
 degrees; each phase ``--duration`` long), and scored by every metric pingrasp has, at the same
-mu. Printed per metric: the ROC AUC of predicting "held" (over all grasps, and over the
-force-closure ones only, where the verdict cannot help), and the hold rate of the metric's top
+mu (closure, margin, epsilon in four conventions, robust quality, min-weight, the GWS volume, the
+smallest singular value of G and its isotropy). Printed per metric: the ROC AUC of predicting
+"held" (over all grasps, and over the force-closure ones only, where the verdict cannot help), and the hold rate of the metric's top
 decile; then the time per simulated grasp and per simulated second. The last line with ``--json``
 is one JSON object.
 """
@@ -44,6 +45,9 @@ METRICS = (
     "robust_p_closure",
     "robust_epsilon_p5",
     "min_weight",
+    "gws_volume",
+    "min_singular_value",
+    "isotropy",
 )
 
 
@@ -94,6 +98,16 @@ def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
     row["min_weight"] = float(
         pg.min_weight(points[0], normals[0], mu=MU, object_radius=radius).value
     )
+    contact_list = [
+        pg.Contact.from_point_normal(p, n, "point_friction", MU)
+        for p, n in zip(points[0], normals[0], strict=True)
+    ]
+    try:  # the hull's volume is 0 (qhull refuses) when the wrenches are not full dimensional
+        row["gws_volume"] = pg.gws_volume(contact_list, object_radius=radius)
+    except pg.HullError:
+        row["gws_volume"] = 0.0
+    row["min_singular_value"] = pg.min_singular_value(contact_list, object_radius=radius)
+    row["isotropy"] = pg.isotropy(contact_list, object_radius=radius)
     return {k: (0.0 if not np.isfinite(v) else v) for k, v in row.items()}
 
 
