@@ -150,3 +150,13 @@ def test_bad_input_raises_pingrasp_errors(call, error):
         call()
     assert isinstance(info.value, pg.PingraspError)
     assert str(info.value)
+
+
+def test_public_functions_that_convert_their_arrays_take_plain_lists():
+    """The annotations say npt.ArrayLike where a list works: check a few, list against array."""
+    M = pin.SE3(pin.utils.rotate("z", 0.4), np.array([0.1, 0.2, 0.3]))
+    F = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+    np.testing.assert_array_equal(pg.transform_wrench(M, F), pg.transform_wrench(M, np.array(F)))
+    np.testing.assert_array_equal(pg.hat([1.0, 2.0, 3.0]), pg.hat(np.array([1.0, 2.0, 3.0])))
+    points = [[[0.05, 0.0, 0.0], [-0.05, 0.0, 0.0]]]
+    assert pg.grasp_radius(points) == pg.grasp_radius(np.array(points))

@@ -100,7 +100,7 @@ def batch_primitive_wrenches(
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
-    x_axes: np.ndarray | None = None,
+    x_axes: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Grasp maps (B, d, n m) and primitive wrenches (B, d, n k) of many grasps of one contact model.
 

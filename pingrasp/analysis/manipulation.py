@@ -41,6 +41,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import linprog
 
 from .._validation import as_float_array, check_bool, check_edge_count
@@ -131,7 +132,7 @@ def internal_forces(
     return InternalForces(basis, f if depth >= 0 else None, depth, rank, result.message)
 
 
-def is_manipulable(G: np.ndarray, J_h: np.ndarray, *, tol: float = RANK_TOL) -> bool:
+def is_manipulable(G: npt.ArrayLike, J_h: npt.ArrayLike, *, tol: float = RANK_TOL) -> bool:
     """Whether :math:`\\mathcal R(G^T) \\subseteq \\mathcal R(J_h)` (MLS Definition 5.4).
 
     Args:
@@ -176,7 +177,7 @@ class ManipulabilityEllipsoids:
     A: np.ndarray
 
 
-def manipulability_ellipsoids(G: np.ndarray, J_h: np.ndarray) -> ManipulabilityEllipsoids:
+def manipulability_ellipsoids(G: npt.ArrayLike, J_h: npt.ArrayLike) -> ManipulabilityEllipsoids:
     """The velocity and force manipulability ellipsoids of the hand-object system.
 
     Args:

@@ -124,7 +124,7 @@ def perturbed_grasps(
     normal_sigma: float = 0.0,
     samples: int = 25,
     seed: int | None = None,
-    x_axes: np.ndarray | None = None,
+    x_axes: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The perturbed grasps :func:`robust_quality` scores, sample-major per grasp.
 
@@ -170,7 +170,7 @@ def robust_quality(
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     epsilon: bool = True,
-    x_axes: np.ndarray | None = None,
+    x_axes: npt.ArrayLike | None = None,
     executor=None,
     chunk_size: int = CHUNK_SIZE,
 ) -> RobustQuality:
@@ -289,7 +289,7 @@ def closure_tolerances(
     cone_edges: int = 8,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
-    x_axes: np.ndarray | None = None,
+    x_axes: npt.ArrayLike | None = None,
 ) -> ClosureTolerance:
     """The position, rotation and friction errors each grasp (B, n, 3) provably tolerates, from its
     epsilon (point contacts with friction; 0 for grasps that are not force closure)."""
@@ -351,7 +351,7 @@ def robust_quality_in_scene(
     rotation_sigma: float = 0.0,
     samples: int = 25,
     seed: int | None = None,
-    q_open: np.ndarray | None = None,
+    q_open: npt.ArrayLike | None = None,
     epsilon: bool = True,
 ) -> RobustQuality:
     """Closure and epsilon of a hand grasp when the object sits off its nominal pose (Dex-Net's

@@ -84,7 +84,7 @@ def _check_planar(points: np.ndarray, normals: np.ndarray, tol: float) -> None:
 
 
 def batch_contact_rotations(
-    inward_normals: np.ndarray, x_axes: np.ndarray | None = None
+    inward_normals: npt.ArrayLike, x_axes: npt.ArrayLike | None = None
 ) -> np.ndarray:
     """Contact-frame rotations (..., 3, 3) ``[x, y, n]`` for unit normals (..., 3).
 
@@ -98,6 +98,7 @@ def batch_contact_rotations(
     normals = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
     if x_axes is None:
         return tangent_basis(normals)
+    x_axes = as_array(x_axes, normals.shape, "x_axes")
     x = x_axes - normals * np.einsum("...i,...i->...", normals, x_axes)[..., None]
     norms = np.linalg.norm(x, axis=-1)
     bad = norms <= 1e-9 * np.maximum(1.0, np.linalg.norm(x_axes, axis=-1))
@@ -173,7 +174,7 @@ def batch_grasp_map(
     *,
     planar: bool = False,
     tol: float = PLANAR_TOL,
-    x_axes: np.ndarray | None = None,
+    x_axes: npt.ArrayLike | None = None,
 ) -> np.ndarray:
     """Grasp maps of many grasps at once, from contact points and inward normals.
 

@@ -42,7 +42,7 @@ __all__ = [
 TORQUE_SCALE_RULE = "object"
 
 
-def grasp_radius(points: np.ndarray) -> np.ndarray:
+def grasp_radius(points: npt.ArrayLike) -> np.ndarray:
     """:math:`\\max_i \\|p_i\\|` of each grasp's contact points (..., n, 3) [m], shape (...)."""
     points = np.asarray(points, dtype=np.float64)
     if points.shape[-2] == 0:
@@ -111,7 +111,7 @@ def torque_scales(
 
 
 def torque_scale_of(
-    torque_scale: float | str, points: np.ndarray, *, object_radius: float | None = None
+    torque_scale: float | str, points: npt.ArrayLike, *, object_radius: float | None = None
 ) -> float:
     """:func:`torque_scales` for one grasp (points (n, 3) [m]): the scale [1/m]."""
     if not isinstance(torque_scale, str) and np.ndim(torque_scale) != 0:

@@ -22,6 +22,7 @@ which Pinocchio computes as ``aMb.act(pin.Force(F_b))``. The seed (eq. 6) and ML
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, check_se3
@@ -40,7 +41,7 @@ __all__ = [
 SKEW_TOL = 1e-9
 
 
-def hat(p: np.ndarray) -> np.ndarray:
+def hat(p: npt.ArrayLike) -> np.ndarray:
     """The hat operator :math:`\\wedge: \\mathbb{R}^3 \\to so(3)`, :math:`\\hat p x = p \\times x`.
 
     Args:
@@ -52,7 +53,7 @@ def hat(p: np.ndarray) -> np.ndarray:
     return pin.skew(as_array(p, (3,), "p"))
 
 
-def vee(S: np.ndarray, *, tol: float = SKEW_TOL) -> np.ndarray:
+def vee(S: npt.ArrayLike, *, tol: float = SKEW_TOL) -> np.ndarray:
     """The vee operator, inverse of :func:`hat`.
 
     Args:
@@ -110,7 +111,7 @@ def wrench_transform(aMb: pin.SE3) -> np.ndarray:
     return check_se3(aMb, "aMb").toDualActionMatrix()
 
 
-def transform_wrench(aMb: pin.SE3, F_b: np.ndarray) -> np.ndarray:
+def transform_wrench(aMb: pin.SE3, F_b: npt.ArrayLike) -> np.ndarray:
     """Express in frame a a wrench given in frame b, with Pinocchio's SE(3) action on forces.
 
     .. math::

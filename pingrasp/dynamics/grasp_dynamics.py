@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, check_positive
@@ -81,7 +82,9 @@ def _check_grasp_state(scene, q, v, tau):
     return q, v, np.concatenate([tau, np.zeros(6)])
 
 
-def grasp_dynamics(scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contacts) -> GraspDynamics:
+def grasp_dynamics(
+    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts
+) -> GraspDynamics:
     """Solve the grasp's equations of motion and contact constraint as one KKT system (MLS §6.2).
 
     .. math::
@@ -132,7 +135,7 @@ def grasp_dynamics(scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contact
 
 
 def pinocchio_contact_dynamics(
-    scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contacts
+    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts
 ) -> GraspDynamics:
     """The same motion from Pinocchio's ``constraintDynamics`` with a 3-D point contact
     (``RigidConstraintModel(CONTACT_3D, ..., LOCAL)``) between each touching link and the object.
@@ -164,7 +167,7 @@ def pinocchio_contact_dynamics(
 
 
 def pinocchio_constraint_dynamics(
-    scene, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contacts, *, tol: float = 1e-12
+    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts, *, tol: float = 1e-12
 ) -> GraspDynamics:
     """The same motion from Pinocchio 4's constraint API: a bilateral
     ``PointAnchorConstraintModel`` per contact, solved by ``ADMMConstraintSolver``.
@@ -240,7 +243,7 @@ def pinocchio_constraint_dynamics(
     return GraspDynamics(a[:-6], a[-6:], forces)
 
 
-def holding_torques(scene, q: np.ndarray, contacts, forces: np.ndarray) -> np.ndarray:
+def holding_torques(scene, q: npt.ArrayLike, contacts, forces: npt.ArrayLike) -> np.ndarray:
     """The hand torques that hold a grasp still with contact forces f (static case of MLS §6.2).
 
     .. math::

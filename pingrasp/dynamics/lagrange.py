@@ -28,6 +28,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, check_positive
@@ -43,11 +44,11 @@ __all__ = [
 
 
 def constrained_dynamics(
-    M: np.ndarray,
-    b: np.ndarray,
-    A: np.ndarray,
-    drift: np.ndarray,
-    upsilon: np.ndarray | None = None,
+    M: npt.ArrayLike,
+    b: npt.ArrayLike,
+    A: npt.ArrayLike,
+    drift: npt.ArrayLike,
+    upsilon: npt.ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Accelerations and multipliers of :math:`M \\ddot q + b + A^T\\lambda = \\Upsilon`,
     :math:`A \\ddot q = -\\text{drift}` (the drift is :math:`\\dot A \\dot q`, plus any stabilisation).

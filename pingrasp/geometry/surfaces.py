@@ -46,6 +46,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, check_positive
@@ -470,8 +471,8 @@ class ContactRates:
 def montana_rates(
     object_surface: Surface,
     finger_surface: Surface,
-    alpha_o: np.ndarray,
-    alpha_f: np.ndarray,
+    alpha_o: npt.ArrayLike,
+    alpha_f: npt.ArrayLike,
     psi: float,
     twist: pin.Motion | np.ndarray,
 ) -> ContactRates:
@@ -545,8 +546,8 @@ class Rolling:
 def roll(
     object_surface: Surface,
     finger_surface: Surface,
-    alpha_o: np.ndarray,
-    alpha_f: np.ndarray,
+    alpha_o: npt.ArrayLike,
+    alpha_f: npt.ArrayLike,
     psi: float,
     omega: np.ndarray | Callable[[float], np.ndarray],
     *,

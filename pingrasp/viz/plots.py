@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from ..analysis.batch import GraspScores
@@ -201,7 +202,7 @@ def plot_scores(scores: GraspScores, *, title: str | None = None):
 
 def plot_grasp(
     contacts: Sequence[Contact],
-    forces: np.ndarray | None = None,
+    forces: npt.ArrayLike | None = None,
     *,
     cone_edges: int = 8,
     length: float | None = None,
