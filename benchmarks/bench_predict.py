@@ -24,7 +24,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-import pinocchio as pin
 from scipy.stats import rankdata
 
 import pingrasp as pg
@@ -118,8 +117,7 @@ def evaluate(task: tuple[str, str, int, float, int]) -> dict:
     grasps: list[tuple[str, np.ndarray, list]] = []
     plan = pg.plan_grasps(scene, n_samples=n, refine=n, mu=MU, seed=seed)
     for g in plan.grasps:
-        q = np.concatenate([g.q, pin.SE3ToXYZQUAT(g.palm_pose.inverse())])
-        grasps.append(("planned", q, g.contacts))
+        grasps.append(("planned", g.scene_q, g.contacts))
     for g in random_grasps(scene, n, seed=seed + 1, mu=MU):
         grasps.append(("random", g.q, g.contacts))
     rows, failed, untouched = [], 0, 0

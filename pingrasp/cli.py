@@ -555,14 +555,8 @@ def _cmd_plan(args) -> int:
     if args.html and top:
         from .viz.viewer import grid_html
 
-        configurations = []
-        for g in top:
-            q = scene.neutral()
-            q[: len(g.q)] = g.q
-            q[-7:] = pin.SE3ToXYZQUAT(g.palm_pose.inverse())
-            configurations.append(q)
         try:
-            Path(args.html).write_text(grid_html(scene, configurations))
+            Path(args.html).write_text(grid_html(scene, [g.scene_q for g in top]))
         except OSError as exc:
             raise CommandError(f"cannot write {args.html}: {exc.strerror}") from exc
     return 0

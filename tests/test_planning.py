@@ -76,6 +76,7 @@ def test_three_contact_sets_are_force_closure():
 
 def test_planned_grasps_are_on_the_surface_and_rescore(plan):
     assert len(plan.grasps) >= 10 and plan.closed > 0
+    scene = pg.load_scene("sphere", free_object=True)  # the scene plan_grasps("sphere") loads
     epsilons = [g.epsilon for g in plan.grasps]
     assert epsilons == sorted(epsilons, reverse=True)
     for grasp in plan.grasps:
@@ -91,6 +92,13 @@ def test_planned_grasps_are_on_the_surface_and_rescore(plan):
         eps = pg.ferrari_canny(rebuilt, torque_scale=grasp.torque_scale).epsilon
         assert eps == pytest.approx(grasp.epsilon, rel=1e-9)
         assert grasp.holding is not None and grasp.holding.feasible
+        # The scene's configuration at the grasp puts the object where its contacts say.
+        found = scene.contacts(grasp.scene_q, mu=0.5)
+        np.testing.assert_allclose(
+            np.array([c.point for c in found.contacts]),
+            np.array([c.point for c in grasp.contacts]),
+            atol=1e-9,
+        )
     # The torque scale is the object's: 1 / its bounding sphere's radius about the origin.
     assert plan.grasps[0].torque_scale == pytest.approx(1.0 / (SPHERE_RADIUS * np.sqrt(3)))
 

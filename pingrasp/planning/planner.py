@@ -94,6 +94,13 @@ class PlannedGrasp:
     finger_status: dict[str, str]
     parameters: dict = field(repr=False)
 
+    @property
+    def scene_q(self) -> np.ndarray:
+        """The configuration of the planning scene (free object) at this grasp: the hand's joints,
+        then the object's pose in the hand's root frame as its free-flyer's 7 entries (``wMo``,
+        the inverse of :attr:`palm_pose`), for :func:`~pingrasp.simulate_hold` or the viewer."""
+        return np.concatenate([self.q, pin.SE3ToXYZQUAT(self.palm_pose.inverse())])
+
 
 @dataclass(frozen=True, eq=False)
 class GraspPlan:
