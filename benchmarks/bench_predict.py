@@ -73,7 +73,8 @@ def top_decile_hold_rate(scores: np.ndarray, held: np.ndarray) -> float:
 
 
 def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
-    """Every metric of one grasp (0 for fewer than two contacts: no closure possible)."""
+    """Every metric of one grasp (0 for fewer than two contacts: no closure possible), from its
+    contacts as close_hand made them (point contacts with friction MU)."""
     if len(contacts) < 2:
         return dict.fromkeys(METRICS, 0.0)
     points = np.array([[c.point for c in contacts]])
@@ -97,16 +98,12 @@ def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
     row["min_weight"] = float(
         pg.min_weight(points[0], normals[0], mu=MU, object_radius=radius).value
     )
-    contact_list = [
-        pg.Contact.from_point_normal(p, n, "point_friction", MU)
-        for p, n in zip(points[0], normals[0], strict=True)
-    ]
     try:  # the hull's volume is 0 (qhull refuses) when the wrenches are not full dimensional
-        row["gws_volume"] = pg.gws_volume(contact_list, object_radius=radius)
+        row["gws_volume"] = pg.gws_volume(contacts, object_radius=radius)
     except pg.HullError:
         row["gws_volume"] = 0.0
-    row["min_singular_value"] = pg.min_singular_value(contact_list, object_radius=radius)
-    row["isotropy"] = pg.isotropy(contact_list, object_radius=radius)
+    row["min_singular_value"] = pg.min_singular_value(contacts, object_radius=radius)
+    row["isotropy"] = pg.isotropy(contacts, object_radius=radius)
     return {k: (0.0 if not np.isfinite(v) else v) for k, v in row.items()}
 
 
