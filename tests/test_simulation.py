@@ -310,11 +310,17 @@ def test_a_force_at_the_centre_of_mass_accelerates_a_free_body_without_turning_i
     q = pin.neutral(model)
     q[3:7] = pin.Quaternion(pin.AngleAxis(0.7, np.array([1.0, 2.0, 3.0]) / np.sqrt(14))).coeffs()
     v, force = np.zeros(6), np.array([1.0, -2.0, 0.5])
+    q_body, v_body = q.copy(), v.copy()
     for _ in range(100):
         sim.detect(q)  # kinematics at q, as generalized_force reads it
         pin.computeJointJacobians(model, sim.data, q)
         step = sim.step(q, v, tau_ext=sim.generalized_force(joint, force))
         q, v = step.q, step.v
+        # The same force given to the step itself, which uses its own kinematics at q.
+        step = sim.step(q_body, v_body, body_forces=[(joint, force)])
+        q_body, v_body = step.q, step.v
+    np.testing.assert_array_equal(q_body, q)
+    np.testing.assert_array_equal(v_body, v)
     R = pin.XYZQUATToSE3(q).rotation
     np.testing.assert_allclose(R @ (v[:3] + np.cross(v[3:], lever)), force / 2.0 * 0.1, atol=1e-12)
     np.testing.assert_allclose(v[3:], 0.0, atol=1e-12)

@@ -340,8 +340,12 @@ class ContactSimulator:
 
     def generalized_force(self, joint: int, force: npt.ArrayLike) -> np.ndarray:
         """The generalized force (nv,) of a force [N] in the world frame applied at the centre of
-        mass of the body of ``joint``, at the configuration of the last step or :meth:`detect`."""
-        force = as_array(force, (3,), "force")
+        mass of the body of ``joint``, at the configuration of the last step or :meth:`detect`
+        (to apply one during a step, pass it to :meth:`step` as ``body_forces``)."""
+        return self._generalized_force(joint, as_array(force, (3,), "force"))
+
+    def _generalized_force(self, joint: int, force: np.ndarray) -> np.ndarray:
+        """:meth:`generalized_force` on checked input, from ``self.data`` as it is."""
         data = self.data
         com = data.oMi[joint].act(self.model.inertias[joint].lever)
         local = data.oMi[joint].actInv(pin.Force(force, np.cross(com, force)))
@@ -356,6 +360,7 @@ class ContactSimulator:
         *,
         q_target: npt.ArrayLike | None = None,
         tau_ext: npt.ArrayLike | None = None,
+        body_forces: Sequence[tuple[int, npt.ArrayLike]] = (),
         contacts: SimContacts | None = None,
     ) -> SimStep:
         """Advance one step of ``dt`` from (q, v).
@@ -365,6 +370,9 @@ class ContactSimulator:
             tau: joint torques (nv,) [N m], zero by default (none on a free-flyer).
             q_target: the PD controller's target configuration (nq,), q by default.
             tau_ext: other generalized forces (nv,), e.g. :meth:`generalized_force`.
+            body_forces: ``(joint, force)`` pairs: a force [N] in the world frame at the centre
+                of mass of the joint's body, turned into generalized forces at q (the kinematics
+                of the step serve, no second pass).
             contacts: use these contacts instead of detecting them at q (e.g. with their gaps
                 set to 0, to compare with a bilateral solution).
 
@@ -381,6 +389,8 @@ class ContactSimulator:
             target = as_array(q_target, (model.nq,), "q_target")
             force += self.stiffness * pin.difference(model, q, target)
         pin.computeJointJacobians(model, data, q)
+        for joint, body_force in body_forces:
+            force += self._generalized_force(joint, as_array(body_force, (3,), "body force"))
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.nle(model, data, q, v)
@@ -547,10 +557,6 @@ class HoldResult:
     dt: float
     steps: int
     settings: dict = field(repr=False)
-
-
-def _pose7(M: pin.SE3) -> np.ndarray:
-    return pin.SE3ToXYZQUAT(M)
 
 
 def _object_model(scene: Scene, mass: float | None) -> tuple[pin.Model, int, float]:
@@ -783,21 +789,18 @@ def _run_phase(
     q, v = q0.copy(), np.zeros(model.nv)
     pin.forwardKinematics(model, data, q)
     wMo0 = pin.SE3(data.oMi[object_joint])
-    poses, translation, rotation = [_pose7(wMo0)], [0.0], [0.0]
+    poses, translation, rotation = [pin.SE3ToXYZQUAT(wMo0)], [0.0], [0.0]
     forces: list[np.ndarray] = []
     points: list[np.ndarray] = []
     normal: list[float] = []
     slip: dict[int, float] = {}
     held = True
+    push = () if direction is None or force == 0.0 else ((object_joint, force * direction),)
     for i in range(n_steps):
-        pin.computeJointJacobians(model, data, q)
         tau = np.zeros(model.nv)
         tau[:nh] = pin.computeGeneralizedGravity(model, data, q)[:nh]
-        tau_ext = None
-        if direction is not None and force > 0.0:
-            tau_ext = sim.generalized_force(object_joint, force * direction)
         try:
-            step = sim.step(q, v, tau, q_target=q_target, tau_ext=tau_ext)
+            step = sim.step(q, v, tau, q_target=q_target, body_forces=push)
         except SimulationError as exc:
             raise SimulationError(exc.reason, i * dt, dt, exc.residuals) from exc
         if len(step.contacts) and step.contacts.gaps.min() < -depth_limit:
@@ -823,7 +826,7 @@ def _run_phase(
             slip[pair] = slip.get(pair, 0.0) + speed * dt
         pin.forwardKinematics(model, data, q)
         wMo = data.oMi[object_joint]
-        poses.append(_pose7(wMo))
+        poses.append(pin.SE3ToXYZQUAT(wMo))
         translation.append(float(np.linalg.norm(wMo.translation - wMo0.translation)))
         rotation.append(float(np.degrees(np.linalg.norm(pin.log3(wMo0.rotation.T @ wMo.rotation)))))
         if translation[-1] >= max_translation or rotation[-1] >= max_rotation:
