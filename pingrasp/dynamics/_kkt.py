@@ -1,4 +1,5 @@
-"""The KKT solve shared by the constrained dynamics of a particle and of a grasp (internal)."""
+"""Numerics shared by the dynamics modules (internal): the KKT solve of the constrained dynamics
+of a particle and of a grasp, and the settings of Pinocchio's constraint solvers."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import numpy as np
 
 from ..errors import DynamicsError
 
-__all__ = ["solve_kkt"]
+__all__ = ["solve_kkt", "solver_settings"]
 
 
 def solve_kkt(
@@ -22,3 +23,17 @@ def solve_kkt(
             "M is not positive definite"
         ) from exc
     return solution[:n], solution[n:]
+
+
+def solver_settings(settings, tol: float, max_iterations: int):
+    """Pinocchio's ADMM or PGS settings with every feasibility and complementarity tolerance,
+    absolute and relative, at ``tol``, and the iteration limit; returns them."""
+    for name in (
+        "absolute_feasibility_tol",
+        "relative_feasibility_tol",
+        "absolute_complementarity_tol",
+        "relative_complementarity_tol",
+    ):
+        setattr(settings, name, tol)
+    settings.max_iterations = max_iterations
+    return settings

@@ -20,7 +20,7 @@ from ..core.contact import basis_rows
 from ..core.grasp import grasp_map
 from ..errors import DynamicsError, InvalidInputError
 from ..scene.scene import HandGrasp
-from ._kkt import solve_kkt
+from ._kkt import solve_kkt, solver_settings
 
 __all__ = [
     "GraspDynamics",
@@ -214,15 +214,7 @@ def pinocchio_constraint_dynamics(
     free = np.linalg.solve(M, tau_full - b)
     MinvJT = np.linalg.solve(M, J.T)
     G = J @ MinvJT
-    settings = pin.ADMMSolverSettings()
-    for name in (
-        "absolute_feasibility_tol",
-        "relative_feasibility_tol",
-        "absolute_complementarity_tol",
-        "relative_complementarity_tol",
-    ):
-        setattr(settings, name, tol)
-    settings.max_iterations = 10_000
+    settings = solver_settings(pin.ADMMSolverSettings(), tol, 10_000)
     result = pin.ADMMSolverResult()
     pin.ADMMConstraintSolver().solve(
         pin.DelassusOperatorDense(0.5 * (G + G.T)),

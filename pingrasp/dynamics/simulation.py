@@ -46,6 +46,7 @@ import scipy.linalg
 from .._validation import as_array, check_friction, check_nonnegative, check_positive
 from ..errors import InvalidInputError, SimulationError
 from ..scene.scene import HandGrasp, Scene
+from ._kkt import solver_settings
 
 __all__ = [
     "DEXGRASPBENCH_HOLD",
@@ -251,14 +252,7 @@ class ContactSimulator:
         else:
             self._solver = pin.PGSConstraintSolver()
             self._settings = pin.PGSSolverSettings()
-        for name in (
-            "absolute_feasibility_tol",
-            "relative_feasibility_tol",
-            "absolute_complementarity_tol",
-            "relative_complementarity_tol",
-        ):
-            setattr(self._settings, name, self.tol)
-        self._settings.max_iterations = self.max_iterations
+        solver_settings(self._settings, self.tol, self.max_iterations)
 
     @staticmethod
     def _gains(value: npt.ArrayLike, name: str, nv: int) -> np.ndarray:
