@@ -620,7 +620,7 @@ def simulate_hold(
         mu: Coulomb friction coefficient of every hand-object contact [-].
         squeeze: normal force per contact the controller presses with [N]; default
             :math:`m (g + a) / (\\mu k)` for k contacts (their friction can just carry the load
-            if the load is shared).
+            if the load is shared), 1 N when mu is 0.
         object_mass: the object's mass [kg], its inertia scaled to match (default: the scene's).
         max_translation: the allowed displacement [m]; max_rotation: the allowed rotation [deg].
         stiffness: PD stiffness of every hand joint [N m/rad]; damping: [N m s/rad].
@@ -673,7 +673,7 @@ def simulate_hold(
             f"so contacts would be found too late; use dt <= {limit:.3g} s or a larger margin"
         )
     q0 = grasp.q if isinstance(grasp, HandGrasp) else grasp
-    q0 = scene._check_q(q0).copy()
+    q0 = scene.check_q(q0).copy()
     depth_limit = (
         0.1 * scene.object_radius
         if max_penetration is None

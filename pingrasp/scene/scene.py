@@ -534,7 +534,13 @@ class Scene:
             q[-7:] = pin.SE3ToXYZQUAT(self._object_pose)
         return q
 
-    def _check_q(self, q: object) -> np.ndarray:
+    def check_q(self, q: object) -> np.ndarray:
+        """q as an array, checked: shape (nq,), finite, the object's quaternion of unit norm (a
+        free object), the hand's joints within their limits.
+
+        Raises:
+            InvalidInputError: what is wrong with q, and how to fix it.
+        """
         q = as_array(q, (self.model.nq,), "q")
         if self.free_object:
             norm = float(np.linalg.norm(q[-4:]))
@@ -561,7 +567,7 @@ class Scene:
             InvalidInputError: q has the wrong size, is outside the joint limits, or its object
                 quaternion is not a unit one.
         """
-        q = self._check_q(q).copy()
+        q = self.check_q(q).copy()
         q.setflags(write=False)
         return self._state(q)
 
@@ -814,7 +820,7 @@ class Scene:
         Raises:
             InvalidInputError: a finger already touches the object in ``q_open``.
         """
-        q = self._check_q(self.neutral() if q_open is None else q_open).copy()
+        q = self.check_q(self.neutral() if q_open is None else q_open).copy()
         tol = check_positive(tol, "tol", "[m]")
         steps = check_int(steps, "steps", 2, 100_000)
         chosen = finger_sequence(self.hand, fingers)
