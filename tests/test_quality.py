@@ -257,10 +257,12 @@ def test_optimal_forces_planar_and_bad_input():
 
 
 def test_hull_epsilon_fast_path_equals_qhull_with_merging():
-    # In 6-D hull_epsilon first runs qhull without pre-merging (Q0) and checks every facet; the
-    # epsilon must equal default qhull's (Qx merging) to 1e-9 on random and on degenerate sets.
+    # hull_epsilon runs the expanding polytope, and its qhull fallback in 6-D first runs qhull
+    # without pre-merging (Q0) and checks every facet: both must equal default qhull's (Qx
+    # merging) to 1e-9 on random and on degenerate sets.
     from scipy.spatial import ConvexHull
 
+    from pingrasp.analysis._hull import _qhull_epsilon
     from pingrasp.analysis.quality import hull_epsilon
 
     rng = np.random.default_rng(9)
@@ -278,6 +280,7 @@ def test_hull_epsilon_fast_path_equals_qhull_with_merging():
         W[3:] *= 20.0
         expected = (-ConvexHull(np.unique(W.T, axis=0)).equations[:, -1]).min()
         assert hull_epsilon(W.T)[0] == pytest.approx(expected, rel=1e-9)
+        assert _qhull_epsilon(W.T)[0] == pytest.approx(expected, rel=1e-9)
         checked += 1
     assert checked > 20
 

@@ -1,4 +1,6 @@
-"""The convex hulls of grasp wrench spaces (qhull), shared by the metrics and the batch (internal): the epsilon of a hull, Minkowski sums of cone edges, the size limits."""
+"""The convex hulls of grasp wrench spaces, shared by the metrics and the batch (internal): the
+epsilon of a hull (the compiled expanding polytope of :mod:`pingrasp.analysis._epa`, qhull where it
+declines), Minkowski sums of cone edges, the size limits."""
 
 from __future__ import annotations
 
@@ -9,18 +11,90 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import HullError, InvalidInputError
+from ._epa import OK, batch_epa_epsilon
 
 __all__ = [
     "MAX_L1_WRENCHES",
     "MAX_LINF_SUMS",
+    "batch_hull_epsilon",
     "check_hull_size",
     "hull_epsilon",
+    "minkowski_epsilon",
     "minkowski_vertices",
 ]
+
+#: Below this many hulls, :func:`batch_hull_epsilon` runs serially (a parallel launch costs about
+#: 0.8 ms, the hull of 3-4 contacts 40-80 us).
+PARALLEL_FROM = 32
 
 
 def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     """Inradius about the origin of the hull of ``points`` (N, d) that contains it in its interior.
+
+    The compiled expanding polytope (:mod:`pingrasp.analysis._epa`) builds only the facets near
+    the origin and certifies its answer; where it declines (a flat new facet, a failed check, more
+    than 2,048 points) qhull decides (:func:`_qhull_epsilon`).
+
+    Returns:
+        ``(epsilon, unit normal of the nearest facet, number of facets built)``.
+
+    Raises:
+        HullError: qhull failed even on joggled input.
+    """
+    eps, normals, facets, status = batch_epa_epsilon(points[None])
+    if status[0] == OK:
+        return float(eps[0]), normals[0], int(facets[0])
+    return _qhull_epsilon(points)
+
+
+def batch_hull_epsilon(points: np.ndarray, groups: int = 0) -> np.ndarray:
+    """:func:`hull_epsilon` of each point set (B, N, d), or with ``groups`` n > 0
+    :func:`minkowski_epsilon` of each set split into n equal consecutive groups: epsilons (B,)."""
+    eps, _, _, status = batch_epa_epsilon(
+        points, groups=groups, parallel=points.shape[0] >= PARALLEL_FROM
+    )
+    for b in np.flatnonzero(status != OK):
+        if groups:
+            eps[b] = minkowski_epsilon(np.split(points[b].T, groups, axis=1))[0]
+        else:
+            eps[b] = _qhull_epsilon(points[b])[0]
+    return eps
+
+
+def minkowski_epsilon(sets: Sequence[np.ndarray]) -> tuple[float, np.ndarray, int]:
+    """Inradius about the origin of the Minkowski sum of the hulls of ``{0} ∪ columns of each
+    set`` (d, k_i): the Linf grasp wrench space.
+
+    The expanding polytope needs only the sum's support function,
+    :math:`h(u) = \\sum_i \\max(0, \\max_j u^T w_{ij})`, so the sum's vertices (up to
+    :math:`\\prod_i (k_i + 1)`) are never enumerated. Where it declines, qhull builds the sum's hull
+    (:func:`minkowski_vertices`), refused above :data:`MAX_LINF_SUMS` candidate vertices.
+
+    Returns:
+        ``(epsilon, unit normal of the nearest facet, number of facets built)``.
+
+    Raises:
+        HullError: the expanding polytope declined and the sum is too large for qhull, or qhull
+            failed.
+    """
+    points = np.hstack(sets).T
+    sizes = [s.shape[1] for s in sets]
+    if len(set(sizes)) == 1:
+        eps, normals, facets, status = batch_epa_epsilon(points[None], groups=len(sets))
+        if status[0] == OK:
+            return float(eps[0]), normals[0], int(facets[0])
+    sums = math.prod(k + 1 for k in sizes)
+    if sums > MAX_LINF_SUMS:
+        raise HullError(
+            f"the expanding polytope could not measure this Linf grasp wrench space (contacts of "
+            f"unequal edge counts, or a degenerate sum), and its {sums} candidate vertices are more "
+            f"than qhull's limit of {MAX_LINF_SUMS}; use norm='L1' or fewer contacts"
+        )
+    return _qhull_epsilon(minkowski_vertices(sets))
+
+
+def _qhull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
+    """:func:`hull_epsilon` by qhull.
 
     Uses qhull (scipy's ``ConvexHull``): each facet is :math:`a^T x + b \\le 0` with unit a, so its
     distance from the origin is :math:`-b`; the radius is the smallest. In 5-D and up qhull first
@@ -89,32 +163,39 @@ def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
     return points
 
 
-#: Most primitive wrenches of an L1 grasp wrench space: qhull's 6-D hull of 1,024 points (128
-#: contacts of 8 edges) takes about 3 s here; 8,000 points took 6 minutes.
+#: Most primitive wrenches of a grasp wrench space: qhull's 6-D hull of 1,024 points (128 contacts
+#: of 8 edges, the fallback of the expanding polytope) takes about 3 s here; 8,000 points took 6
+#: minutes.
 MAX_L1_WRENCHES = 1024
 
 
-#: Most vertex sums of an Linf grasp wrench space, :math:`\\prod_i (k_i + 1)`: 4 contacts of 8
-#: edges (6,561) take about 16 s.
+#: Most vertex sums of an Linf grasp wrench space that qhull builds, :math:`\\prod_i (k_i + 1)`
+#: (the volume, and the fallback of the expanding polytope): 4 contacts of 8 edges (6,561) take
+#: about 12-16 s. The expanding polytope's epsilon never enumerates them (24 contacts: 0.1 s).
 MAX_LINF_SUMS = 9**4
 
 
-def check_hull_size(edge_counts: Sequence[int], norm: str) -> None:
-    """Refuse, before any work, a grasp wrench space too large for qhull in reasonable time.
+def check_hull_size(edge_counts: Sequence[int], norm: str, *, volume: bool = False) -> None:
+    """Refuse, before any work, a grasp wrench space too large to measure in reasonable time.
+
+    Args:
+        edge_counts: the primitive wrenches of each contact.
+        norm: ``"L1"`` or ``"Linf"``.
+        volume: the whole hull is needed (the GWS volume), not only its facets near the origin.
 
     Raises:
-        InvalidInputError: the L1 hull has more than :data:`MAX_L1_WRENCHES` points, or the Linf
-            Minkowski sum more than :data:`MAX_LINF_SUMS` candidate vertices.
+        InvalidInputError: more than :data:`MAX_L1_WRENCHES` primitive wrenches, or for the Linf
+            volume a Minkowski sum of more than :data:`MAX_LINF_SUMS` candidate vertices.
     """
-    if norm == "L1" and sum(edge_counts) > MAX_L1_WRENCHES:
+    if sum(edge_counts) > MAX_L1_WRENCHES:
         raise InvalidInputError(
-            f"the L1 grasp wrench space would have {sum(edge_counts)} primitive wrenches, more than "
-            f"{MAX_L1_WRENCHES} (about 3 s of qhull); use fewer contacts or cone_edges"
+            f"the {norm} grasp wrench space would have {sum(edge_counts)} primitive wrenches, more "
+            f"than {MAX_L1_WRENCHES} (about 3 s of qhull); use fewer contacts or cone_edges"
         )
     sums = math.prod(k + 1 for k in edge_counts)
-    if norm == "Linf" and sums > MAX_LINF_SUMS:
+    if norm == "Linf" and volume and sums > MAX_LINF_SUMS:
         raise InvalidInputError(
             f"the Linf grasp wrench space is a Minkowski sum of {len(edge_counts)} contacts' cones with "
-            f"{sums} candidate vertices, more than {MAX_LINF_SUMS} (4 contacts of 8 edges, about 16 s); "
-            "use norm='L1', fewer contacts or fewer cone_edges"
+            f"{sums} candidate vertices, more than {MAX_LINF_SUMS} (4 contacts of 8 edges, about 16 s "
+            "of qhull for its volume); use norm='L1', fewer contacts or fewer cone_edges"
         )

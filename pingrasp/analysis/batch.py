@@ -41,7 +41,7 @@ from .._validation import (
 )
 from ..core._wrench import condition, conditioning
 from ..core.contact import ContactModel, friction_cone_edges
-from ..core.grasp import batch_contact_rotations, batch_grasp_map, scale_torques
+from ..core.grasp import batch_contact_rotations, batch_grasp_map, torque_rows
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
 from ._force_qp import (
@@ -59,7 +59,7 @@ from ._gauge import (
     interpret_gauge,
     planar_tangents,
 )
-from ._hull import check_hull_size, minkowski_vertices
+from ._hull import batch_hull_epsilon, check_hull_size
 from ._kernels import (
     BOUNDARY,
     CLOSURE,
@@ -73,7 +73,7 @@ from ._kernels import (
 from .closure import MARGIN_TOL, planar_edges
 from .conventions import CONVENTIONS, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
-from .quality import NORMS, hull_epsilon
+from .quality import NORMS
 
 __all__ = [
     "CHUNK_SIZE",
@@ -412,14 +412,11 @@ def _score_chunk(
         if outcome.status == "force_closure":
             closure[b] = True
             margins[b] = 1.0 - outcome.gauge
-    if epsilon:
-        for b in np.flatnonzero(closure):
-            scaled = scale_torques(raw[b], scales[b], planar)
-            if norm == "L1":
-                hull_points = scaled.T
-            else:
-                hull_points = minkowski_vertices(np.split(scaled, n, axis=1))
-            eps[b] = hull_epsilon(hull_points)[0]
+    if epsilon and closure.any():
+        won = np.flatnonzero(closure)
+        scaled = raw[won]  # (m, d, k), a copy
+        scaled[:, torque_rows(planar)] *= scales[won][:, None, None]
+        eps[won] = batch_hull_epsilon(scaled.transpose(0, 2, 1), groups=n if norm == "Linf" else 0)
     return GraspScores(
         is_force_closure=closure,
         margin=margins,

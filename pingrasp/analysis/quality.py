@@ -35,6 +35,7 @@ from ._hull import (
     MAX_LINF_SUMS,
     check_hull_size,
     hull_epsilon,
+    minkowski_epsilon,
     minkowski_vertices,
 )
 from .closure import MARGIN_TOL, RANK_TOL
@@ -155,11 +156,12 @@ def ferrari_canny(
         separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
         return EpsilonResult(0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0)
     if norm == "L1":
-        points = W.T
+        epsilon, normal, facets = hull_epsilon(W.T)
     else:
         sizes = np.cumsum([0] + [E.shape[1] for E in edges])
-        points = minkowski_vertices([W[:, a:b] for a, b in itertools.pairwise(sizes)])
-    epsilon, normal, facets = hull_epsilon(points)
+        epsilon, normal, facets = minkowski_epsilon(
+            [W[:, a:b] for a, b in itertools.pairwise(sizes)]
+        )
     return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
 
 
@@ -250,7 +252,7 @@ def gws_volume(
     points = np.array([c.oMc.translation for c in contacts])
     scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     W, edges = wrench_set(contacts, cone_edges, planar, False)
-    check_hull_size([E.shape[1] for E in edges], norm)
+    check_hull_size([E.shape[1] for E in edges], norm, volume=True)
     W = scale_torques(W, scale, planar)
     if norm == "L1":
         hull_points = W.T

@@ -171,8 +171,10 @@ def test_bounded_work_is_refused_up_front():
     with pytest.raises(pg.InvalidInputError, match="more than 1024"):
         pg.ferrari_canny(many, torque_scale=20.0)
     five = random_grasp(rng, 5, "point_friction")
+    # The Linf volume needs qhull's whole hull of the Minkowski sum (9^5 candidate vertices);
+    # the Linf epsilon does not (the expanding polytope reads only the sum's support function).
     with pytest.raises(pg.InvalidInputError, match="Minkowski sum"):
-        pg.ferrari_canny(five, norm="Linf", torque_scale=20.0)
+        pg.gws_volume(five, norm="Linf", torque_scale=20.0)
     with pytest.raises(pg.InvalidInputError, match="256"):
         pg.force_closure(five, cone_edges=10_000)
     with pytest.raises(pg.InvalidInputError, match="256"):
