@@ -138,7 +138,7 @@ def analyze(
         if closure.unresisted_wrench is None
         else closure.unresisted_wrench.tolist(),
     )
-    _progress(progress, 4, total, "epsilon (qhull) and optimal forces against gravity")
+    _progress(progress, 4, total, "epsilon and optimal forces against gravity")
     # The torque scale of pingrasp.core.scaling's rule with the object known: 1 / its radius.
     quality = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
     report["epsilon"] = quality.epsilon

@@ -14,7 +14,8 @@ The batch functions give the same verdicts and numbers as the one-grasp function
    exactly, proves the origin is outside the hull), and the rest get the gauge LP of
    :mod:`pingrasp.analysis.closure`, solved together by proxsuite's ``solve_in_parallel`` (HiGHS where
    proxsuite fails);
-5. qhull runs only for the grasps that are force closure;
+5. epsilon is measured only for the grasps that are force closure, all at once by the compiled
+   expanding polytope (:mod:`pingrasp.analysis._epa`; qhull for any it declines);
 6. the grasps go through in chunks of :data:`CHUNK_SIZE`, serially or on an executor.
 """
 
@@ -307,7 +308,8 @@ def _score_chunk(
         margin: compute the margin of every force-closure grasp (one gauge LP each). With False,
             grasps whose closure an interior certificate proves get no LP and a NaN margin: the
             fastest screening of candidates.
-        epsilon: compute epsilon (qhull, for the force-closure grasps only).
+        epsilon: compute epsilon (the compiled expanding polytope, for the force-closure grasps
+            only).
         tol: closure margin tolerance, in (0, 1) [-].
         settings: proxsuite tolerances, limits and threads.
         x_axes: optional x-axis hints of the contact frames, shape (B, n, 3) (see

@@ -70,7 +70,8 @@ class EpsilonResult:
             grasp cannot resist at all.
         norm: ``"L1"`` (total normal force 1 N) or ``"Linf"`` (each normal force at most 1 N).
         torque_scale: the scale applied to the torque rows [1/m].
-        num_facets: facets of the hull (0 when not force closure).
+        num_facets: facets built to find the nearest (the expanding polytope's, or all of qhull's
+            hull where it declined; 0 when not force closure).
         convention: whose definition of epsilon (:data:`pingrasp.analysis.conventions.CONVENTIONS`).
         reported: the number that tool itself reports (its sentinel or transform, see
             :mod:`pingrasp.analysis.conventions`); epsilon for pingrasp's own.
@@ -112,8 +113,10 @@ def ferrari_canny(
     (total normal force at most 1 N, or each normal force at most 1 N) and
     :math:`\\epsilon = \\min_{\\text{facets}} \\operatorname{dist}(0, \\text{facet})`. Force closure is
     decided first (:func:`~pingrasp.force_closure`): a grasp that is not (including every degenerate
-    grasp: one contact, a rank-deficient G, coplanar wrenches) has :math:`\\epsilon = 0` and qhull is
-    not called; otherwise the hull is full dimensional and qhull gives its facets.
+    grasp: one contact, a rank-deficient G, coplanar wrenches) has :math:`\\epsilon = 0` and no hull
+    is built; otherwise the hull is full dimensional, and the compiled expanding polytope
+    (:mod:`pingrasp.analysis._epa`) builds its facets near the origin, certified, with qhull where
+    it declines. Linf never enumerates the Minkowski sum: the polytope reads its support function.
 
     Args:
         contacts: the contacts.

@@ -177,7 +177,7 @@ def robust_quality(
     """Probability of force closure and epsilon statistics of each grasp under perturbations.
 
     All samples of all grasps are scored in one :func:`~pingrasp.score_grasps` batch (compiled
-    closure kernel; qhull for the epsilon of the force-closure samples).
+    closure kernel; the compiled expanding polytope for the epsilon of the force-closure samples).
 
     Args:
         points: contact points (B, n, 3) [m], object frame.
@@ -193,8 +193,8 @@ def robust_quality(
         model, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps`.
         torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.core.scaling`), applied to
             the unperturbed grasps.
-        epsilon: compute the epsilon statistics (qhull per force-closure sample: the costly
-            part); with False they are NaN.
+        epsilon: compute the epsilon statistics (one expanding polytope per force-closure sample:
+            most of the time); with False they are NaN.
         executor, chunk_size: as in :func:`~pingrasp.score_grasps`.
 
     Returns:
