@@ -1,22 +1,28 @@
 """Grasp planning against plain random sampling at the same number of close_hand calls.
 
-    python benchmarks/bench_plan.py [--samples 100] [--json]
+    python benchmarks/bench_plan.py [--samples 100] [--json] [--bound]
 
 For each shipped hand with fingers (three_finger, allegro) and each shipped object: the planner
 (``--samples`` random approach poses, then as many annealing steps) and the baseline (2 x
 ``--samples`` random approach poses, no annealing), measured in the same run with the same seed.
 Printed: distinct force-closure grasps, best and median epsilon, time, closed grasps per second and
 where the time goes.
+
+``--bound`` adds the best epsilon the three-finger hand can reach on the sphere at all: on a sphere
+the approach direction and the roll are symmetries, so only the two finger spreads and the standoff
+offset matter, and a grid over them (25 x 25 spreads over the joints' range, 5 offsets near the
+best) is the ceiling of any planner's best there; printed as a multiple of random sampling's best.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 
 import numpy as np
 
-from pingrasp.planning.planner import plan_grasps
+from pingrasp.planning.planner import _Candidate, _Planner, plan_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
 HANDS = ("three_finger", "allegro")
@@ -27,6 +33,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--samples", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
+    parser.add_argument("--bound", action="store_true", help="the sphere's grid ceiling too")
     args = parser.parse_args(argv)
     rows = []
     print(
@@ -65,8 +72,37 @@ def main(argv: list[str] | None = None) -> None:
                 f"{row['median_epsilon']:8.4f} {random_best:11.4f} {row['ratio']:6.2f} "
                 f"{plan.elapsed:8.1f} {row['closed_per_second']:8.1f}  {t['close']:.1f}/{t['score']:.1f} s"
             )
+    if args.bound:
+        best = sphere_ceiling()
+        random_best = next(
+            r["random_best_epsilon"]
+            for r in rows
+            if r["hand"] == "three_finger" and r["object"] == "sphere"
+        )
+        print(
+            f"three_finger on the sphere: the grid ceiling is epsilon {best:.4f}, "
+            f"{best / random_best:.2f}x random sampling's best ({random_best:.4f})"
+        )
+        rows.append({"sphere_ceiling": best, "ceiling_ratio": best / random_best})
     if args.json:
         print(json.dumps(rows))
+
+
+def sphere_ceiling(spreads: int = 25) -> float:
+    """The best epsilon of the three-finger hand on the sphere over a grid of finger spreads
+    (each over its joint range) and standoff offsets, approaching along z with no roll."""
+    scene = load_scene("sphere", hand="three_finger", free_object=True)
+    planner = _Planner(scene, 0.5, "epsilon", np.random.default_rng(0), math.inf)
+    candidates = []
+    low, high = planner.preshape_low, planner.preshape_high
+    grid = [np.linspace(a, b, spreads) for a, b in zip(low, high, strict=True)]
+    for offset in np.linspace(-0.04, 0.12, 5) * planner.radius:
+        for pre in np.array(np.meshgrid(*grid)).reshape(len(grid), -1).T:
+            candidate = _Candidate(np.array([0.0, 0.0, 1.0]), 0.0, float(offset), pre)
+            planner.close(candidate)
+            candidates.append(candidate)
+    planner.score(candidates)
+    return max(c.score for c in candidates if np.isfinite(c.score))
 
 
 if __name__ == "__main__":

@@ -225,3 +225,36 @@ def test_near_the_closure_boundary():
         assert eps == pytest.approx(qhull_inradius(W), rel=1e-7)
         assert 0 < eps < last
         last = eps
+
+
+def test_degenerate_wrench_sets_equal_qhull():
+    # Pads (contacts on a grid on two opposite faces), rings of contacts at one height, axis-
+    # aligned contacts and a repeated contact: many coplanar wrenches, the sets qhull has to merge.
+    grid = np.array([[x, y] for x in (-0.02, 0.0, 0.02) for y in (-0.02, 0.0, 0.02)])
+    angles = np.linspace(0, 2 * np.pi, 7)[:-1]
+    ring = np.c_[0.04 * np.cos(angles), 0.04 * np.sin(angles), np.zeros(6)]
+    axes = np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]])
+    cases = [
+        (
+            np.vstack([np.c_[np.full(9, 0.05), grid], np.c_[np.full(9, -0.05), grid]]),
+            np.repeat([[-1.0, 0, 0], [1, 0, 0]], 9, axis=0),
+        ),
+        (ring, -ring / 0.04),
+        (
+            np.vstack([ring, ring + np.r_[0, 0, 0.02], ring - np.r_[0, 0, 0.02]]),
+            np.tile(-ring / 0.04, (3, 1)),
+        ),
+        (0.05 * axes, -axes),
+        (0.05 * axes[[0, 0, 1, 2]], -axes[[0, 0, 1, 2]]),
+    ]
+    for points, normals in cases:
+        for edges in (4, 8):
+            contacts = [
+                pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
+                for p, n in zip(points, normals, strict=True)
+            ]
+            assert pg.force_closure(contacts, cone_edges=edges).is_force_closure
+            W = wrenches(contacts, edges, scale=10.0).T
+            eps, _, _, status = epa(W)
+            assert status == _epa.OK
+            assert eps == pytest.approx(_qhull_epsilon(W)[0], rel=1e-9)
