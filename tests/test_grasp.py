@@ -190,7 +190,13 @@ def test_batch_grasp_map_equals_single(batch):
         ]
         np.testing.assert_allclose(batched[b], pg.grasp_map(contacts), atol=1e-12)
     if len(set(model_list)) == 1:
+        # One model: the compiled maps (pingrasp.core._compiled); the tangent x axes as hints take
+        # the NumPy path, which must give the same frames and maps.
         np.testing.assert_array_equal(pg.batch_grasp_map(points, normals, model_list[0]), batched)
+        hints = pg.tangent_basis(normals)[..., 0]
+        np.testing.assert_allclose(
+            pg.batch_grasp_map(points, normals, model_list[0], x_axes=hints), batched, atol=1e-14
+        )
 
 
 def test_planar_grasp_map_keeps_fx_fy_tauz():

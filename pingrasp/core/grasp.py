@@ -38,6 +38,7 @@ from ..errors import (
     NotPlanarError,
     ShapeError,
 )
+from ._compiled import tangent_grasp_maps
 from .contact import Contact, ContactModel, basis_rows, check_contacts, tangent_basis
 
 __all__ = [
@@ -225,6 +226,11 @@ def batch_grasp_map(
 
     if x_axes is not None:
         x_axes = as_array(x_axes, points.shape, "x_axes")
+    elif len(set(models)) == 1:
+        # The common case, compiled (pingrasp.core._compiled): the same formulas, without the
+        # array temporaries.
+        G = tangent_grasp_maps(points, normals, basis_rows(models[0]))
+        return G[:, list(PLANAR_ROWS)] if planar else G
     rotations = batch_contact_rotations(normals, x_axes)  # (B, n, 3, 3)
     if len(set(models)) == 1:
         # One model for all contacts: the selected columns of [[R, 0], [p^ R, R]] written straight

@@ -1,0 +1,59 @@
+"""Compiled grasp maps (numba, internal): the batch grasp maps of the common case in one pass.
+
+:func:`~pingrasp.core.grasp.batch_grasp_map` builds G from points and normals with array
+operations; for one contact model and frames from :func:`~pingrasp.core.contact.tangent_basis`
+(no x-axis hints) this kernel writes the same numbers, by the same formulas in the same order,
+without the (B, n, 3, 3) temporaries (about 10x faster for thousands of grasps; the tests
+compare the two).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["tangent_grasp_maps"]
+
+
+@njit(cache=True)
+def _fill(points, normals, columns, G):
+    B, n, _ = points.shape
+    k = columns.shape[0]
+    R = np.empty((3, 3))
+    for b in range(B):
+        for i in range(n):
+            nx, ny, nz = normals[b, i, 0], normals[b, i, 1], normals[b, i, 2]
+            # tangent_basis (Duff et al.): columns x, y, n.
+            sign = 1.0 if nz >= 0.0 else -1.0
+            a = -1.0 / (sign + nz)
+            t = nx * ny * a
+            R[0, 0], R[1, 0], R[2, 0] = 1.0 + sign * nx * nx * a, sign * t, -sign * nx
+            R[0, 1], R[1, 1], R[2, 1] = t, sign + ny * ny * a, -ny
+            R[0, 2], R[1, 2], R[2, 2] = nx, ny, nz
+            px, py, pz = points[b, i, 0], points[b, i, 1], points[b, i, 2]
+            for c in range(k):
+                col = columns[c]
+                j = i * k + c
+                if col < 3:
+                    rx, ry, rz = R[0, col], R[1, col], R[2, col]
+                    G[b, 0, j], G[b, 1, j], G[b, 2, j] = rx, ry, rz
+                    G[b, 3, j] = py * rz - pz * ry
+                    G[b, 4, j] = pz * rx - px * rz
+                    G[b, 5, j] = px * ry - py * rx
+                else:
+                    G[b, 0, j], G[b, 1, j], G[b, 2, j] = 0.0, 0.0, 0.0
+                    c3 = col - 3
+                    G[b, 3, j], G[b, 4, j], G[b, 5, j] = R[0, c3], R[1, c3], R[2, c3]
+
+
+def tangent_grasp_maps(
+    points: np.ndarray, normals: np.ndarray, columns: tuple[int, ...]
+) -> np.ndarray:
+    """Grasp maps (B, 6, n * len(columns)) of contacts with one model (its wrench-basis rows
+    ``columns``) and tangent-basis frames, from checked points and unit normals (B, n, 3)."""
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    B, n, _ = points.shape
+    G = np.empty((B, 6, n * len(columns)))
+    _fill(points, normals, np.array(columns, dtype=np.int64), G)
+    return G
