@@ -177,3 +177,13 @@ def test_hold_simulation_example():
         r[1] == "yes" for r in rows
     )
     assert all(float(r[2]) < 50 and float(r[3]) < 15 for r in rows if r[1] == "yes")
+
+
+def test_manipulation_example():
+    out = run("manipulation.py")
+    assert "null(G): 3 directions (rank G = 6)" in out
+    assert max(errors_in(out, "|normal parts - 1/3|")) < 1e-9
+    assert max(errors_in(out, "|ellipsoids - closed form|")) < 1e-9
+    assert "three-finger hand on the cylinder: 3 contacts" in out and "manipulable:" in out
+    bad = launch("manipulation.py", "--mu", "-1")
+    assert bad.returncode == 2 and "must be > 0" in bad.stderr
