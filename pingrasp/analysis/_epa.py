@@ -23,7 +23,8 @@ after at most N steps. With ``certify`` every vertex of the final Q is checked a
 of its facets (the facets then bound Q itself, not a mis-built surface); a failed check, a flat
 new facet or a full buffer return a status other than :data:`OK`, and the caller uses qhull.
 
-Compiled with ``cache=True`` (about 3 s the first time in a fresh environment).
+Compiled with ``cache=True``: about 7 s the first time in a fresh environment (4 s more for the
+parallel batch), then loaded from the cache.
 """
 
 from __future__ import annotations
@@ -165,10 +166,15 @@ def _initial_simplex(W, starts, minkowski, V, scale):
             for j in range(d):
                 u[j] -= basis[q, axis] * basis[q, j]
         u[axis] += 1.0
-        norm = np.sqrt(np.sum(u * u))
-        u /= norm
+        norm = 0.0
+        for j in range(d):
+            norm += u[j] * u[j]
+        norm = np.sqrt(norm)
+        for j in range(d):
+            u[j] /= norm
         high = _support(W, starts, minkowski, u, plus)
-        u *= -1.0
+        for j in range(d):
+            u[j] = -u[j]
         low = -_support(W, starts, minkowski, u, minus)
         base = 0.0
         for j in range(d):
@@ -185,7 +191,10 @@ def _initial_simplex(W, starts, minkowski, V, scale):
                 dot += basis[q, j] * u[j]
             for j in range(d):
                 u[j] -= dot * basis[q, j]
-        norm = np.sqrt(np.sum(u * u))
+        norm = 0.0
+        for j in range(d):
+            norm += u[j] * u[j]
+        norm = np.sqrt(norm)
         if norm <= 1e-9 * scale:
             return False
         for j in range(d):
@@ -253,7 +262,7 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
     normals = np.empty((cap, d))
     offsets = np.empty(cap)
     alive = np.zeros(cap, dtype=np.bool_)
-    seen = np.full(cap, -1, dtype=np.int64)  # the step at which a facet was last tested
+    seen = _grow_steps(np.empty(0, dtype=np.int64), cap)  # the step a facet was last tested
     side = np.empty(cap)  # its signed distance to that step's new vertex
     work = np.empty((d, d))
     beta = np.empty(d)
@@ -309,12 +318,11 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                 return 0.0, built, DEGENERATE
         if n_v == cap_v:
             cap_v *= 2
-            grown = np.empty((cap_v, d))
-            grown[:n_v] = V[:n_v]
-            V = grown
+            V = _grow_float(V, cap_v)
         if n_v >= _MAX_POINTS:
             return 0.0, built, DEGENERATE
-        V[n_v] = point
+        for j in range(d):
+            V[n_v, j] = point[j]
         s = n_v
         n_v += 1
         # The facets s sees, by a search from the nearest one over neighbours; the ridges
@@ -346,30 +354,19 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                     h_other[n_horizon] = g
                     n_horizon += 1
         if count + n_horizon > cap:  # grow every per-facet array
-            new_cap = 2 * (count + n_horizon)
-            verts = _grow_int(verts, new_cap)
-            nbr = _grow_int(nbr, new_cap)
-            normals = _grow_float(normals, new_cap)
-            grown_o = np.empty(new_cap)
-            grown_o[:count] = offsets[:count]
-            offsets = grown_o
-            grown_a = np.zeros(new_cap, dtype=np.bool_)
-            grown_a[:count] = alive[:count]
-            alive = grown_a
-            grown_s = np.full(new_cap, -1, dtype=np.int64)
-            grown_s[:count] = seen[:count]
-            seen = grown_s
-            grown_d = np.empty(new_cap)
-            grown_d[:count] = side[:count]
-            side = grown_d
-            stack = np.empty(new_cap, dtype=np.int64)
-            grown_v = np.empty(new_cap, dtype=np.int64)
-            grown_v[:n_visible] = visible[:n_visible]
-            visible = grown_v
-            h_facet = _grow_vec(h_facet, new_cap)
-            h_pos = _grow_vec(h_pos, new_cap)
-            h_other = _grow_vec(h_other, new_cap)
-            cap = new_cap
+            cap = 2 * (count + n_horizon)
+            verts = _grow_int(verts, cap)
+            nbr = _grow_int(nbr, cap)
+            normals = _grow_float(normals, cap)
+            offsets = _grow_vector(offsets, cap)
+            side = _grow_vector(side, cap)
+            alive = _grow_flags(alive, cap)
+            seen = _grow_steps(seen, cap)
+            stack = np.empty(cap, dtype=np.int64)
+            visible = _grow_steps(visible, cap)
+            h_facet = _grow_steps(h_facet, cap)
+            h_pos = _grow_steps(h_pos, cap)
+            h_other = _grow_steps(h_other, cap)
         for v in range(n_visible):
             alive[visible[v]] = False
         first = count
@@ -426,7 +423,7 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
         for i in range(n_new):
             for q in range(d - 1):
                 keys[i * (d - 1) + q] = _ridge_key(verts, first + i, q, d - 1, d)
-        order = np.argsort(keys)
+        order = _argsort(keys)
         i = 0
         while i < order.shape[0]:
             if i + 1 >= order.shape[0] or keys[order[i + 1]] != keys[order[i]]:
@@ -440,25 +437,70 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
     return 0.0, built, DEGENERATE
 
 
+# Growing and sorting by explicit loops: NumPy slicing and argsort compile to far more code
+# (12 s of compilation before, for these few lines).
+
+
 @njit(cache=True)
 def _grow_int(A, rows):
     grown = np.empty((rows, A.shape[1]), dtype=np.int64)
-    grown[: A.shape[0]] = A
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            grown[i, j] = A[i, j]
     return grown
 
 
 @njit(cache=True)
 def _grow_float(A, rows):
     grown = np.empty((rows, A.shape[1]))
-    grown[: A.shape[0]] = A
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            grown[i, j] = A[i, j]
     return grown
 
 
 @njit(cache=True)
-def _grow_vec(a, size):
-    grown = np.empty(size, dtype=np.int64)
-    grown[: a.shape[0]] = a
+def _grow_vector(a, size):
+    grown = np.empty(size)
+    for i in range(a.shape[0]):
+        grown[i] = a[i]
     return grown
+
+
+@njit(cache=True)
+def _grow_flags(a, size):
+    grown = np.zeros(size, dtype=np.bool_)
+    for i in range(a.shape[0]):
+        grown[i] = a[i]
+    return grown
+
+
+@njit(cache=True)
+def _grow_steps(a, size):
+    """An int64 copy of a, grown to ``size`` with -1 (the "never" step, or no index)."""
+    grown = np.empty(size, dtype=np.int64)
+    for i in range(size):
+        grown[i] = a[i] if i < a.shape[0] else -1
+    return grown
+
+
+@njit(cache=True)
+def _argsort(keys):
+    """Indices that sort ``keys`` (Shell sort, Ciura's gaps: these lists hold tens of keys)."""
+    n = keys.shape[0]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[i] = i
+    for gap in (701, 301, 132, 57, 23, 10, 4, 1):
+        for i in range(gap, n):
+            moving = order[i]
+            key = keys[moving]
+            j = i
+            while j >= gap and keys[order[j - gap]] > key:
+                order[j] = order[j - gap]
+                j -= gap
+            order[j] = moving
+    return order
 
 
 @njit(cache=True, parallel=True)
