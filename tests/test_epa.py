@@ -258,3 +258,17 @@ def test_degenerate_wrench_sets_equal_qhull():
             eps, _, _, status = epa(W)
             assert status == _epa.OK
             assert eps == pytest.approx(_qhull_epsilon(W)[0], rel=1e-9)
+
+
+@pytest.mark.parametrize("size", [1e-200, 1e-100, 1e100, 1e200])
+def test_extreme_magnitudes(size):
+    # Squares of 1e200 overflow and of 1e-200 underflow: the polytope works on normalised points.
+    rng = np.random.default_rng(8)
+    contacts = closure_grasps(rng, 4, 1)[0]
+    W = wrenches(contacts).T
+    base = epa(W)[0]
+    eps, _, _, status = epa(size * W)
+    assert status == _epa.OK and eps == pytest.approx(size * base, rel=1e-12)
+    sets = np.split(size * W.T, 4, axis=1)
+    assert epa(size * W, groups=4)[0] == pytest.approx(size * epa(W, groups=4)[0], rel=1e-12)
+    assert minkowski_epsilon(sets)[0] > 0

@@ -246,7 +246,16 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                 scale = max(scale, abs(W[i, j]))
     if d < 2 or d > 6 or N == 0 or not scale > 0.0 or not np.isfinite(scale):
         return 0.0, 0, DEGENERATE
-    tau = tol * scale
+    # Work on the points divided by their size (no square over- or underflows at 1e+-200); the
+    # answer is multiplied back at the end.
+    size = scale
+    normalised = np.empty((N, d))
+    for i in range(N):
+        for j in range(d):
+            normalised[i, j] = W[i, j] / size
+    W = normalised
+    scale = 1.0
+    tau = tol
     cap_v = 64
     V = np.empty((cap_v, d))
     if not _initial_simplex(W, starts, minkowski, V, scale):
@@ -307,7 +316,7 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                                 return 0.0, built, DEGENERATE
             if low <= tau:
                 return 0.0, built, NOT_INSIDE
-            return low, built, OK
+            return low * size, built, OK
         for i in range(n_v):  # a vertex beyond a facet of its own hull: mis-built
             same = True
             for j in range(d):
