@@ -7,21 +7,28 @@ origin inside is the distance from the origin to its boundary,
 whole hull (qhull) this grows a polytope :math:`Q \\subseteq P` from the inside, as the expanding
 polytope algorithm (EPA, which coal runs in 3-D for penetration depths) does, in any dimension d:
 
-1. :math:`Q` starts as a d-simplex of the points (chosen greedily for volume); its centroid c
-   orients every facet plane :math:`n^T x = o` (unit n, :math:`n^T c < o`).
+1. :math:`Q` starts as a d-simplex of support points (each the farther of the supports in
+   :math:`\\pm u`, u orthogonal to the affine hull so far); its centroid c orients every facet
+   plane :math:`n^T x = o` (unit n, :math:`n^T c < o`). Points are divided by their size first.
 2. Take the facet of smallest offset o (the one nearest the origin, negative while the origin is
    still outside Q) and the support point :math:`w_s` in its normal. If
    :math:`h_P(n) = n^T w_s \\le o + \\tau`, the facet is a facet of P up to the tolerance
    :math:`\\tau`, and :math:`\\epsilon = o` (0 when :math:`o \\le \\tau`: the origin is not inside).
-3. Otherwise add :math:`w_s` (beneath-beyond): delete the facets it sees, and join it to each
-   horizon ridge (the (d-2)-faces in exactly one deleted facet). Go to 2.
+3. Otherwise add :math:`w_s` (beneath-beyond): find the facets it sees by a search over facet
+   neighbours from the nearest one, delete them, and join :math:`w_s` to each horizon ridge (a
+   ridge between a seen and an unseen facet). A new facet's plane holds its ridge, so its normal
+   is the combination of the two old normals there that also holds :math:`w_s`; it is checked on
+   every vertex of the facet, and recomputed by Householder reflections where the check fails.
+   The new facets are linked to each other through their ridges (sorted keys). Go to 2.
 
 Why it is exact: Q only grows inside P, so :math:`\\min_u h_Q(u) \\le \\epsilon`, and at the end the
 origin is inside Q with :math:`\\min_u h_Q(u) = o`; the support of P in the facet's normal bounds
-:math:`\\epsilon \\le h_P(n) \\le o + \\tau`. Each step adds a point beyond the polytope, so it ends
-after at most N steps. With ``certify`` every vertex of the final Q is checked against every one
-of its facets (the facets then bound Q itself, not a mis-built surface); a failed check, a flat
-new facet or a full buffer return a status other than :data:`OK`, and the caller uses qhull.
+:math:`\\epsilon \\le h_P(n) \\le o + \\tau`. Each step adds a new vertex beyond the polytope, so
+it ends after at most N steps (for a Minkowski sum, at most its number of vertices; more than 2,048
+is declined). With ``certify`` every vertex of the final Q is checked against every one of its
+facets (the facets then bound Q itself, not a mis-built surface); a failed check, a flat new facet,
+a non-manifold horizon or too many vertices return a status other than :data:`OK`, and the caller
+uses qhull.
 
 Compiled with ``cache=True``: about 7 s the first time in a fresh environment (4 s more for the
 parallel batch), then loaded from the cache.
