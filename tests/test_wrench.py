@@ -37,3 +37,21 @@ def test_one_wrench_and_a_batch_are_conditioned_alike_and_as_t_says(w, points, p
     u = np.roll(w, 1)[: len(wrench)]
     dual = condition_dual(u, centre, scale, planar)
     assert np.isclose(dual @ wrench, u @ one, rtol=1e-10, atol=1e-10)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n=st.integers(2, 16),
+    exponent=st.floats(-100, 100),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_one_grasp_conditioning_on_floats_equals_the_array_formula(n, exponent, seed):
+    # One small grasp is conditioned on plain floats; the numbers must be NumPy's, bit for bit.
+    points = np.random.default_rng(seed).normal(size=(n, 3)) * 10.0**exponent
+    centre, scale = conditioning(points)
+    expected = points.mean(axis=0)
+    np.testing.assert_array_equal(centre, expected)
+    assert float(scale) == 1.0 / np.abs(points - expected).max()
+    batch_centre, batch_scale = conditioning(points[None])
+    np.testing.assert_array_equal(batch_centre[0], centre)
+    assert float(batch_scale[0]) == float(scale)

@@ -392,21 +392,18 @@ def kernel_outcome(
     """One compiled pass (:func:`pingrasp.analysis._kernels.batch_closure`: conditioning, rank screen,
     simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
     it does not decide, and whether the simplex ran (the rank screen passed)."""
-    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, batch_closure
+    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, closure_single
 
-    code, margin, certificate, alpha, y = batch_closure(
-        W[None], np.reshape(centre, (1, 3)), np.reshape(scale, 1), tol
-    )
-    verdict, m = int(code[0]), float(margin[0])
+    verdict, m, certificate, alpha, y = closure_single(W, centre, float(scale), tol)
     ran = verdict != RANK_DOUBTFUL
     if verdict == CLOSURE:
         return GaugeOutcome(
-            "force_closure", 1.0 - m, alpha[0], None, float(certificate[0]), "KERNEL_OPTIMAL", 0
+            "force_closure", 1.0 - m, alpha, None, float(certificate), "KERNEL_OPTIMAL", 0
         ), ran
-    norm = float(np.linalg.norm(y[0]))
+    norm = float(np.linalg.norm(y))
     if verdict not in (NOT_CLOSURE, BOUNDARY) or norm == 0.0:
         return None, ran
-    u = condition_dual(-y[0] / norm, centre, scale, W.shape[0] == 3)
+    u = condition_dual(-y / norm, centre, scale, W.shape[0] == 3)
     u /= np.linalg.norm(u)
     status: ClosureStatus = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
     return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0), ran

@@ -816,6 +816,29 @@ def _closure_serial(W, centre, scale, tol, max_pivots):
     return code, margin, certificate, alpha, y
 
 
+@njit(cache=True)
+def _closure_single(W, centre, scale, tol, max_pivots):
+    d, k = W.shape
+    alpha = np.zeros(k)
+    y = np.zeros(d)
+    code, margin, certificate = _closure_one(W, centre, scale, tol, max_pivots, alpha, y)
+    return code, margin, certificate, alpha, y
+
+
+def closure_single(
+    W: np.ndarray, centre: np.ndarray, scale: float, tol: float, max_pivots: int = 500
+):
+    """:func:`batch_closure` of one wrench set W (d, k): (code, margin, certificate, alpha (k,),
+    y (d,)), without the batch's arrays (a single call's few microseconds)."""
+    return _closure_single(
+        np.ascontiguousarray(W, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        float(scale),
+        float(tol),
+        max_pivots,
+    )
+
+
 def batch_closure(
     W: np.ndarray, centre: np.ndarray, scale: np.ndarray, tol: float, max_pivots: int = 500
 ):

@@ -35,6 +35,16 @@ def conditioning(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``s = 1`` where every point coincides with the centroid (a single point, or a repeated one).
     """
     points = np.asarray(points, dtype=np.float64)
+    if points.ndim == 2 and 0 < len(points) <= 16:  # one small grasp: plain floats
+        rows = points.tolist()
+        n = len(rows)
+        # The same sums in the same order as NumPy's mean over so few rows.
+        cx = sum(r[0] for r in rows) / n
+        cy = sum(r[1] for r in rows) / n
+        cz = sum(r[2] for r in rows) / n
+        spread = max(max(abs(x - cx), abs(y - cy), abs(z - cz)) for x, y, z in rows)
+        value = 1.0 / spread if spread > 0.0 else 1.0
+        return np.array([cx, cy, cz]), np.array(value if math.isfinite(value) else 1.0)
     if points.ndim == 2 and len(points):  # one grasp: plain floats for the scale
         centre = points.mean(axis=0)
         spread = float(np.abs(points - centre).max())
