@@ -17,7 +17,7 @@ from ..core.contact import Contact, ContactModel, check_contacts
 from ..errors import SolverError
 from ._gauge import contact_edge_list, planar_tangents
 from ._kernels import OK as KERNEL_OK
-from ._kernels import batch_min_norm_forces
+from ._kernels import min_norm_forces_single
 
 __all__ = [
     "CERTIFICATE_TOL",
@@ -368,7 +368,7 @@ def solve_forces(
     whose QP solves never builds it.
 
     With ``solver="kernel"`` the force QP goes first to the compiled least-distance NNLS
-    (:func:`pingrasp.analysis._kernels.batch_min_norm_forces`), with ``solver="daqp"`` to daqp, a dual
+    (:func:`pingrasp.analysis._kernels.min_norm_forces_single`), with ``solver="daqp"`` to daqp, a dual
     active-set method (:func:`daqp_forces`); both end in finitely many steps. An optimum is polished
     and returned, and any other outcome (infeasible, a limit) goes on as below, with proxsuite, the
     solver of record.
@@ -398,16 +398,9 @@ def solve_forces(
     F_s /= second
     magnitude = first * second
     if solver == "kernel":
-        status, x = batch_min_norm_forces(
-            G[None],
-            centre[None],
-            np.reshape(scale, 1),
-            C[None],
-            np.zeros(1, dtype=np.int64),
-            F_s[None],
-        )
-        if status[0] == KERNEL_OK:
-            f = magnitude * x[0]
+        status, x = min_norm_forces_single(G, centre, float(scale), C, F_s)
+        if status == KERNEL_OK:
+            f = magnitude * x
             return ForceResult(
                 True,
                 f,

@@ -552,6 +552,34 @@ def sparse_rows(C: np.ndarray):
     return cols, vals
 
 
+@njit(cache=True)
+def _forces_single(G, centre, scale, C, F, max_iter):
+    cols, vals = sparse_rows(C.reshape(1, C.shape[0], C.shape[1]))
+    f = np.zeros(G.shape[1])
+    status = _forces_one(G, centre, scale, cols[0], vals[0], F, f, max_iter)
+    return status, f
+
+
+def min_norm_forces_single(
+    G: np.ndarray,
+    centre: np.ndarray,
+    scale: float,
+    C: np.ndarray,
+    F: np.ndarray,
+    max_iter: int = 200,
+):
+    """:func:`batch_min_norm_forces` of one grasp (G (d, m), C (r, m), F (d,)): (status, forces
+    (m,)), without the batch's arrays."""
+    return _forces_single(
+        np.ascontiguousarray(G, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        float(scale),
+        np.ascontiguousarray(C, dtype=np.float64),
+        np.ascontiguousarray(F, dtype=np.float64),
+        max_iter,
+    )
+
+
 def batch_min_norm_forces(
     G: np.ndarray,
     centre: np.ndarray,
