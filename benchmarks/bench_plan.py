@@ -8,10 +8,12 @@ For each shipped hand with fingers (three_finger, allegro) and each shipped obje
 Printed: distinct force-closure grasps, best and median epsilon, time, closed grasps per second and
 where the time goes.
 
-``--bound`` adds the best epsilon the three-finger hand can reach on the sphere at all: on a sphere
-the approach direction and the roll are symmetries, so only the two finger spreads and the standoff
-offset matter, and a grid over them (25 x 25 spreads over the joints' range, 5 offsets near the
-best) is the ceiling of any planner's best there; printed as a multiple of random sampling's best.
+``--bound`` adds how far any planner could go with the three-finger hand on the sphere: a rotation
+of the sphere moves no contact (it only turns the pyramids about the normals), so the two finger
+spreads and the standoff offset decide the grasp. Printed as multiples of random sampling's best:
+the best over a grid of them (25 x 25 spreads over the joints' range, 5 offsets near the best),
+the best over 300 object rotations at that grid point, and an upper bound for every rotation (the
+pyramids circumscribed about the cones, at the 40 best grid points).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import math
 
 import numpy as np
 
+from pingrasp.analysis.batch import score_grasps
 from pingrasp.planning.planner import _Candidate, _Planner, plan_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
@@ -73,26 +76,32 @@ def main(argv: list[str] | None = None) -> None:
                 f"{plan.elapsed:8.1f} {row['closed_per_second']:8.1f}  {t['close']:.1f}/{t['score']:.1f} s"
             )
     if args.bound:
-        best = sphere_ceiling()
+        ceiling = sphere_ceiling()
         random_best = next(
             r["random_best_epsilon"]
             for r in rows
             if r["hand"] == "three_finger" and r["object"] == "sphere"
         )
         print(
-            f"three_finger on the sphere: the grid ceiling is epsilon {best:.4f}, "
-            f"{best / random_best:.2f}x random sampling's best ({random_best:.4f})"
+            f"three_finger on the sphere, random sampling's best {random_best:.4f}: grid best "
+            f"{ceiling['grid']:.4f} ({ceiling['grid'] / random_best:.2f}x), over object rotations "
+            f"{ceiling['rotated']:.4f} ({ceiling['rotated'] / random_best:.2f}x), upper bound "
+            f"{ceiling['bound']:.4f} ({ceiling['bound'] / random_best:.2f}x)"
         )
-        rows.append({"sphere_ceiling": best, "ceiling_ratio": best / random_best})
+        rows.append({"sphere_ceiling": ceiling, "random_best_epsilon": random_best})
     if args.json:
         print(json.dumps(rows))
 
 
-def sphere_ceiling(spreads: int = 25) -> float:
-    """The best epsilon of the three-finger hand on the sphere over a grid of finger spreads
-    (each over its joint range) and standoff offsets, approaching along z with no roll."""
+def sphere_ceiling(spreads: int = 25, rotations: int = 300) -> dict:
+    """The best epsilon of the three-finger hand on the sphere: over a grid of finger spreads (each
+    over its joint range) and standoff offsets, approaching along z with no roll; then over random
+    object rotations at the best of them (a rotation of the sphere moves no contact but turns the
+    pyramids about the normals); and an upper bound for any rotation, the epsilon with the
+    pyramids circumscribed about the cones (mu / cos(pi / k)) at the 40 best grid points."""
     scene = load_scene("sphere", hand="three_finger", free_object=True)
-    planner = _Planner(scene, 0.5, "epsilon", np.random.default_rng(0), math.inf)
+    rng = np.random.default_rng(0)
+    planner = _Planner(scene, 0.5, "epsilon", rng, math.inf)
     candidates = []
     low, high = planner.preshape_low, planner.preshape_high
     grid = [np.linspace(a, b, spreads) for a, b in zip(low, high, strict=True)]
@@ -102,7 +111,33 @@ def sphere_ceiling(spreads: int = 25) -> float:
             planner.close(candidate)
             candidates.append(candidate)
     planner.score(candidates)
-    return max(c.score for c in candidates if np.isfinite(c.score))
+    ranked = sorted((c for c in candidates if np.isfinite(c.score)), key=lambda c: -c.score)
+    best = ranked[0]
+    turned = []
+    for _ in range(rotations):
+        direction = rng.normal(size=3)
+        candidate = _Candidate(
+            direction / np.linalg.norm(direction),
+            float(rng.uniform(-np.pi, np.pi)),
+            best.offset,
+            best.preshape,
+        )
+        planner.close(candidate)
+        turned.append(candidate)
+    planner.score(turned)
+    outer = 0.5 / math.cos(math.pi / 8)
+    bound = 0.0
+    for c in ranked[:40]:
+        contacts = c.grasp.contacts if c.grasp is not None else []
+        points = np.array([[k.point for k in contacts]])
+        normals = np.array([[k.normal for k in contacts]])
+        scores = score_grasps(points, normals, mu=outer, object_radius=planner.radius)
+        bound = max(bound, float(scores.epsilon[0]))
+    return {
+        "grid": best.score,
+        "rotated": max(c.score for c in turned if np.isfinite(c.score)),
+        "bound": bound,
+    }
 
 
 if __name__ == "__main__":
