@@ -224,6 +224,11 @@ def timed(function, *args, **kwargs):
     return value, time.perf_counter() - start
 
 
+#: Runs of each side of the kernel keys; the fastest counts (this shared VM's runs vary by up to 2x,
+#: and a slow run says more about the neighbours than about the code).
+REPEATS = 5
+
+
 def best_of(repeats: int, function, *args, **kwargs):
     """``timed``, the fastest of ``repeats`` runs (as timeit does: this machine is a shared VM, and
     single runs vary by up to 50 %). Used on both sides of every kernel ratio."""
@@ -322,13 +327,13 @@ def main(argv: list[str] | None = None) -> dict:
     eps_ours = eps_qhull = 0.0
     for points, normals in groups:
         scores, t = best_of(
-            3, pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False
+            REPEATS, pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False
         )
         ours_closure += t
         n_closure += len(points)
         subset = np.arange(min(args.baseline, len(points)))
         W = vectorised_wrenches(points[subset], normals[subset])
-        margins, t = best_of(3, highspy_margins, W)
+        margins, t = best_of(REPEATS, highspy_margins, W)
         theirs_closure += t
         n_theirs += len(subset)
         agreement["closure"] &= bool(
@@ -336,7 +341,7 @@ def main(argv: list[str] | None = None) -> dict:
         )
         closure = np.flatnonzero(scores.is_force_closure)
         forces, t = best_of(
-            3,
+            REPEATS,
             pg.batch_optimal_contact_forces,
             points[closure],
             normals[closure],
@@ -356,7 +361,7 @@ def main(argv: list[str] | None = None) -> dict:
             EDGES,
             False,
         )
-        norms, t = best_of(3, daqp_loop, G, C, gravity)
+        norms, t = best_of(REPEATS, daqp_loop, G, C, gravity)
         theirs_forces += t
         n_theirs_forces += len(few)
         ok = ~np.isnan(norms)
@@ -366,7 +371,7 @@ def main(argv: list[str] | None = None) -> dict:
         )
         fc = closure[: args.baseline]
         _, t = best_of(
-            3,
+            REPEATS,
             pg.score_grasps,
             points[fc],
             normals[fc],
@@ -375,7 +380,7 @@ def main(argv: list[str] | None = None) -> dict:
             torque_scale=TORQUE_SCALE,
         )
         eps_ours += t
-        _, t = best_of(3, loop, hull_epsilon, points, normals, fc)
+        _, t = best_of(REPEATS, loop, hull_epsilon, points, normals, fc)
         eps_qhull += t
     kernel = {
         "closure_vs_highspy": (n_closure / ours_closure) / (n_theirs / theirs_closure),
