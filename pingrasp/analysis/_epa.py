@@ -167,25 +167,24 @@ def _initial_simplex(W, starts, minkowski, V, scale):
                 length -= basis[q, a] ** 2
             if length > best:
                 best, axis = length, a
-        for j in range(d):
-            u[j] = -basis[0, axis] * basis[0, j] if k > 0 else 0.0
-        for q in range(1, k):
+        for j in range(d):  # u: that axis with the basis projected out
+            u[j] = 1.0 if j == axis else 0.0
+        for q in range(k):
             for j in range(d):
                 u[j] -= basis[q, axis] * basis[q, j]
-        u[axis] += 1.0
         norm = 0.0
         for j in range(d):
             norm += u[j] * u[j]
         norm = np.sqrt(norm)
         for j in range(d):
             u[j] /= norm
+        base = 0.0
+        for j in range(d):
+            base += u[j] * V[0, j]
         high = _support(W, starts, minkowski, u, plus)
         for j in range(d):
             u[j] = -u[j]
         low = -_support(W, starts, minkowski, u, minus)
-        base = 0.0
-        for j in range(d):
-            base -= u[j] * V[0, j]  # u is now -u: this is (+u)^T V[0]
         if max(high - base, base - low) <= 1e-9 * scale:
             return False
         chosen = plus if high - base >= base - low else minus
@@ -334,7 +333,7 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                 return 0.0, built, DEGENERATE
         if n_v == cap_v:
             cap_v *= 2
-            V = _grow_float(V, cap_v)
+            V = _grow_rows(V, cap_v)
         if n_v >= _MAX_POINTS:
             return 0.0, built, DEGENERATE
         for j in range(d):
@@ -371,12 +370,12 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
                     n_horizon += 1
         if count + n_horizon > cap:  # grow every per-facet array
             cap = 2 * (count + n_horizon)
-            verts = _grow_int(verts, cap)
-            nbr = _grow_int(nbr, cap)
-            normals = _grow_float(normals, cap)
+            verts = _grow_rows(verts, cap)
+            nbr = _grow_rows(nbr, cap)
+            normals = _grow_rows(normals, cap)
             offsets = _grow_vector(offsets, cap)
             side = _grow_vector(side, cap)
-            alive = _grow_flags(alive, cap)
+            alive = _grow_vector(alive, cap)
             seen = _grow_steps(seen, cap)
             stack = np.empty(cap, dtype=np.int64)
             visible = _grow_steps(visible, cap)
@@ -458,17 +457,9 @@ def epa_epsilon(W, starts, minkowski, tol, certify, normal_out):
 
 
 @njit(cache=True)
-def _grow_int(A, rows):
-    grown = np.empty((rows, A.shape[1]), dtype=np.int64)
-    for i in range(A.shape[0]):
-        for j in range(A.shape[1]):
-            grown[i, j] = A[i, j]
-    return grown
-
-
-@njit(cache=True)
-def _grow_float(A, rows):
-    grown = np.empty((rows, A.shape[1]))
+def _grow_rows(A, rows):
+    """A copy of the 2-D array A with ``rows`` rows (the new ones zero)."""
+    grown = np.zeros((rows, A.shape[1]), dtype=A.dtype)
     for i in range(A.shape[0]):
         for j in range(A.shape[1]):
             grown[i, j] = A[i, j]
@@ -477,15 +468,8 @@ def _grow_float(A, rows):
 
 @njit(cache=True)
 def _grow_vector(a, size):
-    grown = np.empty(size)
-    for i in range(a.shape[0]):
-        grown[i] = a[i]
-    return grown
-
-
-@njit(cache=True)
-def _grow_flags(a, size):
-    grown = np.zeros(size, dtype=np.bool_)
+    """A copy of the vector a with ``size`` entries (the new ones zero: False for flags)."""
+    grown = np.zeros(size, dtype=a.dtype)
     for i in range(a.shape[0]):
         grown[i] = a[i]
     return grown

@@ -54,8 +54,8 @@ def batch_hull_epsilon(points: np.ndarray, groups: int = 0) -> np.ndarray:
         points, groups=groups, parallel=points.shape[0] >= PARALLEL_FROM
     )
     for b in np.flatnonzero(status != OK):
-        if groups:
-            eps[b] = minkowski_epsilon(np.split(points[b].T, groups, axis=1))[0]
+        if groups:  # (the polytope declined it already: straight to qhull)
+            eps[b] = _qhull_minkowski_epsilon(np.split(points[b].T, groups, axis=1))[0]
         else:
             eps[b] = _qhull_epsilon(points[b])[0]
     return eps
@@ -83,7 +83,13 @@ def minkowski_epsilon(sets: Sequence[np.ndarray]) -> tuple[float, np.ndarray, in
         eps, normals, facets, status = batch_epa_epsilon(points[None], groups=len(sets))
         if status[0] == OK:
             return float(eps[0]), normals[0], int(facets[0])
-    sums = math.prod(k + 1 for k in sizes)
+    return _qhull_minkowski_epsilon(sets)
+
+
+def _qhull_minkowski_epsilon(sets: Sequence[np.ndarray]) -> tuple[float, np.ndarray, int]:
+    """:func:`minkowski_epsilon` by qhull on the sum's enumerated vertices, refused above
+    :data:`MAX_LINF_SUMS` of them."""
+    sums = math.prod(k + 1 for k in (s.shape[1] for s in sets))
     if sums > MAX_LINF_SUMS:
         raise HullError(
             f"the expanding polytope could not measure this Linf grasp wrench space (contacts of "

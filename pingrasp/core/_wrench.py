@@ -45,11 +45,6 @@ def conditioning(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         spread = max(max(abs(x - cx), abs(y - cy), abs(z - cz)) for x, y, z in rows)
         value = 1.0 / spread if spread > 0.0 else 1.0
         return np.array([cx, cy, cz]), np.array(value if math.isfinite(value) else 1.0)
-    if points.ndim == 2 and len(points):  # one grasp: plain floats for the scale
-        centre = points.mean(axis=0)
-        spread = float(np.abs(points - centre).max())
-        value = 1.0 / spread if spread > 0.0 else 1.0
-        return centre, np.array(value if math.isfinite(value) else 1.0)
     if points.shape[-2] == 0:
         return np.zeros((*points.shape[:-2], 3)), np.ones(points.shape[:-2])
     centre = points.mean(axis=-2)
