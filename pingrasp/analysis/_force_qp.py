@@ -28,7 +28,6 @@ __all__ = [
     "block_halfspaces",
     "certificate_problem",
     "cone_halfspaces",
-    "cone_matrices",
     "daqp_forces",
     "daqp_forces_many",
     "failed_forces",
@@ -251,26 +250,6 @@ FORCE_QP_ITERATIONS = 300
 def block_edges(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
     """Block-diagonal edges E (:math:`f = E\alpha`) of the contacts' friction cones."""
     return block_diag(contact_edge_list(contacts, cone_edges, planar=planar))
-
-
-def cone_matrices(
-    contacts: Sequence[Contact], cone_edges: int, planar: bool
-) -> tuple[np.ndarray, np.ndarray]:
-    """Block-diagonal halfspaces C (:math:`C f \\ge 0`) and edges E (:math:`f = E\\alpha`) of the
-    contacts' (inscribed or planar) friction cones."""
-    contacts = check_contacts(contacts)
-    edges = contact_edge_list(contacts, cone_edges, planar=planar)
-    halfspaces = [
-        cone_halfspaces(
-            c.model,
-            c.mu,
-            cone_edges,
-            c.torsion_mu,
-            tangent=planar_tangents(c.oMc.rotation) if planar else None,
-        )
-        for c in contacts
-    ]
-    return block_diag(halfspaces), block_diag(edges)
 
 
 def block_diag(blocks: Sequence[np.ndarray]) -> np.ndarray:
