@@ -389,7 +389,7 @@ def solve_gauge(problem: DenseQP, settings: SolverSettings) -> QPSolution:
 def kernel_outcome(
     W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
 ) -> tuple[GaugeOutcome | None, bool]:
-    """One compiled pass (:func:`pingrasp.analysis._kernels.batch_closure`: conditioning, rank screen,
+    """One compiled pass (:func:`pingrasp.analysis._kernels.closure_single`: conditioning, rank screen,
     simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
     it does not decide, and whether the simplex ran (the rank screen passed)."""
     from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, closure_single

@@ -2,9 +2,10 @@
 
 :func:`~pingrasp.core.grasp.batch_grasp_map` builds G from points and normals with array
 operations; for one contact model and frames from :func:`~pingrasp.core.contact.tangent_basis`
-(no x-axis hints) this kernel writes the same numbers, by the same formulas in the same order,
-without the (B, n, 3, 3) temporaries (about 10x faster for thousands of grasps; the tests
-compare the two).
+(no x-axis hints) this kernel evaluates the same formulas in the same order, without the
+(B, n, 3, 3) temporaries (about 8x faster for thousands of grasps). The numbers agree to
+rounding, not bit for bit (the compiled products may be fused into multiply-adds); the tests
+compare the two to 1e-14.
 """
 
 from __future__ import annotations
