@@ -221,7 +221,7 @@ def test_planar_two_finger_threshold_is_exact(mu):
 
 
 @pytest.mark.parametrize(("factor", "expected"), [(0.99, True), (1.01, False)])
-def test_exact_cones_decide_where_pyramids_cannot(factor, expected):
+def test_exact_cones_decide_where_pyramids_cannot(factor, expected, monkeypatch):
     # Internal forces of three fingers lie in their plane; with normals tilted out of it by beta the
     # best one (radial) makes the angle beta with each normal: closure iff tan(beta) < mu, exactly.
     mu = 0.5
@@ -230,11 +230,20 @@ def test_exact_cones_decide_where_pyramids_cannot(factor, expected):
     assert not pyramid.is_force_closure  # the 8-edge inner pyramid is too small either way
     exact = pg.force_closure(contacts, cone="exact")
     assert exact.is_force_closure is expected and exact.cone == "exact"
-    assert exact.status in ("force_closure", "not_force_closure", "boundary")
-    # The certificate's own pyramid, checked by linprog.
-    W = pg.primitive_wrenches(contacts, cone_edges=exact.cone_edges, outer=not expected)
+    assert exact.status in ("force_closure", "not_force_closure")
+    # Fine pyramids, checked by linprog, agree: the inscribed one holds it, the circumscribed not.
+    W = pg.primitive_wrenches(contacts, cone_edges=64, outer=not expected)
     assert linprog_closure(W) is expected
-    # Too coarse a limit leaves it undecided, and says so.
+    # Where the exact polytope cannot be built, pyramids refine; too coarse a limit says so.
+    from pingrasp.analysis import closure
+
+    def unbuilt(contacts, tol):
+        outcome = pg.analysis._gauge.GaugeOutcome("force_closure", 0.0, None, None, 0.0, "", 0)
+        return outcome, None, None
+
+    monkeypatch.setattr(closure, "exact_closure", unbuilt)
+    refined = pg.force_closure(contacts, cone="exact")
+    assert refined.is_force_closure is expected and refined.cone_edges >= 16
     limited = pg.force_closure(contacts, cone="exact", cone_edges=8, max_cone_edges=8)
     assert limited.status == "undecided" and not limited.is_force_closure
 
@@ -243,20 +252,16 @@ def test_exact_agrees_with_pyramid_away_from_the_boundary():
     rng = np.random.default_rng(11)
     for _ in range(20):
         contacts = random_grasp(rng, 3, "point_friction")
-        exact = pg.force_closure(contacts, cone="exact", max_cone_edges=64)
-        if exact.status == "undecided":
-            continue
-        fine_inner = linprog_closure(pg.primitive_wrenches(contacts, cone_edges=exact.cone_edges))
-        fine_outer = linprog_closure(
-            pg.primitive_wrenches(contacts, cone_edges=exact.cone_edges, outer=True)
-        )
-        # The exact verdict is the one that decided it: closure certified by the inscribed
-        # pyramids, non-closure by the circumscribed ones.
+        exact = pg.force_closure(contacts, cone="exact")
+        fine_inner = linprog_closure(pg.primitive_wrenches(contacts, cone_edges=64))
+        fine_outer = linprog_closure(pg.primitive_wrenches(contacts, cone_edges=64, outer=True))
+        # Closure of the inscribed pyramids implies exact closure, which implies closure of the
+        # circumscribed ones.
+        if fine_inner:
+            assert exact.is_force_closure
         if exact.is_force_closure:
-            assert fine_inner
-        else:
-            assert not fine_outer
-        assert fine_inner <= fine_outer  # inner closure implies outer closure
+            assert fine_outer
+        assert fine_inner <= fine_outer
 
 
 @given(poses)

@@ -73,6 +73,7 @@ from ._gauge import (
     planar_edges,
     wrench_set,
 )
+from .cones import exact_closure
 
 __all__ = [
     "CONES",
@@ -226,10 +227,13 @@ def force_closure(
             must lie in the object's x-y plane with in-plane normals; the planar Coulomb cone is
             used exactly (2 edges), ``cone_edges`` is then unused.
         cone: ``"pyramid"``: the inscribed pyramid with ``cone_edges`` edges. ``"exact"``: the verdict
-            for the true quadratic cones (seed eq. 18): the inscribed pyramid certifies closure, the
-            circumscribed one certifies non-closure; k doubles from ``cone_edges`` until one of them
-            decides or ``max_cone_edges`` is passed (then ``status="undecided"``).
-        max_cone_edges: the refinement limit for ``cone="exact"``.
+            for the true quadratic cones (seed eq. 18), with no tangent axes, by the exact-cone
+            polytope of :mod:`pingrasp.analysis.cones` (the margin is the exact gauge, the limit of
+            the pyramid margins; ``"boundary"`` within ``tol``; ``solver_status="EXACT_CONES"``,
+            ``cone_edges=0``). Where that polytope cannot be built, pyramids decide: the inscribed
+            one certifies closure, the circumscribed one non-closure, k doubling from
+            ``cone_edges`` up to ``max_cone_edges`` (then ``status="undecided"``).
+        max_cone_edges: the refinement limit of that fallback.
         tol: margin within which the grasp counts as on the boundary [-].
         settings: proxsuite tolerances and limits.
         solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp.analysis._kernels`), certified like
@@ -264,6 +268,40 @@ def force_closure(
             iterations=outcome.iterations,
         )
     max_cone_edges = check_edge_count(max_cone_edges, "max_cone_edges")
+    outcome, forces, _ = exact_closure(contacts, tol)
+    if outcome.status == "degenerate":
+        flat, edges = _closure_with(contacts, cone_edges, False, False, settings, tol, solver)
+        if flat.status == "degenerate":  # the pyramids span the sections' affine hull
+            return _result(flat, edges, cone="exact", cone_edges=0, wrench_dim=6, iterations=0)
+    elif outcome.status != "force_closure" or forces is not None:
+        return ClosureResult(
+            is_force_closure=outcome.status == "force_closure",
+            margin=1.0 - outcome.gauge if outcome.status == "force_closure" else 0.0,
+            status=outcome.status,
+            internal_forces=forces,
+            unresisted_wrench=outcome.separator,
+            certificate=outcome.certificate,
+            gauge=outcome.gauge,
+            solver_status=outcome.solver_status,
+            iterations=0,
+            cone="exact",
+            cone_edges=0,
+            wrench_dim=6,
+        )
+    return _refined_closure(contacts, cone_edges, max_cone_edges, settings, tol, solver)
+
+
+def _refined_closure(
+    contacts: list[Contact],
+    cone_edges: int,
+    max_cone_edges: int,
+    settings: SolverSettings,
+    tol: float,
+    solver: str,
+) -> ClosureResult:
+    """The exact-cone verdict by pyramids, where the exact polytope could not be built: the
+    inscribed pyramid certifies closure, the circumscribed one non-closure, k doubling up to
+    ``max_cone_edges`` (then ``"undecided"``)."""
     iterations, k = 0, cone_edges
     while True:
         inner, edges = _closure_with(contacts, k, False, False, settings, tol, solver)

@@ -28,8 +28,8 @@ from .._validation import (
 from ..core.contact import Contact, ContactModel, check_contacts
 from ..core.grasp import grasp_map, planar_grasp_map, scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
-from ..errors import InvalidInputError
-from ._gauge import closure_outcome, wrench_set
+from ..errors import InvalidInputError, SolverError
+from ._gauge import CONES, closure_outcome, wrench_set
 from ._hull import (
     MAX_L1_WRENCHES,
     MAX_LINF_SUMS,
@@ -39,6 +39,7 @@ from ._hull import (
     minkowski_vertices,
 )
 from .closure import MARGIN_TOL, RANK_TOL
+from .cones import exact_closure, exact_epsilon
 from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon, peer_wrenches
 
 __all__ = [
@@ -75,6 +76,11 @@ class EpsilonResult:
         convention: whose definition of epsilon (:data:`pingrasp.analysis.conventions.CONVENTIONS`).
         reported: the number that tool itself reports (its sentinel or transform, see
             :mod:`pingrasp.analysis.conventions`); epsilon for pingrasp's own.
+        cone: ``"pyramid"`` (inscribed pyramids of ``cone_edges`` edges) or ``"exact"`` (the
+            Coulomb cones themselves, :mod:`pingrasp.analysis.cones`).
+        upper_bound: with ``cone="exact"``, the certified upper end of the bracket whose lower end
+            is ``epsilon`` (they meet to :data:`pingrasp.analysis.cones.EXACT_TOL` of the set's
+            size); None for pyramids, whose epsilon is exact for the pyramid [N].
     """
 
     epsilon: float
@@ -84,6 +90,8 @@ class EpsilonResult:
     num_facets: int
     convention: str = "pingrasp"
     reported: float | None = None
+    cone: str = "pyramid"
+    upper_bound: float | None = None
 
 
 def ferrari_canny(
@@ -99,6 +107,7 @@ def ferrari_canny(
     convention: str = "pingrasp",
     extent: ObjectExtent | None = None,
     soft_finger_radius: float | None = None,
+    cone: str = "pyramid",
 ) -> EpsilonResult:
     """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
 
@@ -134,6 +143,11 @@ def ferrari_canny(
             is then the tool's own number, or derived from ``extent`` by its rule).
         extent: the object's centre of mass, bounding box and max radius, for the peers' rules.
         soft_finger_radius: Dex-Net's soft-finger model with this finger radius [m].
+        cone: ``"pyramid"`` (the inscribed pyramids above) or ``"exact"``: the GWS of the Coulomb
+            (and soft-finger) cones themselves, with closure decided for them too, and no tangent
+            axes at all (:mod:`pingrasp.analysis.cones`): rotating a contact frame about its
+            normal cannot change it. ``cone_edges`` is then unused; planar grasps are exact
+            already.
 
     Returns:
         An :class:`EpsilonResult`.
@@ -151,6 +165,10 @@ def ferrari_canny(
     settings = check_settings(settings)
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
+    if cone not in CONES:
+        raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
+    if cone == "exact" and not planar:
+        return _exact_ferrari_canny(contacts, norm, torque_scale, tol, settings)
     W, edges = wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm)
     outcome = closure_outcome(W, points, planar, settings, tol)
@@ -166,6 +184,34 @@ def ferrari_canny(
             [W[:, a:b] for a, b in itertools.pairwise(sizes)]
         )
     return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+
+
+def _exact_ferrari_canny(
+    contacts: list[Contact], norm: str, torque_scale: float, tol: float, settings: SolverSettings
+) -> EpsilonResult:
+    """:func:`ferrari_canny` with ``cone="exact"``: closure for the exact cones, then epsilon."""
+    outcome, _, _ = exact_closure(contacts, tol)
+    if outcome.status != "force_closure":
+        separator = outcome.separator
+        if separator is None:  # a flat set: the pyramids' rank test gives the unresisted wrench
+            W, _ = wrench_set(contacts, 8, False, False)
+            points = np.array([c.oMc.translation for c in contacts])
+            separator = closure_outcome(W, points, False, settings, tol).separator
+        if separator is None:  # pragma: no cover - a flat set always has its normal
+            raise SolverError("exact-cone closure", "EXACT_CONES_FLAT", 0, 0.0, 0.0)
+        separator = scale_torques(separator, 1.0 / torque_scale, False)
+        weakest = separator / np.linalg.norm(separator)
+        return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
+    bounds = exact_epsilon(contacts, norm, torque_scale)
+    return EpsilonResult(
+        bounds.low,
+        bounds.normal,
+        norm,
+        torque_scale,
+        bounds.facets,
+        cone="exact",
+        upper_bound=bounds.high,
+    )
 
 
 def _peer_ferrari_canny(

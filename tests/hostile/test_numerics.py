@@ -102,7 +102,8 @@ def test_a_grasp_far_from_the_origin_is_as_easy_as_one_at_it(distance):
 
 def test_soft_fingers_at_the_friction_angle_are_decided_exactly():
     # Two soft fingers whose normals are tilted by beta from the line between them: force closure
-    # for the true cones iff beta < atan(mu). At atan(1) + 1e-4 the 256-edge outer pyramid decides.
+    # for the true cones iff beta < atan(mu), decided by the exact cones (pyramids took 256 edges
+    # and 34 s).
     def pinch(beta):
         return [
             pg.Contact.from_point_normal(
@@ -112,7 +113,7 @@ def test_soft_fingers_at_the_friction_angle_are_decided_exactly():
         ]
 
     above = pg.force_closure(pinch(np.arctan(1.0) + 1e-4), cone="exact")
-    assert above.status == "not_force_closure" and above.cone_edges == 256
+    assert above.status == "not_force_closure" and above.solver_status == "EXACT_CONES"
     below = pg.force_closure(pinch(np.arctan(1.0) - 1e-2), cone="exact")
     assert below.is_force_closure
 
