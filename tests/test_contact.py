@@ -207,3 +207,60 @@ def test_negative_mu_is_rejected_by_every_cone_function():
         pg.in_friction_cone([0, 0, 1.0], SOFT, 0.5)
     with pytest.raises(pg.InvalidInputError, match="tol must be >= 0"):
         pg.in_friction_cone([0, 0, 1.0], POINT, 0.5, tol=-1e-3)
+
+
+@pytest.mark.parametrize("z", [1e-15, -1e-15, 0.0, -0.0, 1e-300, -1e-300])
+def test_horizontal_normals_do_not_flip_their_tangents_on_noise(z):
+    # A side grasp's normal is horizontal; float noise in its z component (a mesh in mm scaled to
+    # m) must not turn its friction pyramid: the frames agree with the noiseless one to rounding,
+    # in the one-grasp frame, the batch basis and the compiled grasp maps alike.
+    for angle in np.linspace(0.0, 2 * np.pi, 7):
+        clean = np.array([np.cos(angle), np.sin(angle), 0.0])
+        noisy = np.array([np.cos(angle), np.sin(angle), z])
+        noisy /= np.linalg.norm(noisy)
+        reference = pg.tangent_basis(clean)
+        np.testing.assert_allclose(pg.tangent_basis(noisy), reference, atol=1e-14)
+        frame = pg.contact_frame(np.zeros(3), noisy).rotation
+        np.testing.assert_allclose(frame, reference, atol=1e-14)
+    points = 0.05 * np.array([[1.0, 0, 0.01], [-0.5, 0.8, -0.01], [-0.5, -0.8, 0.02]])
+    normals = -points / np.linalg.norm(points, axis=1, keepdims=True)
+    normals[:, 2] = 0.0
+    noisy = normals.copy()
+    noisy[:, 2] = z
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    noisy /= np.linalg.norm(noisy, axis=1, keepdims=True)
+    grasps = [
+        [
+            pg.Contact.from_point_normal(p, n, "point_friction", 0.4)
+            for p, n in zip(points, m, strict=True)
+        ]
+        for m in (normals, noisy)
+    ]
+    a, b = (pg.ferrari_canny(g, object_radius=0.06).epsilon for g in grasps)
+    assert a > 0 and abs(a - b) <= 1e-9 * a
+    maps = pg.batch_grasp_map(
+        np.stack([points, points]), np.stack([normals, noisy]), "point_friction"
+    )
+    np.testing.assert_allclose(maps[0], maps[1], atol=1e-14)
+
+
+def test_tangent_frames_are_orthonormal_up_to_the_seam():
+    # The positive branch loses orthogonality as n nears -e_z; the re-projection keeps the frames
+    # orthonormal to rounding all the way to the seam, where Duff's negative branch takes over.
+    rng = np.random.default_rng(0)
+    for gap in (1e-1, 1e-6, 1e-12, 1e-15, 0.0):
+        tangent = rng.normal(size=(200, 2))
+        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        angle = np.sqrt(2 * gap)
+        normals = np.column_stack([np.sin(angle) * tangent, np.full(200, -np.cos(angle))])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        R = pg.tangent_basis(normals)
+        np.testing.assert_allclose(
+            np.swapaxes(R, -1, -2) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-14
+        )
+        np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-14)
+        for n, frame in zip(normals[:5], R[:5], strict=True):
+            np.testing.assert_array_equal(pg.contact_frame(np.zeros(3), n).rotation, frame)
+    np.testing.assert_array_equal(
+        pg.tangent_basis(np.array([0.0, 0.0, -1.0]))[:, :2], [[1, 0], [0, -1], [0, 0]]
+    )

@@ -4,13 +4,16 @@ circle grasps and on random grasps."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp.analysis.conventions import ObjectExtent, peer_epsilon
+from pingrasp.analysis.conventions import ObjectExtent, peer_epsilon, peer_wrenches
 
 
 def grasps():
@@ -51,18 +54,12 @@ def min_norm_in_simplex(vertices: np.ndarray) -> float:
 
 @pytest.mark.parametrize(("name", "points", "normals", "mu"), GRASPS, ids=[g[0] for g in GRASPS])
 def test_dexnet_epsilon_is_the_min_over_facets_of_the_min_norm_point(name, points, normals, mu):
-    # Dex-Net: forces n + mu (t1 cos + t2 sin) (t1, t2 from the SVD of n, right handed), torques
-    # about the centre of mass times 1 / median(bbox max), epsilon = min over the triangulated
-    # facets of the min-norm point of the facet (a QP per facet).
+    # Dex-Net's measurement: torques about the centre of mass times 1 / median(bbox max), epsilon
+    # = min over the triangulated facets of the min-norm point of the facet (a QP per facet),
+    # re-derived here on the convention's wrenches; the wrenches themselves (the aligned tangents)
+    # are checked against Dex-Net's own code in test_dexnet_as_dexnets_own_code_computes_it.
     scale = 1.0 / np.median(EXTENT.aabb_max)
-    columns = []
-    for p, n in zip(points, normals, strict=True):
-        U = np.linalg.svd(n.reshape(3, 1))[0]
-        t1, t2 = U[:, 1], U[:, 2] * (1 if np.cross(U[:, 1], U[:, 2]) @ n > 0 else -1)
-        for j in range(8):
-            f = n + mu * (np.cos(2 * np.pi * j / 8) * t1 + np.sin(2 * np.pi * j / 8) * t2)
-            columns.append(np.r_[f, scale * np.cross(p - EXTENT.centre_of_mass, f)])
-    G = np.array(columns).T
+    G, _ = peer_wrenches(points, normals, "dexnet", mu=mu, cone_edges=8, extent=EXTENT)
     result = peer_epsilon(points, normals, "dexnet", mu=mu, extent=EXTENT)
     assert result.torque_scale == pytest.approx(scale)
     if not result.force_closure:
@@ -80,7 +77,7 @@ def test_dexnet_epsilon_is_the_min_over_facets_of_the_min_norm_point(name, point
 @pytest.mark.parametrize(("name", "points", "normals", "mu"), GRASPS, ids=[g[0] for g in GRASPS])
 def test_graspit_epsilon_is_the_min_plane_offset_with_its_sentinel(name, points, normals, mu):
     # GraspIt!: tangent x = n cross e_x (e_z when n is along x), torques (r x f) / maxRadius about
-    # the centre of gravity; qhull "Qx C-0.0001"; -1 when a plane has a positive offset.
+    # the centre of gravity; qhull "Qx QJ C-0.0001" (src/gws.cpp); -1 when a plane has a positive offset.
     columns = []
     for p, n in zip(points, normals, strict=True):
         x = np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 1 - 1e-15 else np.cross(n, [0, 0, 1.0])
@@ -92,7 +89,7 @@ def test_graspit_epsilon_is_the_min_plane_offset_with_its_sentinel(name, points,
     W = np.array(columns)
     result = peer_epsilon(points, normals, "graspit", mu=mu, extent=EXTENT)
     try:
-        offsets = ConvexHull(W, qhull_options="Qx C-0.0001").equations[:, -1]
+        offsets = ConvexHull(W, qhull_options="Qx QJ C-0.0001").equations[:, -1]
     except Exception:
         assert result.reported == -1.0
         return
@@ -189,7 +186,53 @@ def test_graspit_volume_is_qhulls_volume_of_its_wrenches():
             ]
         ]
     )
-    expected = ConvexHull(W, qhull_options="Qx C-0.0001").volume
+    expected = ConvexHull(W, qhull_options="Qx QJ C-0.0001").volume
     assert pg.gws_volume(cs, convention="graspit", extent=EXTENT) == pytest.approx(
         expected, rel=1e-12
     )
+
+
+def test_dexnet_as_dexnets_own_code_computes_it():
+    # tests/data/peers/dexnet.json: Dex-Net's contacts.py and quality.py (commit in the file) run
+    # unmodified by scripts/peers/dexnet.py, with cvxopt and pyhull, on 61 fixed grasps. Its
+    # friction cones come from tangents(align_axes=True), which pingrasp's convention follows.
+    data = json.loads((Path(__file__).parent / "data" / "peers" / "dexnet.json").read_text())
+    assert data["commit"].startswith("cccf933")
+    compared = 0
+    for grasp in data["grasps"]:
+        ours = peer_epsilon(
+            np.array(grasp["points"]),
+            np.array(grasp["inward_normals"]),
+            "dexnet",
+            mu=data["mu"],
+            cone_edges=data["cone_edges"],
+            torque_scale=grasp["torque_scaling"],
+        )
+        if ours.force_closure:
+            compared += 1
+            # Dex-Net's per-facet distances are cvxopt QPs (tolerances about 1e-7).
+            assert ours.epsilon == pytest.approx(grasp["epsilon"], rel=1e-6)
+        else:
+            # The documented difference: Dex-Net measures grasps whose origin lies outside the
+            # hull by less than its wrench_norm_thresh (1e-3); pingrasp's exact LP says 0.
+            assert grasp["epsilon"] < 1e-3
+    assert compared >= 20
+
+
+def test_dexgraspbench_as_its_own_code_computes_it():
+    # tests/data/peers/dexgraspbench.json: DexGraspBench's calcu_q1_metric (q1.py, base.py,
+    # rot_util.py at the commit in the file) run unmodified by scripts/peers/dexgraspbench.py.
+    data = json.loads((Path(__file__).parent / "data" / "peers" / "dexgraspbench.json").read_text())
+    assert data["commit"].startswith("1e7a5a6")
+    # Its friction angles are float32 sines, and NumPy builds differ in the last bit of those
+    # (1.26 against 2.4: 3e-9 here); with the NumPy that ran it the numbers agree to rounding.
+    same = np.__version__ == data["ran_with"]["numpy"]
+    for grasp in data["grasps"]:
+        ours = peer_epsilon(
+            np.array(grasp["points"]),
+            np.array(grasp["inward_normals"]),
+            "dexgraspbench",
+            mu=data["mu"],
+            cone_edges=data["cone_edges"],
+        )
+        assert ours.reported == pytest.approx(grasp["reported"], abs=1e-15 if same else 1e-8)

@@ -31,7 +31,9 @@ def test_kernel_margins_equal_highs_and_its_separators_hold(n):
     for b in range(200):
         assert margin[b] == pytest.approx(linprog_margin(W[b]), abs=1e-9)
         alpha = beta[b] + margin[b] / W.shape[2]
-        np.testing.assert_allclose(W[b] @ alpha, 0.0, atol=1e-12)  # an internal force
+        # W alpha = 0 to rounding, which is relative to sum_j |alpha_j| |w_j| (|w_j| ~ 1 here):
+        # 1 for a force-closure alpha, larger where a negative margin makes entries negative.
+        np.testing.assert_allclose(W[b] @ alpha, 0.0, atol=1e-12 * np.abs(alpha).sum())
         assert alpha.sum() == pytest.approx(1.0, abs=1e-12)
         if margin[b] < -1e-9:  # the dual's direction separates the origin from every wrench
             u = -y[b] / np.linalg.norm(y[b])

@@ -27,13 +27,15 @@ For a contact at p with inward unit normal n, friction coefficient mu, k edges, 
   1e-3 of the closure boundary. Reported: epsilon, or 0.
 - ``"graspit"``: ``graspit-simulator/graspit``, ``src/contact/contact.cpp``
   (``Contact::wrenchFromFrictionEdge``, ``computeWrenches``; tangents from the normal crossed
-  with x, or with z when the normal is along x), ``src/gws.cpp`` (``L1GWS::build``, qhull with
-  ``Qx C-0.0001``) and ``src/quality.cpp`` (``QualEpsilon::evaluate``). Forces as Dex-Net's,
+  with x, or with z when the normal is along x), ``src/gws.cpp``
+  (``GWS::buildHyperplanesFromWrenches``: qhull with ``Pp n Qx QJ C-0.0001``, at commit 83a6d4c;
+  ``Pp`` and ``n`` only set its output, so pingrasp passes ``Qx QJ C-0.0001``) and ``src/quality.cpp`` (``QualEpsilon::evaluate``). Forces as Dex-Net's,
   torques :math:`(p - c)\\times f_j / R` with R the object's maximum radius about its centre of
   gravity c (``getMaxRadius``). Epsilon: the smallest :math:`-b` over the hull's facet planes
   :math:`a^T w + b = 0`; reported -1 when a facet has the origin on its outer side (not force
-  closure). qhull's ``C-0.0001`` pre-merge makes GraspIt!'s hull depend on the last bits of the
-  wrenches: its volume is reproduced to about 1e-4 relative, its epsilon to rounding.
+  closure). ``QJ`` joggles the input (qhull's own random perturbation, about 1e-11 relative, from
+  its fixed default seed), so the hull is simplicial and its facets move by that much. GraspIt!'s
+  C++ is not run here (it needs Qt and Coin3D); this is a literal reading of those files.
 - ``"dexgraspbench"``: ``DexGraspBench``, ``src/task/fc_metric/base.py``
   (``build_grasp_matrix``), ``q1.py`` (``calcu_q1_metric``) and ``src/util/rot_util.py``
   (``np_normal_to_rot``). Contact positions centred on their mean and divided by their mean
@@ -62,10 +64,21 @@ from .._validation import (
 )
 from ..errors import InvalidInputError
 
-__all__ = ["CONVENTIONS", "ObjectExtent", "PeerEpsilon", "peer_epsilon", "peer_wrenches"]
+__all__ = [
+    "CONVENTIONS",
+    "GRASPIT_QHULL",
+    "ObjectExtent",
+    "PeerEpsilon",
+    "peer_epsilon",
+    "peer_wrenches",
+]
 
 #: Names of the epsilon conventions (``"pingrasp"`` is :func:`pingrasp.ferrari_canny`).
 CONVENTIONS = ("pingrasp", "dexnet", "graspit", "dexgraspbench")
+
+#: GraspIt!'s qhull options (``src/gws.cpp``, ``GWS::buildHyperplanesFromWrenches``), less the
+#: output-only ``Pp n``.
+GRASPIT_QHULL = "Qx QJ C-0.0001"
 
 
 @dataclass(frozen=True)
@@ -111,16 +124,35 @@ class PeerEpsilon:
     num_facets: int
 
 
+#: Dex-Net's ``Contact3D.tangents(align_axes=True, max_samples=1000)``: the angles it tries.
+_DEXNET_SAMPLES = 1000
+
+
+def _dexnet_angles() -> np.ndarray:
+    # theta = theta + d_theta, 1000 times from 0: the same sums in the same order (accumulate).
+    steps = np.full(_DEXNET_SAMPLES, 2 * np.pi / float(_DEXNET_SAMPLES))
+    steps[0] = 0.0
+    return np.add.accumulate(steps)
+
+
+_DEXNET_THETAS = _dexnet_angles()
+
+
 def _dexnet_tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    # Dex-Net's Contact3D.tangents: the SVD of the direction gives two orthonormal tangents, made
-    # right handed. They are defined up to a rotation about n, which the L1 hull of a regular
-    # k-gon depends on; Dex-Net's own choice comes from numpy's SVD, reproduced here.
+    # Dex-Net's Contact3D.tangents (contacts.py): the SVD of the direction gives two orthonormal
+    # tangents, made right handed; then, as friction_cone() calls it with align_axes=True, the
+    # first tangent is turned towards the object's x axis: of the 1000 angles theta it tries,
+    # the first whose cos(theta) x + sin(theta) y has the largest (and positive) x component.
     direction = normal.reshape(3, 1)
     U, _, _ = np.linalg.svd(direction)
     x, y = U[:, 1], U[:, 2]
     if np.cross(x, y) @ normal < 0:
         y = -y
-    return x, y
+    along = np.cos(_DEXNET_THETAS) * x[0] + np.sin(_DEXNET_THETAS) * y[0]
+    best = int(np.argmax(along)) if along.max() > 0 else 0
+    theta = _DEXNET_THETAS[best]
+    v = np.cos(theta) * x + np.sin(theta) * y
+    return v, np.cross(normal, v)
 
 
 def _graspit_tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -226,7 +258,7 @@ def peer_wrenches(
             f = n + mu * (t1 * c + t2 * s)
             torque = np.cross(p - centre, f)
             # GraspIt! divides by its max radius, Dex-Net multiplies by torque_scaling: the same
-            # number, rounded differently (which qhull's C-0.0001 pre-merge can notice).
+            # number, rounded differently.
             torque = torque / radius if convention == "graspit" else scale * torque
             columns.append(np.concatenate([f, torque]))
     if soft_finger_radius is not None:
@@ -283,7 +315,7 @@ def peer_epsilon(
         )
     if convention == "graspit":
         try:
-            hull = ConvexHull(W.T, qhull_options="Qx C-0.0001")
+            hull = ConvexHull(W.T, qhull_options=GRASPIT_QHULL)
         except QhullError:  # GraspIt!'s "0 volume, quick exit": no hyperplanes
             return PeerEpsilon(0.0, -1.0, convention, scale, False, nan, 0)
         offsets = hull.equations[:, -1]

@@ -69,9 +69,11 @@ class MinWeight:
 
 
 def _frame_jacobians(n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Duff et al.'s tangents x(n), y(n) and their Jacobians (3, 3) w.r.t. (n_x, n_y, n_z)."""
+    """The tangents x(n), y(n) of :func:`~pingrasp.tangent_basis` (its formula, without the
+    re-projection below n_z = -1/2, which moves them by rounding only) and their Jacobians (3, 3)
+    w.r.t. (n_x, n_y, n_z)."""
     nx, ny, nz = n
-    s = 1.0 if nz >= 0.0 else -1.0
+    s = 1.0 if nz > -1.0 else -1.0
     a = -1.0 / (s + nz)
     b = nx * ny * a
     da = np.array([0.0, 0.0, a * a])  # d a / d n

@@ -40,7 +40,7 @@ from ._hull import (
 )
 from .closure import MARGIN_TOL, RANK_TOL
 from .cones import exact_closure, exact_epsilon
-from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon, peer_wrenches
+from .conventions import CONVENTIONS, GRASPIT_QHULL, ObjectExtent, peer_epsilon, peer_wrenches
 
 __all__ = [
     "MAX_L1_WRENCHES",
@@ -272,7 +272,7 @@ def gws_volume(
     not (a large volume says the grasp resists many wrenches well, not that it resists all); it is
     0 when the hull is flat. Scaling the torques by s multiplies it by :math:`s^3` (spatial) or s
     (planar). With ``convention="graspit"`` (or another peer of :mod:`pingrasp.analysis.conventions`) it is
-    the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx C-0.0001``).
+    the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx QJ C-0.0001``).
     """
     if convention != "pingrasp":
         contacts = check_contacts(contacts)
@@ -288,7 +288,7 @@ def gws_volume(
             extent=extent,
             torque_scale=scale,
         )
-        options = "Qx C-0.0001" if convention == "graspit" else None
+        options = GRASPIT_QHULL if convention == "graspit" else None
         try:
             return float(ConvexHull(W.T, qhull_options=options).volume)
         except QhullError:  # a flat set: GraspIt!'s "0 volume, quick exit"

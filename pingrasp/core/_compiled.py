@@ -24,13 +24,20 @@ def _fill(points, normals, columns, G):
     for b in range(B):
         for i in range(n):
             nx, ny, nz = normals[b, i, 0], normals[b, i, 1], normals[b, i, 2]
-            # tangent_basis (Duff et al.): columns x, y, n.
-            sign = 1.0 if nz >= 0.0 else -1.0
+            # tangent_basis (Duff et al.'s positive branch, seam at -e_z): columns x, y, n.
+            sign = 1.0 if nz > -1.0 else -1.0
             a = -1.0 / (sign + nz)
             t = nx * ny * a
             R[0, 0], R[1, 0], R[2, 0] = 1.0 + sign * nx * nx * a, sign * t, -sign * nx
             R[0, 1], R[1, 1], R[2, 1] = t, sign + ny * ny * a, -ny
             R[0, 2], R[1, 2], R[2, 2] = nx, ny, nz
+            if nz < -0.5:  # x onto the tangent plane once more, y = n x x
+                dot = R[0, 0] * nx + R[1, 0] * ny + R[2, 0] * nz
+                x0, x1, x2 = R[0, 0] - dot * nx, R[1, 0] - dot * ny, R[2, 0] - dot * nz
+                length = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+                x0, x1, x2 = x0 / length, x1 / length, x2 / length
+                R[0, 0], R[1, 0], R[2, 0] = x0, x1, x2
+                R[0, 1], R[1, 1], R[2, 1] = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
             px, py, pz = points[b, i, 0], points[b, i, 1], points[b, i, 2]
             for c in range(k):
                 col = columns[c]

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import enum
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -233,11 +234,22 @@ def _pyramid(
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
-    """Rotations whose z axis is each given unit vector (Duff et al., 2017, branch-free).
+    """Rotations whose z axis is each given unit vector: the shortest rotation from e_z to it.
 
-    The tangent axes are a smooth function of the normal except across :math:`n_z = 0^-`, where the
-    sign switch of the construction rotates them; they are deterministic, so a frame built twice
-    from the same normal is the same frame.
+    Duff et al.'s construction (2017) on its positive branch everywhere,
+
+    .. math::
+
+        x = \\left[1 - \\frac{n_x^2}{1 + n_z},\\ -\\frac{n_x n_y}{1 + n_z},\\ -n_x\\right], \\quad
+        y = \\left[-\\frac{n_x n_y}{1 + n_z},\\ 1 - \\frac{n_y^2}{1 + n_z},\\ -n_y\\right],
+
+    is a smooth function of the normal on the whole sphere but one point, the **seam**
+    :math:`n = -e_z` (a normal straight down the object's z axis), where it takes Duff's negative
+    branch, :math:`x = e_x, y = -e_y`. Horizontal normals (side grasps), and normals that differ by
+    float noise anywhere but at the seam, get tangent axes that differ by as little. Below
+    :math:`n_z = -1/2` the formula loses :math:`\\sim 10^{-16} / (1 + n_z)` of orthogonality, so
+    there x is projected onto the tangent plane once more and y = n x x (frames orthonormal to
+    rounding everywhere). Deterministic: a frame built twice from one normal is the same frame.
 
     Args:
         normals: unit vectors of shape (..., 3) (not checked here).
@@ -246,26 +258,38 @@ def tangent_basis(normals: np.ndarray) -> np.ndarray:
         Rotation matrices of shape (..., 3, 3) with columns :math:`[x, y, n]`, :math:`x \\times y = n`.
     """
     nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
-    sign = np.where(nz >= 0.0, 1.0, -1.0)
+    sign = np.where(nz > -1.0, 1.0, -1.0)
     a = -1.0 / (sign + nz)
     b = nx * ny * a
     x = np.stack([1.0 + sign * nx * nx * a, sign * b, -sign * nx], axis=-1)
     y = np.stack([b, sign + ny * ny * a, -ny], axis=-1)
+    low = nz < -0.5
+    if np.any(low):  # (component by component, as _tangent_basis_one: the same numbers)
+        mx, my, mz = nx[low], ny[low], nz[low]
+        x0, x1, x2 = x[low][..., 0], x[low][..., 1], x[low][..., 2]
+        dot = x0 * mx + x1 * my + x2 * mz
+        x0, x1, x2 = x0 - dot * mx, x1 - dot * my, x2 - dot * mz
+        length = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        x0, x1, x2 = x0 / length, x1 / length, x2 / length
+        x[low] = np.stack([x0, x1, x2], axis=-1)
+        y[low] = np.stack([my * x2 - mz * x1, mz * x0 - mx * x2, mx * x1 - my * x0], axis=-1)
     return np.stack([x, y, normals], axis=-1)
 
 
 def _tangent_basis_one(nx: float, ny: float, nz: float) -> np.ndarray:
     """:func:`tangent_basis` of one normal, on plain floats (the same formulas, in the same order)."""
-    sign = 1.0 if nz >= 0.0 else -1.0
+    sign = 1.0 if nz > -1.0 else -1.0
     a = -1.0 / (sign + nz)
     b = nx * ny * a
-    return np.array(
-        [
-            [1.0 + sign * nx * nx * a, b, nx],
-            [sign * b, sign + ny * ny * a, ny],
-            [-sign * nx, -ny, nz],
-        ]
-    )
+    x0, x1, x2 = 1.0 + sign * nx * nx * a, sign * b, -sign * nx
+    y0, y1, y2 = b, sign + ny * ny * a, -ny
+    if nz < -0.5:
+        dot = x0 * nx + x1 * ny + x2 * nz
+        x0, x1, x2 = x0 - dot * nx, x1 - dot * ny, x2 - dot * nz
+        length = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        x0, x1, x2 = x0 / length, x1 / length, x2 / length
+        y0, y1, y2 = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
+    return np.array([[x0, y0, nx], [x1, y1, ny], [x2, y2, nz]])
 
 
 def contact_frame(
