@@ -170,7 +170,7 @@ def exact_closure(
     p, nrm = table[:, :3], table[:, 3:6]
     middle = np.concatenate([nrm.sum(axis=0), np.cross(p, nrm).sum(axis=0)]) / n
     normal = np.zeros(6)
-    t_low, t_high, facets, status, V, VS, _, _ = expand(
+    t_low, t_high, facets, status, V, VS, _, facet = expand(
         table, _NO_GROUPS, CONES, 6, middle, True, kernel_tol, True, normal
     )
     if status == DEGENERATE:
@@ -181,7 +181,7 @@ def exact_closure(
         forces = np.concatenate([_local(c, c.oMc.rotation[:, 2] / n, 0.0) for c in contacts])
         return GaugeOutcome("force_closure", 0.0, None, None, 1.0, "EXACT_CONES", 0), forces, bounds
     if 1.0 - 1.0 / t_low > tol:
-        certified = _internal_forces(contacts, table, middle, s, V, VS)
+        certified = _internal_forces(contacts, table, middle, s, V, VS, facet, t_low)
         if certified is None:  # the caller falls back on pyramids
             return GaugeOutcome("force_closure", 0.0, None, None, 0.0, "EXACT_CONES", 0), None, None
         t, forces = certified
@@ -220,10 +220,13 @@ def _internal_forces(
     scale: float,
     V: np.ndarray,
     VS: np.ndarray,
+    facet: np.ndarray,
+    t_facet: float,
 ) -> tuple[float, np.ndarray] | None:
     """The certified lower end of the ray bracket and the internal forces that certify it.
 
-    The largest t with :math:`(1 - t) \\bar c \\in \\mathrm{conv}\\{w_k\\}`, over the polytope's
+    First the deciding facet: where the ray meets its plane, at ``t_facet``, is usually inside
+    it, and then its barycentric weights are the convex combination. Otherwise the largest t with :math:`(1 - t) \\bar c \\in \\mathrm{conv}\\{w_k\\}`, over the polytope's
     support points :math:`w_k` (an LP, HiGHS), is at most :math:`t^\\star`; with its weights
     :math:`\\beta` the origin is :math:`(1 - 1/t) \\bar c + (1/t) \\sum_k \\beta_k w_k`, so the forces
     :math:`(1 - 1/t) n_i / n + (1/t) \\sum_{k \\in i} \\beta_k f_k` balance and lie strictly inside
@@ -241,21 +244,30 @@ def _internal_forces(
     n, k = len(contacts), len(V)
     size = set_size(table, _NO_GROUPS, CONES)
     W = V * size + middle  # (k, 6): the support points
-    # Variables (beta (k), t): sum beta_k w_k + t c = c, sum beta = 1, beta >= 0; maximise t.
-    A_eq = np.vstack([np.hstack([W.T, middle[:, None]]), np.r_[np.ones(k), 0.0]])
-    b_eq = np.r_[middle, 1.0]
-    bounds = [(0.0, None)] * k + [(None, None)]
-    result = linprog(np.r_[np.zeros(k), -1.0], A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
-    if result.status != 0:
-        return None
-    beta, t = np.maximum(result.x[:k], 0.0), float(result.x[k])
+    corners = V[facet].T  # the facet's vertices, in the kernel's coordinates
+    A = np.vstack([corners, np.ones(len(facet))])
+    weights = np.linalg.lstsq(A, np.r_[-middle * t_facet / size, 1.0], rcond=None)[0]
+    beta, t, sources = np.zeros(k), t_facet, VS
+    beta[facet] = weights
+    if weights.min() < 0.0:
+        # Variables (beta (k), t): sum beta_k w_k + t c = c, sum beta = 1, beta >= 0; max t.
+        A_eq = np.vstack([np.hstack([W.T, middle[:, None]]), np.r_[np.ones(k), 0.0]])
+        b_eq = np.r_[middle, 1.0]
+        bounds = [(0.0, None)] * k + [(None, None)]
+        result = linprog(
+            np.r_[np.zeros(k), -1.0], A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs"
+        )
+        if result.status != 0:
+            return None
+        beta, t = np.maximum(result.x[:k], 0.0), float(result.x[k])
+    beta = np.maximum(beta, 0.0)
     beta /= beta.sum()
     if not t > 1.0 or np.abs(W.T @ beta - (1.0 - t) * middle).max() > 1e-9 * max(1.0, t):
         return None
     forces = np.zeros((n, 3))
     torsion = np.zeros(n)
     forces[:] = (1.0 - 1.0 / t) * table[:, 3:6] / n
-    for weight, source in zip(beta, VS, strict=True):
+    for weight, source in zip(beta, sources, strict=True):
         i = int(source[0])
         forces[i] += weight * size * source[1:4] / t
         torsion[i] += weight * size * source[4] / (t * scale)

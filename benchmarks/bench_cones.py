@@ -1,0 +1,128 @@
+"""Exact friction cones: pingrasp's closure and epsilon beside a conic solver and the pyramids.
+
+    python benchmarks/bench_cones.py [--grasps 30] [--json]
+
+On random grasps of 3, 4 and 8 point contacts on a 5 cm sphere (mu 0.3 and 0.8, force closure and
+not, torque scale 1 / 5 cm), in milliseconds per grasp:
+
+* ``force_closure(cone="exact")`` beside the SOCP a skilled user writes for the same exact gauge
+  (Clarabel, ``min lambda`` over the cones; see ``tests/test_cones.py``), built once per grasp
+  and solved in the same run, and beside the 8-edge pyramid (``cone="pyramid"``);
+* ``ferrari_canny(cone="exact")`` (L1) beside the 8-edge pyramid and the 64-edge pyramid
+  (about 1e-3 from the exact value), for the force-closure grasps.
+
+The verdicts of pingrasp and Clarabel must agree wherever neither is within 1e-6 of the boundary,
+and the margins to 1e-6. The last line (``--json``) holds the medians and the worst cells; the
+issue's targets are ``exact_epsilon_vs_pyramid`` <= 3 and ``exact_closure_ms_max`` <= 5.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import pingrasp as pg
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.test_cones import clarabel_gauge  # the tests' SOCP: one definition
+
+
+def grasps(rng: np.random.Generator, n: int, mu: float, count: int) -> list[list[pg.Contact]]:
+    out = []
+    for _ in range(count):
+        p = rng.normal(size=(n, 3))
+        p *= 0.05 / np.linalg.norm(p, axis=1, keepdims=True)
+        m = -p / 0.05 + 0.4 * rng.normal(size=(n, 3))
+        m /= np.linalg.norm(m, axis=1, keepdims=True)
+        out.append(
+            [
+                pg.Contact.from_point_normal(a, b, "point_friction", mu)
+                for a, b in zip(p, m, strict=True)
+            ]
+        )
+    return out
+
+
+def timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    value = function(*args, **kwargs)
+    return value, 1e3 * (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grasps", type=int, default=30, help="grasps per cell")
+    parser.add_argument("--json", action="store_true", help="print the numbers as a JSON line")
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    warm = grasps(rng, 4, 0.5, 1)[0]
+    pg.force_closure(warm, cone="exact")
+    pg.ferrari_canny(warm, cone="exact")
+    clarabel_gauge(warm)
+    rows, agree = [], True
+    closure_all, epsilon_ratio = [], []
+    for n in (3, 4, 8):
+        for mu in (0.3, 0.8):
+            exact_ms, socp_ms, pyramid_ms, eps_ms, eps8_ms, eps64_ms = [], [], [], [], [], []
+            closures = 0
+            for contacts in grasps(rng, n, mu, args.grasps):
+                result, ms = timed(pg.force_closure, contacts, cone="exact")
+                exact_ms.append(ms)
+                gauge, ms = timed(clarabel_gauge, contacts)
+                socp_ms.append(ms)
+                pyramid_ms.append(timed(pg.force_closure, contacts)[1])
+                if abs(1.0 - gauge) > 1e-6 and result.status != "boundary":
+                    agree &= result.is_force_closure == (gauge < 1.0)
+                    if result.is_force_closure:
+                        agree &= abs(result.margin - (1.0 - gauge)) < 1e-6
+                if result.is_force_closure:
+                    closures += 1
+                    eps_ms.append(timed(pg.ferrari_canny, contacts, cone="exact")[1])
+                    eps8_ms.append(timed(pg.ferrari_canny, contacts)[1])
+                    eps64_ms.append(timed(pg.ferrari_canny, contacts, cone_edges=64)[1])
+            closure_all += exact_ms
+            row = {
+                "contacts": n,
+                "mu": mu,
+                "closure": closures,
+                "exact_closure_ms": float(np.median(exact_ms)),
+                "exact_closure_ms_max": float(np.max(exact_ms)),
+                "clarabel_ms": float(np.median(socp_ms)),
+                "pyramid_closure_ms": float(np.median(pyramid_ms)),
+            }
+            if eps_ms:
+                row |= {
+                    "exact_epsilon_ms": float(np.median(eps_ms)),
+                    "pyramid8_epsilon_ms": float(np.median(eps8_ms)),
+                    "pyramid64_epsilon_ms": float(np.median(eps64_ms)),
+                }
+                epsilon_ratio.append(np.median(eps_ms) / np.median(eps8_ms))
+            rows.append(row)
+            print(
+                f"{n} contacts, mu {mu}: {closures:2d}/{args.grasps} closure | closure "
+                f"exact {row['exact_closure_ms']:6.2f} ms (max {row['exact_closure_ms_max']:6.1f})"
+                f", Clarabel {row['clarabel_ms']:5.2f}, pyramid {row['pyramid_closure_ms']:5.2f}"
+                + (
+                    f" | epsilon exact {row['exact_epsilon_ms']:6.2f} ms, pyramid 8 "
+                    f"{row['pyramid8_epsilon_ms']:5.2f}, 64 {row['pyramid64_epsilon_ms']:6.2f}"
+                    if eps_ms
+                    else ""
+                )
+            )
+    summary = {
+        "exact_closure_ms_median": float(np.median(closure_all)),
+        "exact_closure_ms_max": float(np.max(closure_all)),
+        "exact_epsilon_vs_pyramid": float(np.max(epsilon_ratio)),
+        "verdicts_agree": bool(agree),
+    }
+    if args.json:
+        print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
