@@ -25,6 +25,7 @@ from .errors import (
 __all__ = [
     "MAX_CONE_EDGES",
     "MAX_COORDINATE",
+    "MAX_FRICTION",
     "ROTATION_TOL",
     "UNIT_NORMAL_TOL",
     "as_array",
@@ -40,6 +41,7 @@ __all__ = [
     "check_points",
     "check_positive",
     "check_se3",
+    "check_seed",
     "check_settings",
     "check_tolerance",
 ]
@@ -187,15 +189,29 @@ def as_unit_vectors(value: object, name: str, tol: float = UNIT_NORMAL_TOL) -> n
     return value / norms[..., None]
 
 
+#: The largest friction coefficient accepted (``mu`` [-], ``torsion_mu`` [m]). Measured friction
+#: coefficients stay below about 10 (rubber on glass, gecko pads); at 100 the Coulomb cone is within
+#: 0.6 degrees of a half-space, and 1e300 overflowed the wrench sets (LinAlgError in the closure's
+#: eigenvalues) instead of meaning anything.
+MAX_FRICTION = 100.0
+
+
 def check_friction(value: object, name: str) -> float:
-    """Return a friction coefficient as float after checking it is a finite real number >= 0."""
+    """Return a friction coefficient as float after checking it is a real number in
+    [0, :data:`MAX_FRICTION`]."""
     try:
         number = as_real(value, name)
     except (InvalidTypeError, InvalidInputError) as exc:
         raise InvalidFrictionError(name, value) from exc
-    if number < 0.0:
+    if not 0.0 <= number <= MAX_FRICTION:
         raise InvalidFrictionError(name, value)
     return number
+
+
+def check_seed(value: object, name: str = "seed") -> int:
+    """A random seed: an integer from 0 to 2**63 - 1 (what ``numpy.random.default_rng`` takes;
+    a float, bool, NaN or a negative number is refused, not rounded)."""
+    return check_int(value, name, 0, 2**63 - 1, "a random seed")
 
 
 def check_se3(value: object, name: str) -> pin.SE3:

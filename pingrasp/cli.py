@@ -478,6 +478,10 @@ def _cmd_plan(args) -> int:
 
     if args.n <= 0:
         raise CommandError(f"-n must be >= 1, got {args.n}")
+    if not 1 <= args.top <= 10_000:
+        raise CommandError(
+            f"--top must be from 1 to 10000 (grasps reported and written), got {args.top}"
+        )
     scene = load_scene(args.object, hand=args.hand, free_object=True)
     plan = plan_grasps(
         scene,

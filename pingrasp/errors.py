@@ -111,7 +111,7 @@ class InvalidNormalError(InvalidInputError):
 
 
 class InvalidFrictionError(InvalidInputError):
-    """A friction coefficient is negative or not finite.
+    """A friction coefficient is negative, not finite, or above 100 (``MAX_FRICTION``).
 
     Attributes:
         name: name of the coefficient (``mu`` or ``torsion_mu``).
@@ -121,7 +121,11 @@ class InvalidFrictionError(InvalidInputError):
     def __init__(self, name: str, value: object) -> None:
         self.name = name
         self.value = value
-        super().__init__(f"{name} must be a finite friction coefficient >= 0 [-], got {value!r}")
+        super().__init__(
+            f"{name} must be a finite friction coefficient from 0 to 100 [-], got {value!r} (measured "
+            "coefficients stay below about 10; at 100 the cone is within 0.6 degrees of a "
+            "half-space)"
+        )
 
 
 class UnknownContactModelError(InvalidInputError):

@@ -284,6 +284,17 @@ def _read_text(path: Path) -> str:
         ) from exc
 
 
+def _unique_keys(pairs: list[tuple[str, object]]) -> dict:
+    """A JSON object as a dict, refusing a key given twice (JSON keeps the last one silently:
+    ``"mu": 0.5, "mu": 7.0`` scored at mu 7)."""
+    document: dict = {}
+    for key, value in pairs:
+        if key in document:
+            raise ValueError(f"key {key!r} is given twice in one object; keep one")
+        document[key] = value
+    return document
+
+
 def load_grasp_file(path: str | os.PathLike) -> GraspFile:
     """Read and validate a grasp file (see the module docstring).
 
@@ -297,7 +308,7 @@ def load_grasp_file(path: str | os.PathLike) -> GraspFile:
     try:
         # Numbers parse natively: 1e400 becomes inf and a 400-digit integer stays an int; both are
         # refused when the numbers are converted below.
-        document = json.loads(text, parse_constant=_reject_constant)
+        document = json.loads(text, parse_constant=_reject_constant, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise GraspFileError(
             str(path), f"malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})"
@@ -369,6 +380,19 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
         radius = None if radius is None else check_positive(radius, "object_radius", "[m]")
     except InvalidInputError as exc:
         raise GraspFileError(where, str(exc)) from exc
+    ids = [grasp.get("id", i) for i, grasp in enumerate(grasps)]
+    # Ids name rows in every output (tables, plots, JSON): two grasps must not share one, and
+    # 1 and "1" print alike, as does an explicit id equal to another grasp's default index.
+    seen: dict[str, int] = {}
+    for i, name in enumerate(ids):
+        text = str(name)
+        if text in seen:
+            raise GraspFileError(
+                where,
+                f"grasps {seen[text]} and {i} have the same id {name!r} (ids print as text, "
+                "and an unnamed grasp's id is its index); give each grasp its own",
+            )
+        seen[text] = i
     splits = np.cumsum(counts)[:-1]
     return GraspFile(
         mu=mu,
@@ -377,7 +401,7 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
         cone_edges=int(document.get("cone_edges", 8)),
         torque_scale=scale,
         object_radius=radius,
-        ids=[grasp.get("id", i) for i, grasp in enumerate(grasps)],
+        ids=ids,
         points=np.split(p, splits),
         normals=np.split(n, splits),
     )

@@ -31,6 +31,7 @@ import numpy.typing as npt
 
 from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from .._validation import (
+    MAX_FRICTION,
     as_array,
     as_float_array,
     check_bool,
@@ -123,7 +124,7 @@ def batch_primitive_wrenches(
         mus = as_float_array(mu, "mu")
         if mus.shape != (num,):
             raise ShapeError("mu", f"a number or ({num},) (one per grasp)", mus.shape)
-        for value in mus[~(np.isfinite(mus) & (mus >= 0))][:1]:
+        for value in mus[~(np.isfinite(mus) & (mus >= 0) & (mus <= MAX_FRICTION))][:1]:
             raise InvalidFrictionError("mu", float(value))
     else:
         value = check_friction(mu, "mu")

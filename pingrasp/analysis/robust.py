@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._validation import as_array, check_int, check_nonnegative
+from .._validation import as_array, check_int, check_nonnegative, check_seed
 from ..core.contact import ContactModel
 from ..core.grasp import batch_contact_rotations
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
@@ -136,7 +136,7 @@ def perturbed_grasps(
     points = as_array(points, (None, None, 3), "points")
     normals = as_array(inward_normals, points.shape, "inward_normals")
     samples = check_int(samples, "samples", 1, MAX_SAMPLES)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(None if seed is None else check_seed(seed))
     num, n, _ = points.shape
     rotations = batch_contact_rotations(normals, x_axes)  # (B, n, 3, 3): [x, y, normal]
     # Tangential rotation vectors in each contact frame, mapped to the object frame.
@@ -332,7 +332,7 @@ def perturbed_object_poses(
 ) -> list[pin.SE3]:
     """Poses ``pose * exp6([dt; dr])`` with dt ~ N(0, translation_sigma^2 I) [m] and
     dr ~ N(0, rotation_sigma^2 I) [rad]: the object moved in its own frame."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(None if seed is None else check_seed(seed))
     steps = np.hstack(
         [
             translation_sigma * rng.standard_normal((samples, 3)),

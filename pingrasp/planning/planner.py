@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .._validation import check_friction, check_int, check_positive
+from .._validation import check_friction, check_int, check_positive, check_seed
 from ..analysis.batch import score_grasps
 from ..analysis.forces import ForceResult, optimal_contact_forces
 from ..core.contact import Contact
@@ -347,6 +347,7 @@ def plan_grasps(
     refine = n_samples if refine is None else check_int(refine, "refine", 0, 10_000_000)
     top = check_int(top, "top", 1, 10_000)
     mu = check_friction(mu, "mu")
+    seed = check_seed(seed)
     if metric not in METRICS:
         raise InvalidInputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if time_budget is not None:
@@ -447,6 +448,7 @@ def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> li
         raise InvalidInputError("random_grasps needs a Scene with a free object (free_object=True)")
     n = check_int(n, "n", 1, 10_000_000)
     mu = check_friction(mu, "mu")
+    seed = check_seed(seed)
     planner = _Planner(scene, mu, "epsilon", np.random.default_rng(seed), math.inf)
     grasps = []
     for _ in range(n):

@@ -24,7 +24,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .._validation import check_friction, check_int
+from .._validation import check_friction, check_int, check_seed
 from ..errors import InvalidInputError, ModelError
 
 __all__ = ["antipodal", "sample_contacts", "surface_samples"]
@@ -131,7 +131,8 @@ def surface_samples(
     """
     count = check_int(count, "count", 1, 10_000_000)
     shape, oMg = _shape_of(obj)
-    points, outward = _samples_in_geometry_frame(shape, count, np.random.default_rng(seed))
+    rng = np.random.default_rng(check_seed(seed))
+    points, outward = _samples_in_geometry_frame(shape, count, rng)
     return points @ oMg.rotation.T + oMg.translation, -(outward @ oMg.rotation.T)
 
 
@@ -176,7 +177,7 @@ def sample_contacts(
     n_contacts = check_int(n_contacts, "n_contacts", 2, 64)
     n_grasps = check_int(n_grasps, "n_grasps", 1, 1_000_000)
     mu = check_friction(mu, "mu")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     count = max(64, SAMPLES_PER_GRASP * n_grasps)
     shape, oMg = _shape_of(obj)
     local, outward = _samples_in_geometry_frame(shape, count, rng)

@@ -1,0 +1,141 @@
+"""The second hostile round's families that this version fixes: friction coefficients beyond any
+physical one, seeds that are not seeds, report counts that drop grasps, keys and ids given twice.
+
+Each case asserts the exact error class (or the CLI's one line, status 2) and, where files are
+involved, that no file changed (hashes before and after).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+
+import pingrasp as pg
+from pingrasp import grasp_file
+from pingrasp.cli import main
+
+from .strategies import RING
+
+
+def digest(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_one_line_error(status: int, err: str, message: str = "") -> None:
+    assert status == 2, err
+    assert err.startswith("pingrasp: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err and message in err, err
+
+
+RING_POINTS = np.array([c["point"] for c in RING], dtype=float)
+RING_NORMALS = np.array([c["normal"] for c in RING], dtype=float)
+
+
+@pytest.mark.parametrize("mu", [1e300, 101.0, np.inf])
+def test_friction_beyond_any_physical_coefficient_is_refused_everywhere(mu):
+    # mu = 1e300 used to crash closure, scoring and planning with "Eigenvalues did not converge".
+    with pytest.raises(pg.InvalidFrictionError, match="from 0 to 100"):
+        pg.Contact.from_point_normal(RING_POINTS[0], RING_NORMALS[0], "point_friction", mu)
+    with pytest.raises(pg.InvalidFrictionError):
+        pg.score_grasps(RING_POINTS[None], RING_NORMALS[None], mu=mu)
+    with pytest.raises(pg.InvalidFrictionError):
+        pg.score_grasps(np.stack([RING_POINTS] * 2), np.stack([RING_NORMALS] * 2), mu=[0.5, mu])
+    with pytest.raises(pg.InvalidFrictionError):
+        pg.friction_cone_edges("point_friction", mu)
+    with pytest.raises(pg.InvalidFrictionError):
+        pg.plan_grasps("sphere", n_samples=1, mu=mu)
+
+
+def test_a_hundred_is_still_a_friction_coefficient():
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", 100.0)
+        for p, n in zip(RING_POINTS, RING_NORMALS, strict=True)
+    ]
+    assert pg.force_closure(contacts).status in ("force_closure", "not_force_closure", "boundary")
+
+
+@pytest.mark.parametrize("seed", [-1, 0.5, float("nan"), True, 2**64, "3"])
+def test_seeds_are_integers_from_zero(seed):
+    with pytest.raises(pg.PingraspError, match="seed"):
+        pg.plan_grasps("sphere", n_samples=1, seed=seed)
+    with pytest.raises(pg.PingraspError, match="seed"):
+        pg.surface_samples("sphere", 4, seed=seed)
+
+
+def test_a_zero_d_integer_array_is_a_seed():
+    a = pg.surface_samples("sphere", 4, seed=np.array(3))
+    b = pg.surface_samples("sphere", 4, seed=3)
+    np.testing.assert_array_equal(a[0], b[0])
+
+
+def test_plan_refuses_a_negative_seed_in_one_line(capsys, tmp_path):
+    out = tmp_path / "plan.json"
+    status, _, err = run(
+        capsys, "plan", "--object", "sphere", "-n", "2", "--seed", "-1", "--out", str(out)
+    )
+    assert_one_line_error(status, err, "seed")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("top", ["0", "-1", "100000"])
+def test_plan_top_must_keep_grasps(capsys, tmp_path, top):
+    # --top 0 reported grasps and wrote no file; --top -1 dropped the last grasp.
+    out = tmp_path / "plan.json"
+    out.write_text("keep me\n")
+    before = digest(out)
+    status, _, err = run(
+        capsys, "plan", "--object", "sphere", "-n", "2", "--top", top, "--out", str(out)
+    )
+    assert_one_line_error(status, err, "--top")
+    assert digest(out) == before
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('{"mu": 0.5, "mu": 7.0, "contacts": %s}', "key 'mu' is given twice"),
+        ('{"contacts": [{"point": [0, 0, 1], "point": [0, 0, 2], "normal": [0, 0, -1]}]}', "twice"),
+    ],
+)
+def test_a_key_given_twice_is_refused(capsys, tmp_path, text, message):
+    # JSON keeps the last of two equal keys: "mu": 0.5, "mu": 7.0 was scored at mu 7.
+    path = tmp_path / "grasps.json"
+    path.write_text(text.replace("%s", json.dumps(RING)) if "%s" in text else text)
+    before = digest(path)
+    status, _, err = run(capsys, "score", str(path))
+    assert_one_line_error(status, err, message)
+    with pytest.raises(pg.GraspFileError, match="twice"):
+        grasp_file.load_grasp_file(path)
+    assert digest(path) == before
+
+
+@pytest.mark.parametrize(
+    "ids",
+    [("a", "a"), (1, "1"), (None, 0), (7, 7)],
+    ids=["same-string", "int-and-string", "explicit-equals-default", "same-int"],
+)
+def test_grasp_ids_that_collide_are_refused(capsys, tmp_path, ids):
+    grasps = []
+    for name in ids:
+        grasp = {"contacts": RING}
+        if name is not None:
+            grasp["id"] = name
+        grasps.append(grasp)
+    # (None, 0): the first grasp's default id is its index 0, which the second names explicitly.
+    path = tmp_path / "grasps.json"
+    path.write_text(json.dumps({"mu": 0.5, "grasps": grasps}))
+    csv = tmp_path / "scores.csv"
+    status, _, err = run(capsys, "score", str(path), "--csv", str(csv))
+    assert_one_line_error(status, err, "the same id")
+    assert not csv.exists()
+    with pytest.raises(pg.GraspFileError, match="the same id"):
+        grasp_file.load_grasp_file(path)
