@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -22,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import grasp_file as grasp_file_module
+from ._files import check_outputs, printable, write_all
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
 from .analysis.closure import force_closure
@@ -34,6 +36,9 @@ from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
 from .scene.hands import SHIPPED_HANDS
 from .scene.scene import SHIPPED_OBJECTS, load_scene
+
+#: The most processes ``--workers`` starts: four per core (100,000 used to start them all at once).
+MAX_WORKERS = 4 * (os.cpu_count() or 1)
 
 __all__ = [
     "DEFAULT_OBJECT",
@@ -238,7 +243,8 @@ def _print_report(report: dict) -> None:
         )
 
 
-def _write_html(report: dict, path: Path, progress: bool) -> None:
+def _scene_html(report: dict, path: Path, progress: bool) -> bytes:
+    """The report's scene as one HTML page (written by the caller, through _files.write_all)."""
     from .viz.viewer import GraspViewer
 
     _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
@@ -258,14 +264,14 @@ def _write_html(report: dict, path: Path, progress: bool) -> None:
         )
     with GraspViewer(report["_scene"]) as viewer:
         viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"], info=info)
-        html = viewer.static_html()
-    try:
-        path.write_text(html)
-    except OSError as exc:
-        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
+        return viewer.static_html().encode("utf-8")
 
 
 def _cmd_demo(args) -> int:
+    outputs = check_outputs(
+        {"--html": None if args.no_html else args.html},
+        {"--object": args.object, "--hand": args.hand},
+    )
     report = analyze(
         args.object,
         pose=_pose(args.pose),
@@ -275,13 +281,15 @@ def _cmd_demo(args) -> int:
         hand=args.hand,
     )
     _print_report(report)
-    if not args.no_html:
-        _write_html(report, Path(args.html), not args.quiet)
-        print(f"  scene written to {Path(args.html).resolve()} (open it in a browser)")
+    if "--html" in outputs:
+        path = outputs["--html"]
+        write_all([(path, _scene_html(report, path, not args.quiet))])
+        print(f"  scene written to {path.resolve()} (open it in a browser)")
     return 0
 
 
 def _cmd_analyze(args) -> int:
+    outputs = check_outputs({"--html": args.html}, {"--object": args.object, "--hand": args.hand})
     report = analyze(
         args.object,
         pose=_pose(args.pose),
@@ -298,14 +306,19 @@ def _cmd_analyze(args) -> int:
         print(json.dumps(_public(report)))
     else:
         _print_report(report)
-    if args.html:
-        _write_html(report, Path(args.html), not args.json)
+    if "--html" in outputs:
+        path = outputs["--html"]
+        write_all([(path, _scene_html(report, path, not args.json))])
     return 0
 
 
 def _cmd_score(args) -> int:
-    if args.workers < 1:
-        raise CommandError(f"--workers must be >= 1, got {args.workers}")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise CommandError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
+    plot = None if args.plot is None else _plot_path(args.plot)
+    args.outputs = check_outputs({"--csv": args.csv, "--plot": plot}, {"FILE": args.file})
+    if "--plot" in args.outputs:
+        _check_plot_format(args.outputs["--plot"])
     grasp_file = load_grasp_file(args.file)
     if args.workers == 1:
         return _score(args, grasp_file, None)
@@ -370,10 +383,13 @@ def _score(args, grasp_file, executor) -> int:
     if show:
         print(file=sys.stderr)
     rows = [r for r in results if r is not None]
-    if args.csv:
-        _write_csv(Path(args.csv), rows)
-    if args.plot:
-        _write_score_plot(Path(args.plot), rows, args.file)
+    files = []
+    if "--csv" in args.outputs:
+        files.append((args.outputs["--csv"], _csv_bytes(rows)))
+    if "--plot" in args.outputs:
+        path = args.outputs["--plot"]
+        files.append((path, _score_plot_bytes(path, rows, args.file)))
+    write_all(files)
     if args.json:
         print(json.dumps(results))
     else:
@@ -389,7 +405,7 @@ def _score(args, grasp_file, executor) -> int:
             depth = "-" if r["margin"] is None else f"{r['margin']:.4f}"
             eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.5f}"
             print(
-                f"{r['id']!s:>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
+                f"{printable(r['id']):>8} {r['contacts']:>8} {'yes' if r['force_closure'] else 'no':>8} "
                 f"{eps:>14} {r['torque_scale']:>9.2f} {depth:>7}  {r['status']}"
             )
     return 0
@@ -409,20 +425,46 @@ CSV_COLUMNS = (
 )
 
 
-def _write_csv(path: Path, rows: list[dict]) -> None:
+def _csv_bytes(rows: list[dict]) -> bytes:
     import csv
+    import io
 
-    try:
-        with open(path, "w", newline="") as stream:
-            writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS, extrasaction="ignore")
-            writer.writeheader()
-            for row in rows:
-                writer.writerow({k: "" if row[k] is None else row[k] for k in CSV_COLUMNS})
-    except OSError as exc:
-        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
+    stream = io.StringIO(newline="")
+    writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS, extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if row[k] is None else row[k] for k in CSV_COLUMNS})
+    # An id read from the file may be a lone surrogate ("\ud800"), which UTF-8 cannot hold.
+    return stream.getvalue().encode("utf-8", "backslashreplace")
 
 
-def _write_score_plot(path: Path, rows: list[dict], source: str) -> None:
+#: Picture formats of ``pingrasp score --plot`` (matplotlib's raster and vector ones).
+PLOT_FORMATS = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
+
+
+def _plot_path(value: str) -> Path:
+    """The ``--plot`` file: ``.png`` added when the name has no suffix (never to a folder or a
+    device, which check_outputs refuses)."""
+    if "\0" in value:
+        raise CommandError(f"--plot {value!r} has a NUL byte; give a file path")
+    path = Path(value)
+    if (path.exists() and not path.is_file()) or path.suffix:
+        return path
+    return path.with_suffix(".png")
+
+
+def _check_plot_format(path: Path) -> None:
+    """A suffix matplotlib cannot write is refused before any work."""
+    if path.suffix.lower().lstrip(".") not in PLOT_FORMATS:
+        raise CommandError(
+            f"--plot {path}: cannot draw a {path.suffix} file; use one of "
+            + ", ".join(f".{f}" for f in PLOT_FORMATS)
+        )
+
+
+def _score_plot_bytes(path: Path, rows: list[dict], source: str) -> bytes:
+    import io
+
     from .analysis.batch import GraspScores
     from .viz.plots import plot_scores
 
@@ -440,10 +482,10 @@ def _write_score_plot(path: Path, rows: list[dict], source: str) -> None:
         solved=0,
         failed=0,
     )
-    try:
-        plot_scores(scores, title=f"pingrasp score {Path(source).name}").savefig(path)
-    except OSError as exc:
-        raise CommandError(f"cannot write {path}: {exc.strerror}") from exc
+    buffer = io.BytesIO()
+    figure = plot_scores(scores, title=f"pingrasp score {printable(Path(source).name)}")
+    figure.savefig(buffer, format=path.suffix.lower().lstrip("."))
+    return buffer.getvalue()
 
 
 def _number(value: float) -> float | None:
@@ -478,6 +520,10 @@ def _cmd_plan(args) -> int:
 
     if args.n <= 0:
         raise CommandError(f"-n must be >= 1, got {args.n}")
+    out = "plan.json" if args.out is None else args.out
+    outputs = check_outputs(
+        {"--out": out, "--html": args.html}, {"--object": args.object, "--hand": args.hand}
+    )
     if not 1 <= args.top <= 10_000:
         raise CommandError(
             f"--top must be from 1 to 10000 (grasps reported and written), got {args.top}"
@@ -501,11 +547,15 @@ def _cmd_plan(args) -> int:
         object_radius=scene.object_radius,
         ids=ids,
     )
+    files = []
     if top:
-        try:
-            Path(args.out).write_text(json.dumps(document, indent=1))
-        except OSError as exc:
-            raise CommandError(f"cannot write {args.out}: {exc.strerror}") from exc
+        files.append((outputs["--out"], json.dumps(document, indent=1).encode("utf-8")))
+        if "--html" in outputs:
+            from .viz.viewer import grid_html
+
+            html = grid_html(scene, [g.scene_q for g in top])
+            files.append((outputs["--html"], html.encode("utf-8")))
+    write_all(files)  # both or neither
     rows = [
         {
             "id": ids[k],
@@ -532,7 +582,7 @@ def _cmd_plan(args) -> int:
         "elapsed": plan.elapsed,
         "timings": plan.timings,
         "reason": plan.reason,
-        "grasp_file": str(args.out) if top else None,
+        "grasp_file": str(outputs["--out"].resolve()) if top else None,
         "grasps": rows,
     }
     if args.json:
@@ -555,14 +605,13 @@ def _cmd_plan(args) -> int:
                 f"{row['contacts']:>2} contacts  depth {row['margin']:.3f}"
             )
         if top:
-            print(f"  grasp file: {args.out} (pingrasp score {args.out})")
-    if args.html and top:
-        from .viz.viewer import grid_html
-
-        try:
-            Path(args.html).write_text(grid_html(scene, [g.scene_q for g in top]))
-        except OSError as exc:
-            raise CommandError(f"cannot write {args.html}: {exc.strerror}") from exc
+            where = outputs["--out"].resolve()
+            default = " (the default --out, in the current folder)" if args.out is None else ""
+            print(f"  grasp file written: {where}{default} (pingrasp score {where})")
+            if "--html" in outputs:
+                print(f"  grid written: {outputs['--html'].resolve()}")
+        else:
+            print("  no grasp to write: no file was written")
     return 0
 
 
@@ -687,7 +736,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--time-budget", type=_seconds, default=None, help="stop after this long [s]")
     plan.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     plan.add_argument(
-        "--out", default="plan.json", help="the grasp file written (pingrasp score reads it)"
+        "--out",
+        default=None,
+        help="the grasp file written (pingrasp score reads it); default plan.json in the current "
+        "folder",
     )
     plan.add_argument("--json", action="store_true", help="machine-readable output")
     plan.add_argument(

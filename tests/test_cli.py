@@ -135,7 +135,7 @@ def test_bad_arguments_end_in_one_line_and_status_2_from_the_console_script(tmp_
         (("analyze", "--object", "teapot"), "unknown object 'teapot'"),
         (("demo", "--object", "nowhere.urdf"), "unknown object"),
         (("analyze", "--object", "box", "--contact-model", "glue"), "unknown contact model"),
-        (("analyze", "--object", "box", "--mu", "-0.5"), "friction coefficient >= 0"),
+        (("analyze", "--object", "box", "--mu", "-0.5"), "friction coefficient from 0 to 100"),
     ],
 )
 def test_bad_arguments_end_in_one_line(args, message, capsys):
