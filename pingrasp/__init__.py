@@ -80,6 +80,7 @@ from .errors import (
     SingularChartError,
     SolverError,
     UnknownContactModelError,
+    UnknownOptionError,
     ViewerError,
 )
 from .geometry import surfaces as surfaces
@@ -142,6 +143,7 @@ __all__ = [
     "SolverError",
     "SolverSettings",
     "UnknownContactModelError",
+    "UnknownOptionError",
     "ViewerError",
     "__version__",
     "adjoint",

@@ -8,7 +8,7 @@ Each error says what was wrong and how to fix it, and keeps the offending values
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -35,6 +35,7 @@ __all__ = [
     "SingularChartError",
     "SolverError",
     "UnknownContactModelError",
+    "UnknownOptionError",
     "ViewerError",
 ]
 
@@ -141,6 +142,29 @@ class UnknownContactModelError(InvalidInputError):
         self.valid = list(valid)
         super().__init__(
             f"unknown contact model {value!r}; valid models are: {', '.join(self.valid)}"
+        )
+
+
+class UnknownOptionError(InvalidInputError, TypeError):
+    """A keyword argument that the function does not take (a misspelt option is never dropped).
+
+    Attributes:
+        function: the function's name.
+        name: the keyword passed.
+        valid: the keywords the function takes.
+    """
+
+    def __init__(self, function: str, name: str, valid: Iterable[str]) -> None:
+        import difflib
+
+        self.function = function
+        self.name = name
+        self.valid = sorted(valid)
+        close = difflib.get_close_matches(name, self.valid, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        super().__init__(
+            f"{function}() got an unknown keyword {name!r}{hint} (it takes: "
+            f"{', '.join(self.valid)})"
         )
 
 

@@ -227,7 +227,8 @@ def _conforms(document: dict) -> bool:
         return False
     if "cone_edges" in document:
         edges = document["cone_edges"]
-        if not (_is_number(edges) and float(edges).is_integer() and 3 <= edges <= 256):
+        # The range first: a 400-digit integer overflows float().
+        if not (_is_number(edges) and 3 <= edges <= 256 and float(edges).is_integer()):
             return False
     for key in ("torque_scale", "object_radius"):
         if key in document and not (_is_number(document[key]) and document[key] > 0):

@@ -45,7 +45,13 @@ from ..core._wrench import condition, conditioning
 from ..core.contact import ContactModel, friction_cone_edges
 from ..core.grasp import batch_contact_rotations, batch_grasp_map, torque_rows
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
-from ..errors import InvalidFrictionError, InvalidInputError, ShapeError, SolverError
+from ..errors import (
+    InvalidFrictionError,
+    InvalidInputError,
+    ShapeError,
+    SolverError,
+    UnknownOptionError,
+)
 from ._force_qp import (
     block_diag,
     daqp_forces_many,
@@ -700,6 +706,18 @@ def _batch_cones(
 CHUNK_SIZE = 4096
 
 
+def _check_options(name: str, options: dict, chunk, extra: set[str]) -> None:
+    """Every keyword of a batch function is one its chunk function (or the function) takes."""
+    import inspect
+
+    parameters = inspect.signature(chunk).parameters
+    valid = {k for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY} | extra
+    valid |= {"executor", "chunk_size"}
+    for key in options:
+        if key not in valid:
+            raise UnknownOptionError(name, key, valid)
+
+
 def _chunks(num: int, chunk_size: int) -> list[slice]:
     return [slice(a, min(a + chunk_size, num)) for a in range(0, num, chunk_size)] or [slice(0, 0)]
 
@@ -759,6 +777,9 @@ def score_grasps(
     Returns:
         A :class:`GraspScores`.
     """
+    _check_options(
+        "score_grasps", options, _score_chunk, {"convention", "extent", "soft_finger_radius"}
+    )
     x_axes = options.pop("x_axes", None)
     convention = options.pop("convention", "pingrasp")
     peer_options = {k: options.pop(k) for k in ("extent", "soft_finger_radius") if k in options}
@@ -876,6 +897,7 @@ def batch_optimal_contact_forces(
         A :class:`BatchForces` (arrays, and a sequence of one
         :class:`~pingrasp.analysis.forces.ForceResult` per grasp).
     """
+    _check_options("batch_optimal_contact_forces", options, _forces_chunk, set())
     x_axes = options.pop("x_axes", None)
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
     wrenches = as_array(

@@ -469,6 +469,13 @@ def finger_sequence(hand: Hand, fingers: Sequence[str] | None) -> list[Finger]:
         raise InvalidTypeError(
             "fingers", f"a sequence of finger names from {hand.finger_names}", fingers
         )
+    fingers = list(fingers)
+    if not fingers:
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"fingers is empty: name at least one of {hand.finger_names}, or pass None for all"
+        )
     unknown = [f for f in fingers if f not in hand.finger_names]
     if unknown:
         from ..errors import InvalidInputError

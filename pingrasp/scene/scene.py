@@ -81,6 +81,9 @@ _OBJECT_OFFSETS = {
 #: Default contact tolerance: a link within this distance of the surface touches it [m].
 CONTACT_TOL = 1e-3
 
+#: The range of ``close_hand``'s contact tolerance [m].
+MIN_CONTACT_TOL, MAX_CONTACT_TOL = 1e-7, 1e-2
+
 #: Density used for the inertia of a bare mesh object [kg/m^3].
 MESH_DENSITY = 1000.0
 
@@ -702,6 +705,12 @@ class Scene:
         mu = check_friction(mu, "mu")
         torsion_mu = check_friction(torsion_mu, "torsion_mu")
         tol = check_positive(tol, "tol", "[m]")
+        if not MIN_CONTACT_TOL <= tol <= MAX_CONTACT_TOL:
+            raise InvalidInputError(
+                f"tol must be from {MIN_CONTACT_TOL:g} to {MAX_CONTACT_TOL:g} m, got {tol!r}: "
+                "below, coal's distances (about 1e-9 m on meshes) never come that close and no "
+                "finger would touch; above, fingers count as touching a centimetre away"
+            )
         if on_penetration not in ("raise", "report"):
             raise InvalidInputError(
                 f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"
@@ -822,6 +831,12 @@ class Scene:
         """
         q = self.check_q(self.neutral() if q_open is None else q_open).copy()
         tol = check_positive(tol, "tol", "[m]")
+        if not MIN_CONTACT_TOL <= tol <= MAX_CONTACT_TOL:
+            raise InvalidInputError(
+                f"tol must be from {MIN_CONTACT_TOL:g} to {MAX_CONTACT_TOL:g} m, got {tol!r}: "
+                "below, coal's distances (about 1e-9 m on meshes) never come that close and no "
+                "finger would touch; above, fingers count as touching a centimetre away"
+            )
         steps = check_int(steps, "steps", 2, 100_000)
         chosen = finger_sequence(self.hand, fingers)
         start = self._state(q)
@@ -1034,6 +1049,17 @@ def load_scene(
     if path.suffix.lower() == ".urdf":
         package_dirs = [str(models_dir()), str(path.parent), str(path.parent.parent)]
         body, body_collision, body_visual = load_urdf(path, free_object, package_dirs)
+        primitives = [
+            g.name
+            for g in body_collision.geometryObjects
+            if not isinstance(g.geometry, coal.BVHModelBase)
+        ]
+        if scale != 1.0 and primitives:
+            raise ModelError(
+                f"{path}: scale={scale:g} multiplies mesh coordinates, but {', '.join(primitives)} "
+                "is a primitive (box, sphere, cylinder) whose size the URDF gives: change the "
+                "size there, or leave scale at 1"
+            )
         if scale != 1.0:
             for gmodel in (body_collision, body_visual):
                 for g in gmodel.geometryObjects:

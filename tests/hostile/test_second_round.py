@@ -139,3 +139,40 @@ def test_grasp_ids_that_collide_are_refused(capsys, tmp_path, ids):
     assert not csv.exists()
     with pytest.raises(pg.GraspFileError, match="the same id"):
         grasp_file.load_grasp_file(path)
+
+
+def test_a_misspelt_option_is_named_not_dropped():
+    # score_grasps(epsillon=...) was a plain TypeError from a private function.
+    with pytest.raises(pg.UnknownOptionError, match="did you mean 'epsilon'"):
+        pg.score_grasps(RING_POINTS[None], RING_NORMALS[None], mu=0.5, epsillon=True)
+    with pytest.raises(TypeError, match="did you mean 'solver'"):
+        pg.batch_optimal_contact_forces(
+            RING_POINTS[None], RING_NORMALS[None], [0, 0, 1, 0, 0, 0], mu=0.5, solvr="kernel"
+        )
+
+
+def test_closing_no_finger_or_at_no_distance_is_refused():
+    scene = pg.load_scene("box")
+    with pytest.raises(pg.InvalidInputError, match="fingers is empty"):
+        scene.close_hand(fingers=[])
+    for tol in (1e-300, 1.0):
+        with pytest.raises(pg.InvalidInputError, match="tol must be from"):
+            scene.close_hand(tol=tol)
+
+
+def test_scale_is_applied_to_meshes_or_refused(capsys):
+    # scale= used to be ignored for URDF primitives: the same radius at scale 1000.
+    with pytest.raises(pg.ModelError, match="is a primitive"):
+        pg.load_scene("box", scale=1000)
+    status, _, err = run(capsys, "analyze", "--object", "box", "--scale", "1000", "--json")
+    assert_one_line_error(status, err, "is a primitive")
+    bottle = pg.load_scene("bottle", scale=0.5)  # a mesh: applied
+    assert bottle.object_radius == pytest.approx(0.5 * pg.load_scene("bottle").object_radius)
+
+
+def test_a_cone_edge_count_of_hundreds_of_digits_is_refused(tmp_path):
+    # It raised OverflowError converting to float before the range check.
+    path = tmp_path / "grasps.json"
+    path.write_text('{"cone_edges": ' + "9" * 400 + ', "contacts": ' + json.dumps(RING) + "}")
+    with pytest.raises(pg.GraspFileError, match="256"):
+        grasp_file.load_grasp_file(path)
