@@ -79,10 +79,26 @@ def _progress(enabled: bool, step: int, total: int, what: str) -> None:
         print(f"[{step}/{total}] {what}", file=sys.stderr, flush=True)
 
 
+#: The largest ``--pose`` angle accepted [rad] (two turns; 1e300 used to be taken as an angle).
+MAX_POSE_ANGLE = 4 * math.pi
+#: The largest ``--pose`` coordinate accepted [m].
+MAX_POSE_COORDINATE = 1e3
+
+
 def _pose(values: list[float] | None) -> pin.SE3 | None:
     if values is None:
         return None
+    if not all(math.isfinite(v) for v in values):
+        raise CommandError(f"--pose must be six finite numbers, got {values}")
     x, y, z, roll, pitch, yaw = values
+    if max(abs(x), abs(y), abs(z)) > MAX_POSE_COORDINATE:
+        raise CommandError(
+            f"--pose X Y Z must be within {MAX_POSE_COORDINATE:g} m of the hand, got {[x, y, z]}"
+        )
+    if max(abs(roll), abs(pitch), abs(yaw)) > MAX_POSE_ANGLE:
+        raise CommandError(
+            f"--pose ROLL PITCH YAW must be within +-4 pi rad (two turns), got {[roll, pitch, yaw]}"
+        )
     return pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
 
 
@@ -101,7 +117,7 @@ def analyze(
 ) -> dict:
     """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
     start with ``_`` hold the scene, grasp and forces, for drawing)."""
-    _progress(progress, 1, total, f"loading the {hand} hand and {obj}")
+    _progress(progress, 1, total, f"loading the {printable(hand)} hand and {printable(obj)}")
     scene = load_scene(
         obj, hand=hand, object_pose=pose, free_object=True, convex=convex, scale=scale
     )

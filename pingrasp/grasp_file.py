@@ -257,6 +257,8 @@ def _reject_constant(name: str) -> float:
 def _read_text(path: Path) -> str:
     try:
         info = os.stat(path)
+    except ValueError as exc:  # "embedded null byte"
+        raise GraspFileError(repr(str(path)), "the path has a NUL byte") from exc
     except FileNotFoundError as exc:
         raise GraspFileError(str(path), "no such file") from exc
     except OSError as exc:

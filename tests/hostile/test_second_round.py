@@ -176,3 +176,21 @@ def test_a_cone_edge_count_of_hundreds_of_digits_is_refused(tmp_path):
     path.write_text('{"cone_edges": ' + "9" * 400 + ', "contacts": ' + json.dumps(RING) + "}")
     with pytest.raises(pg.GraspFileError, match="256"):
         grasp_file.load_grasp_file(path)
+
+
+@pytest.mark.parametrize(
+    ("pose", "message"),
+    [
+        (["0", "0", "0", "1e300", "0", "0"], "within +-4 pi rad"),
+        (["0", "0", "1e9", "0", "0", "0"], "within 1000 m"),
+        (["0", "0", "0", "nan", "0", "0"], "six finite numbers"),
+    ],
+)
+def test_absurd_poses_are_refused_before_any_work(capsys, pose, message):
+    status, _, err = run(capsys, "analyze", "--object", "box", "--json", "--pose", *pose)
+    assert_one_line_error(status, err, message)
+
+
+def test_a_path_with_a_nul_byte_is_one_line(capsys):
+    status, _, err = run(capsys, "score", "a\0b.json")
+    assert_one_line_error(status, err, "NUL byte")
