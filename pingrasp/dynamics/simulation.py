@@ -82,6 +82,11 @@ _EZ = np.array([0.0, 0.0, 1.0])
 
 #: Most steps per phase of :func:`simulate_hold` (about 10 minutes of compute per phase here).
 MAX_STEPS = 1_000_000
+
+#: Bounds of simulate_hold's physical inputs: a phase of at most 10 minutes [s], an object of at
+#: most 1 t [kg], a squeeze of at most 10 kN per contact [N]. Beyond them the solver's matrices
+#: overflowed (scipy's "array must not contain infs or NaNs") instead of simulating anything.
+MAX_DURATION, MAX_OBJECT_MASS, MAX_SQUEEZE = 600.0, 1000.0, 1e4
 _ADMM_RULES = (pin.ADMMUpdateRule.SPECTRAL, pin.ADMMUpdateRule.LINEAR, pin.ADMMUpdateRule.OSQP)
 
 
@@ -656,6 +661,10 @@ def simulate_hold(
     damping = check_nonnegative(damping, "damping", "[N m s/rad]")
     if object_mass is not None:
         object_mass = check_positive(object_mass, "object_mass", "[kg]")
+        if object_mass > MAX_OBJECT_MASS:
+            raise InvalidInputError(
+                f"object_mass must be at most {MAX_OBJECT_MASS:g} kg, got {object_mass!r}"
+            )
     if not isinstance(stop_early, bool):
         raise InvalidInputError(f"stop_early must be a bool, got {stop_early!r}")
     if dt > duration:
@@ -665,6 +674,8 @@ def simulate_hold(
             f"duration / dt = {duration / dt:.3g} steps per phase is more than {MAX_STEPS:,}; "
             "shorten the phase or take a longer step"
         )
+    if duration > MAX_DURATION:
+        raise InvalidInputError(f"duration must be at most {MAX_DURATION:g} s, got {duration!r}")
     if (gravity + disturbance) * dt * dt > margin:
         limit = np.sqrt(margin / max(gravity + disturbance, 1e-300))
         raise InvalidInputError(
@@ -710,9 +721,19 @@ def simulate_hold(
             "this configuration; close the hand first (Scene.close_hand)"
         )
     # The squeeze: J_h^T f_s at the grasp, f_s = squeeze along each contact normal (on the object).
+    given = squeeze is not None
     if squeeze is None:
         squeeze = mass * (gravity + disturbance) / (mu * len(start)) if mu > 0 else 1.0
     squeeze = check_nonnegative(squeeze, "squeeze", "[N]")
+    if squeeze > MAX_SQUEEZE:
+        raise InvalidInputError(
+            f"squeeze must be at most {MAX_SQUEEZE:g} N per contact, got {squeeze:.3g} N"
+            + (
+                ""
+                if given
+                else f" (the default m (g + a) / (mu k) at mu = {mu:g}; give squeeze= or a larger mu)"
+            )
+        )
     push = np.zeros(model.nv)
     pin.computeJointJacobians(model, sim.data, q0)
     for (ja, _), wMc in zip(start.joints, start.frames, strict=True):

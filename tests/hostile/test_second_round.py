@@ -194,3 +194,20 @@ def test_absurd_poses_are_refused_before_any_work(capsys, pose, message):
 def test_a_path_with_a_nul_byte_is_one_line(capsys):
     status, _, err = run(capsys, "score", "a\0b.json")
     assert_one_line_error(status, err, "NUL byte")
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"mu": 1e-300}, "give squeeze= or a larger mu"),
+        ({"object_mass": 1e300}, "object_mass must be at most 1000 kg"),
+        ({"squeeze": 1e300}, "squeeze must be at most 10000 N"),
+        ({"duration": 1000.0}, "duration must be at most 600 s"),
+    ],
+)
+def test_hold_simulation_refuses_numbers_beyond_physics(options, message):
+    # Each used to end in scipy's "array must not contain infs or NaNs".
+    scene = pg.load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    with pytest.raises(pg.InvalidInputError, match=message):
+        pg.simulate_hold(scene, grasp, **options)
