@@ -15,13 +15,14 @@ What it guarantees, and ``tests/hostile/test_files.py`` checks with file hashes:
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from .errors import CommandError
 
-__all__ = ["check_outputs", "printable", "write_all"]
+__all__ = ["check_outputs", "printable", "read_regular_text", "write_all"]
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -124,3 +125,40 @@ def printable(value: object) -> str:
         except UnicodeEncodeError:
             pass
     return text.encode("unicode_escape", "backslashreplace").decode("ascii")
+
+
+def read_regular_text(
+    path: Path, max_bytes: int, error: Callable[[str], Exception], what: str = "a JSON file"
+) -> str:
+    """The UTF-8 text of a regular file of at most ``max_bytes``, read once.
+
+    A FIFO would block forever and ``/dev/zero`` never ends, so anything but a regular file is
+    refused before it is opened; ``error(reason)`` builds the caller's exception.
+    """
+    try:
+        info = os.stat(path)
+    except ValueError as exc:  # "embedded null byte"
+        raise error("has a NUL byte in its path") from exc
+    except FileNotFoundError as exc:
+        raise error("does not exist (no such file)") from exc
+    except OSError as exc:
+        raise error(f"cannot be read: {exc.strerror}") from exc
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "a FIFO, socket or device"
+        raise error(f"is {kind}, not a regular file; give {what}")
+    if info.st_size > max_bytes:
+        raise error(
+            f"is {info.st_size / 2**20:.1f} MiB, larger than the {max_bytes / 2**20:.0f} MiB "
+            "that pingrasp reads; split it into several files"
+        )
+    try:
+        with open(path, "rb") as stream:
+            data = stream.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(f"cannot be read: {exc.strerror}") from exc
+    if len(data) > max_bytes:  # pragma: no cover - it grew between stat and read
+        raise error("grew larger than the limit while being read")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc

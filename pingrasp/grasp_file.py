@@ -31,7 +31,6 @@ import difflib
 import itertools
 import json
 import os
-import stat
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
@@ -39,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._files import read_regular_text
 from ._validation import (
     as_unit_vectors,
     check_finite,
@@ -255,36 +255,7 @@ def _reject_constant(name: str) -> float:
 
 
 def _read_text(path: Path) -> str:
-    try:
-        info = os.stat(path)
-    except ValueError as exc:  # "embedded null byte"
-        raise GraspFileError(repr(str(path)), "the path has a NUL byte") from exc
-    except FileNotFoundError as exc:
-        raise GraspFileError(str(path), "no such file") from exc
-    except OSError as exc:
-        raise GraspFileError(str(path), f"cannot read it: {exc.strerror}") from exc
-    if not stat.S_ISREG(info.st_mode):
-        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "a FIFO, socket or device"
-        raise GraspFileError(str(path), f"is {kind}, not a regular file; give a JSON file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise GraspFileError(
-            str(path),
-            f"is {info.st_size / 2**30:.1f} GiB, larger than the {MAX_FILE_BYTES / 2**30:.0f} GiB "
-            "that pingrasp reads; split it into several files",
-        )
-    try:
-        with open(path, "rb") as stream:
-            data = stream.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise GraspFileError(str(path), f"cannot read it: {exc.strerror}") from exc
-    if len(data) > MAX_FILE_BYTES:  # pragma: no cover - it grew between stat and read
-        raise GraspFileError(str(path), "grew larger than the limit while being read")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise GraspFileError(
-            str(path), f"is not UTF-8 text ({exc.reason} at byte {exc.start})"
-        ) from exc
+    return read_regular_text(path, MAX_FILE_BYTES, lambda reason: GraspFileError(str(path), reason))
 
 
 def _unique_keys(pairs: list[tuple[str, object]]) -> dict:

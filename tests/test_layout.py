@@ -13,6 +13,7 @@ STAGES = {
     "errors": 0,
     "_validation": 0,
     "_qp": 0,
+    "_files": 0,
     "_version": 0,
     "core": 1,
     "analysis": 2,

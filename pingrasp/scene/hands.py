@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
 from ._urdf import load_urdf
@@ -149,6 +150,9 @@ _SHIPPED: dict[str, dict] = {
 SHIPPED_HANDS = tuple(_SHIPPED)
 
 _DESCRIPTION_KEYS = {"urdf", "example_robot_data", "carve", "fingers", "open", "object_pose"}
+
+#: The largest hand description read [bytes]: a description is a few kB.
+MAX_DESCRIPTION_BYTES = 1 << 20
 _FINGER_KEYS = {"joints", "tip", "synergy"}
 
 
@@ -225,10 +229,15 @@ def _read_description(description: object) -> dict:
         return {}
     if isinstance(description, str | Path):
         path = Path(description)
+        text = read_regular_text(
+            path,
+            MAX_DESCRIPTION_BYTES,
+            lambda reason: ModelError(f"the hand description {path} {reason}"),
+        )
         try:
-            description = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ModelError(f"cannot read the hand description {path}: {exc}") from exc
+            description = json.loads(text)
+        except RecursionError as exc:
+            raise ModelError(f"the hand description {path} is nested too deeply") from exc
         except json.JSONDecodeError as exc:
             raise ModelError(f"the hand description {path} is not JSON: {exc.msg}") from exc
     if not isinstance(description, Mapping):
@@ -240,6 +249,28 @@ def _read_description(description: object) -> dict:
             f"{sorted(_DESCRIPTION_KEYS - {'urdf', 'example_robot_data'})}"
         )
     return dict(description)
+
+
+def _check_joints(model: pin.Model, path: Path) -> None:
+    """A hand's joints are revolute or prismatic (one degree of freedom, a non-zero axis): a
+    floating or planar joint would let a finger drift free, and a zero axis never moves."""
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nv != 1:
+            raise ModelError(
+                f"{path}: joint {model.names[j]!r} is a {joint.shortname()} joint with "
+                f"{joint.nv} degrees of freedom; a hand's joints are revolute or prismatic"
+            )
+        jacobian = np.asarray(pin.getJointJacobian(model, data, j, pin.LOCAL)).reshape(6, -1)
+        column = jacobian[:, joint.idx_v]
+        if not np.linalg.norm(column) > 1e-9:
+            raise ModelError(
+                f"{path}: joint {model.names[j]!r} has a zero axis (it never moves); give its "
+                "<axis xyz> a non-zero direction"
+            )
 
 
 def _children(model: pin.Model) -> dict[int, list[int]]:
@@ -443,8 +474,14 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
             )
         desc, package, name = _read_description(description), path.parent, path.stem
     model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
+    _check_joints(model, path)
     if "carve" in desc:
         model, collision, visual = _carve(model, collision, visual, **desc["carve"])
+    if "fingers" in desc and not desc["fingers"]:
+        raise ModelError(
+            "the hand description's 'fingers' is empty; name each finger's joints and tip, or "
+            "leave 'fingers' out to find them from the kinematic tree"
+        )
     specs = desc.get("fingers") or _discover_fingers(model)
     if not isinstance(specs, Mapping):
         raise ModelError(

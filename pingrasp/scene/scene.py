@@ -90,6 +90,14 @@ MESH_DENSITY = 1000.0
 #: Extents [m] outside which a mesh probably is in the wrong unit (a warning names ``scale``).
 MESH_EXTENT_WARNING = (0.005, 2.0)
 
+#: Extents [m] outside which a mesh is refused: no hand grasps a 1 um or a 10 km object, and at
+#: 1e300 coal's moments overflowed ("inertia should be symmetric").
+MESH_EXTENT_LIMITS = (1e-6, 1e4)
+
+#: The most triangles of an object mesh: a 2-million-triangle mesh took over two minutes to load
+#: in silence. Simplify a finer one first (e.g. fast-simplification's quadric decimation).
+MAX_TRIANGLES = 500_000
+
 #: Contacts of one link closer than this are merged [m]; at most this many per link.
 CONTACT_SPACING = 0.004
 CONTACTS_PER_LINK = 4
@@ -145,10 +153,15 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
         )
 
 
+def _triangles(mesh: coal.BVHModelBase) -> np.ndarray:
+    """The vertex indices of a coal mesh's triangles (num_tris, 3)."""
+    triples = (mesh.tri_indices(i) for i in range(mesh.num_tris))
+    return np.array([[t[0], t[1], t[2]] for t in triples], dtype=np.int64).reshape(-1, 3)
+
+
 def _open_edges(mesh: coal.BVHModelBase) -> int:
     """Edges used by one triangle only (0 for a closed, watertight mesh)."""
-    triples = (mesh.tri_indices(i) for i in range(mesh.num_tris))
-    triangles = np.array([[t[0], t[1], t[2]] for t in triples], dtype=np.int64)
+    triangles = _triangles(mesh)
     if triangles.size == 0:
         return 0
     edges = np.sort(
@@ -166,14 +179,43 @@ def _load_mesh(path: Path, scale: float) -> coal.BVHModelBase:
         raise ModelError(f"could not load the mesh {path}: {exc}") from exc
     if mesh.num_tris == 0:
         raise ModelError(f"the mesh {path} has no triangles")
+    if mesh.num_tris > MAX_TRIANGLES:
+        raise ModelError(
+            f"the mesh {path} has {mesh.num_tris:,} triangles, more than {MAX_TRIANGLES:,}: "
+            "simplify it first (for example fast_simplification.simplify(points, faces, 0.9), "
+            "quadric decimation), a grasp needs far fewer"
+        )
+    vertices = np.asarray(mesh.vertices())
+    if not np.isfinite(vertices).all():
+        bad = int((~np.isfinite(vertices).all(axis=1)).sum())
+        raise ModelError(f"the mesh {path} has {bad} vertices with NaN or infinite coordinates")
+    extent = float((vertices.max(axis=0) - vertices.min(axis=0)).max())
+    low, high = MESH_EXTENT_LIMITS
+    if not low <= extent <= high:
+        raise ModelError(
+            f"the mesh {path} is {extent:.3g} m across (scale {scale:g}), outside "
+            f"{low:g} to {high:g} m: give scale= in the file's unit (0.001 for millimetres)"
+        )
+    faces = np.sort(_triangles(mesh), axis=1)
+    unique = len(np.unique(faces, axis=0))
+    if unique < len(faces):
+        raise ModelError(
+            f"the mesh {path} repeats {len(faces) - unique} of its {len(faces)} triangles (its "
+            "volume and mass would count them twice): remove the duplicate faces"
+        )
     return mesh
 
 
 def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
+    if mesh.num_vertices < 4:
+        raise ModelError(
+            f"the mesh {name!r} has {mesh.num_vertices} vertices: a solid needs at least 4 (a "
+            "single triangle encloses nothing)"
+        )
     try:
         with captured_stderr():
             mesh.buildConvexHull(True, "Qt")
-    except RuntimeError as exc:  # e.g. "Too many neighbors" (a vertex with > 255)
+    except Exception as exc:  # e.g. "Too many neighbors" (a vertex with > 255), qhull's errors
         raise ModelError(
             f"coal cannot build the convex hull of {name!r}: {exc}; simplify or remesh it (a hull "
             "vertex may have at most 255 neighbours)"

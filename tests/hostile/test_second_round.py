@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 
 import numpy as np
 import pytest
@@ -211,3 +212,81 @@ def test_hold_simulation_refuses_numbers_beyond_physics(options, message):
     grasp = scene.close_hand()
     with pytest.raises(pg.InvalidInputError, match=message):
         pg.simulate_hold(scene, grasp, **options)
+
+
+def obj_file(path, vertices, faces):
+    lines = [f"v {x} {y} {z}" for x, y, z in vertices] + [f"f {a} {b} {c}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+TET_VERTICES = [(0, 0, 0), (0.05, 0, 0), (0, 0.05, 0), (0, 0, 0.05)]
+TET_FACES = [(1, 3, 2), (1, 2, 4), (2, 3, 4), (1, 4, 3)]
+
+
+@pytest.mark.parametrize(
+    ("vertices", "faces", "scale", "message"),
+    [
+        ([("nan", 0, 0), *TET_VERTICES[1:]], TET_FACES, 1.0, "NaN or infinite"),
+        (TET_VERTICES[:3], [(1, 2, 3)], 1.0, "a solid needs at least 4"),
+        (TET_VERTICES, [*TET_FACES, (1, 2, 4)], 1.0, "repeats 1 of its 5 triangles"),
+        (TET_VERTICES, TET_FACES, 1e300, "outside 1e-06 to 10000 m"),
+        (TET_VERTICES, TET_FACES, 1e-8, "outside 1e-06 to 10000 m"),
+    ],
+    ids=["nan-vertex", "one-triangle", "duplicate-face", "scale-1e300", "a-nanometre"],
+)
+def test_impossible_meshes_are_refused_with_the_reason(tmp_path, vertices, faces, scale, message):
+    path = obj_file(tmp_path / "thing.obj", vertices, faces)
+    with pytest.raises(pg.ModelError, match=message):
+        pg.load_scene(path, scale=scale)
+
+
+def test_meshes_beyond_the_triangle_limit_are_refused(tmp_path, monkeypatch):
+    from pingrasp.scene import scene
+
+    monkeypatch.setattr(scene, "MAX_TRIANGLES", 3)
+    path = obj_file(tmp_path / "thing.obj", TET_VERTICES, TET_FACES)
+    with pytest.raises(pg.ModelError, match="has 4 triangles, more than 3: simplify it"):
+        pg.load_scene(path)
+
+
+def hand_urdf(joint: str, axis: str = "0 0 1") -> str:
+    return f"""<robot name="h">
+  <link name="palm"><collision><geometry><box size="0.04 0.04 0.01"/></geometry></collision>
+    <inertial><mass value="0.1"/><inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"><collision><geometry><sphere radius="0.005"/></geometry></collision>
+    <inertial><mass value="0.01"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j" type="{joint}"><parent link="palm"/><child link="tip"/>
+    <origin xyz="0 0 0.05"/><axis xyz="{axis}"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+@pytest.mark.parametrize(
+    ("joint", "axis", "message"),
+    [
+        ("floating", "0 0 1", "degrees of freedom"),
+        ("planar", "0 0 1", "degrees of freedom"),
+        ("revolute", "0 0 0", "zero axis"),
+    ],
+)
+def test_hands_with_joints_a_finger_cannot_have_are_refused(tmp_path, joint, axis, message):
+    path = tmp_path / "hand.urdf"
+    path.write_text(hand_urdf(joint, axis))
+    with pytest.raises(pg.ModelError, match=message):
+        pg.load_hand(path)
+
+
+def test_hand_descriptions_are_read_as_files_are(tmp_path):
+    path = tmp_path / "hand.urdf"
+    path.write_text(hand_urdf("revolute"))
+    assert pg.load_hand(path).finger_names  # the one finger is found from the tree
+    fifo = tmp_path / "description.json"
+    os.mkfifo(fifo)  # reading it would block forever
+    with pytest.raises(pg.ModelError, match="FIFO"):
+        pg.load_hand(path, fifo)
+    with pytest.raises(pg.ModelError, match="not a regular file"):
+        pg.load_hand(path, "/dev/zero")
+    empty = tmp_path / "empty.json"
+    empty.write_text('{"fingers": {}}')
+    with pytest.raises(pg.ModelError, match="'fingers' is empty"):
+        pg.load_hand(path, empty)
