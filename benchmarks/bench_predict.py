@@ -27,6 +27,7 @@ import numpy as np
 from scipy.stats import rankdata
 
 import pingrasp as pg
+from pingrasp._processes import die_with_parent
 from pingrasp.errors import PingraspError, SimulationError
 from pingrasp.planning.planner import random_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
@@ -178,7 +179,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     start = time.perf_counter()
     if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
+        with ProcessPoolExecutor(args.workers, initializer=die_with_parent) as pool:
             parts = list(pool.map(evaluate, tasks))
     else:
         parts = [evaluate(t) for t in tasks]

@@ -76,6 +76,12 @@ def as_float_array(value: object, name: str) -> np.ndarray:
         raise InvalidTypeError(
             name, "a real number or an array of real numbers (not a string)", value
         )
+    if isinstance(value, np.ma.MaskedArray):
+        raise InvalidTypeError(
+            name,
+            "a plain array (a masked array's mask would be dropped: fill or compress it first)",
+            value,
+        )
     try:
         array = np.asarray(value)
     except (TypeError, ValueError, OverflowError) as exc:

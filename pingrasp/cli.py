@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from . import grasp_file as grasp_file_module
 from ._files import check_outputs, printable, write_all
+from ._processes import die_with_parent
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
 from .analysis.closure import force_closure
@@ -340,7 +341,7 @@ def _cmd_score(args) -> int:
         return _score(args, grasp_file, None)
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=args.workers) as executor:
+    with ProcessPoolExecutor(max_workers=args.workers, initializer=die_with_parent) as executor:
         return _score(args, grasp_file, executor)
 
 

@@ -14,6 +14,7 @@ STAGES = {
     "_validation": 0,
     "_qp": 0,
     "_files": 0,
+    "_processes": 0,
     "_version": 0,
     "core": 1,
     "analysis": 2,

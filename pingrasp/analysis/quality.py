@@ -302,7 +302,14 @@ def gws_volume(
     scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     W, edges = wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm, volume=True)
-    W = scale_torques(W, scale, planar)
+    # Scaling the torque rows by s multiplies the volume by s^r (r torque rows): the hull is built
+    # at the grasp's own scale 1 / max |p| (well conditioned), and the factor applied after, so a
+    # scale of 1e-300 does not flatten the hull to rounding (it returned 0.0).
+    spread = float(np.abs(points).max())
+    built = 1.0 / spread if spread > 0.0 else 1.0
+    rows = 1 if planar else 3
+    factor = (scale / built) ** rows
+    W = scale_torques(W, built, planar)
     if norm == "L1":
         hull_points = W.T
     else:
@@ -313,9 +320,18 @@ def gws_volume(
     if len(sigma) < W.shape[0] or sigma[-1] <= RANK_TOL * sigma[0]:
         return 0.0  # a flat hull
     try:
-        return float(ConvexHull(hull_points).volume)
+        volume = float(ConvexHull(hull_points).volume)
     except QhullError:
-        return float(ConvexHull(hull_points, qhull_options="QJ").volume)
+        volume = float(ConvexHull(hull_points, qhull_options="QJ").volume)
+    with np.errstate(over="ignore", under="ignore"):
+        scaled = volume * factor
+    if not 0.0 < scaled < np.inf:
+        raise InvalidInputError(
+            f"the GWS volume at torque_scale {scale:g} is {volume:.3g} x {scale / built:.3g}^"
+            f"{rows}, beyond the range of a float: give a torque scale near 1 / the grasp's size "
+            f"({built:.3g} 1/m)"
+        )
+    return scaled
 
 
 def _singular_values(

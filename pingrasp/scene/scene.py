@@ -747,12 +747,6 @@ class Scene:
         mu = check_friction(mu, "mu")
         torsion_mu = check_friction(torsion_mu, "torsion_mu")
         tol = check_positive(tol, "tol", "[m]")
-        if not MIN_CONTACT_TOL <= tol <= MAX_CONTACT_TOL:
-            raise InvalidInputError(
-                f"tol must be from {MIN_CONTACT_TOL:g} to {MAX_CONTACT_TOL:g} m, got {tol!r}: "
-                "below, coal's distances (about 1e-9 m on meshes) never come that close and no "
-                "finger would touch; above, fingers count as touching a centimetre away"
-            )
         if on_penetration not in ("raise", "report"):
             raise InvalidInputError(
                 f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"

@@ -18,12 +18,10 @@ terminated or orphaned.
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
 import sys
 import threading
-import time
 from urllib.parse import urlsplit
 
 import tornado.web
@@ -35,15 +33,14 @@ from meshcat.servers.zmqserver import (
     ZMQWebSocketBridge,
 )
 
+from .._processes import die_with_parent
+
 __all__ = ["LOOPBACK", "LoopbackBridge", "is_loopback_host", "main"]
 
 LOOPBACK = "127.0.0.1"
 
 #: Host names a request may carry (without port).
 LOOPBACK_NAMES = frozenset(("127.0.0.1", "localhost", "::1", "[::1]"))
-
-#: How often the watchdog checks that the parent is alive [s].
-PARENT_POLL = 0.5
 
 
 def is_loopback_host(value: str | None) -> bool:
@@ -101,15 +98,9 @@ class LoopbackBridge(ZMQWebSocketBridge):
 
 
 def _die_with_parent(parent: int) -> None:
-    """End this process as soon as the parent ``parent`` is gone (see the module docstring)."""
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
-        except (OSError, AttributeError):  # pragma: no cover - not glibc
-            pass
-    if os.getppid() != parent:  # the parent died before the request took effect
-        os._exit(0)
+    """End this process as soon as the parent ``parent`` is gone, or its stdin pipe closes (see
+    the module docstring)."""
+    die_with_parent(parent, signal.SIGTERM)
 
     def stdin_closed() -> None:
         try:
@@ -119,13 +110,7 @@ def _die_with_parent(parent: int) -> None:
             pass
         os._exit(0)
 
-    def parent_gone() -> None:
-        while os.getppid() == parent:
-            time.sleep(PARENT_POLL)
-        os._exit(0)
-
     threading.Thread(target=stdin_closed, daemon=True).start()
-    threading.Thread(target=parent_gone, daemon=True).start()
 
 
 def main() -> None:

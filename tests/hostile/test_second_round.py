@@ -290,3 +290,130 @@ def test_hand_descriptions_are_read_as_files_are(tmp_path):
     empty.write_text('{"fingers": {}}')
     with pytest.raises(pg.ModelError, match="'fingers' is empty"):
         pg.load_hand(path, empty)
+
+
+def test_masked_arrays_are_refused_not_unmasked():
+    masked = np.ma.masked_array(RING_POINTS[None], mask=np.ones((1, 3, 3), dtype=bool))
+    with pytest.raises(pg.InvalidTypeError, match="masked array"):
+        pg.score_grasps(masked, RING_NORMALS[None], mu=0.5)
+    with pytest.raises(pg.InvalidTypeError, match="masked array"):
+        pg.Contact.from_point_normal(masked[0, 0], RING_NORMALS[0], "point_friction", 0.5)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-100, 1e-3, 20.0, 1e3, 1e100])
+def test_gws_volume_scales_as_the_cube_of_the_torque_scale(scale):
+    # Scaling the 3 torque rows by s multiplies the 6-D volume by s^3 (exactly, not to 1e-300:
+    # at torque_scale 1e-300 it returned 0.0 for a full-dimensional hull).
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
+        for p, n in zip(RING_POINTS + np.array([0, 0, 0.01]), RING_NORMALS, strict=True)
+    ]
+    reference = pg.gws_volume(contacts, torque_scale=1.0)
+    assert reference > 0
+    expected = reference * scale**3
+    if 0.0 < expected < np.inf:
+        assert pg.gws_volume(contacts, torque_scale=scale) == pytest.approx(expected, rel=1e-9)
+    else:
+        with pytest.raises(pg.InvalidInputError, match="beyond the range of a float"):
+            pg.gws_volume(contacts, torque_scale=scale)
+
+
+def test_score_workers_die_with_a_killed_parent(tmp_path):
+    # The pool's workers watch their parent (pingrasp._processes): SIGKILL of the command leaves
+    # no worker computing on.
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    rng = np.random.default_rng(0)
+    grasps = []
+    for _ in range(4000):
+        p = rng.normal(size=(4, 3))
+        p *= 0.05 / np.linalg.norm(p, axis=1, keepdims=True)
+        n = -p / 0.05 + 0.3 * rng.normal(size=(4, 3))
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        contacts = [{"point": a.tolist(), "normal": b.tolist()} for a, b in zip(p, n, strict=True)]
+        grasps.append({"contacts": contacts})
+    path = tmp_path / "many.json"
+    path.write_text(json.dumps({"mu": 0.5, "grasps": grasps}))
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pingrasp.cli", "score", str(path), "--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    workers: list[psutil.Process] = []
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and process.poll() is None:
+        workers = psutil.Process(process.pid).children(recursive=True)
+        if len(workers) >= 2:
+            break
+        time.sleep(0.1)
+    try:
+        assert len(workers) >= 2, "the pool started its workers"
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            alive = [w for w in workers if w.is_running() and w.status() != psutil.STATUS_ZOMBIE]
+            if not alive:
+                break
+            time.sleep(0.1)
+        assert not alive, [w.pid for w in alive]
+    finally:
+        for worker in workers:
+            if worker.is_running():
+                worker.kill()
+
+
+CHILD = """
+import sys, time
+from pingrasp._processes import die_with_parent
+if sys.argv[1] == "watch":
+    die_with_parent()
+print("ready", flush=True)
+time.sleep(60)  # a long task: a hold simulation of the Allegro takes about that
+"""
+
+PARENT = """
+import subprocess, sys, time
+child = subprocess.Popen([sys.executable, "-c", sys.argv[1], sys.argv[2]], stdout=subprocess.PIPE)
+child.stdout.readline()
+print(child.pid, flush=True)
+time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("watch", [True, False])
+def test_a_watching_child_dies_with_its_killed_parent(watch):
+    # The control (watch=False) shows the test can fail: an unwatched child in a long task
+    # outlives its parent's SIGKILL.
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    parent = subprocess.Popen(
+        [sys.executable, "-c", PARENT, CHILD, "watch" if watch else "plain"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    child = psutil.Process(int(parent.stdout.readline()))
+    try:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline and child.is_running():
+            if child.status() == psutil.STATUS_ZOMBIE:
+                break
+            time.sleep(0.05)
+        gone = not child.is_running() or child.status() == psutil.STATUS_ZOMBIE
+        assert gone is watch
+    finally:
+        if child.is_running():
+            child.kill()
+        parent.stdout.close()
