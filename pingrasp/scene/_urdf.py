@@ -38,6 +38,28 @@ def captured_stderr() -> Iterator[io.StringIO]:
             captured.write(sink.read().decode("utf-8", "replace"))
 
 
+def _check_tree(path: Path) -> None:
+    """A URDF's links form a tree: a link that is the child of two joints is refused (urdfdom
+    keeps one of them without a word, and the hand came out with a joint that moves nothing)."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return  # urdfdom says what is wrong
+    parents: dict[str, list[str]] = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is not None and child.get("link"):
+            parents.setdefault(child.get("link", ""), []).append(joint.get("name", "?"))
+    for link, joints in parents.items():
+        if len(joints) > 1:
+            raise ModelError(
+                f"{path}: link {link!r} is the child of {len(joints)} joints ({', '.join(joints)}); "
+                "a URDF's links form a tree, each with one parent joint"
+            )
+
+
 def _first_error(text: str) -> str:
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     errors = [line.removeprefix("Error:").strip() for line in lines if line.startswith("Error")]
@@ -50,6 +72,7 @@ def load_urdf(path: Path, free: bool, package_dirs: list[str]):
     Raises:
         ModelError: urdfdom or Pinocchio could not parse it (with urdfdom's first message).
     """
+    _check_tree(path)
     with captured_stderr() as messages:
         try:
             root = [pin.JointModelFreeFlyer()] if free else []

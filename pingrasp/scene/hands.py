@@ -294,6 +294,8 @@ def _discover_fingers(model: pin.Model) -> dict[str, dict]:
         if any(model.joints[j].nq != 1 for j in chain):
             continue  # a free-flyer or spherical joint is no finger joint
         frames = [f for f in model.frames if f.parentJoint == leaf]
+        if not frames:  # pragma: no cover - every joint of a parsed URDF has its child's frame
+            raise ModelError(f"joint {model.names[leaf]!r} carries no link; give a description")
         tip = [f.name for f in frames if "tip" in f.name.lower()] or [frames[-1].name]
         fingers[model.names[chain[0]]] = {
             "joints": [model.names[j] for j in chain],

@@ -151,6 +151,25 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
             f"the object {name!r} has principal moments of inertia {moments.tolist()} kg m^2; a rigid "
             "body's are > 0 and each at most the sum of the other two"
         )
+    shape.computeLocalAABB()
+    box = np.asarray(shape.aabb_local.max_) - np.asarray(shape.aabb_local.min_)
+    extent = float(box.max())
+    low, high = MESH_EXTENT_LIMITS
+    if not low <= extent <= high:
+        raise ModelError(
+            f"the object {name!r} is {extent:.3g} m across, outside {low:g} to {high:g} m: give "
+            "its size in metres (scale= for a mesh)"
+        )
+    # Mass inside the box lies within half its diagonal h of the box centre, so about the centre
+    # of mass tr(I) = 2 sum m |r - c|^2 <= 2 m h^2: an inertia above that needs mass outside.
+    reach = 0.5 * float(np.linalg.norm(box))
+    if moments.sum() > 2.0 * mass * reach**2 * (1.0 + 1e-6):
+        raise ModelError(
+            f"the object {name!r}'s inertia (principal moments {np.round(moments, 9).tolist()} kg "
+            f"m^2) needs mass farther out than its geometry reaches ({reach:.3g} m from the centre "
+            f"of its {mass:g} kg): the <inertial> is a placeholder or in other units; give the "
+            "real one"
+        )
 
 
 def _triangles(mesh: coal.BVHModelBase) -> np.ndarray:

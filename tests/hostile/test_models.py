@@ -28,10 +28,21 @@ def urdf(
     )
 
 
-def physical(mass: float, inertia: tuple[float, float, float], sizes: list[float]) -> bool:
-    """A rigid body: positive mass and sizes, principal moments > 0 obeying the triangle rule."""
+def physical(
+    mass: float, inertia: tuple[float, float, float], sizes: list[float], kind: str = "box"
+) -> bool:
+    """A rigid body: positive mass and sizes, principal moments > 0 obeying the triangle rule, and
+    an inertia its geometry can hold: tr(I) <= 2 m h^2, h the half diagonal of its bounding box."""
     a, b, c = sorted(inertia)
-    return mass > 0 and min(sizes) > 0 and a > 0 and a + b >= c
+    if not (mass > 0 and min(sizes) > 0 and a > 0 and a + b >= c):
+        return False
+    box = {
+        "box": sizes,
+        "sphere": [2 * sizes[0]] * 3,
+        "cylinder": [2 * sizes[0], 2 * sizes[0], sizes[1] if len(sizes) > 1 else 0.0],
+    }[kind]
+    half_diagonal = 0.5 * float(np.linalg.norm(box))
+    return a + b + c <= 2 * mass * half_diagonal**2
 
 
 GEOMETRIES = {
@@ -56,7 +67,7 @@ def test_urdf_objects_load_iff_physical(tmp_path_factory, mass, inertia, kind, s
     path.write_text(urdf(str(mass), inertia, make(size)))
     # Placed high above the palm: only the object itself is on trial here.
     pose = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.3]))
-    if physical(mass, inertia, size[:count]):
+    if physical(mass, inertia, size[:count], kind):
         scene = pg.load_scene(path, object_pose=pose)
         assert scene.object_inertia.mass == pytest.approx(mass)
     else:

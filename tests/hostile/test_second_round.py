@@ -417,3 +417,34 @@ def test_a_watching_child_dies_with_its_killed_parent(watch):
         if child.is_running():
             child.kill()
         parent.stdout.close()
+
+
+def test_a_link_with_two_parents_is_refused(tmp_path):
+    # urdfdom kept one parent without a word, and finger discovery raised IndexError.
+    text = hand_urdf("revolute").replace(
+        "</robot>",
+        '<joint name="k" type="revolute"><parent link="palm"/><child link="tip"/>'
+        '<axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        "</robot>",
+    )
+    path = tmp_path / "hand.urdf"
+    path.write_text(text)
+    with pytest.raises(pg.ModelError, match="'tip' is the child of 2 joints"):
+        pg.load_hand(path)
+
+
+@pytest.mark.parametrize(
+    ("geometry", "inertia", "message"),
+    [
+        ('<box size="1e-9 1e-9 1e-9"/>', (1e-20, 1e-20, 1e-20), "outside 1e-06 to 10000 m"),
+        ('<box size="0.05 0.05 0.05"/>', (1.0, 1.0, 1.0), "needs mass farther out"),
+    ],
+    ids=["a-nanometre-box", "placeholder-inertia"],
+)
+def test_objects_the_geometry_cannot_be_are_refused(tmp_path, geometry, inertia, message):
+    from .test_models import urdf
+
+    path = tmp_path / "thing.urdf"
+    path.write_text(urdf("0.1", inertia, geometry))
+    with pytest.raises(pg.ModelError, match=message):
+        pg.load_scene(path)
