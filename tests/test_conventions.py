@@ -192,11 +192,16 @@ def test_graspit_volume_is_qhulls_volume_of_its_wrenches():
     )
 
 
+def peer_data(name: str) -> dict:
+    """tests/data/peers/NAME.json: a peer's numbers, written by scripts/peers/NAME.py."""
+    return json.loads((Path(__file__).parent / "data" / "peers" / f"{name}.json").read_text())
+
+
 def test_dexnet_as_dexnets_own_code_computes_it():
     # tests/data/peers/dexnet.json: Dex-Net's contacts.py and quality.py (commit in the file) run
     # unmodified by scripts/peers/dexnet.py, with cvxopt and pyhull, on 61 fixed grasps. Its
     # friction cones come from tangents(align_axes=True), which pingrasp's convention follows.
-    data = json.loads((Path(__file__).parent / "data" / "peers" / "dexnet.json").read_text())
+    data = peer_data("dexnet")
     assert data["commit"].startswith("cccf933")
     compared = 0
     for grasp in data["grasps"]:
@@ -222,7 +227,7 @@ def test_dexnet_as_dexnets_own_code_computes_it():
 def test_dexgraspbench_as_its_own_code_computes_it():
     # tests/data/peers/dexgraspbench.json: DexGraspBench's calcu_q1_metric (q1.py, base.py,
     # rot_util.py at the commit in the file) run unmodified by scripts/peers/dexgraspbench.py.
-    data = json.loads((Path(__file__).parent / "data" / "peers" / "dexgraspbench.json").read_text())
+    data = peer_data("dexgraspbench")
     assert data["commit"].startswith("1e7a5a6")
     # Its friction angles are float32 sines, and NumPy builds differ in the last bit of those
     # (1.26 against 2.4: 3e-9 here); with the NumPy that ran it the numbers agree to rounding.

@@ -473,6 +473,7 @@ def expand(W, starts, mode, d, shift, gauge, tol, certify, normal_out):
     # facet. Point sets keep strict visibility.
     visible_above = tau if mode < CONES else -_COPLANAR
     source = np.zeros(5)
+    unsound = False
     for step in range(max_steps):
         nearest, low, _ = _pick(normals, offsets, alive, count, gauge, ray)
         high_value = _support(W, starts, mode, shift, normals[nearest], point, source)
@@ -496,7 +497,7 @@ def expand(W, starts, mode, d, shift, gauge, tol, certify, normal_out):
             if same:
                 stalled = True
                 break
-        if done or stalled or step == max_steps - 1:
+        if done or stalled or unsound or step == max_steps - 1:
             return _finish(
                 V,
                 VS,
@@ -647,30 +648,10 @@ def expand(W, starts, mode, d, shift, gauge, tol, certify, normal_out):
                     i += 2
             if sound:
                 break
-        if not sound:
+        if not sound:  # stop with the polytope as it stood (the next pass returns it)
             n_v -= 1
-            return _finish(
-                V,
-                VS,
-                n_v,
-                verts,
-                normals,
-                offsets,
-                alive,
-                count,
-                nearest,
-                high_value,
-                along,
-                inside,
-                gauge,
-                mode,
-                False,
-                certify,
-                tau,
-                size,
-                built,
-                normal_out,
-            )
+            unsound = True
+            continue
         for v in range(n_visible):
             alive[visible[v]] = False
         for h in range(n_horizon):

@@ -731,7 +731,8 @@ def simulate_hold(
             + (
                 ""
                 if given
-                else f" (the default m (g + a) / (mu k) at mu = {mu:g}; give squeeze= or a larger mu)"
+                else f" (the default m (g + a) / (mu k) at mu = {mu:g}; give squeeze= or a "
+                "larger mu)"
             )
         )
     push = np.zeros(model.nv)

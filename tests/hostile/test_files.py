@@ -4,7 +4,6 @@ touches before and after."""
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -15,26 +14,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pingrasp import _files
-from pingrasp.cli import main
 from pingrasp.scene.scene import models_dir
 
+from .cli import assert_error_line, digest, run
 from .strategies import RING
-
-
-def digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(status: int, err: str, message: str = "") -> None:
-    assert status == 2, err
-    lines = [line for line in err.splitlines() if line.startswith("pingrasp: error: ")]
-    assert len(lines) == 1 and "Traceback" not in err and message in lines[0], err
 
 
 @pytest.fixture
@@ -48,7 +31,7 @@ def test_score_never_writes_over_its_input(capsys, grasps):
     before = digest(grasps)
     for flag in ("--csv", "--plot"):
         status, _, err = run(capsys, "score", grasps, flag, grasps)
-        assert_one_line_error(status, err, "is the input FILE")
+        assert_error_line(status, err, "is the input FILE")
         assert digest(grasps) == before
 
 
@@ -57,7 +40,7 @@ def test_score_through_a_link_to_its_input_is_refused(capsys, grasps, tmp_path):
     link.symlink_to(grasps)
     before = digest(grasps)
     status, _, err = run(capsys, "score", grasps, "--csv", link)
-    assert_one_line_error(status, err, "is the input FILE")
+    assert_error_line(status, err, "is the input FILE")
     assert digest(grasps) == before
 
 
@@ -66,7 +49,7 @@ def test_analyze_never_writes_over_its_object(capsys, tmp_path):
     shutil.copy(models_dir() / "objects" / "box.urdf", urdf)
     before = digest(urdf)
     status, _, err = run(capsys, "analyze", "--object", urdf, "--html", urdf)
-    assert_one_line_error(status, err, "is the input --object")
+    assert_error_line(status, err, "is the input --object")
     assert digest(urdf) == before
 
 
@@ -77,12 +60,12 @@ def test_plan_outputs_must_differ_and_are_checked_before_any_work(capsys, tmp_pa
     status, _, err = run(
         capsys, "plan", "--object", "sphere", "-n", "1", "--out", out, "--html", out
     )
-    assert_one_line_error(status, err, "name the same file")
+    assert_error_line(status, err, "name the same file")
     # A device: refused before planning, so X is not replaced first (it used to be, then exit 2).
     status, _, err = run(
         capsys, "plan", "--object", "sphere", "-n", "1", "--out", out, "--html", "/dev/full"
     )
-    assert_one_line_error(status, err, "not a regular file")
+    assert_error_line(status, err, "not a regular file")
     assert digest(out) == before
     assert "[1/" not in err  # nothing ran
 
@@ -93,7 +76,7 @@ def test_plots_go_to_files_only(capsys, grasps, tmp_path, target):
         target = tmp_path / "folder"
         target.mkdir()
     status, _, err = run(capsys, "score", grasps, "--plot", target)
-    assert_one_line_error(status, err, "--plot")
+    assert_error_line(status, err, "--plot")
     assert not Path(f"{target}.png").exists()
 
 
@@ -102,7 +85,7 @@ def test_a_plot_name_without_suffix_gets_png_and_a_foreign_suffix_is_refused(cap
     status, _, _ = run(capsys, "score", grasps, "--plot", folder / "scores")
     assert status == 0 and (folder / "scores.png").read_bytes().startswith(b"\x89PNG")
     status, _, err = run(capsys, "score", grasps, "--plot", folder / "scores.txt")
-    assert_one_line_error(status, err, "cannot draw a .txt file")
+    assert_error_line(status, err, "cannot draw a .txt file")
     assert not (folder / "scores.txt").exists()
 
 
@@ -123,7 +106,7 @@ def test_a_failed_write_changes_no_file(capsys, grasps, monkeypatch):
 
     monkeypatch.setattr(_files.os, "fsync", failing)
     status, _, err = run(capsys, "score", grasps, "--csv", csv, "--plot", plot)
-    assert_one_line_error(status, err, "no file was changed")
+    assert_error_line(status, err, "no file was changed")
     assert {p: digest(p) for p in (csv, plot)} == hashes
     assert sorted(p.name for p in folder.iterdir()) == ["in.json", "old.csv", "old.png"]
 
@@ -175,7 +158,7 @@ def test_ids_are_printed_escaped(capsys, tmp_path, name):
 
 def test_workers_are_bounded(capsys, grasps):
     status, _, err = run(capsys, "score", grasps, "--workers", "100000")
-    assert_one_line_error(status, err, "--workers must be from 1 to")
+    assert_error_line(status, err, "--workers must be from 1 to")
 
 
 def test_plan_says_where_its_default_file_went(capsys, tmp_path, monkeypatch):

@@ -17,19 +17,8 @@ import pingrasp as pg
 from pingrasp import grasp_file
 from pingrasp.cli import main
 
+from .cli import assert_one_line_error, run
 from .strategies import RING, dumps, grasp_documents
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(status: int, err: str, message: str = "") -> None:
-    assert status == 2, err
-    assert err.startswith("pingrasp: error: ") and err.count("\n") == 1, err
-    assert "Traceback" not in err and message in err, err
 
 
 def write(tmp_path, text: str):

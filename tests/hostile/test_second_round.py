@@ -7,7 +7,6 @@ involved, that no file changed (hashes before and after).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 
@@ -16,26 +15,9 @@ import pytest
 
 import pingrasp as pg
 from pingrasp import grasp_file
-from pingrasp.cli import main
 
+from .cli import assert_one_line_error, digest, run
 from .strategies import RING
-
-
-def digest(path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(status: int, err: str, message: str = "") -> None:
-    assert status == 2, err
-    assert err.startswith("pingrasp: error: ") and err.count("\n") == 1, err
-    assert "Traceback" not in err and message in err, err
-
 
 RING_POINTS = np.array([c["point"] for c in RING], dtype=float)
 RING_NORMALS = np.array([c["normal"] for c in RING], dtype=float)
