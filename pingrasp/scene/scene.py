@@ -250,6 +250,26 @@ def _mesh_inertia(mesh: coal.CollisionGeometry) -> pin.Inertia:
     return pin.Inertia(MESH_DENSITY * volume, com, inertia)
 
 
+def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
+    """A closed surface that does not cross itself encloses a region inside its convex hull, so its
+    volume (the divergence theorem's, which coal computes) is at most the hull's. More means parts
+    that overlap or cross (two shells through each other, a self-intersecting surface): their
+    common volume, and mass, would count twice."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        hull = float(ConvexHull(np.asarray(mesh.vertices())).volume)
+    except QhullError:  # pragma: no cover - a closed mesh with volume spans 3-D
+        return
+    volume = float(mesh.computeVolume())
+    if volume > hull * (1.0 + 1e-6):
+        raise ModelError(
+            f"the mesh {path} encloses {volume:.4g} m^3, more than its convex hull's {hull:.4g} "
+            "m^3: parts of it overlap or its surface crosses itself, so their common volume would "
+            "count twice; merge the parts into one closed surface (a mesh boolean union)"
+        )
+
+
 def _mesh_object(path: Path, free: bool, scale: float):
     """A one-body model for a bare mesh file, inertia from its volume at MESH_DENSITY."""
     mesh = _load_mesh(path, scale)
@@ -261,6 +281,7 @@ def _mesh_object(path: Path, free: bool, scale: float):
             "with outward-facing triangles?"
         )
     else:
+        _check_not_overlapping(mesh, path)
         inertia = _mesh_inertia(mesh)
     model = pin.Model()
     model.name = path.stem

@@ -430,3 +430,15 @@ def test_objects_the_geometry_cannot_be_are_refused(tmp_path, geometry, inertia,
     path.write_text(urdf("0.1", inertia, geometry))
     with pytest.raises(pg.ModelError, match=message):
         pg.load_scene(path)
+
+
+def test_a_mesh_whose_parts_overlap_is_refused(tmp_path):
+    # Two copies of a tetrahedron, the second shifted by a quarter of its size: closed, no repeated
+    # triangle, but the divergence theorem counts their common volume twice.
+    shifted = [(x + 0.0125, y, z) for x, y, z in TET_VERTICES]
+    faces = [*TET_FACES, *[(a + 4, b + 4, c + 4) for a, b, c in TET_FACES]]
+    path = obj_file(tmp_path / "two.obj", [*TET_VERTICES, *shifted], faces)
+    with pytest.raises(pg.ModelError, match="overlap or its surface crosses itself"):
+        pg.load_scene(path)
+    single = obj_file(tmp_path / "one.obj", TET_VERTICES, TET_FACES)
+    assert pg.load_scene(single).object_inertia.mass > 0
