@@ -38,9 +38,10 @@ frame about its normal changes nothing here: the tangent axes never enter.
   a closed surface of exact support points around the origin) and the support in its normal an
   upper bound; both are in the result, and they meet to ``EXACT_TOL`` of the set's size.
 
-Cost, measured on random 3-5 contact grasps here: 1-25 ms per closure and 1-25 ms per epsilon (the
-polytope has 20-60 vertices and builds thousands of 6-D facets near a curved boundary), against
-40-80 us for an 8-edge pyramid. The pyramids stay the default; ``cone="exact"`` asks for these.
+Cost (``benchmarks/bench_cones.py``, random grasps of 3, 4 and 8 contacts): a closure takes 0.5 to
+19 ms in the median of a cell and up to 39 ms, an epsilon 8 to 34 ms (the polytope has 20-70
+vertices and builds thousands of 6-D facets near a curved boundary), against about 1 ms for the
+8-edge pyramids. The pyramids stay the default; ``cone="exact"`` asks for these.
 """
 
 from __future__ import annotations
