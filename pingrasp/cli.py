@@ -333,19 +333,19 @@ def _cmd_score(args) -> int:
     if not 1 <= args.workers <= MAX_WORKERS:
         raise CommandError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
     plot = None if args.plot is None else _plot_path(args.plot)
-    args.outputs = check_outputs({"--csv": args.csv, "--plot": plot}, {"FILE": args.file})
-    if "--plot" in args.outputs:
-        _check_plot_format(args.outputs["--plot"])
+    outputs = check_outputs({"--csv": args.csv, "--plot": plot}, {"FILE": args.file})
+    if "--plot" in outputs:
+        _check_plot_format(outputs["--plot"])
     grasp_file = load_grasp_file(args.file)
     if args.workers == 1:
-        return _score(args, grasp_file, None)
+        return _score(args, grasp_file, None, outputs)
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=args.workers, initializer=die_with_parent) as executor:
-        return _score(args, grasp_file, executor)
+        return _score(args, grasp_file, executor, outputs)
 
 
-def _score(args, grasp_file, executor) -> int:
+def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
     parsed = list(zip(grasp_file.points, grasp_file.normals, strict=True))
     results: list[dict | None] = [None] * len(parsed)
     by_size: dict[int, list[int]] = {}
@@ -401,10 +401,10 @@ def _score(args, grasp_file, executor) -> int:
         print(file=sys.stderr)
     rows = [r for r in results if r is not None]
     files = []
-    if "--csv" in args.outputs:
-        files.append((args.outputs["--csv"], _csv_bytes(rows)))
-    if "--plot" in args.outputs:
-        path = args.outputs["--plot"]
+    if "--csv" in outputs:
+        files.append((outputs["--csv"], _csv_bytes(rows)))
+    if "--plot" in outputs:
+        path = outputs["--plot"]
         files.append((path, _score_plot_bytes(path, rows, args.file)))
     write_all(files)
     if args.json:

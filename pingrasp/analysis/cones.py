@@ -192,19 +192,17 @@ def exact_closure(
                 "force_closure", 1.0 / t, None, None, margin_low, "EXACT_CONES", 0
             )
             return outcome, forces, bounds
+    # The separating (or boundary) direction: -n in the conditioned coordinates, in the object's.
+    u = condition_dual(-normal, centre, scale, False)
+    u /= np.linalg.norm(u)
     if margin_high < -tol:
-        # The separating direction: -n in the conditioned coordinates, checked in closed form.
-        value = float(cone_support(table, normal).max())
+        value = float(cone_support(table, normal).max())  # checked in closed form
         if value < 0.0:
-            u = condition_dual(-normal, centre, scale, False)
-            u /= np.linalg.norm(u)
             return (
                 GaugeOutcome("not_force_closure", 1.0 / t_high, None, u, -value, "EXACT_CONES", 0),
                 None,
                 bounds,
             )
-    u = condition_dual(-normal, centre, scale, False)
-    u /= np.linalg.norm(u)
     gauge = 1.0 / t_high if t_high > 0 else np.inf
     certificate = 1.0 - 1.0 / t_low
     return GaugeOutcome("boundary", gauge, None, u, certificate, "EXACT_CONES", 0), None, bounds
