@@ -1,13 +1,15 @@
 """How well does each analytic grasp metric predict that a grasp holds in simulation?
 
-    python benchmarks/bench_predict.py [--grasps 90] [--duration 0.25] [--workers 2] [--json]
+    python benchmarks/bench_predict.py [--grasps 90] [--engine mujoco] [--protocol dexgraspbench]
+        [--duration 2.0] [--workers 2] [--json]
 
 For each shipped hand with fingers (three_finger, allegro) and each shipped object: the planner's
 distinct force-closure grasps (``plan_grasps``, ``--grasps`` samples and as many annealing steps)
 and ``--grasps`` random closed grasps (``random_grasps``). Each grasp that touches the object is
-simulated with :func:`pingrasp.simulate_hold` (DexGraspBench's protocol: a 100 g object, mu 0.6, a
-disturbance of 10 m/s^2 times the mass in each of 6 directions after gravity alone, 5 cm and 15
-degrees; each phase ``--duration`` long), and scored by every metric pingrasp has, at the same
+simulated with :func:`pingrasp.simulate_hold` (by default DexGraspBench's protocol, as the field
+reports it: no gravity, a 100 g object, mu 0.6, from the pregrasp to the grasp to the squeeze, then
+a push of 10 m/s^2 times the mass in each of 6 directions, 5 cm and 15 degrees; each push
+``--duration`` long, in ``--engine``), and scored by every metric pingrasp has, at the same
 mu (closure, margin, epsilon in four conventions, robust quality, min-weight, the GWS volume, the
 smallest singular value of G and its isotropy). Printed per metric: the ROC AUC of predicting
 "held" (over all grasps, and over the force-closure ones only, where the verdict cannot help), and the hold rate of the metric's top
@@ -34,7 +36,6 @@ from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
 HANDS = ("three_finger", "allegro")
 MU = 0.6
-MASS = 0.1  # DexGraspBench's object mass [kg]
 METRICS = (
     "closure",
     "margin",
@@ -108,9 +109,10 @@ def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
     return {k: (0.0 if not np.isfinite(v) else v) for k, v in row.items()}
 
 
-def evaluate(task: tuple[str, str, int, float, int]) -> dict:
+def evaluate(task: tuple[str, str, int, float, int, str, str]) -> dict:
     """Plan, sample, score and simulate the grasps of one hand and one object."""
-    hand, obj, n, duration, seed = task
+    hand, obj, n, duration, seed, engine, protocol = task
+    settings = pg.HoldSettings(push_duration=duration)
     scene = load_scene(obj, hand=hand, free_object=True)
     grasps: list[tuple[str, np.ndarray, list]] = []
     plan = pg.plan_grasps(scene, n_samples=n, refine=n, mu=MU, seed=seed)
@@ -124,7 +126,7 @@ def evaluate(task: tuple[str, str, int, float, int]) -> dict:
         row = {"hand": hand, "object": obj, "source": source, **metrics_of(scene, contacts)}
         start = time.perf_counter()
         try:
-            result = pg.simulate_hold(scene, q, duration=duration, dt=4e-3, mu=MU, object_mass=MASS)
+            result = pg.simulate_hold(scene, q, protocol=protocol, engine=engine, settings=settings)
         except SimulationError:
             failed += 1  # the solver or the step failed: no verdict, the grasp is left out
             continue
@@ -133,7 +135,7 @@ def evaluate(task: tuple[str, str, int, float, int]) -> dict:
             continue
         finally:
             sim_seconds += time.perf_counter() - start
-        simulated += result.steps * result.dt
+        simulated += result.steps * settings.dt
         row["held"] = bool(result.held)
         rows.append(row)
     return {
@@ -167,7 +169,9 @@ def main(argv: list[str] | None = None) -> None:
         default=90,
         help="random grasps (and planner samples) per hand and object",
     )
-    parser.add_argument("--duration", type=float, default=0.25, help="length of each phase [s]")
+    parser.add_argument("--duration", type=float, default=2.0, help="length of each push [s]")
+    parser.add_argument("--engine", default="mujoco", choices=pg.ENGINES)
+    parser.add_argument("--protocol", default="dexgraspbench", choices=pg.PROTOCOLS)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--objects", nargs="*", default=list(SHIPPED_OBJECTS))
@@ -175,7 +179,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     args = parser.parse_args(argv)
     tasks = [
-        (h, o, args.grasps, args.duration, args.seed) for h in args.hands for o in args.objects
+        (h, o, args.grasps, args.duration, args.seed, args.engine, args.protocol)
+        for h in args.hands
+        for o in args.objects
     ]
     start = time.perf_counter()
     if args.workers > 1:

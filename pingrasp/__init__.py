@@ -49,14 +49,16 @@ from .core.contact import (
 from .core.grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
 from .core.scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .core.spatial import adjoint, hat, transform_wrench, vee, wrench_transform
-from .dynamics.simulation import (
-    DEXGRASPBENCH_HOLD,
+from .dynamics.hold import (
+    ENGINES,
     HOLD_DIRECTIONS,
-    ContactSimulator,
+    PROTOCOLS,
     HoldPhase,
     HoldResult,
+    HoldSettings,
     simulate_hold,
 )
+from .dynamics.simulation import ContactSimulator
 from .errors import (
     CommandError,
     DynamicsError,
@@ -87,15 +89,28 @@ from .geometry import surfaces as surfaces
 from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
 from .planning.sampling import sample_contacts, surface_samples
 from .scene.hands import SHIPPED_HANDS, Finger, Hand, load_hand
-from .scene.scene import HandGrasp, Scene, SceneContacts, SceneState, load_scene
+from .scene.scene import (
+    CONTACT_TOL,
+    PREGRASP_DISTANCE,
+    SQUEEZE_DEPTH,
+    HandGrasp,
+    Scene,
+    SceneContacts,
+    SceneState,
+    load_scene,
+)
 
 __all__ = [
-    "DEXGRASPBENCH_HOLD",
+    "CONTACT_TOL",
     "DEXNET_DEFAULTS",
     "DEXNET_OBJECT_DEFAULTS",
+    "ENGINES",
     "HOLD_DIRECTIONS",
     "PLANAR_ROWS",
+    "PREGRASP_DISTANCE",
+    "PROTOCOLS",
     "SHIPPED_HANDS",
+    "SQUEEZE_DEPTH",
     "TORQUE_SCALE_RULE",
     "BatchForces",
     "ClosureResult",
@@ -117,6 +132,7 @@ __all__ = [
     "HandGrasp",
     "HoldPhase",
     "HoldResult",
+    "HoldSettings",
     "HullError",
     "InternalForces",
     "InvalidFrictionError",

@@ -165,7 +165,7 @@ def test_allegro_grasp_example(capsys):
 
 
 def test_hold_simulation_example():
-    out = run("hold_simulation.py", "--object", "box", "--duration", "0.1")
+    out = run("hold_simulation.py", "--object", "box", "--duration", "0.1", "--protocol", "gravity")
     rows = [
         line.split()
         for line in out.splitlines()

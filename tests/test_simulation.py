@@ -1,4 +1,4 @@
-"""Frictional contact simulation: closed forms, Pinocchio's bilateral dynamics, energy, the hold."""
+"""Frictional contact simulation: closed forms, Pinocchio's bilateral dynamics, energy."""
 
 from __future__ import annotations
 
@@ -7,14 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp.dynamics.simulation import (
-    DEXGRASPBENCH_HOLD,
-    HOLD_DIRECTIONS,
-    ContactSimulator,
-    SimContacts,
-    simulate_hold,
-)
-from pingrasp.errors import InvalidInputError, PingraspError, SimulationError
+from pingrasp.dynamics.simulation import ContactSimulator, SimContacts
+from pingrasp.errors import InvalidInputError, SimulationError
 from pingrasp.scene.scene import load_scene
 
 G = 9.81
@@ -195,84 +189,6 @@ def test_simulator_bad_input():
     assert err.value.residuals["primal"] > 0 or err.value.residuals["dual"] > 0
 
 
-@pytest.fixture(scope="module")
-def box_grasp():
-    scene = load_scene("box", free_object=True)
-    return scene, scene.close_hand()
-
-
-def test_the_shipped_box_grasp_holds_and_its_contacts_carry_the_object(box_grasp):
-    scene, grasp = box_grasp
-    result = simulate_hold(scene, grasp, duration=0.3)
-    assert result.held and len(result.phases) == 7
-    assert result.max_translation < DEXGRASPBENCH_HOLD["max_translation"]
-    assert result.max_rotation < DEXGRASPBENCH_HOLD["max_rotation"]
-    assert result.disturbance == pytest.approx(10.0 * scene.object_inertia.mass)
-    # Quasi-static at the end of the gravity phase: the contact forces carry the weight.
-    phase = result.phases[0]
-    assert [list(p.direction) for p in result.phases[1:]] == HOLD_DIRECTIONS.tolist()
-    assert phase.times[-1] == pytest.approx(0.3)
-    assert len(phase.forces) == len(phase.points) == phase.steps == len(phase.normal_force)
-    mass = scene.object_inertia.mass
-    assert np.allclose(phase.forces[-1].sum(axis=0), [0, 0, mass * 9.81], atol=0.01 * mass * 9.81)
-    # and their moment about the centre of mass balances
-    com = pin.XYZQUATToSE3(phase.object_poses[-1]).act(scene.object_inertia.lever)
-    moment = np.cross(phase.points[-1] - com, phase.forces[-1]).sum(axis=0)
-    assert np.linalg.norm(moment) < 0.01 * mass * 9.81 * scene.object_radius
-
-
-def test_without_friction_the_box_slips_out_of_the_hand(box_grasp):
-    scene, grasp = box_grasp
-    result = simulate_hold(scene, grasp, duration=0.3, mu=0.0)
-    assert not result.held and len(result.phases) == 1  # stopped at the gravity phase
-    phase = result.phases[0]
-    assert phase.translation[-1] >= 0.05 and phase.object_poses[-1, 2] < phase.object_poses[0, 2]
-    drop = phase.object_poses[0, 2] - phase.object_poses[-1, 2]
-    assert drop == pytest.approx(0.05, abs=0.01)  # it fell straight down
-    assert 0.01 < phase.max_slip <= drop + 1e-3  # it slid along the fingers while they touched
-
-
-def test_admm_and_pgs_agree_on_the_hold(box_grasp):
-    """PGS stalls at a complementarity of about 4e-5 on this grasp: it checks ADMM's trajectory to
-    half a millimetre and half a degree (1% of the thresholds)."""
-    scene, grasp = box_grasp
-    admm = simulate_hold(scene, grasp, duration=0.1, stop_early=False)
-    pgs = simulate_hold(
-        scene, grasp, duration=0.1, stop_early=False, solver="pgs", tol=1e-4, max_iterations=20000
-    )
-    assert admm.held == pgs.held
-    for a, b in zip(admm.phases, pgs.phases, strict=True):
-        assert np.allclose(a.object_poses[:, :3], b.object_poses[:, :3], atol=5e-4)
-        assert np.allclose(a.rotation, b.rotation, atol=0.5)
-
-
-def test_simulate_hold_refuses_what_it_cannot_simulate(box_grasp):
-    scene, grasp = box_grasp
-    with pytest.raises(InvalidInputError, match="free object"):
-        fixed = load_scene("box")
-        simulate_hold(fixed, fixed.close_hand())
-    with pytest.raises(InvalidInputError, match="does not touch"):
-        simulate_hold(scene, scene.neutral())
-    with pytest.raises(InvalidInputError, match="too large"):
-        simulate_hold(scene, grasp, dt=0.02)
-    with pytest.raises(InvalidInputError):
-        simulate_hold(scene, grasp, mu="0.5")
-    with pytest.raises(InvalidInputError):
-        simulate_hold(scene, grasp, duration=float("nan"))
-    with pytest.raises(SimulationError, match="did not converge") as err:
-        simulate_hold(scene, grasp, duration=0.05, max_iterations=1, tol=1e-14)
-    assert err.value.residuals
-    with pytest.raises(SimulationError, match="smaller dt"):
-        simulate_hold(scene, grasp, duration=0.05, max_penetration=1e-9)
-
-
-def test_object_mass_sets_the_disturbance(box_grasp):
-    scene, grasp = box_grasp
-    result = simulate_hold(scene, grasp, duration=0.02, object_mass=0.1, stop_early=False)
-    assert result.mass == pytest.approx(0.1) and result.disturbance == pytest.approx(1.0)
-    assert scene.object_inertia.mass != pytest.approx(0.1)  # the scene is left as it was
-
-
 @pytest.mark.parametrize("ratio", [0.5, 1.1, 1.6])
 def test_the_incline_agrees_with_mujoco_elliptic_cones(ratio):
     """A second simulator: MuJoCo (elliptic cones, near-hard contacts with impratio 100) on the
@@ -324,36 +240,3 @@ def test_a_force_at_the_centre_of_mass_accelerates_a_free_body_without_turning_i
     R = pin.XYZQUATToSE3(q).rotation
     np.testing.assert_allclose(R @ (v[:3] + np.cross(v[3:], lever)), force / 2.0 * 0.1, atol=1e-12)
     np.testing.assert_allclose(v[3:], 0.0, atol=1e-12)
-
-
-@pytest.mark.parametrize(
-    ("options", "error"),
-    [
-        ({"duration": "1"}, "real number"),
-        ({"duration": True}, "not booleans"),
-        ({"mu": True}, "friction coefficient"),
-        ({"squeeze": -1.0}, "squeeze must be >= 0"),
-        ({"stiffness": 0.0}, "stiffness must be > 0"),
-        ({"solver": "lcp"}, "'admm' or 'pgs'"),
-        ({"max_iterations": "10"}, "max_iterations must be an int"),
-        ({"stop_early": "yes"}, "stop_early must be a bool"),
-        ({"dt": float("inf")}, "NaN or infinite"),
-        ({"object_mass": 0.0}, "object_mass must be > 0"),
-        ({"max_rotation": -5}, "max_rotation must be > 0"),
-        ({"duration": 1e9}, "steps per phase is more than"),
-    ],
-)
-def test_simulate_hold_refuses_bad_numbers_with_a_clear_error(box_grasp, options, error):
-    scene, grasp = box_grasp
-    with pytest.raises(PingraspError, match=error):  # InvalidInputError, or InvalidTypeError
-        simulate_hold(scene, grasp, **options)
-
-
-def test_simulate_hold_refuses_bad_configurations(box_grasp):
-    scene, _ = box_grasp
-    with pytest.raises(InvalidInputError, match="shape"):
-        simulate_hold(scene, np.zeros(3))
-    with pytest.raises(InvalidInputError, match="NaN or infinite"):
-        simulate_hold(scene, np.full(scene.model.nq, np.nan))
-    with pytest.raises(InvalidInputError, match="pingrasp Scene"):
-        simulate_hold("box", np.zeros(3))

@@ -9,26 +9,30 @@ from .grasp_dynamics import grasp_dynamics as grasp_dynamics
 from .grasp_dynamics import holding_torques as holding_torques
 from .grasp_dynamics import pinocchio_constraint_dynamics as pinocchio_constraint_dynamics
 from .grasp_dynamics import pinocchio_contact_dynamics as pinocchio_contact_dynamics
+from .hold import ENGINES as ENGINES
+from .hold import HOLD_DIRECTIONS as HOLD_DIRECTIONS
+from .hold import PROTOCOLS as PROTOCOLS
+from .hold import HoldPhase as HoldPhase
+from .hold import HoldResult as HoldResult
+from .hold import HoldSettings as HoldSettings
+from .hold import simulate_hold as simulate_hold
 from .lagrange import HolonomicConstraint as HolonomicConstraint
 from .lagrange import ParticleOnParabola as ParticleOnParabola
 from .lagrange import Trajectory as Trajectory
 from .lagrange import constrained_dynamics as constrained_dynamics
-from .simulation import DEXGRASPBENCH_HOLD as DEXGRASPBENCH_HOLD
-from .simulation import HOLD_DIRECTIONS as HOLD_DIRECTIONS
 from .simulation import ContactSimulator as ContactSimulator
-from .simulation import HoldPhase as HoldPhase
-from .simulation import HoldResult as HoldResult
 from .simulation import SimContacts as SimContacts
 from .simulation import SimStep as SimStep
-from .simulation import simulate_hold as simulate_hold
 
 __all__ = [
-    "DEXGRASPBENCH_HOLD",
+    "ENGINES",
     "HOLD_DIRECTIONS",
+    "PROTOCOLS",
     "ContactSimulator",
     "GraspDynamics",
     "HoldPhase",
     "HoldResult",
+    "HoldSettings",
     "HolonomicConstraint",
     "ParticleOnParabola",
     "SimContacts",

@@ -66,6 +66,8 @@ class PlannedGrasp:
     Attributes:
         palm_pose: the hand's root frame in the object frame, ``oMw``.
         q: the hand's joint configuration [rad, m].
+        pregrasp_q: the hand's joints at the pregrasp, squeeze_q: at the squeeze (same palm pose;
+            the rule of :meth:`~pingrasp.Scene.grasp_stages`) [rad, m].
         contacts: the contacts (object frame).
         fingers: the finger of each contact.
         is_force_closure: the closure verdict (inscribed pyramids).
@@ -93,6 +95,8 @@ class PlannedGrasp:
     penetration: float
     finger_status: dict[str, str]
     parameters: dict = field(repr=False)
+    pregrasp_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    squeeze_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @property
     def scene_q(self) -> np.ndarray:
@@ -270,7 +274,8 @@ class _Planner:
         holding = None
         if c.status == "force_closure":
             holding = optimal_contact_forces(grasp.contacts, scene.gravity_wrench(state))
-        hand_q = np.array(grasp.q[: scene.model.nq - 7])
+        nh = scene.model.nq - 7
+        hand_q = np.array(grasp.q[:nh])
         return PlannedGrasp(
             palm_pose=state.wMo.inverse(),
             q=hand_q,
@@ -290,6 +295,8 @@ class _Planner:
                 "offset": c.offset,
                 "preshape": c.preshape,
             },
+            pregrasp_q=np.array(grasp.pregrasp_q[:nh]),
+            squeeze_q=np.array(grasp.squeeze_q[:nh]),
         )
 
 

@@ -56,7 +56,9 @@ from .hands import Hand, finger_sequence, load_hand, models_dir
 
 __all__ = [
     "CONTACT_TOL",
+    "PREGRASP_DISTANCE",
     "SHIPPED_OBJECTS",
+    "SQUEEZE_DEPTH",
     "HandGrasp",
     "Scene",
     "SceneContacts",
@@ -80,6 +82,14 @@ _OBJECT_OFFSETS = {
 
 #: Default contact tolerance: a link within this distance of the surface touches it [m].
 CONTACT_TOL = 1e-3
+
+#: pingrasp's rule for the configurations before and after a grasp (DexGraspBench's pregrasp and
+#: squeeze): at the pregrasp each touching finger is opened back along its synergy until every
+#: contact point of its links has retracted at least this far from the object, to first order [m].
+PREGRASP_DISTANCE = 0.01
+#: ... and at the squeeze each touching link is driven this far into the object, to first order,
+#: by the least-norm motion of its finger's closing joints: the controller then presses [m].
+SQUEEZE_DEPTH = 0.005
 
 #: The range of ``close_hand``'s contact tolerance [m].
 MIN_CONTACT_TOL, MAX_CONTACT_TOL = 1e-7, 1e-2
@@ -350,6 +360,8 @@ class HandGrasp:
 
     Attributes:
         q: the configuration reached [rad, m].
+        pregrasp_q: the pregrasp, before the fingers touch (see :meth:`Scene.grasp_stages`).
+        squeeze_q: the squeeze, past the touch, that the fingers' controller presses towards.
         contacts: contacts of the links that touch the object (object frame).
         fingers: the finger of each contact, in the order of ``contacts``.
         finger_status: per finger, ``"touched"`` (a link touches the object), ``"missed"`` (its
@@ -370,6 +382,8 @@ class HandGrasp:
     blocked: tuple[str, ...]
     scene_contacts: SceneContacts = field(repr=False)
     scene: Scene | None = field(default=None, repr=False)
+    pregrasp_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    squeeze_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     def _repr_html_(self) -> str:
         """In Jupyter: the grasp drawn (contacts, cones, the forces that hold the object against
@@ -985,6 +999,7 @@ class Scene:
                         if x.finger not in touched:
                             blocked_by.setdefault(x.finger, f"finger {y.finger}")
         scene_contacts = self.contacts(q, model=model, mu=mu, torsion_mu=torsion_mu, tol=tol)
+        pregrasp_q, squeeze_q = self._stages(start.q, q, scene_contacts)
         status: dict[str, str] = {}
         for finger in self.hand.fingers:
             if finger.name in set(scene_contacts.fingers):
@@ -1005,7 +1020,91 @@ class Scene:
             tuple(f for f, s in status.items() if s == "blocked"),
             scene_contacts,
             self,
+            pregrasp_q,
+            squeeze_q,
         )
+
+    def grasp_stages(
+        self,
+        q: object,
+        q_open: object = None,
+        *,
+        pregrasp_distance: float = PREGRASP_DISTANCE,
+        squeeze_depth: float = SQUEEZE_DEPTH,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The pregrasp and the squeeze around a grasp q (DexGraspBench's three configurations).
+
+        For each finger f with contacts c at q (inward normals :math:`n_c`, link Jacobians
+        :math:`J_c` at q, columns of f's joints), :math:`a_c = n_c^T J_c` is how fast contact c
+        moves into the object per unit joint motion:
+
+        - **pregrasp**: f's joints go back along its synergy :math:`\\sigma_f`,
+          :math:`q_f - s\\,\\sigma_f` with :math:`s = d_{pre} / \\min_c a_c \\sigma_f` (over the
+          contacts that closing moves inwards), so that every such contact retracts at least
+          ``pregrasp_distance`` (to first order); each joint stays between its value at
+          ``q_open`` and at q;
+        - **squeeze**: f's closing joints (:math:`\\sigma \\ne 0`) move by the least-norm
+          :math:`\\Delta q` with :math:`a_c \\Delta q = d_{sq}` for every contact of f (least
+          squares when they conflict), clipped to the joint limits: each touching link is driven
+          ``squeeze_depth`` into the object, which the fingers' position controller turns into a
+          grip (about stiffness times depth over the lever squared).
+
+        Fingers without contact, the joints that do not close and the object stay as at q.
+
+        Args:
+            q: the grasp (nq,) [rad, m].
+            q_open: the open hand (default :meth:`neutral`), the bound of the pregrasp's opening.
+            pregrasp_distance: [m]; squeeze_depth: [m] (defaults :data:`PREGRASP_DISTANCE`,
+                :data:`SQUEEZE_DEPTH`).
+
+        Returns:
+            ``(pregrasp_q, squeeze_q)``, each (nq,).
+        """
+        q = self.check_q(q)
+        q_open = self.check_q(self.neutral() if q_open is None else q_open)
+        pregrasp_distance = check_nonnegative(pregrasp_distance, "pregrasp_distance", "[m]")
+        squeeze_depth = check_nonnegative(squeeze_depth, "squeeze_depth", "[m]")
+        return self._stages(q_open, q, self.contacts(q), pregrasp_distance, squeeze_depth)
+
+    def _stages(
+        self,
+        q_open: np.ndarray,
+        q: np.ndarray,
+        contacts: SceneContacts,
+        pregrasp_distance: float = PREGRASP_DISTANCE,
+        squeeze_depth: float = SQUEEZE_DEPTH,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`grasp_stages` on checked input, from the contacts at q."""
+        pregrasp, squeeze = np.array(q, dtype=float), np.array(q, dtype=float)
+        if not contacts.contacts:
+            return pregrasp, squeeze
+        state = self._state(np.asarray(q, dtype=float))
+        low, high = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        rows: dict[str, list[np.ndarray]] = {}
+        for name, joint, contact in zip(
+            contacts.fingers, contacts.joints, contacts.contacts, strict=True
+        ):
+            wMc = state.wMo * contact.oMc
+            J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
+            rows.setdefault(name, []).append(J_c[2])  # the link point's velocity along z = n
+        for finger in self.hand.fingers:
+            if finger.name not in rows:
+                continue
+            qi = np.array(finger.q_indices)
+            vi = [self.model.joints[j].idx_v for j in finger.joint_ids]
+            A = np.array(rows[finger.name])[:, vi]
+            rates = A @ finger.synergy
+            if (rates > 1e-9).any():
+                rate = float(rates[rates > 1e-9].min())
+                opened = q[qi] - (pregrasp_distance / rate) * finger.synergy
+                lo, hi = np.minimum(q_open[qi], q[qi]), np.maximum(q_open[qi], q[qi])
+                pregrasp[qi] = np.clip(opened, lo, hi)
+            closing = finger.synergy != 0.0
+            if closing.any():
+                dq = np.linalg.lstsq(A[:, closing], np.full(len(A), squeeze_depth), rcond=1e-6)[0]
+                moved = qi[closing]
+                squeeze[moved] = np.clip(q[moved] + dq, low[moved], high[moved])
+        return pregrasp, squeeze
 
     @staticmethod
     def _event(state: SceneState, moving: set[str], pairs: list, tol: float) -> bool:

@@ -182,18 +182,15 @@ def test_a_path_with_a_nul_byte_is_one_line(capsys):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"mu": 1e-300}, "give squeeze= or a larger mu"),
         ({"object_mass": 1e300}, "object_mass must be at most 1000 kg"),
-        ({"squeeze": 1e300}, "squeeze must be at most 10000 N"),
-        ({"duration": 1000.0}, "duration must be at most 600 s"),
+        ({"push_duration": 1000.0}, "must be at most 600 s"),
+        ({"dt": 1e-9}, "more than 1,000,000"),
     ],
 )
 def test_hold_simulation_refuses_numbers_beyond_physics(options, message):
     # Each used to end in scipy's "array must not contain infs or NaNs".
-    scene = pg.load_scene("box", free_object=True)
-    grasp = scene.close_hand()
     with pytest.raises(pg.InvalidInputError, match=message):
-        pg.simulate_hold(scene, grasp, **options)
+        pg.HoldSettings(**options)
 
 
 def obj_file(path, vertices, faces):

@@ -1,0 +1,179 @@
+"""The engines of :func:`~pingrasp.dynamics.hold.simulate_hold`: what the protocol asks of a
+simulator (reset, advance under a position target, record the object), and Pinocchio's."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SimulationError
+from ..scene.scene import Scene
+from .simulation import ContactSimulator
+
+if TYPE_CHECKING:
+    from .hold import HoldSettings
+
+__all__ = ["Engine", "PinocchioEngine", "Trace", "hand_gains", "object_model"]
+
+
+class Engine(Protocol):
+    """What a simulator offers the protocol: reset, advance under a target, read the object."""
+
+    mass: float
+
+    def reset(self, q: np.ndarray) -> None: ...
+
+    def advance(
+        self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
+    ) -> None: ...
+
+    def penetration(self, q: np.ndarray) -> float: ...
+
+    def trace(self) -> Trace: ...
+
+
+@dataclass
+class Trace:
+    """What an engine records over one phase."""
+
+    poses: list[np.ndarray] = field(default_factory=list)
+    forces: list[np.ndarray] = field(default_factory=list)
+    points: list[np.ndarray] = field(default_factory=list)
+    normal: list[float] = field(default_factory=list)
+    palm: list[float] = field(default_factory=list)  # normal force of the palm on the object
+    slip: dict[int, float] = field(default_factory=dict)
+
+
+def object_model(scene: Scene, mass: float | None) -> tuple[pin.Model, int, float]:
+    """A copy of the scene's model, the object's mass set to ``mass`` (same shape)."""
+    model = pin.Model(scene.model)
+    joint = model.frames[scene.object_frame_id].parentJoint
+    inertia = model.inertias[joint]
+    if mass is not None:
+        ratio = mass / inertia.mass
+        model.inertias[joint] = pin.Inertia(mass, inertia.lever, inertia.inertia * ratio)
+    return model, joint, float(model.inertias[joint].mass)
+
+
+def _is_prismatic(joint: pin.JointModel) -> bool:
+    """A 1-DoF joint whose motion subspace is a translation."""
+    data = joint.createData()
+    joint.calc(data, np.zeros(joint.nq) if joint.nq == 1 else np.array([1.0, 0.0]))
+    S = np.array(data.S).reshape(6, -1)
+    return bool(np.linalg.norm(S[:3]) > np.linalg.norm(S[3:]))
+
+
+def hand_gains(model: pin.Model, nh_v: int, settings: HoldSettings) -> tuple[np.ndarray, ...]:
+    """Per velocity coordinate of the hand: (stiffness, damping) of its position controller."""
+    kp, kd = np.zeros(model.nv), np.zeros(model.nv)
+    for joint in model.joints[1:]:
+        if joint.idx_v >= nh_v:
+            continue
+        prismatic = _is_prismatic(joint)
+        kp[joint.idx_v] = settings.prismatic_stiffness if prismatic else settings.stiffness
+        kd[joint.idx_v] = settings.prismatic_damping if prismatic else settings.damping
+    return kp, kd
+
+
+class PinocchioEngine:
+    """The hold test on :class:`ContactSimulator` (Pinocchio's ADMM, coal's contacts)."""
+
+    def __init__(self, scene: Scene, settings: HoldSettings) -> None:
+        self.scene = scene
+        model, self.object_joint, self.mass = object_model(scene, settings.object_mass)
+        model.gravity = pin.Motion.Zero()
+        self.nh = model.nv - 6
+        kp, kd = hand_gains(model, self.nh, settings)
+        target = scene.object_geometry_id
+        geometries = scene.collision_model.geometryObjects
+        pairs = [
+            (i, target)
+            for i, g in enumerate(geometries)
+            if g.parentJoint != self.object_joint and i != target
+        ]
+        self.palm_pairs = {k for k, (i, _) in enumerate(pairs) if geometries[i].parentJoint == 0}
+        self.sim = ContactSimulator(
+            model,
+            scene.collision_model,
+            pairs,
+            mu=settings.mu,
+            dt=settings.dt,
+            margin=settings.margin,
+            solver=settings.solver,
+            tol=settings.tol,
+            max_iterations=settings.max_iterations,
+            stiffness=kp,
+            damping=kd,
+        )
+        self.depth_limit = (
+            0.1 * scene.object_radius
+            if settings.max_step_penetration is None
+            else settings.max_step_penetration
+        )
+        self.q, self.v = scene.neutral(), np.zeros(model.nv)
+        self.time = 0.0
+        self.palm_touch = 0.0
+        self._trace = Trace()
+
+    def reset(self, q: np.ndarray) -> None:
+        self.q, self.v, self.time = q.copy(), np.zeros(self.sim.model.nv), 0.0
+        self._trace = Trace()
+        self._trace.poses.append(self._pose())
+
+    def _pose(self) -> np.ndarray:
+        model, data = self.sim.model, self.sim.data
+        pin.forwardKinematics(model, data, self.q)
+        return pin.SE3ToXYZQUAT(data.oMi[self.object_joint])
+
+    def penetration(self, q: np.ndarray) -> float:
+        state = self.scene.at(q)
+        deepest = min(r.min_distance for r in state.geometry_data.distanceResults)
+        return max(0.0, -float(deepest))
+
+    def advance(
+        self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
+    ) -> None:
+        sim, model, data, dt = self.sim, self.sim.model, self.sim.data, self.sim.dt
+        model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
+        forces = () if push is None else ((self.object_joint, self.mass * push),)
+        compensate = bool(np.any(gravity))
+        trace = self._trace
+        for _ in range(steps):
+            tau = np.zeros(model.nv)
+            if compensate:
+                tau[: self.nh] = pin.computeGeneralizedGravity(model, data, self.q)[: self.nh]
+            try:
+                step = sim.step(self.q, self.v, tau, q_target=target, body_forces=forces)
+            except SimulationError as exc:
+                raise SimulationError(exc.reason, self.time, dt, exc.residuals) from exc
+            contacts = step.contacts
+            if len(contacts) and contacts.gaps.min() < -self.depth_limit:
+                raise SimulationError(
+                    f"a contact penetrated {-contacts.gaps.min():.3g} m, deeper than "
+                    f"max_step_penetration = {self.depth_limit:.3g} m: the step is too coarse for "
+                    f"these contacts; use a smaller dt (try {dt / 4:.3g} s)",
+                    self.time,
+                    dt,
+                )
+            self.q, self.v = step.q, step.v
+            self.time += dt
+            frames = contacts.frames
+            world = [f.rotation @ i for f, i in zip(frames, step.impulses, strict=True)]
+            trace.forces.append(np.array(world).reshape(-1, 3) / dt)
+            trace.points.append(np.array([f.translation for f in frames]).reshape(-1, 3))
+            trace.normal.append(float(step.impulses[:, 2].sum()) / dt)
+            palm = [i for i, p in enumerate(contacts.pairs) if p in self.palm_pairs]
+            trace.palm.append(float(step.impulses[palm, 2].sum()) / dt)
+            sliding: dict[int, float] = {}
+            speeds = np.linalg.norm(step.velocities[:, :2], axis=1)
+            for pair, speed in zip(contacts.pairs, speeds, strict=True):
+                sliding[pair] = max(sliding.get(pair, 0.0), float(speed))
+            for pair, speed in sliding.items():
+                trace.slip[pair] = trace.slip.get(pair, 0.0) + speed * dt
+            trace.poses.append(self._pose())
+
+    def trace(self) -> Trace:
+        return self._trace

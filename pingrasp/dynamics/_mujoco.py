@@ -1,0 +1,296 @@
+"""MuJoCo as the second engine of :func:`~pingrasp.dynamics.hold.simulate_hold` (``pingrasp[mujoco]``).
+
+The scene's hand and object are rebuilt in MuJoCo with ``mujoco.MjSpec`` from the same Pinocchio
+models (so the kinematics, inertias and collision shapes are the ones pingrasp loaded from the URDF
+and meshes): one body per joint at its ``jointPlacements`` placement, a hinge or slide along the
+joint's axis, the joint's inertia, and one geom per collision geometry (boxes, spheres, cylinders and
+capsules as themselves; meshes by their vertices and triangles, which MuJoCo collides through their
+convex hull). The hand's root is the world body (DexGraspBench's mocap palm, fixed); the object
+hangs on a free joint.
+
+DexGraspBench's contact settings (``util/hand_util.py``, commit 1e7a5a6): elliptic cones,
+``impratio`` 10, 2 no-slip iterations, condim 4 with friction (mu, torsion_mu), the hand's geoms
+with ``solimp`` (0.5, 0.99, 0.0001) and ``solref`` (0.005, 1), the implicit-fast integrator,
+position actuators of gain ``stiffness`` and joint ``damping``. Hand-hand contacts are left out, as
+in the Pinocchio engine.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidInputError, ModelError
+from ..scene.scene import Scene
+from ._engine import Trace, hand_gains, object_model
+
+if TYPE_CHECKING:
+    from .hold import HoldSettings
+
+__all__ = ["CONDIM", "IMPRATIO", "NOSLIP_ITERATIONS", "MujocoEngine", "import_mujoco", "scene_spec"]
+
+#: DexGraspBench's contact parameters of the hand's geoms (``hand_util.py``, ``_add_hand``).
+HAND_SOLIMP = (0.5, 0.99, 0.0001)
+HAND_SOLREF = (0.005, 1.0)
+#: DexGraspBench's solver options (``hand_util.py``, ``_set_friction``).
+IMPRATIO, NOSLIP_ITERATIONS, CONDIM = 10.0, 2, 4
+#: A mesh object whose volume is below this share of its convex hull's is refused: MuJoCo would
+#: collide with the hull.
+CONVEX_SHARE = 0.99
+
+
+def import_mujoco() -> Any:
+    """The ``mujoco`` module, or an error naming the extra that installs it."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise InvalidInputError(
+            'engine="mujoco" needs MuJoCo: pip install "pingrasp[mujoco]" (the mujoco-core package)'
+        ) from exc
+    return mujoco
+
+
+def _wxyz(rotation: np.ndarray) -> list[float]:
+    q = pin.Quaternion(rotation)
+    return [q.w, q.x, q.y, q.z]
+
+
+def _axis(joint: pin.JointModel) -> tuple[bool, np.ndarray]:
+    """(prismatic?, the unit axis in the joint frame) of a 1-DoF joint."""
+    data = joint.createData()
+    joint.calc(data, np.zeros(joint.nq) if joint.nq == 1 else np.array([1.0, 0.0]))
+    S = np.array(data.S).reshape(6)
+    prismatic = bool(np.linalg.norm(S[:3]) > np.linalg.norm(S[3:]))
+    axis = S[:3] if prismatic else S[3:]
+    return prismatic, axis / np.linalg.norm(axis)
+
+
+def _full_inertia(inertia: np.ndarray) -> list[float]:
+    """MuJoCo's ``fullinertia``: (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) about the centre of mass [kg m^2]."""
+    return [
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    ]
+
+
+def _mesh_data(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (n, 3) and triangles (m, 3) of a coal mesh or convex."""
+    if isinstance(shape, coal.BVHModelBase):
+        vertices = np.array(shape.vertices(), dtype=float).reshape(-1, 3)
+        faces = np.array(
+            [[t[0], t[1], t[2]] for t in (shape.tri_indices(i) for i in range(shape.num_tris))],
+            dtype=np.int64,
+        ).reshape(-1, 3)
+        return vertices, faces
+    vertices = np.array(shape.points(), dtype=float).reshape(-1, 3)
+    triangles: list[list[int]] = []
+    for i in range(shape.num_polygons):
+        polygon = shape.polygons(i)
+        ids = [polygon[k] for k in range(polygon.size())]
+        triangles += [[ids[0], ids[k], ids[k + 1]] for k in range(1, len(ids) - 1)]
+    return vertices, np.array(triangles, dtype=np.int64).reshape(-1, 3)
+
+
+def _add_geom(mujoco: Any, spec: Any, body: Any, g: pin.GeometryObject, name: str) -> Any:
+    shape = g.geometry
+    kw: dict[str, Any] = {
+        "name": name,
+        "pos": g.placement.translation.tolist(),
+        "quat": _wxyz(g.placement.rotation),
+    }
+    types = mujoco.mjtGeom
+    if isinstance(shape, coal.Box):
+        return body.add_geom(type=types.mjGEOM_BOX, size=list(shape.halfSide), **kw)
+    if isinstance(shape, coal.Sphere):
+        return body.add_geom(type=types.mjGEOM_SPHERE, size=[shape.radius, 0, 0], **kw)
+    if isinstance(shape, coal.Cylinder):
+        size = [shape.radius, shape.halfLength, 0]
+        return body.add_geom(type=types.mjGEOM_CYLINDER, size=size, **kw)
+    if isinstance(shape, coal.Capsule):
+        size = [shape.radius, shape.halfLength, 0]
+        return body.add_geom(type=types.mjGEOM_CAPSULE, size=size, **kw)
+    if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
+        vertices, faces = _mesh_data(shape)
+        spec.add_mesh(
+            name=f"{name}_mesh", uservert=vertices.ravel().tolist(), userface=faces.ravel().tolist()
+        )
+        return body.add_geom(type=types.mjGEOM_MESH, meshname=f"{name}_mesh", **kw)
+    raise ModelError(
+        f"geometry {g.name!r} is a {type(shape).__name__}, which the MuJoCo engine cannot build"
+    )
+
+
+def _check_convex_object(scene: Scene) -> None:
+    shape = scene.object_shape
+    if not isinstance(shape, coal.BVHModelBase):
+        return
+    from scipy.spatial import ConvexHull
+
+    vertices, _ = _mesh_data(shape)
+    share = float(shape.computeVolume()) / float(ConvexHull(vertices).volume)
+    if share < CONVEX_SHARE:
+        raise InvalidInputError(
+            f"the object {scene.object_name!r} is a non-convex mesh ({share:.1%} of its convex "
+            "hull): MuJoCo collides with a mesh through its convex hull, so the two engines "
+            "would simulate different objects; load it with convex=True (the hull in both)"
+        )
+
+
+def scene_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any]]:
+    """The scene as a ``mujoco.MjSpec`` with DexGraspBench's settings, and what the engine needs
+    to find in it (the palm's geoms, the object's body, the actuators in hand-joint order)."""
+    mujoco = import_mujoco()
+    _check_convex_object(scene)
+    model, object_joint, mass = object_model(scene, settings.object_mass)
+    nh_v = model.nv - 6
+    kp, kd = hand_gains(model, nh_v, settings)
+    spec = mujoco.MjSpec()
+    option = spec.option
+    option.timestep = settings.dt
+    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    option.impratio = IMPRATIO
+    option.noslip_iterations = NOSLIP_ITERATIONS
+    option.gravity = [0.0, 0.0, 0.0]
+    bodies = {0: spec.worldbody}
+    joints = []
+    for j in range(1, model.njoints):
+        if j == object_joint:
+            continue
+        jmodel = model.joints[j]
+        placement = model.jointPlacements[j]
+        body = bodies[model.parents[j]].add_body(
+            name=f"j{j}_{model.names[j]}",
+            pos=placement.translation.tolist(),
+            quat=_wxyz(placement.rotation),
+        )
+        inertia = model.inertias[j]
+        body.mass = max(float(inertia.mass), 1e-6)
+        body.ipos = np.array(inertia.lever).tolist()
+        body.fullinertia = _full_inertia(np.array(inertia.inertia) + 1e-9 * np.eye(3))
+        body.explicitinertial = True
+        prismatic, axis = _axis(jmodel)
+        kind = mujoco.mjtJoint.mjJNT_SLIDE if prismatic else mujoco.mjtJoint.mjJNT_HINGE
+        name = f"joint{j}"
+        body.add_joint(name=name, type=kind, axis=axis.tolist(), damping=float(kd[jmodel.idx_v]))
+        actuator = spec.add_actuator(name=f"act{j}", target=name)
+        actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        actuator.set_to_position(kp=float(kp[jmodel.idx_v]))
+        bodies[j] = body
+        joints.append(j)
+    obj = spec.worldbody.add_body(name="object")
+    obj.add_freejoint(name="object_free")
+    inertia = model.inertias[object_joint]
+    obj.mass = mass
+    obj.ipos = np.array(inertia.lever).tolist()
+    obj.fullinertia = _full_inertia(np.array(inertia.inertia))
+    obj.explicitinertial = True
+    palm, object_geoms = [], []
+    for i, g in enumerate(scene.collision_model.geometryObjects):
+        is_object = g.parentJoint == object_joint
+        body = obj if is_object else bodies[g.parentJoint]
+        geom = _add_geom(mujoco, spec, body, g, f"g{i}")
+        geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
+        geom.condim = CONDIM
+        if is_object:
+            geom.contype, geom.conaffinity = 1, 1
+            object_geoms.append(f"g{i}")
+        else:
+            geom.contype, geom.conaffinity = 1, 0  # touches the object, not the hand
+            geom.solimp = [*HAND_SOLIMP, 0.5, 2.0]
+            geom.solref = list(HAND_SOLREF)
+            if g.parentJoint == 0:
+                palm.append(f"g{i}")
+    return spec, {"joints": joints, "palm": palm, "object": object_geoms, "mass": mass}
+
+
+class MujocoEngine:
+    """The hold test in MuJoCo (see the module)."""
+
+    def __init__(self, scene: Scene, settings: HoldSettings) -> None:
+        mujoco = import_mujoco()
+        self.mujoco, self.scene = mujoco, scene
+        spec, names = scene_spec(scene, settings)
+        try:
+            self.model = spec.compile()
+        except ValueError as exc:  # pragma: no cover - the spec is built from checked models
+            raise ModelError(f"MuJoCo could not compile the scene: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
+        self.mass = float(names["mass"])
+        self.object_body = self.model.body("object").id
+        self.object_geoms = {self.model.geom(n).id for n in names["object"]}
+        self.palm_geoms = {self.model.geom(n).id for n in names["palm"]}
+        pm = scene.model
+        self.q_index = [pm.joints[j].idx_q for j in names["joints"]]
+        self.mj_q = [self.model.joint(f"joint{j}").qposadr[0] for j in names["joints"]]
+        self.free_q = self.model.joint("object_free").qposadr[0]
+        self._trace = Trace()
+        self._force = np.zeros(6)
+
+    def _set(self, q: np.ndarray) -> None:
+        d = self.data
+        d.qpos[self.mj_q] = q[self.q_index]
+        xyzquat = q[-7:]
+        d.qpos[self.free_q : self.free_q + 3] = xyzquat[:3]
+        d.qpos[self.free_q + 3 : self.free_q + 7] = [xyzquat[6], *xyzquat[3:6]]
+
+    def _pose(self) -> np.ndarray:
+        p = self.data.qpos[self.free_q : self.free_q + 7]
+        return np.array([*p[:3], p[4], p[5], p[6], p[3]])
+
+    def reset(self, q: np.ndarray) -> None:
+        mujoco, d = self.mujoco, self.data
+        mujoco.mj_resetData(self.model, d)
+        self._set(q)
+        d.ctrl[:] = q[self.q_index]
+        mujoco.mj_forward(self.model, d)
+        self._trace = Trace()
+        self._trace.poses.append(self._pose())
+
+    def penetration(self, q: np.ndarray) -> float:
+        mujoco, d = self.mujoco, self.data
+        self._set(q)
+        mujoco.mj_forward(self.model, d)
+        depths = [-float(c.dist) for c in d.contact[: d.ncon]]
+        return max(0.0, *depths) if depths else 0.0
+
+    def advance(
+        self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
+    ) -> None:
+        mujoco, m, d = self.mujoco, self.model, self.data
+        m.opt.gravity[:] = gravity
+        d.ctrl[:] = target[self.q_index]
+        d.xfrc_applied[self.object_body, :3] = 0.0 if push is None else self.mass * push
+        trace, force = self._trace, self._force
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+            forces, points, normal, palm = [], [], 0.0, 0.0
+            for i in range(d.ncon):
+                c = d.contact[i]
+                on_object = c.geom2 in self.object_geoms
+                if not (on_object or c.geom1 in self.object_geoms):
+                    continue
+                mujoco.mj_contactForce(m, d, i, force)
+                frame = np.array(c.frame).reshape(3, 3)
+                world = frame.T @ force[:3]
+                forces.append(world if on_object else -world)
+                points.append(np.array(c.pos))
+                normal += float(force[0])
+                hand = c.geom1 if on_object else c.geom2
+                if hand in self.palm_geoms:
+                    palm += float(force[0])
+            trace.forces.append(np.array(forces).reshape(-1, 3))
+            trace.points.append(np.array(points).reshape(-1, 3))
+            trace.normal.append(normal)
+            trace.palm.append(palm)
+            trace.poses.append(self._pose())
+
+    def trace(self) -> Trace:
+        return self._trace

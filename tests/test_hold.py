@@ -1,0 +1,300 @@
+"""The hold test: DexGraspBench's numbers from its source, physics with closed forms, two engines."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pingrasp as pg
+from pingrasp.dynamics import _mujoco
+from pingrasp.errors import InvalidInputError, PingraspError, UnknownOptionError
+
+PEER = json.loads((Path(__file__).parent / "data/peers/dexgraspbench_protocol.json").read_text())
+ENGINES = ("pinocchio", "mujoco")
+#: Shorter phases for the suite: the pinch slides 5 cm within 0.2 s when it fails.
+SHORT = pg.HoldSettings(approach_duration=0.2, approach_points=5, push_duration=0.4)
+#: The pinches push up to 10 N: a 0.5 kg box keeps each step's travel within the contact margin.
+PINCH = SHORT.replace(object_mass=0.5)
+
+
+def test_the_defaults_are_dexgraspbench_numbers_read_from_its_files():
+    numbers, settings = PEER["numbers"], pg.HoldSettings()
+    for name in ("object_mass", "mu", "torsion_mu", "max_penetration", "max_translation"):
+        assert getattr(settings, name) == numbers[name], PEER["lines"][name]
+    for name in ("max_rotation", "push", "dt", "stiffness", "damping", "approach_points"):
+        assert getattr(settings, name) == numbers[name], PEER["lines"][name]
+    assert settings.check_interval == pytest.approx(numbers["check_steps"] * numbers["dt"])
+    assert settings.push_duration == pytest.approx(
+        numbers["checks"] * numbers["check_steps"] * numbers["dt"]
+    )
+    assert settings.approach_duration == pytest.approx(
+        numbers["approach_points"] * numbers["approach_steps"] * numbers["dt"]
+    )
+    assert PEER["gravity_disabled"] and PEER["each_push_restarts_from_the_pregrasp"]
+    assert (_mujoco.IMPRATIO, _mujoco.NOSLIP_ITERATIONS, _mujoco.CONDIM) == (
+        numbers["impratio"],
+        numbers["noslip_iterations"],
+        numbers["condim"],
+    )
+
+
+@pytest.fixture(scope="module")
+def pinch():
+    """The parallel jaw on the box: two flat pads, each pressing with the measured force N."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    pads = {}
+    for engine in ENGINES:
+        result = pg.simulate_hold(scene, grasp, engine=engine, settings=SHORT.replace(push=0.0))
+        phase = result.phases[0]
+        assert result.held and phase.translation.max() < 1e-4
+        pads[engine] = phase.normal_force[phase.load_start - 1] / 2.0  # the two pads share it
+    return scene, grasp, pads
+
+
+def test_the_squeeze_presses_each_pad_with_stiffness_times_depth(pinch):
+    """The jaws' targets sit SQUEEZE_DEPTH past the grasp, which close_hand stops a gap (at most
+    tol/2) short of the box: a rigid contact (Pinocchio) presses with k (depth - gap); MuJoCo's soft
+    contact gives a little of that depth back as penetration."""
+    scene, grasp, pads = pinch
+    k = pg.HoldSettings().prismatic_stiffness
+    gap = min(scene.at(grasp.q).link_distances.values())
+    assert 0.0 <= gap <= 0.5 * pg.CONTACT_TOL
+    expected = k * (pg.SQUEEZE_DEPTH - gap)
+    assert pads["pinocchio"] == pytest.approx(expected, rel=1e-3)
+    assert 0.85 * expected < pads["mujoco"] < expected
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("mu", [0.2, 0.4, 0.8])
+@pytest.mark.parametrize("ratio", [0.7, 1.4])
+def test_a_pinched_box_holds_a_push_along_the_pads_iff_two_mu_n_exceed_it(pinch, engine, mu, ratio):
+    """Coulomb: the pads carry a push F along them iff F <= 2 mu N (the box does not turn: the
+    push is at its centre of mass, between symmetric pads)."""
+    scene, grasp, pads = pinch
+    force = ratio * 2.0 * mu * pads[engine]
+    settings = PINCH.replace(mu=mu, push=force / PINCH.object_mass)
+    result = pg.simulate_hold(scene, grasp, engine=engine, settings=settings)
+    assert result.held == (ratio < 1.0), result.reason
+    if not result.held:  # it failed along the pads (x first), never across them (y)
+        assert result.phases[-1].name == "-x" and "moved" in result.reason
+        assert [p.name for p in result.phases] == ["-x"]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_frictionless_sphere_is_not_held(engine):
+    scene = pg.load_scene("sphere", free_object=True)
+    grasp = scene.close_hand()
+    result = pg.simulate_hold(scene, grasp, engine=engine, settings=SHORT.replace(mu=0.0))
+    assert not result.held and result.max_translation >= SHORT.max_translation
+    with_friction = pg.simulate_hold(scene, grasp, engine=engine, settings=SHORT)
+    assert with_friction.held, with_friction.reason
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("ratio", [0.7, 1.4])
+def test_verdicts_do_not_change_when_dt_is_halved(pinch, engine, ratio):
+    scene, grasp, pads = pinch
+    settings = PINCH.replace(push=ratio * 2.0 * 0.6 * pads[engine] / PINCH.object_mass)
+    coarse = pg.simulate_hold(scene, grasp, engine=engine, settings=settings)
+    fine = pg.simulate_hold(scene, grasp, engine=engine, settings=settings.replace(dt=0.002))
+    assert coarse.held == fine.held == (ratio < 1.0)
+
+
+def test_without_gravity_or_push_both_protocols_run_the_same_phase():
+    scene = pg.load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    calm = SHORT.replace(push=0.0, gravity=0.0)
+    field = pg.simulate_hold(scene, grasp, settings=calm)
+    gravity = pg.simulate_hold(scene, grasp, protocol="gravity", settings=calm)
+    assert field.held and gravity.held
+    assert len(field.phases) == 6 and len(gravity.phases) == 1
+    np.testing.assert_array_equal(field.phases[0].object_poses, gravity.phases[0].object_poses)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_in_gravity_a_box_pinched_below_the_friction_limit_slides_onto_the_palm(pinch, engine):
+    """The case DexGraspBench's protocol cannot see: 2 mu N < m g, and the box slides 25 mm down
+    the pads onto the palm, where it rests (0.025 m is less than the 5 cm threshold)."""
+    scene, grasp, pads = pinch
+    threshold = 2.0 * SHORT.mu * pads[engine] / SHORT.gravity  # the mass 2 mu N / g
+    for ratio in (0.7, 1.4):
+        settings = SHORT.replace(object_mass=ratio * threshold, push=0.0)
+        result = pg.simulate_hold(
+            scene, grasp, protocol="gravity", engine=engine, settings=settings
+        )
+        assert result.held == (ratio < 1.0), result.reason
+        if ratio > 1.0:
+            assert "slid onto the palm" in result.reason
+            assert result.max_translation < SHORT.max_translation
+
+
+def test_at_the_end_of_the_gravity_phase_the_contacts_carry_the_weight():
+    scene = pg.load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    result = pg.simulate_hold(
+        scene, grasp, protocol="gravity", settings=SHORT.replace(push=0.0, push_duration=0.8)
+    )
+    phase = result.phases[0]
+    mass, g = result.mass, SHORT.gravity
+    weight = scene.object_placement(grasp.q).rotation @ np.array([0.0, 0.0, -mass * g])
+    np.testing.assert_allclose(phase.forces[-1].sum(axis=0), -weight, atol=0.01 * mass * g)
+    com = pin.XYZQUATToSE3(phase.object_poses[-1]).act(scene.object_inertia.lever)
+    moment = np.cross(phase.points[-1] - com, phase.forces[-1]).sum(axis=0)
+    assert np.linalg.norm(moment) < 0.01 * mass * g * scene.object_radius
+
+
+def test_pushes_and_gravity_follow_the_world_not_the_hand():
+    """Turn the object (and the hand with it) by 90 degrees about x in the world: the push that
+    was along the world's y is now along the hand's z."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    turn = pin.AngleAxis(np.pi / 2, np.array([1.0, 0.0, 0.0])).matrix()
+    settings = SHORT.replace(push=20.0)
+    plain = pg.simulate_hold(scene, grasp, settings=settings, stop_early=False)
+    turned = pg.simulate_hold(
+        scene, grasp, settings=settings, object_rotation=turn, stop_early=False
+    )
+    for a, b in zip(plain.phases, turned.phases, strict=True):
+        np.testing.assert_allclose(turn.T @ a.direction, b.direction, atol=1e-12)
+
+
+def test_a_pregrasp_deep_in_the_object_fails_before_any_step():
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    deep = dataclasses.replace(grasp, pregrasp_q=grasp.squeeze_q + np.r_[0.01, 0.01, np.zeros(7)])
+    result = pg.simulate_hold(scene, deep, settings=SHORT.replace(max_penetration=0.005))
+    assert not result.held and result.phases == () and result.steps == 0
+    assert result.pregrasp_penetration > 0.005 and "pregrasp penetrates" in result.reason
+
+
+def test_the_stages_open_and_press_by_the_set_distances():
+    """Prismatic jaws move exactly along their normals: the pregrasp opens PREGRASP_DISTANCE and
+    the squeeze presses SQUEEZE_DEPTH, as coal measures them."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    at = {
+        name: scene.at(q).link_distances
+        for name, q in (("grasp", grasp.q), ("pre", grasp.pregrasp_q), ("squeeze", grasp.squeeze_q))
+    }
+    for link, d in at["grasp"].items():
+        assert at["pre"][link] == pytest.approx(d + pg.PREGRASP_DISTANCE, abs=1e-9)
+        assert at["squeeze"][link] == pytest.approx(d - pg.SQUEEZE_DEPTH, abs=1e-9)
+    # Revolute fingers: to first order, every touching link clears at least the distance.
+    scene = pg.load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    pre = scene.at(grasp.pregrasp_q).link_distances
+    touching = [c for c in set(grasp.scene_contacts.links)]
+    assert touching
+    for name, distance in pre.items():
+        if any(name.startswith(t) for t in touching):
+            assert distance > 0.5 * pg.PREGRASP_DISTANCE
+    same = scene.grasp_stages(grasp.q)
+    np.testing.assert_allclose(same[1], grasp.squeeze_q, atol=1e-12)
+
+
+def test_a_planned_grasp_is_simulated_directly():
+    scene = pg.load_scene("box", free_object=True)
+    plan = pg.plan_grasps(scene, n_samples=16, refine=0, seed=1)
+    assert plan.grasps
+    best = plan.grasps[0]
+    assert best.pregrasp_q.shape == best.squeeze_q.shape == best.q.shape
+    as_planned = pg.simulate_hold(scene, best, settings=SHORT)
+    as_q = pg.simulate_hold(scene, best.scene_q, settings=SHORT)
+    assert as_planned.held == as_q.held
+    np.testing.assert_allclose(
+        as_planned.phases[0].object_poses, as_q.phases[0].object_poses, atol=1e-9
+    )
+
+
+def test_the_engines_agree_on_the_shipped_grasps():
+    for hand, name in (("three_finger", "box"), ("parallel_jaw", "sphere")):
+        scene = pg.load_scene(name, hand=hand, free_object=True)
+        grasp = scene.close_hand()
+        results = [
+            pg.simulate_hold(scene, grasp, engine=e, settings=SHORT, stop_early=False)
+            for e in ENGINES
+        ]
+        assert results[0].held == results[1].held
+        for a, b in zip(results[0].phases, results[1].phases, strict=True):
+            assert abs(a.translation[-1] - b.translation[-1]) < 0.005
+
+
+def l_prism(path: Path) -> Path:
+    """An L-shaped prism (a non-convex mesh) 4 x 4 x 2 cm."""
+    outline = [(0, 0), (4, 0), (4, 1), (1, 1), (1, 4), (0, 4)]
+    vertices = [(x / 100, y / 100, z) for z in (-0.01, 0.01) for x, y in outline]
+    faces = [(1, k + 2, k + 1) for k in range(1, 5)]  # bottom (a fan from vertex 1), down
+    faces += [(7, 7 + k, 8 + k) for k in range(1, 5)]  # top, up
+    for k in range(6):
+        a, b = k + 1, (k + 1) % 6 + 1
+        faces += [(a, b, b + 6), (a, b + 6, a + 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in vertices] + [f"f {a} {b} {c}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_mujoco_refuses_a_non_convex_mesh_it_would_replace_by_its_hull(tmp_path):
+    scene = pg.load_scene(l_prism(tmp_path / "l.obj"), free_object=True)
+    with pytest.raises(InvalidInputError, match="convex=True"):
+        pg.simulate_hold(scene, scene.neutral(), engine="mujoco")
+
+
+def test_a_missing_mujoco_is_named(monkeypatch, pinch):
+    scene, grasp, _ = pinch
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    with pytest.raises(InvalidInputError, match=r"pingrasp\[mujoco\]"):
+        pg.simulate_hold(scene, grasp, engine="mujoco")
+
+
+@pytest.mark.parametrize(
+    ("options", "error"),
+    [
+        ({"mu": True}, "friction"),
+        ({"mu": -0.1}, "friction"),
+        ({"dt": float("inf")}, "NaN or infinite"),
+        ({"object_mass": 0.0}, "object_mass must be > 0"),
+        ({"max_rotation": -5}, "max_rotation must be > 0"),
+        ({"stiffness": 0.0}, "stiffness must be > 0"),
+        ({"solver": "lcp"}, "'admm' or 'pgs'"),
+        ({"approach_points": 2.5}, "approach_points must be an integer"),
+        ({"dt": 0.5}, "longer than"),
+        ({"push_duration": "1"}, "real number"),
+        ({"push": 500.0}, "contacts would be found too late"),
+    ],
+)
+def test_bad_settings_are_refused_with_a_clear_error(options, error):
+    with pytest.raises(PingraspError, match=error):
+        pg.HoldSettings(**options)
+
+
+def test_simulate_hold_refuses_what_it_cannot_simulate(pinch):
+    scene, grasp, _ = pinch
+    with pytest.raises(InvalidInputError, match="free object"):
+        fixed = pg.load_scene("box")
+        pg.simulate_hold(fixed, fixed.close_hand())
+    with pytest.raises(InvalidInputError, match="does not touch"):
+        pg.simulate_hold(scene, scene.neutral())
+    with pytest.raises(InvalidInputError, match="protocol must be one of"):
+        pg.simulate_hold(scene, grasp, protocol="lift")
+    with pytest.raises(InvalidInputError, match="engine must be one of"):
+        pg.simulate_hold(scene, grasp, engine="bullet")
+    with pytest.raises(pg.InvalidTypeError, match="HoldSettings"):
+        pg.simulate_hold(scene, grasp, settings={"mu": 0.3})
+    with pytest.raises(InvalidInputError, match="rotation matrix"):
+        pg.simulate_hold(scene, grasp, object_rotation=2 * np.eye(3))
+    with pytest.raises(UnknownOptionError, match="did you mean 'mu'"):
+        pg.HoldSettings().replace(muu=0.3)
+    with pytest.raises(InvalidInputError, match="shape"):
+        pg.simulate_hold(scene, np.zeros(3))
+    with pytest.raises(pg.InvalidTypeError, match="pingrasp Scene"):
+        pg.simulate_hold("box", grasp)
+    with pytest.raises(pg.SimulationError, match="did not converge") as err:
+        pg.simulate_hold(scene, grasp, settings=SHORT.replace(max_iterations=1, tol=1e-14))
+    assert err.value.residuals
