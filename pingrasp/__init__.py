@@ -85,6 +85,7 @@ from .errors import (
     UnknownOptionError,
     ViewerError,
 )
+from .exchange import grasp_from_qpos, load_grasps, save_grasps
 from .geometry import surfaces as surfaces
 from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
 from .planning.sampling import sample_contacts, surface_samples
@@ -170,6 +171,7 @@ __all__ = [
     "ferrari_canny",
     "force_closure",
     "friction_cone_edges",
+    "grasp_from_qpos",
     "grasp_map",
     "grasp_radius",
     "gws_volume",
@@ -178,6 +180,7 @@ __all__ = [
     "internal_forces",
     "is_manipulable",
     "isotropy",
+    "load_grasps",
     "load_hand",
     "load_scene",
     "manipulability_ellipsoids",
@@ -192,6 +195,7 @@ __all__ = [
     "robust_quality",
     "robust_quality_in_scene",
     "sample_contacts",
+    "save_grasps",
     "score_grasps",
     "simulate_hold",
     "surface_samples",

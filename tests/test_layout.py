@@ -24,12 +24,16 @@ STAGES = {
     "dynamics": 6,
     "viz": 7,
     "grasp_file": 8,
+    "exchange": 8,
     "seed_grasps": 8,
     "cli": 9,
     "__init__": 10,
 }
 #: Imports up the stages, each inside a function and kept on purpose.
-LAZY_UPWARD = {("scene", "viz")}  # Scene/HandGrasp._repr_html_ draw with the viewer in Jupyter
+LAZY_UPWARD = {
+    ("scene", "viz"),  # Scene/HandGrasp._repr_html_ draw with the viewer in Jupyter
+    ("planning", "exchange"),  # GraspPlan.save writes the field's format
+}
 
 
 def stage_of(parts: tuple[str, ...]) -> str:

@@ -4,6 +4,8 @@ and the frictional hold simulation on Pinocchio 4's constraint solvers.
 
 from __future__ import annotations
 
+from ._mujoco import mesh_data as mesh_data
+from ._mujoco import mujoco_spec as mujoco_spec
 from .grasp_dynamics import GraspDynamics as GraspDynamics
 from .grasp_dynamics import grasp_dynamics as grasp_dynamics
 from .grasp_dynamics import holding_torques as holding_torques
@@ -41,6 +43,8 @@ __all__ = [
     "constrained_dynamics",
     "grasp_dynamics",
     "holding_torques",
+    "mesh_data",
+    "mujoco_spec",
     "pinocchio_constraint_dynamics",
     "pinocchio_contact_dynamics",
     "simulate_hold",

@@ -30,7 +30,15 @@ from ._engine import Trace, hand_gains, object_model
 if TYPE_CHECKING:
     from .hold import HoldSettings
 
-__all__ = ["CONDIM", "IMPRATIO", "NOSLIP_ITERATIONS", "MujocoEngine", "import_mujoco", "scene_spec"]
+__all__ = [
+    "CONDIM",
+    "IMPRATIO",
+    "NOSLIP_ITERATIONS",
+    "MujocoEngine",
+    "import_mujoco",
+    "mesh_data",
+    "mujoco_spec",
+]
 
 #: DexGraspBench's contact parameters of the hand's geoms (``hand_util.py``, ``_add_hand``).
 HAND_SOLIMP = (0.5, 0.99, 0.0001)
@@ -80,7 +88,7 @@ def _full_inertia(inertia: np.ndarray) -> list[float]:
     ]
 
 
-def _mesh_data(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray]:
+def mesh_data(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (n, 3) and triangles (m, 3) of a coal mesh or convex."""
     if isinstance(shape, coal.BVHModelBase):
         vertices = np.array(shape.vertices(), dtype=float).reshape(-1, 3)
@@ -117,7 +125,7 @@ def _add_geom(mujoco: Any, spec: Any, body: Any, g: pin.GeometryObject, name: st
         size = [shape.radius, shape.halfLength, 0]
         return body.add_geom(type=types.mjGEOM_CAPSULE, size=size, **kw)
     if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
-        vertices, faces = _mesh_data(shape)
+        vertices, faces = mesh_data(shape)
         spec.add_mesh(
             name=f"{name}_mesh", uservert=vertices.ravel().tolist(), userface=faces.ravel().tolist()
         )
@@ -133,7 +141,7 @@ def _check_convex_object(scene: Scene) -> None:
         return
     from scipy.spatial import ConvexHull
 
-    vertices, _ = _mesh_data(shape)
+    vertices, _ = mesh_data(shape)
     share = float(shape.computeVolume()) / float(ConvexHull(vertices).volume)
     if share < CONVEX_SHARE:
         raise InvalidInputError(
@@ -143,11 +151,33 @@ def _check_convex_object(scene: Scene) -> None:
         )
 
 
-def scene_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any]]:
-    """The scene as a ``mujoco.MjSpec`` with DexGraspBench's settings, and what the engine needs
-    to find in it (the palm's geoms, the object's body, the actuators in hand-joint order)."""
+def mujoco_spec(
+    scene: Scene, settings: HoldSettings | None = None, *, include_object: bool = True
+) -> Any:
+    """The scene (or its hand alone) as a ``mujoco.MjSpec``, with DexGraspBench's contact
+    settings (see :mod:`pingrasp.dynamics._mujoco`): bodies ``j<i>_<joint name>``, joints
+    ``joint<i>`` and position actuators ``act<i>`` in Pinocchio's joint order, geoms ``g<i>`` for
+    the collision geometries, the object's body ``object`` on the free joint ``object_free``.
+    ``spec.compile()`` gives the ``MjModel``, ``spec.to_xml()`` the MJCF.
+
+    Raises:
+        InvalidInputError: MuJoCo is not installed (the error names the extra), or the object is a
+            non-convex mesh (MuJoCo would collide with its hull).
+    """
+    return _scene_spec(scene, settings, include_object)[0]
+
+
+def _scene_spec(
+    scene: Scene, settings: HoldSettings | None, include_object: bool = True
+) -> tuple[Any, dict[str, Any]]:
+    """:func:`mujoco_spec`, and what the engine needs to find in it (the palm's geoms, the
+    object's body, the actuators in hand-joint order)."""
+    from .hold import HoldSettings
+
+    settings = HoldSettings() if settings is None else settings
     mujoco = import_mujoco()
-    _check_convex_object(scene)
+    if include_object:
+        _check_convex_object(scene)
     model, object_joint, mass = object_model(scene, settings.object_mass)
     nh_v = model.nv - 6
     kp, kd = hand_gains(model, nh_v, settings)
@@ -185,6 +215,12 @@ def scene_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any
         actuator.set_to_position(kp=float(kp[jmodel.idx_v]))
         bodies[j] = body
         joints.append(j)
+    palm, object_geoms = [], []
+    if not include_object:
+        for i, g in enumerate(scene.collision_model.geometryObjects):
+            if g.parentJoint != object_joint:
+                _hand_geom(_add_geom(mujoco, spec, bodies[g.parentJoint], g, f"g{i}"), settings)
+        return spec, {"joints": joints}
     obj = spec.worldbody.add_body(name="object")
     obj.add_freejoint(name="object_free")
     inertia = model.inertias[object_joint]
@@ -192,23 +228,29 @@ def scene_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any
     obj.ipos = np.array(inertia.lever).tolist()
     obj.fullinertia = _full_inertia(np.array(inertia.inertia))
     obj.explicitinertial = True
-    palm, object_geoms = [], []
     for i, g in enumerate(scene.collision_model.geometryObjects):
         is_object = g.parentJoint == object_joint
         body = obj if is_object else bodies[g.parentJoint]
         geom = _add_geom(mujoco, spec, body, g, f"g{i}")
-        geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
-        geom.condim = CONDIM
         if is_object:
+            geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
+            geom.condim = CONDIM
             geom.contype, geom.conaffinity = 1, 1
             object_geoms.append(f"g{i}")
         else:
-            geom.contype, geom.conaffinity = 1, 0  # touches the object, not the hand
-            geom.solimp = [*HAND_SOLIMP, 0.5, 2.0]
-            geom.solref = list(HAND_SOLREF)
+            _hand_geom(geom, settings)
             if g.parentJoint == 0:
                 palm.append(f"g{i}")
     return spec, {"joints": joints, "palm": palm, "object": object_geoms, "mass": mass}
+
+
+def _hand_geom(geom: Any, settings: HoldSettings) -> None:
+    """DexGraspBench's contact settings of a hand geom; it touches the object, not the hand."""
+    geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
+    geom.condim = CONDIM
+    geom.contype, geom.conaffinity = 1, 0
+    geom.solimp = [*HAND_SOLIMP, 0.5, 2.0]
+    geom.solref = list(HAND_SOLREF)
 
 
 class MujocoEngine:
@@ -217,7 +259,7 @@ class MujocoEngine:
     def __init__(self, scene: Scene, settings: HoldSettings) -> None:
         mujoco = import_mujoco()
         self.mujoco, self.scene = mujoco, scene
-        spec, names = scene_spec(scene, settings)
+        spec, names = _scene_spec(scene, settings)
         try:
             self.model = spec.compile()
         except ValueError as exc:  # pragma: no cover - the spec is built from checked models

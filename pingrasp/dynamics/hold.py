@@ -392,7 +392,8 @@ def simulate_hold(
         raise InvalidInputError("object_rotation must be a rotation matrix (R^T R = I, det R = 1)")
     sim = _make_engine(engine, scene, settings)
     pregrasp, q, squeeze = _stages(scene, grasp)
-    if not scene.contacts(q).contacts:
+    touching = scene.contacts(q, on_penetration="report")
+    if not touching.contacts and not touching.penetrating:
         raise InvalidInputError(
             "the grasp does not touch the object: no finger link is in contact at this "
             "configuration; close the hand first (Scene.close_hand)"

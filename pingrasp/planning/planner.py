@@ -24,9 +24,11 @@ Grasps that touch with fewer contacts than closure needs, or that penetrate the 
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -119,6 +121,7 @@ class GraspPlan:
         stopped_by_budget: whether ``time_budget`` ended the search.
         timings: where the time went [s]: ``close``, ``score``, ``other``.
         reason: when ``grasps`` is empty, why.
+        scene: the scene planned in.
     """
 
     grasps: list[PlannedGrasp]
@@ -129,6 +132,20 @@ class GraspPlan:
     stopped_by_budget: bool
     timings: dict[str, float]
     reason: str | None = None
+    scene: Scene | None = field(default=None, repr=False)
+
+    def save(self, path: str | os.PathLike, *, format: str = "dexgraspbench") -> list[Path]:
+        """Write the grasps in the field's format (:func:`pingrasp.save_grasps`): one ``.npy``
+        per grasp as DexGraspBench reads it, the object's folder and the hand's MJCF.
+
+        Raises:
+            InvalidInputError: the plan has no scene or no grasps, the folder is not empty.
+        """
+        if self.scene is None:
+            raise InvalidInputError("this GraspPlan has no scene: use pingrasp.save_grasps")
+        from ..exchange import save_grasps
+
+        return save_grasps(path, self.scene, self, format=format)
 
 
 @dataclass
@@ -430,6 +447,7 @@ def plan_grasps(
         stopped_by_budget=planner.out_of_time(),
         timings=timings,
         reason=reason,
+        scene=scene,
     )
 
 

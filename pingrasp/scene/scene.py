@@ -1064,7 +1064,8 @@ class Scene:
         q_open = self.check_q(self.neutral() if q_open is None else q_open)
         pregrasp_distance = check_nonnegative(pregrasp_distance, "pregrasp_distance", "[m]")
         squeeze_depth = check_nonnegative(squeeze_depth, "squeeze_depth", "[m]")
-        return self._stages(q_open, q, self.contacts(q), pregrasp_distance, squeeze_depth)
+        contacts = self.contacts(q, on_penetration="report")
+        return self._stages(q_open, q, contacts, pregrasp_distance, squeeze_depth)
 
     def _stages(
         self,

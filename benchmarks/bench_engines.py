@@ -1,0 +1,204 @@
+"""Do Pinocchio, MuJoCo and DexGraspBench's own code agree on which grasps hold?
+
+    python benchmarks/bench_engines.py [--limit N] [--workers 2] [--json]
+
+The grasps are those of ``tests/data/peers/dexgraspbench_hold.json``: planned and random grasps
+of every shipped hand and object (``scripts/peers/hold_grasps.py``), with the verdict of
+DexGraspBench's own ``fcMocapEval`` on each (``scripts/peers/dexgraspbench_hold.py``, its commit
+and MuJoCo version in the record). Each is rebuilt with :func:`pingrasp.grasp_from_qpos` and
+simulated by :func:`pingrasp.simulate_hold` in both engines under DexGraspBench's protocol.
+Printed: the verdict agreement of the engines with each other and with DexGraspBench, the
+confusion matrix, the held rate per hand, each disagreement with the displacements, and each
+engine's compute time per simulated second (measured in the same run, on the same grasps). With
+``--json`` the last line is one JSON object (keys ``grasps``, ``agreement``,
+``held_rate_pinocchio``, ``held_rate_mujoco``, ``s_per_sim_s_pinocchio``, ``s_per_sim_s_mujoco``,
+``agreement_with_dexgraspbench``, ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+import pingrasp as pg
+from pingrasp._processes import die_with_parent
+from pingrasp.errors import SimulationError
+
+
+def _simulate(scene, grasp, engine: str, protocol: str) -> dict:
+    start = time.perf_counter()
+    try:
+        result = pg.simulate_hold(scene, grasp, engine=engine, protocol=protocol)
+    except SimulationError as exc:
+        return {"verdict": None, "error": str(exc), "seconds": time.perf_counter() - start}
+    seconds = time.perf_counter() - start
+    return {
+        "verdict": bool(result.held),
+        "translation": result.max_translation,
+        "rotation": result.max_rotation,
+        "reason": result.reason,
+        "seconds": seconds,
+        "simulated": result.steps * result.settings.dt,
+    }
+
+
+RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_hold.json"
+
+
+def evaluate(entries: list[dict]) -> list[dict]:
+    """Simulate each recorded grasp (all of one hand and object) in both engines."""
+    scene = pg.load_scene(entries[0]["object"], hand=entries[0]["hand"], free_object=True)
+    rows = []
+    for entry in entries:
+        grasp = pg.grasp_from_qpos(
+            scene,
+            entry["obj_pose"],
+            entry["pregrasp_qpos"],
+            entry["grasp_qpos"],
+            entry["squeeze_qpos"],
+        )
+        row = {k: entry[k] for k in ("hand", "object", "source", "held", "delta_pos")}
+        for engine in pg.ENGINES:
+            row[engine] = _simulate(scene, grasp, engine, "dexgraspbench")
+        rows.append(row)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--limit", type=int, default=None, help="the first N grasps only")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", action="store_true", help="end with one JSON line")
+    args = parser.parse_args(argv)
+    record = json.loads(RECORD.read_text())
+    entries = record["grasps"][: args.limit]
+    pairs: dict[tuple[str, str], list[dict]] = {}
+    for entry in entries:
+        pairs.setdefault((entry["hand"], entry["object"]), []).append(entry)
+    # Many small tasks, so that the workers stay busy: at most 8 grasps each.
+    tasks = [group[i : i + 8] for group in pairs.values() for i in range(0, len(group), 8)]
+    hands = sorted({e["hand"] for e in entries})
+    start = time.perf_counter()
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers, initializer=die_with_parent) as pool:
+            rows = [r for part in pool.map(evaluate, tasks) for r in part]
+    else:
+        rows = [r for t in tasks for r in evaluate(t)]
+    wall = time.perf_counter() - start
+    failed = {e: sum(r[e]["verdict"] is None for r in rows) for e in pg.ENGINES}
+    peer = np.array(
+        [r["held"] for r in rows if all(r[e]["verdict"] is not None for e in pg.ENGINES)]
+    )
+    both = [r for r in rows if all(r[e]["verdict"] is not None for e in pg.ENGINES)]
+    pin_held = np.array([r["pinocchio"]["verdict"] for r in both], dtype=bool)
+    mj_held = np.array([r["mujoco"]["verdict"] for r in both], dtype=bool)
+    agreement = float((pin_held == mj_held).mean()) if both else float("nan")
+    confusion = {
+        "both_held": int((pin_held & mj_held).sum()),
+        "pinocchio_only": int((pin_held & ~mj_held).sum()),
+        "mujoco_only": int((~pin_held & mj_held).sum()),
+        "neither": int((~pin_held & ~mj_held).sum()),
+    }
+    timing = {
+        e: sum(r[e]["seconds"] for r in both) / max(sum(r[e]["simulated"] for r in both), 1e-12)
+        for e in pg.ENGINES
+    }
+    with_peer = {
+        "pinocchio": float((pin_held == peer).mean()) if both else float("nan"),
+        "mujoco": float((mj_held == peer).mean()) if both else float("nan"),
+    }
+    print(
+        f"{len(both)} grasps in both engines ({sum(r['source'] == 'planned' for r in both)} "
+        f"planned), DexGraspBench's protocol; simulation errors (no verdict, left out): "
+        f"pinocchio {failed['pinocchio']}, mujoco {failed['mujoco']}"
+    )
+    print(
+        f"verdicts: the engines agree on {agreement:.1%}; with DexGraspBench's own run "
+        f"({record['commit'][:7]}, MuJoCo {record['ran_with']['mujoco']}, {peer.mean():.1%} held): "
+        f"pinocchio {with_peer['pinocchio']:.1%}, mujoco {with_peer['mujoco']:.1%}"
+    )
+    print(f"{'':>18} {'mujoco held':>12} {'mujoco not':>11}")
+    print(f"{'pinocchio held':>18} {confusion['both_held']:12d} {confusion['pinocchio_only']:11d}")
+    print(f"{'pinocchio not':>18} {confusion['mujoco_only']:12d} {confusion['neither']:11d}")
+    per_hand = {}
+    for hand in hands:
+        mine = [r for r in both if r["hand"] == hand]
+        planned = [r for r in mine if r["source"] == "planned"]
+        per_hand[hand] = {
+            "grasps": len(mine),
+            "planned": len(planned),
+            **{
+                f"planned_held_{e}": float(np.mean([r[e]["verdict"] for r in planned]))
+                if planned
+                else float("nan")
+                for e in pg.ENGINES
+            },
+            **{
+                f"held_{e}": float(np.mean([r[e]["verdict"] for r in mine]))
+                if mine
+                else float("nan")
+                for e in pg.ENGINES
+            },
+        }
+        h = per_hand[hand]
+        print(
+            f"  {hand:>13}: {len(mine):3d} grasps, held pinocchio {h['held_pinocchio']:6.1%} "
+            f"mujoco {h['held_mujoco']:6.1%}; planned ({len(planned)}) held pinocchio "
+            f"{h['planned_held_pinocchio']:6.1%} mujoco {h['planned_held_mujoco']:6.1%}"
+        )
+    disagreements = []
+    for r in both:
+        if r["pinocchio"]["verdict"] != r["mujoco"]["verdict"]:
+            entry = {
+                "hand": r["hand"],
+                "object": r["object"],
+                "source": r["source"],
+                **{
+                    f"{e}_{k}": r[e][k]
+                    for e in pg.ENGINES
+                    for k in ("verdict", "translation", "rotation")
+                },
+            }
+            disagreements.append(entry)
+            print(
+                f"  disagree: {r['hand']} {r['object']} {r['source']}: pinocchio "
+                f"{r['pinocchio']['verdict']} ({r['pinocchio']['translation'] * 1e3:.1f} mm, "
+                f"{r['pinocchio']['rotation']:.1f} deg), mujoco {r['mujoco']['verdict']} "
+                f"({r['mujoco']['translation'] * 1e3:.1f} mm, {r['mujoco']['rotation']:.1f} deg), "
+                f"DexGraspBench {r['held']} ({r['delta_pos'] * 1e3:.1f} mm)"
+            )
+    print(
+        f"compute per simulated second: pinocchio {timing['pinocchio']:.3f} s, mujoco "
+        f"{timing['mujoco']:.3f} s ({args.workers} workers; wall {wall:.0f} s; DexGraspBench's own "
+        f"run: {record['seconds'] / max(len(record['grasps']), 1):.3f} s per grasp)"
+    )
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "grasps": len(both),
+                    "protocol": "dexgraspbench",
+                    "agreement": agreement,
+                    "agreement_with_dexgraspbench": with_peer,
+                    "held_rate_dexgraspbench": float(peer.mean()) if both else float("nan"),
+                    "confusion": confusion,
+                    "held_rate_pinocchio": float(pin_held.mean()) if both else float("nan"),
+                    "held_rate_mujoco": float(mj_held.mean()) if both else float("nan"),
+                    "s_per_sim_s_pinocchio": timing["pinocchio"],
+                    "s_per_sim_s_mujoco": timing["mujoco"],
+                    "simulation_errors": failed,
+                    "per_hand": per_hand,
+                    "disagreements": disagreements,
+                    "wall_seconds": wall,
+                }
+            )
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,440 @@
+"""Grasps in the field's format: DexGraspBench's ``.npy`` files, written and read.
+
+DexGraspBench (and BODex, which writes for it) keeps one grasp per ``.npy`` file: a pickled dict
+with the keys its ``src/task/eval_func/base.py`` reads (commit 1e7a5a6)::
+
+    obj_path       the object's folder (MeshProcess layout: urdf/meshes/*.obj, info/simplified.json)
+    obj_scale      the scale of its meshes [-]
+    obj_pose       the object in the world, [x, y, z, qw, qx, qy, qz]
+    pregrasp_qpos  the hand at the pregrasp: its palm in the world [x, y, z, qw, qx, qy, qz], then
+    grasp_qpos     its joints in the order of the hand's MJCF
+    squeeze_qpos
+
+:func:`save_grasps` writes pingrasp's grasps so (the world is the object's frame, the palm is the
+hand's root frame, the joints in Pinocchio's order, which is the order of the hand's MJCF that it
+also writes, ``hand.xml``, built by :func:`~pingrasp.dynamics.mujoco_spec`), with the object's
+folder beside them. :func:`load_grasps` reads such files back, as :class:`~pingrasp.PlannedGrasp`
+(contacts and scores computed in the scene). Its pickles are read by a restricted unpickler that
+builds only dicts, strings, numbers and NumPy arrays: a file cannot run code.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import pickle
+from collections.abc import Sequence
+from pathlib import Path
+from typing import ClassVar
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ._files import write_all
+from ._validation import as_array
+from .analysis.batch import score_grasps
+from .core.scaling import object_torque_scale
+from .errors import CommandError, InvalidInputError, InvalidTypeError
+from .planning.planner import GraspPlan, PlannedGrasp
+from .scene.scene import HandGrasp, Scene
+
+__all__ = [
+    "DEXGRASPBENCH_KEYS",
+    "FORMATS",
+    "MAX_NPY_BYTES",
+    "grasp_from_qpos",
+    "load_grasps",
+    "save_grasps",
+]
+
+#: The formats of :func:`save_grasps` and :func:`load_grasps`.
+FORMATS = ("dexgraspbench",)
+#: The keys DexGraspBench's evaluation reads from a grasp file.
+DEXGRASPBENCH_KEYS = (
+    "obj_path",
+    "obj_scale",
+    "obj_pose",
+    "pregrasp_qpos",
+    "grasp_qpos",
+    "squeeze_qpos",
+)
+#: Largest grasp file read [bytes] (a grasp is a few hundred bytes).
+MAX_NPY_BYTES = 10_000_000
+
+
+def _xyz_wxyz(pose: pin.SE3) -> np.ndarray:
+    x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(pose)
+    return np.array([x, y, z, qw, qx, qy, qz])
+
+
+def _se3(xyz_wxyz: object, name: str) -> pin.SE3:
+    p = as_array(xyz_wxyz, (7,), name)
+    norm = float(np.linalg.norm(p[3:7]))
+    if abs(norm - 1.0) > 1e-3:
+        raise InvalidInputError(f"{name}: a pose [x, y, z, qw, qx, qy, qz] with a unit quaternion")
+    quat = pin.Quaternion(p[3] / norm, p[4] / norm, p[5] / norm, p[6] / norm)
+    return pin.SE3(quat.matrix(), p[:3])
+
+
+def _object_obj(scene: Scene) -> bytes:
+    """The object's collision geometry as a Wavefront OBJ in the object frame [m]."""
+    shape, oMg = scene.object_shape, scene.oMg
+    if isinstance(shape, coal.Box):
+        h = np.array(shape.halfSide)
+        vertices = (
+            np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+        )
+    elif isinstance(shape, coal.Sphere | coal.Cylinder | coal.Capsule | coal.Cone):
+        vertices = _tessellated(shape)
+    else:
+        from .dynamics import mesh_data
+
+        vertices, faces = mesh_data(shape)
+        if not isinstance(shape, coal.ConvexBase):
+            return _obj_text(vertices @ oMg.rotation.T + oMg.translation, faces)
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(vertices)
+    faces = hull.simplices.copy()
+    centre = vertices.mean(axis=0)
+    for k, (a, b, c) in enumerate(faces):  # outward winding
+        if (
+            np.dot(
+                np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a]), vertices[a] - centre
+            )
+            < 0
+        ):
+            faces[k] = (a, c, b)
+    return _obj_text(vertices @ oMg.rotation.T + oMg.translation, faces)
+
+
+def _tessellated(shape: coal.CollisionGeometry) -> np.ndarray:
+    """Points on a sphere, cylinder, capsule or cone (64 around, 32 up), their hull the shape's."""
+    around = np.linspace(0.0, 2 * np.pi, 64, endpoint=False)
+    ring = np.stack([np.cos(around), np.sin(around), np.zeros_like(around)], axis=1)
+    if isinstance(shape, coal.Sphere):
+        rows = [ring * np.sin(t) + [0, 0, np.cos(t)] for t in np.linspace(0, np.pi, 33)[1:-1]]
+        return shape.radius * np.vstack([*rows, [[0, 0, 1.0], [0, 0, -1.0]]])
+    r, h = shape.radius, shape.halfLength
+    if isinstance(shape, coal.Cylinder):
+        return np.vstack([r * ring + [0, 0, -h], r * ring + [0, 0, h]])
+    if isinstance(shape, coal.Cone):
+        return np.vstack([r * ring + [0, 0, -h], [[0, 0, h]]])
+    caps = [r * (ring * np.sin(t) + [0, 0, np.cos(t)]) for t in np.linspace(0, np.pi / 2, 9)]
+    top = np.vstack(caps) + np.array([0.0, 0.0, h])
+    return np.vstack([top, top * [1, 1, -1]])
+
+
+def _obj_text(vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    return float(abs(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+
+
+def _hand_files(scene: Scene) -> list[tuple[str, bytes]]:
+    """``hand.xml`` (the hand as MJCF) and its meshes as OBJ files beside it (``hand_meshes/``):
+    DexGraspBench resolves each mesh's ``file`` from the XML's folder."""
+    import xml.etree.ElementTree as ET
+
+    from .dynamics import mujoco_spec
+
+    tree = ET.fromstring(mujoco_spec(scene, include_object=False).to_xml())
+    files = []
+    for mesh in tree.iter("mesh"):
+        if "vertex" not in mesh.attrib:
+            continue
+        vertices = np.array(mesh.attrib.pop("vertex").split(), dtype=float).reshape(-1, 3)
+        faces = np.array(mesh.attrib.pop("face").split(), dtype=np.int64).reshape(-1, 3)
+        name = f"hand_meshes/{mesh.attrib['name']}.obj"
+        mesh.set("file", name)
+        files.append((name, _obj_text(vertices, faces)))
+    for actuator in tree.iter("general"):  # MuJoCo 4's default, unknown to DexGraspBench's 3.3
+        if actuator.attrib.get("input") == "pos":
+            del actuator.attrib["input"]
+    return [("hand.xml", ET.tostring(tree, encoding="unicode").encode()), *files]
+
+
+def _hand_q(scene: Scene, grasp: object) -> tuple[pin.SE3, np.ndarray, np.ndarray, np.ndarray]:
+    """(oMw, pregrasp, grasp, squeeze joints) of a PlannedGrasp or a HandGrasp of the scene."""
+    nh = scene.model.nq - 7
+    if isinstance(grasp, PlannedGrasp):
+        pre = grasp.pregrasp_q if len(grasp.pregrasp_q) else grasp.q
+        squeeze = grasp.squeeze_q if len(grasp.squeeze_q) else grasp.q
+        return grasp.palm_pose, pre, grasp.q, squeeze
+    if isinstance(grasp, HandGrasp):
+        oMw = scene.object_placement(grasp.q).inverse()
+        pre = grasp.pregrasp_q if len(grasp.pregrasp_q) else grasp.q
+        squeeze = grasp.squeeze_q if len(grasp.squeeze_q) else grasp.q
+        return oMw, pre[:nh], grasp.q[:nh], squeeze[:nh]
+    raise InvalidTypeError("grasps", "PlannedGrasp or HandGrasp objects", grasp)
+
+
+def save_grasps(
+    path: str | os.PathLike,
+    scene: Scene,
+    grasps: GraspPlan | Sequence[PlannedGrasp | HandGrasp],
+    *,
+    format: str = "dexgraspbench",
+) -> list[Path]:
+    """Write grasps as DexGraspBench reads them: ``path/graspdata/<i>.npy``, the object's folder
+    ``path/object`` (``urdf/meshes/convex_piece_000.obj``, the collision geometry in metres, and
+    ``info/simplified.json`` with its mass and density) and ``path/hand.xml`` (the hand as MJCF,
+    for DexGraspBench's ``hand.xml_path``). Each file is written to a temporary name and renamed
+    only when all are complete.
+
+    Args:
+        path: a folder that does not exist yet, or is empty.
+        scene: the scene of the grasps (free object).
+        grasps: a :class:`~pingrasp.GraspPlan`, or PlannedGrasp / HandGrasp objects.
+        format: ``"dexgraspbench"``.
+
+    Returns:
+        The grasp files written, in the order of ``grasps``.
+
+    Raises:
+        InvalidInputError: an unknown format, a folder that is not empty, no grasps.
+        CommandError: a file could not be written (then none was).
+    """
+    if format not in FORMATS:
+        raise InvalidInputError(f"format must be one of {FORMATS}, got {format!r}")
+    if not isinstance(scene, Scene) or not scene.free_object:
+        raise InvalidInputError("save_grasps needs the grasps' Scene, with a free object")
+    items = list(grasps.grasps if isinstance(grasps, GraspPlan) else grasps)
+    if not items:
+        raise InvalidInputError("no grasps to save")
+    root = Path(path)
+    if root.exists() and (not root.is_dir() or any(root.iterdir())):
+        raise InvalidInputError(
+            f"{root} exists and is not an empty folder: nothing is written over"
+        )
+    obj = _object_obj(scene)
+    text = obj.decode().split("\n")
+    vertices = np.array(
+        [[float(x) for x in line.split()[1:]] for line in text if line.startswith("v ")]
+    )
+    faces = np.array(
+        [[int(x) - 1 for x in line.split()[1:]] for line in text if line.startswith("f ")]
+    )
+    mass = float(scene.object_inertia.mass)
+    info = {"mass": mass, "density": mass / _volume(vertices, faces), "scale": 1.0}
+    files = [
+        (root / "object" / "urdf" / "meshes" / "convex_piece_000.obj", obj),
+        (root / "object" / "info" / "simplified.json", json.dumps(info, indent=1).encode()),
+        *((root / name, content) for name, content in _hand_files(scene)),
+    ]
+    written = []
+    for i, grasp in enumerate(items):
+        oMw, pre, q, squeeze = _hand_q(scene, grasp)
+        palm = _xyz_wxyz(oMw)
+        record = {
+            "obj_path": str((root / "object").resolve()),
+            "obj_scale": 1.0,
+            "obj_pose": np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            "pregrasp_qpos": np.concatenate([palm, pre]),
+            "grasp_qpos": np.concatenate([palm, q]),
+            "squeeze_qpos": np.concatenate([palm, squeeze]),
+        }
+        buffer = io.BytesIO()
+        np.save(buffer, np.array(record, dtype=object), allow_pickle=True)
+        target = root / "graspdata" / f"{i}.npy"
+        files.append((target, buffer.getvalue()))
+        written.append(target)
+    try:
+        for target, _ in files:
+            target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CommandError(f"cannot create {root}: {exc.strerror}") from exc
+    write_all(files)
+    return written
+
+
+class _RestrictedUnpickler(pickle.Unpickler):
+    """Builds only what a DexGraspBench grasp holds: dicts, strings, numbers, NumPy arrays."""
+
+    ALLOWED: ClassVar[frozenset[tuple[str, str]]] = frozenset(
+        {
+            ("numpy", "ndarray"),
+            ("numpy", "dtype"),
+            ("numpy.core.multiarray", "_reconstruct"),
+            ("numpy._core.multiarray", "_reconstruct"),
+            ("numpy.core.multiarray", "scalar"),
+            ("numpy._core.multiarray", "scalar"),
+            ("builtins", "dict"),
+            ("collections", "OrderedDict"),
+        }
+    )
+
+    def find_class(self, module: str, name: str) -> object:
+        if (module, name) not in self.ALLOWED:
+            raise pickle.UnpicklingError(f"a grasp file may not build {module}.{name}")
+        return super().find_class(module, name)
+
+
+def _read_npy(path: Path) -> dict:
+    """A DexGraspBench grasp file's dict, unpickled without running code."""
+    try:
+        if not path.is_file():
+            raise InvalidInputError(f"{path}: not a regular file")
+        if path.stat().st_size > MAX_NPY_BYTES:
+            raise InvalidInputError(f"{path}: larger than {MAX_NPY_BYTES:,} bytes")
+        with path.open("rb") as stream:
+            version = np.lib.format.read_magic(stream)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(stream)
+            else:
+                shape, _, dtype = np.lib.format.read_array_header_2_0(stream)
+            if dtype != np.dtype(object) or shape != ():
+                raise InvalidInputError(f"{path}: not a DexGraspBench grasp (one pickled dict)")
+            value = _RestrictedUnpickler(stream).load()
+    except (OSError, ValueError, pickle.UnpicklingError, EOFError) as exc:
+        if isinstance(exc, InvalidInputError):
+            raise
+        raise InvalidInputError(f"{path}: cannot read it as a DexGraspBench grasp ({exc})") from exc
+    if isinstance(value, np.ndarray):
+        value = value.item()
+    if not isinstance(value, dict):
+        raise InvalidInputError(f"{path}: holds a {type(value).__name__}, not a dict")
+    missing = [k for k in ("obj_pose", "grasp_qpos") if k not in value]
+    if missing:
+        raise InvalidInputError(f"{path}: no {', '.join(missing)} (keys: {sorted(value)})")
+    return value
+
+
+def grasp_from_qpos(
+    scene: Scene,
+    obj_pose: object,
+    pregrasp_qpos: object,
+    grasp_qpos: object,
+    squeeze_qpos: object,
+    *,
+    mu: float = 0.5,
+) -> PlannedGrasp:
+    """A grasp given as DexGraspBench gives it (the object and the palm in the world
+    ``[x, y, z, qw, qx, qy, qz]``, then the hand's joints), as a :class:`~pingrasp.PlannedGrasp`
+    of the scene: ``palm_pose`` is the palm in the object frame, ``oMw = wMo^{-1} wMp``; the
+    contacts, closure and epsilon are computed at the grasp. The three palm poses can differ (BODex
+    moves the palm from the pregrasp); pingrasp's engines hold the palm fixed, so the grasp's palm
+    serves all three, and how far the others were is kept in ``parameters["palm_offsets"]`` ([m]
+    and [rad], pregrasp and squeeze).
+
+    Raises:
+        InvalidInputError: a pose that is not one, joints that do not fit the hand.
+    """
+    nh = scene.model.nq - 7
+    wMo = _se3(obj_pose, "obj_pose")
+    stages = {}
+    for key, value in (
+        ("pregrasp_qpos", pregrasp_qpos),
+        ("grasp_qpos", grasp_qpos),
+        ("squeeze_qpos", squeeze_qpos),
+    ):
+        qpos = np.asarray(value, dtype=float).ravel()
+        if qpos.shape != (7 + nh,):
+            raise InvalidInputError(
+                f"{key} has {qpos.size} numbers; this hand needs 7 (the palm) + {nh} (its joints)"
+            )
+        stages[key] = (wMo.actInv(_se3(qpos[:7], key)), qpos[7:])
+    oMw = stages["grasp_qpos"][0]
+    offsets = {
+        k: (
+            float(np.linalg.norm(p.translation - oMw.translation)),
+            float(np.linalg.norm(pin.log3(oMw.rotation.T @ p.rotation))),
+        )
+        for k, (p, _) in stages.items()
+        if k != "grasp_qpos"
+    }
+    q = scene.check_q(np.concatenate([stages["grasp_qpos"][1], pin.SE3ToXYZQUAT(oMw.inverse())]))
+    for key in ("pregrasp_qpos", "squeeze_qpos"):
+        scene.check_q(np.concatenate([stages[key][1], q[-7:]]))
+    state = scene.at(q)
+    contacts = scene.contacts(state, mu=mu, on_penetration="report")
+    distances = [r.min_distance for r in state.geometry_data.distanceResults]
+    radius = scene.object_radius
+    epsilon, margin, status, closure = 0.0, 0.0, "too few contacts", False
+    if len(contacts.contacts) >= 2:
+        scores = score_grasps(
+            np.array([[c.point for c in contacts.contacts]]),
+            np.array([[c.normal for c in contacts.contacts]]),
+            mu=mu,
+            object_radius=radius,
+        )
+        epsilon, margin = float(scores.epsilon[0]), float(scores.margin[0])
+        status, closure = str(scores.status[0]), bool(scores.is_force_closure[0])
+    return PlannedGrasp(
+        palm_pose=oMw,
+        q=stages["grasp_qpos"][1].copy(),
+        contacts=contacts.contacts,
+        fingers=contacts.fingers,
+        is_force_closure=closure,
+        status=status,
+        margin=margin,
+        epsilon=epsilon,
+        torque_scale=object_torque_scale(radius),
+        holding=None,
+        penetration=max(0.0, -min(distances)),
+        finger_status={
+            f: ("touched" if f in contacts.fingers else "missed") for f in scene.fingers
+        },
+        parameters={"palm_offsets": offsets},
+        pregrasp_q=stages["pregrasp_qpos"][1].copy(),
+        squeeze_q=stages["squeeze_qpos"][1].copy(),
+    )
+
+
+def load_grasps(
+    path: str | os.PathLike,
+    scene: Scene,
+    *,
+    format: str = "dexgraspbench",
+    mu: float = 0.5,
+) -> list[PlannedGrasp]:
+    """Read DexGraspBench grasp files (one ``.npy``, or a folder searched for them) for a scene.
+
+    Each file is read as :func:`grasp_from_qpos` reads its poses (the joints must be as many as
+    the scene's hand has, in its order); ``parameters`` also keeps the file, its ``obj_path`` and
+    ``obj_scale``.
+
+    Args:
+        path: a ``.npy`` file or a folder (its ``*.npy`` files, recursively, sorted).
+        scene: a scene with a free object and the hand of the grasps.
+        format: ``"dexgraspbench"``.
+        mu: friction coefficient of the contacts' scores [-].
+
+    Raises:
+        InvalidInputError: an unknown format, a file that is not a grasp (or would build other
+            objects than arrays), joints that do not fit the hand, a folder without grasps.
+    """
+    if format not in FORMATS:
+        raise InvalidInputError(f"format must be one of {FORMATS}, got {format!r}")
+    if not isinstance(scene, Scene) or not scene.free_object:
+        raise InvalidInputError("load_grasps needs a Scene with a free object")
+    root = Path(path)
+    files = sorted(root.rglob("*.npy")) if root.is_dir() else [root]
+    if not files:
+        raise InvalidInputError(f"{root}: no .npy grasp files")
+    out = []
+    for file in files:
+        record = _read_npy(file)
+        try:
+            grasp = grasp_from_qpos(
+                scene,
+                record["obj_pose"],
+                record.get("pregrasp_qpos", record["grasp_qpos"]),
+                record["grasp_qpos"],
+                record.get("squeeze_qpos", record["grasp_qpos"]),
+                mu=mu,
+            )
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"{file}: {exc}") from exc
+        grasp.parameters.update(
+            source=str(file), obj_path=record.get("obj_path"), obj_scale=record.get("obj_scale")
+        )
+        out.append(grasp)
+    return out
