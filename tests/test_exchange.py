@@ -60,6 +60,27 @@ def test_the_saved_object_and_hand_are_the_scene_s(planned, tmp_path):
     assert model.njnt == model.nu == scene.model.nq - 7
 
 
+@pytest.mark.parametrize("name", pg.SHIPPED_HANDS)
+def test_the_written_mjcf_hand_reads_back_through_pinocchio_s_mjcf_parser(name, tmp_path):
+    """The same kinematics (the MJCF keeps 6 digits of each placement) and joint limits."""
+    scene = pg.load_scene("box", hand=name, free_object=True)
+    pg.save_grasps(tmp_path / "out", scene, [scene.close_hand()])
+    hand, original = pg.load_hand(tmp_path / "out/hand.xml"), scene.hand
+    assert hand.model.nq == original.model.nq and len(hand.fingers) == len(original.fingers)
+    assert len(hand.collision_model.geometryObjects) == len(
+        original.collision_model.geometryObjects
+    )
+    low, high = original.model.lowerPositionLimit, original.model.upperPositionLimit
+    np.testing.assert_allclose(hand.model.lowerPositionLimit, low, atol=1e-6)
+    np.testing.assert_allclose(hand.model.upperPositionLimit, high, atol=1e-6)
+    q = low + np.random.default_rng(0).uniform(size=low.size) * (high - low)
+    a, b = original.model.createData(), hand.model.createData()
+    pin.forwardKinematics(original.model, a, q)
+    pin.forwardKinematics(hand.model, b, q)
+    for i in range(1, original.model.njoints):
+        assert np.abs(pin.log6(a.oMi[i].actInv(b.oMi[i])).vector).max() < 1e-5
+
+
 def test_save_never_writes_over_a_folder_with_files(planned, tmp_path):
     scene, plan = planned
     (tmp_path / "full").mkdir()

@@ -182,6 +182,7 @@ def _scene_spec(
     nh_v = model.nv - 6
     kp, kd = hand_gains(model, nh_v, settings)
     spec = mujoco.MjSpec()
+    spec.compiler.degree = False  # joint ranges in radians, as Pinocchio's
     option = spec.option
     option.timestep = settings.dt
     option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -189,7 +190,8 @@ def _scene_spec(
     option.impratio = IMPRATIO
     option.noslip_iterations = NOSLIP_ITERATIONS
     option.gravity = [0.0, 0.0, 0.0]
-    bodies = {0: spec.worldbody}
+    # One root body (no joint: welded to the world) holds the palm, as MJCF parsers expect.
+    bodies = {0: spec.worldbody.add_body(name="hand_root")}
     joints = []
     for j in range(1, model.njoints):
         if j == object_joint:
@@ -209,7 +211,13 @@ def _scene_spec(
         prismatic, axis = _axis(jmodel)
         kind = mujoco.mjtJoint.mjJNT_SLIDE if prismatic else mujoco.mjtJoint.mjJNT_HINGE
         name = f"joint{j}"
-        body.add_joint(name=name, type=kind, axis=axis.tolist(), damping=float(kd[jmodel.idx_v]))
+        joint = body.add_joint(
+            name=name, type=kind, axis=axis.tolist(), damping=float(kd[jmodel.idx_v])
+        )
+        low, high = model.lowerPositionLimit[jmodel.idx_q], model.upperPositionLimit[jmodel.idx_q]
+        if np.isfinite(low) and np.isfinite(high):
+            joint.range = [float(low), float(high)]
+            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         actuator = spec.add_actuator(name=f"act{j}", target=name)
         actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
         actuator.set_to_position(kp=float(kp[jmodel.idx_v]))

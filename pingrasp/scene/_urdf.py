@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 
-__all__ = ["captured_stderr", "load_urdf"]
+__all__ = ["captured_stderr", "load_mjcf", "load_urdf"]
 
 
 @contextlib.contextmanager
@@ -64,6 +64,24 @@ def _first_error(text: str) -> str:
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     errors = [line.removeprefix("Error:").strip() for line in lines if line.startswith("Error")]
     return (errors or lines or [""])[0]
+
+
+def load_mjcf(path: Path):
+    """(model, collision model, visual model) of a MuJoCo MJCF hand, by Pinocchio's MJCF parser.
+
+    Raises:
+        ModelError: Pinocchio could not parse it or load its meshes (with its message).
+    """
+    with captured_stderr():
+        try:
+            model = pin.buildModelFromMJCF(str(path))
+            collision = pin.buildGeomFromMJCF(model, str(path), pin.COLLISION)
+            visual = pin.buildGeomFromMJCF(model, str(path), pin.VISUAL)
+        except (RuntimeError, ValueError) as exc:
+            message = str(exc).strip().splitlines()
+            reason = next((m for m in reversed(message) if m.strip()), "no message")
+            raise ModelError(f"could not load the MJCF {path}: {reason.strip()}") from exc
+    return model, collision, visual
 
 
 def load_urdf(path: Path, free: bool, package_dirs: list[str]):

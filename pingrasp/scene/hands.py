@@ -44,7 +44,7 @@ import pinocchio as pin
 from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
-from ._urdf import load_urdf
+from ._urdf import load_mjcf, load_urdf
 
 __all__ = ["SHIPPED_HANDS", "Finger", "Hand", "finger_sequence", "load_hand", "models_dir"]
 
@@ -446,8 +446,8 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
     """Load a hand (see the module docstring).
 
     Args:
-        spec: a shipped name (:data:`SHIPPED_HANDS`), the path of a hand URDF, or a :class:`Hand`
-            (returned as it is).
+        spec: a shipped name (:data:`SHIPPED_HANDS`), the path of a hand URDF or MuJoCo MJCF
+            (``.xml``, read by Pinocchio's MJCF parser), or a :class:`Hand` (returned as it is).
         description: a hand description (dict or JSON path) for a URDF; shipped hands have theirs.
 
     Raises:
@@ -469,13 +469,16 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         name = spec
     else:
         path = Path(spec)
-        if not path.is_file() or path.suffix.lower() != ".urdf":
+        if not path.is_file() or path.suffix.lower() not in (".urdf", ".xml"):
             raise ModelError(
                 f"unknown hand {str(spec)!r}: not a shipped hand ({', '.join(SHIPPED_HANDS)}) and "
-                "not a .urdf file"
+                "not a .urdf (or MuJoCo .xml) file"
             )
         desc, package, name = _read_description(description), path.parent, path.stem
-    model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
+    if path.suffix.lower() == ".xml":
+        model, collision, visual = load_mjcf(path)
+    else:
+        model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
     _check_joints(model, path)
     if "carve" in desc:
         model, collision, visual = _carve(model, collision, visual, **desc["carve"])
