@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+import pingrasp as pg
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -91,3 +93,12 @@ def test_readme_simulation_example_prints_what_it_says(capsys):
     printed = capsys.readouterr().out.strip()
     claimed = re.search(r"^# (True .*? deg)", block, flags=re.M).group(1)
     assert printed == claimed
+
+
+def test_readme_field_format_example_runs(tmp_path, monkeypatch):
+    block = next(b for b in python_blocks() if 'format="dexgraspbench"' in b)
+    monkeypatch.chdir(tmp_path)
+    scene = pg.load_scene("box", free_object=True)
+    namespace = {"pg": pg, "scene": scene}
+    exec(compile(block, str(README), "exec"), namespace)
+    assert len(namespace["grasps"]) == len(namespace["plan"].grasps) > 0

@@ -54,8 +54,8 @@ def exported(tmp_path_factory):
     hold = pg.optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
     with GraspViewer(scene) as viewer:
         viewer.show(
-            grasp.q,
-            grasp.contacts,
+            grasp,  # a HandGrasp: its q and its contacts
+            None,
             hold.forces,
             info={"force closure": "yes", "epsilon": "0.0669 N", "mu": 0.5},
         )

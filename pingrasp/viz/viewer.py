@@ -36,6 +36,8 @@ from scipy.spatial import ConvexHull, QhullError
 from .._validation import check_positive
 from ..core.contact import Contact, ContactModel
 from ..errors import PingraspError, ViewerError
+from ..planning.planner import PlannedGrasp
+from ..scene.scene import HandGrasp
 
 __all__ = [
     "SERVER_START_TIMEOUT",
@@ -249,8 +251,8 @@ class GraspViewer:
 
     def show(
         self,
-        q: np.ndarray,
-        contacts: Sequence[Contact] = (),
+        q: np.ndarray | HandGrasp | PlannedGrasp,
+        contacts: Sequence[Contact] | None = None,
         forces: np.ndarray | None = None,
         *,
         triad_scale: float | None = None,
@@ -269,7 +271,14 @@ class GraspViewer:
         polytope of net forces at zero torque, for total normal force 1 N) beside the object with
         its epsilon ball in red, turned with the object. ``info`` (e.g. the verdict, epsilon, the
         holding forces and mu) becomes a text overlay, with a legend, in :meth:`static_html`.
+        ``q`` may be a :class:`~pingrasp.HandGrasp` or a :class:`~pingrasp.PlannedGrasp`: its
+        configuration, and its contacts unless ``contacts`` are given.
         """
+        if isinstance(q, HandGrasp | PlannedGrasp):
+            grasp = q
+            q = grasp.q if isinstance(grasp, HandGrasp) else grasp.scene_q
+            contacts = grasp.contacts if contacts is None else contacts
+        contacts = () if contacts is None else contacts
         self.robot.display(q)
         self.viewer["/Grid"].set_property("visible", False)
         overlay = self.viewer["grasp"]
