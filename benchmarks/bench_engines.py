@@ -30,10 +30,10 @@ from pingrasp._processes import die_with_parent
 from pingrasp.errors import SimulationError
 
 
-def _simulate(scene, grasp, engine: str, protocol: str) -> dict:
+def _simulate(scene, grasp, engine: str, settings: pg.HoldSettings) -> dict:
     start = time.perf_counter()
     try:
-        result = pg.simulate_hold(scene, grasp, engine=engine, protocol=protocol)
+        result = pg.simulate_hold(scene, grasp, engine=engine, settings=settings)
     except SimulationError as exc:
         return {"verdict": None, "error": str(exc), "seconds": time.perf_counter() - start}
     seconds = time.perf_counter() - start
@@ -50,8 +50,10 @@ def _simulate(scene, grasp, engine: str, protocol: str) -> dict:
 RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_hold.json"
 
 
-def evaluate(entries: list[dict]) -> list[dict]:
+def evaluate(task: tuple[list[dict], float]) -> list[dict]:
     """Simulate each recorded grasp (all of one hand and object) in both engines."""
+    entries, torsion_mu = task
+    settings = pg.HoldSettings(torsion_mu=torsion_mu)
     scene = pg.load_scene(entries[0]["object"], hand=entries[0]["hand"], free_object=True)
     rows = []
     for entry in entries:
@@ -64,7 +66,7 @@ def evaluate(entries: list[dict]) -> list[dict]:
         )
         row = {k: entry[k] for k in ("hand", "object", "source", "held", "delta_pos")}
         for engine in pg.ENGINES:
-            row[engine] = _simulate(scene, grasp, engine, "dexgraspbench")
+            row[engine] = _simulate(scene, grasp, engine, settings)
         rows.append(row)
     return rows
 
@@ -72,6 +74,13 @@ def evaluate(entries: list[dict]) -> list[dict]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit", type=int, default=None, help="the first N grasps only")
+    parser.add_argument(
+        "--torsion-mu",
+        type=float,
+        default=pg.HoldSettings().torsion_mu,
+        help="torsional friction [m] (DexGraspBench's 0.02; MuJoCo has it, Pinocchio's point "
+        "contacts do not: 0 gives both engines the same contact model)",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     args = parser.parse_args(argv)
@@ -81,7 +90,11 @@ def main(argv: list[str] | None = None) -> None:
     for entry in entries:
         pairs.setdefault((entry["hand"], entry["object"]), []).append(entry)
     # Many small tasks, so that the workers stay busy: at most 8 grasps each.
-    tasks = [group[i : i + 8] for group in pairs.values() for i in range(0, len(group), 8)]
+    tasks = [
+        (group[i : i + 8], args.torsion_mu)
+        for group in pairs.values()
+        for i in range(0, len(group), 8)
+    ]
     hands = sorted({e["hand"] for e in entries})
     start = time.perf_counter()
     if args.workers > 1:
@@ -183,6 +196,7 @@ def main(argv: list[str] | None = None) -> None:
                 {
                     "grasps": len(both),
                     "protocol": "dexgraspbench",
+                    "torsion_mu": args.torsion_mu,
                     "agreement": agreement,
                     "agreement_with_dexgraspbench": with_peer,
                     "held_rate_dexgraspbench": float(peer.mean()) if both else float("nan"),

@@ -222,6 +222,10 @@ class ContactSimulator:
             self._solver = pin.PGSConstraintSolver()
             self._settings = pin.PGSSolverSettings()
         solver_settings(self._settings, self.tol, self.max_iterations)
+        self._pgs = pin.PGSConstraintSolver()
+        self._pgs_settings = solver_settings(
+            pin.PGSSolverSettings(), self.tol, 4 * self.max_iterations
+        )
 
     @staticmethod
     def _gains(value: npt.ArrayLike, name: str, nv: int) -> np.ndarray:
@@ -415,6 +419,15 @@ class ContactSimulator:
                 )
                 if result.converged:
                     break
+            else:
+                # ADMM can stall near 1e-5 on a singular Delassus matrix (many contacts on few
+                # links); projected Gauss-Seidel, slower per digit, does not stall there.
+                fallback = pin.PGSSolverResult()
+                self._pgs.solve(
+                    pin.DelassusOperatorDense(G), g, cmodels, cdatas, self._pgs_settings, fallback
+                )
+                if fallback.converged:
+                    result = fallback
         else:
             result = pin.PGSSolverResult()
             self._solver.solve(
@@ -429,8 +442,7 @@ class ContactSimulator:
             raise SimulationError(
                 f"the {self.solver.upper()} contact solver did not converge in "
                 f"{result.iterations} iterations on {len(contacts)} contact points (ADMM: with each of "
-                "its rho rules); raise "
-                "max_iterations or loosen tol",
+                "its rho rules, then PGS); raise max_iterations or loosen tol",
                 0.0,
                 h,
                 residuals,
