@@ -88,7 +88,8 @@ class PinocchioEngine:
         self.nh = model.nv - 6
         kp, kd = hand_gains(model, self.nh, settings)
         target = scene.object_geometry_id
-        geometries = scene.collision_model.geometryObjects
+        collision = scene.collision_model
+        geometries = collision.geometryObjects
         pairs = [
             (i, target)
             for i, g in enumerate(geometries)
@@ -97,7 +98,7 @@ class PinocchioEngine:
         self.palm_pairs = {k for k, (i, _) in enumerate(pairs) if geometries[i].parentJoint == 0}
         self.sim = ContactSimulator(
             model,
-            scene.collision_model,
+            collision,
             pairs,
             mu=settings.mu,
             dt=settings.dt,
@@ -115,7 +116,7 @@ class PinocchioEngine:
         )
         self.q, self.v = scene.neutral(), np.zeros(model.nv)
         self.time = 0.0
-        self.palm_touch = 0.0
+        self.start_penetration = 0.0
         self._trace = Trace()
 
     def reset(self, q: np.ndarray) -> None:
@@ -129,9 +130,13 @@ class PinocchioEngine:
         return pin.SE3ToXYZQUAT(data.oMi[self.object_joint])
 
     def penetration(self, q: np.ndarray) -> float:
+        """The deepest penetration at q (the pregrasp) [m]; a step may go deeper than it by
+        ``max_step_penetration`` before the run stops (a grasp that starts in the object is
+        simulated, as DexGraspBench does up to its ``max_pene``)."""
         state = self.scene.at(q)
         deepest = min(r.min_distance for r in state.geometry_data.distanceResults)
-        return max(0.0, -float(deepest))
+        self.start_penetration = max(0.0, -float(deepest))
+        return self.start_penetration
 
     def advance(
         self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
@@ -150,11 +155,13 @@ class PinocchioEngine:
             except SimulationError as exc:
                 raise SimulationError(exc.reason, self.time, dt, exc.residuals) from exc
             contacts = step.contacts
-            if len(contacts) and contacts.gaps.min() < -self.depth_limit:
+            limit = self.depth_limit + self.start_penetration
+            if len(contacts) and contacts.gaps.min() < -limit:
                 raise SimulationError(
                     f"a contact penetrated {-contacts.gaps.min():.3g} m, deeper than "
-                    f"max_step_penetration = {self.depth_limit:.3g} m: the step is too coarse for "
-                    f"these contacts; use a smaller dt (try {dt / 4:.3g} s)",
+                    f"max_step_penetration = {self.depth_limit:.3g} m past the pregrasp's "
+                    f"{self.start_penetration:.3g} m: the step is too coarse for these contacts; "
+                    f"use a smaller dt (try {dt / 4:.3g} s)",
                     self.time,
                     dt,
                 )
