@@ -112,7 +112,7 @@ def metrics_of(scene: pg.Scene, contacts: list) -> dict[str, float]:
 def evaluate(task: tuple[str, str, int, float, int, str, str]) -> dict:
     """Plan, sample, score and simulate the grasps of one hand and one object."""
     hand, obj, n, duration, seed, engine, protocol = task
-    settings = pg.HoldSettings(push_duration=duration)
+    settings = pg.HoldSettings(push_duration=duration, check_interval=min(0.2, duration))
     scene = load_scene(obj, hand=hand, free_object=True)
     grasps: list[tuple[str, np.ndarray, list]] = []
     plan = pg.plan_grasps(scene, n_samples=n, refine=n, mu=MU, seed=seed)

@@ -293,7 +293,8 @@ def _stages(scene: Scene, grasp: object) -> tuple[np.ndarray, np.ndarray, np.nda
         if len(grasp.pregrasp_q) == 0:
             pre, squeeze = scene.grasp_stages(grasp.q)
             return pre, scene.check_q(grasp.q), squeeze
-        return tuple(scene.check_q(q) for q in (grasp.pregrasp_q, grasp.q, grasp.squeeze_q))  # type: ignore[return-value]
+        pre, q, squeeze = (scene.check_q(q) for q in (grasp.pregrasp_q, grasp.q, grasp.squeeze_q))
+        return pre, q, squeeze
     if isinstance(grasp, PlannedGrasp):
         nh = scene.model.nq - 7
         if len(grasp.q) != nh:
