@@ -36,6 +36,7 @@ from ._files import write_all
 from ._validation import as_array
 from .analysis.batch import score_grasps
 from .core.scaling import object_torque_scale
+from .dynamics.hold import grasp_configurations
 from .errors import CommandError, InvalidInputError, InvalidTypeError
 from .planning.planner import GraspPlan, PlannedGrasp
 from .scene.scene import HandGrasp, Scene
@@ -161,21 +162,6 @@ def _hand_files(scene: Scene) -> list[tuple[str, bytes]]:
     return [("hand.xml", ET.tostring(tree, encoding="unicode").encode()), *files]
 
 
-def _hand_q(scene: Scene, grasp: object) -> tuple[pin.SE3, np.ndarray, np.ndarray, np.ndarray]:
-    """(oMw, pregrasp, grasp, squeeze joints) of a PlannedGrasp or a HandGrasp of the scene."""
-    nh = scene.model.nq - 7
-    if isinstance(grasp, PlannedGrasp):
-        pre = grasp.pregrasp_q if len(grasp.pregrasp_q) else grasp.q
-        squeeze = grasp.squeeze_q if len(grasp.squeeze_q) else grasp.q
-        return grasp.palm_pose, pre, grasp.q, squeeze
-    if isinstance(grasp, HandGrasp):
-        oMw = scene.object_placement(grasp.q).inverse()
-        pre = grasp.pregrasp_q if len(grasp.pregrasp_q) else grasp.q
-        squeeze = grasp.squeeze_q if len(grasp.squeeze_q) else grasp.q
-        return oMw, pre[:nh], grasp.q[:nh], squeeze[:nh]
-    raise InvalidTypeError("grasps", "PlannedGrasp or HandGrasp objects", grasp)
-
-
 def save_grasps(
     path: str | os.PathLike,
     scene: Scene,
@@ -229,10 +215,13 @@ def save_grasps(
         (root / "object" / "info" / "simplified.json", json.dumps(info, indent=1).encode()),
         *((root / name, content) for name, content in _hand_files(scene)),
     ]
-    written = []
+    written, nh = [], scene.model.nq - 7
     for i, grasp in enumerate(items):
-        oMw, pre, q, squeeze = _hand_q(scene, grasp)
-        palm = _xyz_wxyz(oMw)
+        if not isinstance(grasp, PlannedGrasp | HandGrasp):
+            raise InvalidTypeError("grasps", "PlannedGrasp or HandGrasp objects", grasp)
+        pre, q, squeeze = grasp_configurations(scene, grasp)
+        palm = _xyz_wxyz(scene.object_placement(q).inverse())
+        pre, q, squeeze = pre[:nh], q[:nh], squeeze[:nh]
         record = {
             "obj_path": str((root / "object").resolve()),
             "obj_scale": 1.0,

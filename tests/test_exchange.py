@@ -156,11 +156,11 @@ def test_the_record_is_dexgraspbench_s_own_run():
 
 
 def test_pingrasp_s_mujoco_engine_gives_dexgraspbench_s_verdicts():
-    """Every 25th grasp of the record (both held and not), replayed in pingrasp's MuJoCo engine:
+    """Every fifteenth grasp of the record (both held and not), replayed in pingrasp's MuJoCo engine:
     the verdicts of DexGraspBench's own fcMocapEval, and displacements within 2 cm of its."""
     pytest.importorskip("mujoco")
     scenes: dict[tuple[str, str], pg.Scene] = {}
-    sample = RECORD["grasps"][::25]
+    sample = RECORD["grasps"][::15]
     agree = []
     for entry in sample:
         key = (entry["hand"], entry["object"])

@@ -17,6 +17,7 @@ from .hold import PROTOCOLS as PROTOCOLS
 from .hold import HoldPhase as HoldPhase
 from .hold import HoldResult as HoldResult
 from .hold import HoldSettings as HoldSettings
+from .hold import grasp_configurations as grasp_configurations
 from .hold import simulate_hold as simulate_hold
 from .lagrange import HolonomicConstraint as HolonomicConstraint
 from .lagrange import ParticleOnParabola as ParticleOnParabola
@@ -41,6 +42,7 @@ __all__ = [
     "SimStep",
     "Trajectory",
     "constrained_dynamics",
+    "grasp_configurations",
     "grasp_dynamics",
     "holding_torques",
     "mesh_data",

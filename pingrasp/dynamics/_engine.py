@@ -16,7 +16,7 @@ from .simulation import ContactSimulator
 if TYPE_CHECKING:
     from .hold import HoldSettings
 
-__all__ = ["Engine", "PinocchioEngine", "Trace", "hand_gains", "object_model"]
+__all__ = ["Engine", "PinocchioEngine", "Trace", "hand_gains", "joint_axis", "object_model"]
 
 
 class Engine(Protocol):
@@ -58,12 +58,14 @@ def object_model(scene: Scene, mass: float | None) -> tuple[pin.Model, int, floa
     return model, joint, float(model.inertias[joint].mass)
 
 
-def _is_prismatic(joint: pin.JointModel) -> bool:
-    """A 1-DoF joint whose motion subspace is a translation."""
+def joint_axis(joint: pin.JointModel) -> tuple[bool, np.ndarray]:
+    """(prismatic?, the unit axis in the joint frame) of a 1-DoF joint, from its motion subspace."""
     data = joint.createData()
     joint.calc(data, np.zeros(joint.nq) if joint.nq == 1 else np.array([1.0, 0.0]))
-    S = np.array(data.S).reshape(6, -1)
-    return bool(np.linalg.norm(S[:3]) > np.linalg.norm(S[3:]))
+    S = np.array(data.S).reshape(6)
+    prismatic = bool(np.linalg.norm(S[:3]) > np.linalg.norm(S[3:]))
+    axis = S[:3] if prismatic else S[3:]
+    return prismatic, axis / np.linalg.norm(axis)
 
 
 def hand_gains(model: pin.Model, nh_v: int, settings: HoldSettings) -> tuple[np.ndarray, ...]:
@@ -72,7 +74,7 @@ def hand_gains(model: pin.Model, nh_v: int, settings: HoldSettings) -> tuple[np.
     for joint in model.joints[1:]:
         if joint.idx_v >= nh_v:
             continue
-        prismatic = _is_prismatic(joint)
+        prismatic = joint_axis(joint)[0]
         kp[joint.idx_v] = settings.prismatic_stiffness if prismatic else settings.stiffness
         kd[joint.idx_v] = settings.prismatic_damping if prismatic else settings.damping
     return kp, kd

@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from ..errors import InvalidInputError, ModelError
 from ..scene.scene import Scene
-from ._engine import Trace, hand_gains, object_model
+from ._engine import Trace, hand_gains, joint_axis, object_model
 
 if TYPE_CHECKING:
     from .hold import HoldSettings
@@ -64,16 +64,6 @@ def import_mujoco() -> Any:
 def _wxyz(rotation: np.ndarray) -> list[float]:
     q = pin.Quaternion(rotation)
     return [q.w, q.x, q.y, q.z]
-
-
-def _axis(joint: pin.JointModel) -> tuple[bool, np.ndarray]:
-    """(prismatic?, the unit axis in the joint frame) of a 1-DoF joint."""
-    data = joint.createData()
-    joint.calc(data, np.zeros(joint.nq) if joint.nq == 1 else np.array([1.0, 0.0]))
-    S = np.array(data.S).reshape(6)
-    prismatic = bool(np.linalg.norm(S[:3]) > np.linalg.norm(S[3:]))
-    axis = S[:3] if prismatic else S[3:]
-    return prismatic, axis / np.linalg.norm(axis)
 
 
 def _full_inertia(inertia: np.ndarray) -> list[float]:
@@ -208,7 +198,7 @@ def _scene_spec(
         body.ipos = np.array(inertia.lever).tolist()
         body.fullinertia = _full_inertia(np.array(inertia.inertia) + 1e-9 * np.eye(3))
         body.explicitinertial = True
-        prismatic, axis = _axis(jmodel)
+        prismatic, axis = joint_axis(jmodel)
         kind = mujoco.mjtJoint.mjJNT_SLIDE if prismatic else mujoco.mjtJoint.mjJNT_HINGE
         name = f"joint{j}"
         joint = body.add_joint(

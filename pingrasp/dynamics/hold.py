@@ -57,6 +57,7 @@ __all__ = [
     "HoldPhase",
     "HoldResult",
     "HoldSettings",
+    "grasp_configurations",
     "simulate_hold",
 ]
 
@@ -284,8 +285,14 @@ class HoldResult:
     settings: HoldSettings = field(repr=False)
 
 
-def _stages(scene: Scene, grasp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(pregrasp, grasp, squeeze) in the scene's q, from a HandGrasp, a PlannedGrasp or a q."""
+def grasp_configurations(scene: Scene, grasp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(pregrasp, grasp, squeeze)`` as configurations of the scene (nq,), from a
+    :class:`~pingrasp.HandGrasp`, a :class:`~pingrasp.PlannedGrasp` (its joints, the object at
+    its palm pose) or a q (its stages by :meth:`~pingrasp.Scene.grasp_stages`).
+
+    Raises:
+        InvalidInputError: a grasp of another hand, a q that is not one of the scene's.
+    """
     if isinstance(grasp, HandGrasp):
         if grasp.scene is not None and grasp.scene is not scene:
             if grasp.scene.model.nq != scene.model.nq:
@@ -392,7 +399,7 @@ def simulate_hold(
     if np.abs(lRo.T @ lRo - np.eye(3)).max() > 1e-6 or np.linalg.det(lRo) < 0:
         raise InvalidInputError("object_rotation must be a rotation matrix (R^T R = I, det R = 1)")
     sim = _make_engine(engine, scene, settings)
-    pregrasp, q, squeeze = _stages(scene, grasp)
+    pregrasp, q, squeeze = grasp_configurations(scene, grasp)
     touching = scene.contacts(q, on_penetration="report")
     if not touching.contacts and not touching.penetrating:
         raise InvalidInputError(
