@@ -79,8 +79,9 @@ def _se3(xyz_wxyz: object, name: str) -> pin.SE3:
     return pin.SE3(quat.matrix(), p[:3])
 
 
-def _object_obj(scene: Scene) -> bytes:
-    """The object's collision geometry as a Wavefront OBJ in the object frame [m]."""
+def _object_mesh(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """The object's collision geometry as vertices (n, 3) in the object frame [m] and outward
+    triangles (m, 3): a mesh as it is, a primitive or convex by its hull."""
     shape, oMg = scene.object_shape, scene.oMg
     if isinstance(shape, coal.Box):
         h = np.array(shape.halfSide)
@@ -94,7 +95,7 @@ def _object_obj(scene: Scene) -> bytes:
 
         vertices, faces = mesh_data(shape)
         if not isinstance(shape, coal.ConvexBase):
-            return _obj_text(vertices @ oMg.rotation.T + oMg.translation, faces)
+            return vertices @ oMg.rotation.T + oMg.translation, faces
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(vertices)
@@ -108,7 +109,7 @@ def _object_obj(scene: Scene) -> bytes:
             < 0
         ):
             faces[k] = (a, c, b)
-    return _obj_text(vertices @ oMg.rotation.T + oMg.translation, faces)
+    return vertices @ oMg.rotation.T + oMg.translation, faces
 
 
 def _tessellated(shape: coal.CollisionGeometry) -> np.ndarray:
@@ -200,14 +201,8 @@ def save_grasps(
         raise InvalidInputError(
             f"{root} exists and is not an empty folder: nothing is written over"
         )
-    obj = _object_obj(scene)
-    text = obj.decode().split("\n")
-    vertices = np.array(
-        [[float(x) for x in line.split()[1:]] for line in text if line.startswith("v ")]
-    )
-    faces = np.array(
-        [[int(x) - 1 for x in line.split()[1:]] for line in text if line.startswith("f ")]
-    )
+    vertices, faces = _object_mesh(scene)
+    obj = _obj_text(vertices, faces)
     mass = float(scene.object_inertia.mass)
     info = {"mass": mass, "density": mass / _volume(vertices, faces), "scale": 1.0}
     files = [
