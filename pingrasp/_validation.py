@@ -7,6 +7,7 @@ shape comparison, one ``np.isfinite`` over the array.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -33,6 +34,7 @@ __all__ = [
     "as_real",
     "as_unit_vectors",
     "check_bool",
+    "check_choice",
     "check_edge_count",
     "check_finite",
     "check_friction",
@@ -288,6 +290,15 @@ def check_bool(value: object, name: str) -> bool:
     if not isinstance(value, bool | np.bool_):
         raise InvalidTypeError(name, "True or False", value)
     return bool(value)
+
+
+def check_choice(value: object, name: str, choices: Sequence[str]) -> str:
+    """One of a fixed set of names (a protocol, an engine, a metric); the error lists them."""
+    if not isinstance(value, str) or value not in choices:
+        raise InvalidInputError(
+            f"{name} must be one of {', '.join(repr(c) for c in choices)}, got {value!r}"
+        )
+    return value
 
 
 def check_tolerance(value: object, name: str = "tol") -> float:

@@ -28,7 +28,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import ClassVar
 
-import coal
 import numpy as np
 import pinocchio as pin
 
@@ -39,6 +38,7 @@ from .core.scaling import object_torque_scale
 from .dynamics.hold import grasp_configurations
 from .errors import CommandError, InvalidInputError, InvalidTypeError
 from .planning.planner import GraspPlan, PlannedGrasp
+from .scene._shapes import shape_mesh
 from .scene.scene import HandGrasp, Scene
 
 __all__ = [
@@ -82,51 +82,9 @@ def _se3(xyz_wxyz: object, name: str) -> pin.SE3:
 def _object_mesh(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """The object's collision geometry as vertices (n, 3) in the object frame [m] and outward
     triangles (m, 3): a mesh as it is, a primitive or convex by its hull."""
-    shape, oMg = scene.object_shape, scene.oMg
-    if isinstance(shape, coal.Box):
-        h = np.array(shape.halfSide)
-        vertices = (
-            np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
-        )
-    elif isinstance(shape, coal.Sphere | coal.Cylinder | coal.Capsule | coal.Cone):
-        vertices = _tessellated(shape)
-    else:
-        from .dynamics import mesh_data
-
-        vertices, faces = mesh_data(shape)
-        if not isinstance(shape, coal.ConvexBase):
-            return vertices @ oMg.rotation.T + oMg.translation, faces
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(vertices)
-    faces = hull.simplices.copy()
-    centre = vertices.mean(axis=0)
-    for k, (a, b, c) in enumerate(faces):  # outward winding
-        if (
-            np.dot(
-                np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a]), vertices[a] - centre
-            )
-            < 0
-        ):
-            faces[k] = (a, c, b)
+    vertices, faces = shape_mesh(scene.object_shape)
+    oMg = scene.oMg
     return vertices @ oMg.rotation.T + oMg.translation, faces
-
-
-def _tessellated(shape: coal.CollisionGeometry) -> np.ndarray:
-    """Points on a sphere, cylinder, capsule or cone (64 around, 32 up), their hull the shape's."""
-    around = np.linspace(0.0, 2 * np.pi, 64, endpoint=False)
-    ring = np.stack([np.cos(around), np.sin(around), np.zeros_like(around)], axis=1)
-    if isinstance(shape, coal.Sphere):
-        rows = [ring * np.sin(t) + [0, 0, np.cos(t)] for t in np.linspace(0, np.pi, 33)[1:-1]]
-        return shape.radius * np.vstack([*rows, [[0, 0, 1.0], [0, 0, -1.0]]])
-    r, h = shape.radius, shape.halfLength
-    if isinstance(shape, coal.Cylinder):
-        return np.vstack([r * ring + [0, 0, -h], r * ring + [0, 0, h]])
-    if isinstance(shape, coal.Cone):
-        return np.vstack([r * ring + [0, 0, -h], [[0, 0, h]]])
-    caps = [r * (ring * np.sin(t) + [0, 0, np.cos(t)]) for t in np.linspace(0, np.pi / 2, 9)]
-    top = np.vstack(caps) + np.array([0.0, 0.0, h])
-    return np.vstack([top, top * [1, 1, -1]])
 
 
 def _obj_text(vertices: np.ndarray, faces: np.ndarray) -> bytes:

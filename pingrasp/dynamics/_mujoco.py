@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError, ModelError
+from ..scene._shapes import mesh_data
 from ..scene.scene import Scene
 from ._engine import Trace, hand_gains, joint_axis, object_model
 
@@ -78,24 +79,6 @@ def _full_inertia(inertia: np.ndarray) -> list[float]:
     ]
 
 
-def mesh_data(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (n, 3) and triangles (m, 3) of a coal mesh or convex."""
-    if isinstance(shape, coal.BVHModelBase):
-        vertices = np.array(shape.vertices(), dtype=float).reshape(-1, 3)
-        faces = np.array(
-            [[t[0], t[1], t[2]] for t in (shape.tri_indices(i) for i in range(shape.num_tris))],
-            dtype=np.int64,
-        ).reshape(-1, 3)
-        return vertices, faces
-    vertices = np.array(shape.points(), dtype=float).reshape(-1, 3)
-    triangles: list[list[int]] = []
-    for i in range(shape.num_polygons):
-        polygon = shape.polygons(i)
-        ids = [polygon[k] for k in range(polygon.size())]
-        triangles += [[ids[0], ids[k], ids[k + 1]] for k in range(1, len(ids) - 1)]
-    return vertices, np.array(triangles, dtype=np.int64).reshape(-1, 3)
-
-
 def _add_geom(mujoco: Any, spec: Any, body: Any, g: pin.GeometryObject, name: str) -> Any:
     shape = g.geometry
     kw: dict[str, Any] = {
@@ -126,19 +109,22 @@ def _add_geom(mujoco: Any, spec: Any, body: Any, g: pin.GeometryObject, name: st
 
 
 def _check_convex_object(scene: Scene) -> None:
-    shape = scene.object_shape
-    if not isinstance(shape, coal.BVHModelBase):
-        return
+    """Each piece of the object is convex (a mesh within :data:`CONVEX_SHARE` of its hull)."""
     from scipy.spatial import ConvexHull
 
-    vertices, _ = mesh_data(shape)
-    share = float(shape.computeVolume()) / float(ConvexHull(vertices).volume)
-    if share < CONVEX_SHARE:
-        raise InvalidInputError(
-            f"the object {scene.object_name!r} is a non-convex mesh ({share:.1%} of its convex "
-            "hull): MuJoCo collides with a mesh through its convex hull, so the two engines "
-            "would simulate different objects; load it with convex=True (the hull in both)"
-        )
+    for k, (shape, _) in enumerate(scene.object_pieces):
+        if not isinstance(shape, coal.BVHModelBase):
+            continue
+        vertices, _ = mesh_data(shape)
+        share = float(shape.computeVolume()) / float(ConvexHull(vertices).volume)
+        if share < CONVEX_SHARE:
+            piece = f"'s piece {k}" if len(scene.object_pieces) > 1 else ""
+            raise InvalidInputError(
+                f"the object {scene.object_name!r}{piece} is a non-convex mesh ({share:.1%} of its "
+                "convex hull): MuJoCo collides with a mesh through its convex hull, so the two "
+                "engines would simulate different objects; load it with convex=True (the hull in "
+                "both), or as a URDF of convex pieces (a convex decomposition, e.g. CoACD's)"
+            )
 
 
 def mujoco_spec(
@@ -226,7 +212,14 @@ def _scene_spec(
     obj.ipos = np.array(inertia.lever).tolist()
     obj.fullinertia = _full_inertia(np.array(inertia.inertia))
     obj.explicitinertial = True
-    for i, g in enumerate(scene.collision_model.geometryObjects):
+    geometries = list(scene.collision_model.geometryObjects)
+    if len(scene.object_pieces) > 1:  # a convex decomposition: MuJoCo collides with each piece
+        jMo = model.frames[scene.object_frame_id].placement
+        geometries = [g for g in geometries if g.parentJoint != object_joint]
+        for k, (shape, oMs) in enumerate(scene.object_pieces):
+            piece = pin.GeometryObject(f"piece{k}", object_joint, 0, jMo * oMs, shape)
+            geometries.append(piece)
+    for i, g in enumerate(geometries):
         is_object = g.parentJoint == object_joint
         body = obj if is_object else bodies[g.parentJoint]
         geom = _add_geom(mujoco, spec, body, g, f"g{i}")

@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -37,6 +37,7 @@ import pinocchio as pin
 from .._validation import (
     as_array,
     check_bool,
+    check_choice,
     check_friction,
     check_int,
     check_nonnegative,
@@ -51,11 +52,14 @@ from ..errors import (
     ModelError,
     PenetrationError,
 )
+from ._shapes import merged_mesh, unit_density_inertia
 from ._urdf import captured_stderr, load_urdf
 from .hands import Hand, finger_sequence, load_hand, models_dir
 
 __all__ = [
     "CONTACT_TOL",
+    "INERTIA_SOURCES",
+    "PLACEMENT_CLEARANCE",
     "PREGRASP_DISTANCE",
     "SHIPPED_OBJECTS",
     "SQUEEZE_DEPTH",
@@ -63,6 +67,7 @@ __all__ = [
     "Scene",
     "SceneContacts",
     "SceneState",
+    "backed_off",
     "check_object",
     "load_scene",
     "models_dir",
@@ -93,6 +98,12 @@ SQUEEZE_DEPTH = 0.005
 
 #: The range of ``close_hand``'s contact tolerance [m].
 MIN_CONTACT_TOL, MAX_CONTACT_TOL = 1e-7, 1e-2
+
+#: Where an object's inertia comes from: its file's ``<inertial>``, or its collision geometry.
+INERTIA_SOURCES = ("file", "geometry")
+
+#: The default placement leaves at least this gap between the open hand and the object [m].
+PLACEMENT_CLEARANCE = 2e-3
 
 #: Density used for the inertia of a bare mesh object [kg/m^3].
 MESH_DENSITY = 1000.0
@@ -128,6 +139,12 @@ def _shape_sizes(shape: coal.CollisionGeometry) -> dict[str, np.ndarray]:
     return {}
 
 
+_RECOMPUTE = (
+    '; or recompute it from the collision geometry: load_scene(..., inertia="geometry") '
+    "(--inertia geometry on the command line), at the file's mass or mass=/density="
+)
+
+
 def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry) -> None:
     """Refuse a physically impossible object: non-positive mass, size or volume, or an inertia that
     is not that of a rigid body (positive definite, principal moments obeying the triangle
@@ -140,7 +157,8 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
     if not np.isfinite(mass) or mass <= 0.0:
         missing = " (a URDF link without <inertial> has mass 0)" if mass == 0.0 else ""
         raise ModelError(
-            f"the object {name!r} has mass {mass:g} kg{missing}; give it a positive mass and inertia"
+            f"the object {name!r} has mass {mass:g} kg{missing}; give it a positive mass and "
+            f"inertia{_RECOMPUTE}"
         )
     for what, sizes in _shape_sizes(shape).items():
         if not np.all(np.isfinite(sizes)) or np.any(sizes <= 0.0):
@@ -159,7 +177,7 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
     if not np.all(np.isfinite(moments)) or moments.min() <= 0.0 or not triangle:
         raise ModelError(
             f"the object {name!r} has principal moments of inertia {moments.tolist()} kg m^2; a rigid "
-            "body's are > 0 and each at most the sum of the other two"
+            f"body's are > 0 and each at most the sum of the other two{_RECOMPUTE}"
         )
     shape.computeLocalAABB()
     box = np.asarray(shape.aabb_local.max_) - np.asarray(shape.aabb_local.min_)
@@ -178,7 +196,7 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
             f"the object {name!r}'s inertia (principal moments {np.round(moments, 9).tolist()} kg "
             f"m^2) needs mass farther out than its geometry reaches ({reach:.3g} m from the centre "
             f"of its {mass:g} kg): the <inertial> is a placeholder or in other units; give the "
-            "real one"
+            f"real one{_RECOMPUTE}"
         )
 
 
@@ -200,10 +218,11 @@ def _open_edges(mesh: coal.BVHModelBase) -> int:
     return int((counts == 1).sum())
 
 
-def _load_mesh(path: Path, scale: float) -> coal.BVHModelBase:
+def _load_mesh(path: Path, scale: float | np.ndarray) -> coal.BVHModelBase:
+    scale = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
     try:
         with captured_stderr():
-            mesh = coal.MeshLoader().load(str(path), np.full(3, scale))
+            mesh = coal.MeshLoader().load(str(path), scale)
     except Exception as exc:  # coal raises plain RuntimeError/ValueError subclasses
         raise ModelError(f"could not load the mesh {path}: {exc}") from exc
     if mesh.num_tris == 0:
@@ -222,7 +241,7 @@ def _load_mesh(path: Path, scale: float) -> coal.BVHModelBase:
     low, high = MESH_EXTENT_LIMITS
     if not low <= extent <= high:
         raise ModelError(
-            f"the mesh {path} is {extent:.3g} m across (scale {scale:g}), outside "
+            f"the mesh {path} is {extent:.3g} m across (scale {_scale_text(scale)}), outside "
             f"{low:g} to {high:g} m: give scale= in the file's unit (0.001 for millimetres)"
         )
     faces = np.sort(_triangles(mesh), axis=1)
@@ -252,12 +271,47 @@ def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
     return mesh.convex
 
 
-def _mesh_inertia(mesh: coal.CollisionGeometry) -> pin.Inertia:
-    """The inertia at :data:`MESH_DENSITY` from coal's exact mesh moments."""
-    volume = float(mesh.computeVolume())
-    com = np.array(mesh.computeCOM())
-    inertia = MESH_DENSITY * np.array(mesh.computeMomentofInertiaRelatedToCOM())
-    return pin.Inertia(MESH_DENSITY * volume, com, inertia)
+def _scale_text(scale: np.ndarray) -> str:
+    return f"{scale[0]:g}" if np.all(scale == scale[0]) else " ".join(f"{x:g}" for x in scale)
+
+
+def _geometry_inertia(
+    pieces: Sequence[tuple[coal.CollisionGeometry, pin.SE3]],
+    name: str,
+    *,
+    mass: float | None,
+    density: float | None,
+    file_mass: float = 0.0,
+) -> pin.Inertia:
+    """The inertia of a body made of ``pieces`` (shape, fMs) in the frame f, from coal's exact
+    moments of each (a closed mesh as it is, an open one by its convex hull), at ``mass``, else
+    ``density`` times the volume, else the file's mass, else :data:`MESH_DENSITY` [kg, m, kg m^2].
+
+    .. math:: I = \\frac{m}{V} \\sum_k {}^fX_k^* I_k^{(\\rho=1)}, \\quad V = \\sum_k V_k
+
+    The pieces of a convex decomposition meet along faces, so their volumes add up.
+
+    Raises:
+        ModelError: a closed mesh that encloses no volume (inward-facing triangles).
+    """
+    total = pin.Inertia.Zero()
+    for shape, fMs in pieces:
+        solid: coal.CollisionGeometry = shape
+        if isinstance(shape, coal.BVHModelBase):
+            if _open_edges(shape):  # an open mesh encloses no defined volume: its hull's
+                solid = _convex_hull(shape, name)
+            elif shape.computeVolume() <= 0.0:
+                raise ModelError(
+                    f"the mesh of {name!r} encloses no volume ({shape.computeVolume():.3g} m^3): "
+                    "is it closed, with outward-facing triangles?"
+                )
+        total += fMs.act(unit_density_inertia(solid))
+    volume = float(total.mass)
+    if mass is None:
+        mass = density * volume if density is not None else file_mass
+    if mass is None or mass <= 0.0:
+        mass = MESH_DENSITY * volume
+    return pin.Inertia(mass, total.lever, total.inertia * (mass / volume))
 
 
 def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
@@ -280,19 +334,13 @@ def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
         )
 
 
-def _mesh_object(path: Path, free: bool, scale: float):
-    """A one-body model for a bare mesh file, inertia from its volume at MESH_DENSITY."""
+def _mesh_object(path: Path, free: bool, scale: float, mass: float | None, density: float | None):
+    """A one-body model for a bare mesh file, inertia from its geometry (:func:`_geometry_inertia`:
+    ``mass``, else ``density``, else :data:`MESH_DENSITY`)."""
     mesh = _load_mesh(path, scale)
-    if _open_edges(mesh):  # an open mesh encloses no defined volume: use its hull's (Scene warns)
-        inertia = _mesh_inertia(_convex_hull(mesh, path.stem))
-    elif mesh.computeVolume() <= 0.0:
-        raise ModelError(
-            f"the mesh {path} encloses no volume ({mesh.computeVolume():.3g} m^3): is it closed, "
-            "with outward-facing triangles?"
-        )
-    else:
+    if not _open_edges(mesh) and mesh.computeVolume() > 0.0:
         _check_not_overlapping(mesh, path)
-        inertia = _mesh_inertia(mesh)
+    inertia = _geometry_inertia([(mesh, pin.SE3.Identity())], path.stem, mass=mass, density=density)
     model = pin.Model()
     model.name = path.stem
     joint = 0
@@ -465,6 +513,11 @@ class Scene:
         oMg: the collision geometry's frame in the object frame.
         object_geometry: ``"primitive"``, ``"mesh"`` (used as it is) or ``"convex hull"``.
         object_inertia: the object's ``pin.Inertia`` in the object frame [kg, m, kg m^2].
+        object_pieces: the object's collision pieces as ``(shape, oMs)`` in the object frame: one
+            (``object_shape`` at ``oMg``), or the several of a URDF whose ``<collision>`` is a
+            convex decomposition, which ``object_shape`` joins into one mesh for the contacts.
+        inertia_source: ``"file"`` (the URDF's ``<inertial>``) or ``"geometry"`` (computed from
+            the collision geometry; always so for a bare mesh).
         free_object: whether the object is on a free-flyer joint.
     """
 
@@ -480,6 +533,8 @@ class Scene:
         object_pose: pin.SE3,
         object_inertia: pin.Inertia,
         convex: bool,
+        object_pieces: Sequence[tuple[coal.CollisionGeometry, pin.SE3]] = (),
+        inertia_source: str = "file",
     ) -> None:
         self.hand = hand
         self.model = model
@@ -522,6 +577,9 @@ class Scene:
         self.object_shape = gobj.geometry
         # gobj.placement is relative to the parent joint; the object frame may sit anywhere on it.
         self.oMg = self.model.frames[self._object_frame_id].placement.actInv(gobj.placement)
+        whole = ((self.object_shape, self.oMg),)  # convex=True: the hull of every piece
+        self.object_pieces = whole if convex or not object_pieces else tuple(object_pieces)
+        self.inertia_source = inertia_source
         check_object(object_name, object_inertia, self.object_shape)
         self._setup_pairs()
         self._check_clear_of_palm()
@@ -885,6 +943,63 @@ class Scene:
             raise ModelError("coal gave no normal for a touching pair")
         return point, normal / norm
 
+    # --- clearing the open hand ----------------------------------------------------------------
+
+    def open_gap(self, q: object) -> float:
+        """The least signed distance from the hand's collision geometries (fingers and palm) to the
+        object at q, by coal [m]: negative when they overlap."""
+        state = self._as_state(q)
+        results = state.geometry_data.distanceResults
+        palm = [results[i].min_distance for i in self._palm_pairs]
+        return float(min([*state.link_distances.values(), *palm]))
+
+    def backed_off(
+        self, q: object, *, clearance: float = PLACEMENT_CLEARANCE, axis: object = None
+    ) -> np.ndarray:
+        """q with the free object moved back along ``axis`` (in the hand's root frame; default the
+        hand's approach axis, from the palm to its default object centre) until the hand at q clears
+        it by ``clearance``, the least such move to 0.1 mm (:func:`backed_off`: bisection on coal
+        distances); q itself when it already does.
+
+        Raises:
+            InvalidInputError: a fixed object, or a zero or non-finite axis.
+            ModelError: still touching 2 object diameters + 1 m away.
+        """
+        if not self.free_object:
+            raise InvalidInputError("backed_off moves a free object: load_scene(free_object=True)")
+        clearance = check_nonnegative(clearance, "clearance", "[m]")
+        if axis is None:
+            axis = self.hand.object_pose.translation
+        direction = as_array(axis, (3,), "axis")
+        norm = float(np.linalg.norm(direction))
+        if norm == 0.0:
+            raise InvalidInputError(f"axis must be a non-zero 3-vector, got {direction.tolist()}")
+        direction = direction / norm
+        state = self._as_state(q)
+        placements = state.geometry_data.oMg
+        hand = [link.geometry for link in self._links] + list(self._palm)
+        wMs = pin.SE3(placements[self._object_geom])
+        shape, request = self.object_shape, coal.DistanceRequest()
+        hand_shapes = [
+            (
+                self.collision_model.geometryObjects[i].geometry,
+                coal.Transform3s(placements[i].rotation, placements[i].translation),
+            )
+            for i in hand
+        ]
+
+        def gap(t: float) -> float:
+            moved = coal.Transform3s(wMs.rotation, wMs.translation + t * direction)
+            return min(
+                float(coal.distance(g, T, shape, moved, request, coal.DistanceResult()))
+                for g, T in hand_shapes
+            )
+
+        t = backed_off(gap, clearance, reach=4.0 * self.object_radius + 1.0)
+        result = np.array(state.q)
+        result[-7:-4] += t * direction
+        return result
+
     # --- closing the hand ----------------------------------------------------------------------
 
     def close_hand(
@@ -1177,6 +1292,102 @@ def _default_pose(hand: Hand, name: str) -> pin.SE3:
     return pose
 
 
+def _open_hand_gap(hand: Hand, shape: coal.CollisionGeometry, wMs: pin.SE3) -> float:
+    """The least signed distance from the open hand's collision geometries (fingers and palm) to
+    a shape placed at ``wMs`` in the hand's root frame, by coal [m]."""
+    data = hand.model.createData()
+    geometry_data = pin.GeometryData(hand.collision_model)
+    pin.framesForwardKinematics(hand.model, data, hand.q_open)
+    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, geometry_data)
+    target = coal.Transform3s(wMs.rotation, wMs.translation)
+    request, gap = coal.DistanceRequest(), np.inf
+    for i, g in enumerate(hand.collision_model.geometryObjects):
+        wMg = geometry_data.oMg[i]
+        result = coal.DistanceResult()
+        d = coal.distance(
+            g.geometry,
+            coal.Transform3s(wMg.rotation, wMg.translation),
+            shape,
+            target,
+            request,
+            result,
+        )
+        gap = min(gap, float(d))
+    return gap
+
+
+def backed_off(
+    gap: Callable[[float], float], clearance: float, reach: float, tol: float = 1e-4
+) -> float:
+    """The least backing-off t >= 0 [m] (to ``tol``) at which ``gap(t) >= clearance``: 0 if it
+    already is, else doubling steps from 1 mm to a clear t, then bisection between the last
+    blocked and the first clear one (so ``gap`` is always clear at the t returned).
+
+    Raises:
+        ModelError: still blocked at ``reach`` [m].
+    """
+    if gap(0.0) >= clearance:
+        return 0.0
+    low, high = 0.0, 1e-3
+    while gap(high) < clearance:
+        low, high = high, 2.0 * high
+        if low > reach:
+            raise ModelError(
+                f"the object still touches the open hand {reach:.3g} m back along its approach "
+                "axis: is it larger than the hand, or the hand's open configuration closed?"
+            )
+    while high - low > tol:
+        middle = 0.5 * (low + high)
+        if gap(middle) >= clearance:
+            high = middle
+        else:
+            low = middle
+    return high
+
+
+def _default_placement(
+    hand: Hand, obj: str, shape: coal.CollisionGeometry, oMg: pin.SE3
+) -> pin.SE3:
+    """The hand's default object placement, backed off along its approach axis until the open
+    hand clears the object by :data:`PLACEMENT_CLEARANCE` (unchanged when it already does)."""
+    pose = _default_pose(hand, obj)
+    axis = hand.object_pose.translation / np.linalg.norm(hand.object_pose.translation)
+
+    def gap(t: float) -> float:
+        moved = pin.SE3(pose.rotation, pose.translation + t * axis)
+        return _open_hand_gap(hand, shape, moved * oMg)
+
+    shape.computeLocalAABB()
+    size = float(np.linalg.norm(np.asarray(shape.aabb_local.max_) - shape.aabb_local.min_))
+    t = backed_off(gap, PLACEMENT_CLEARANCE, reach=2.0 * size + 1.0)
+    return pin.SE3(pose.rotation, pose.translation + t * axis)
+
+
+def _joined(
+    body: pin.Model, collision: pin.GeometryModel, frame: pin.Frame, path: Path
+) -> tuple[pin.GeometryModel, list[tuple[coal.CollisionGeometry, pin.SE3]]]:
+    """The link's collision geometries as ``(shape, oMs)`` in the link frame, and a collision model
+    with one geometry: the link's own, or the pieces joined into one mesh (:func:`merged_mesh`)."""
+    pieces = [(g.geometry, frame.placement.actInv(g.placement)) for g in collision.geometryObjects]
+    if not pieces:
+        raise ModelError(f"{path}: the object's link has no <collision> geometry")
+    if len(pieces) == 1:
+        return collision, pieces
+    joined = pin.GeometryModel()
+    first = collision.geometryObjects[0]
+    joined.addGeometryObject(
+        pin.GeometryObject(
+            first.name,
+            frame.parentJoint,
+            first.parentFrame,
+            frame.placement,
+            merged_mesh(pieces),
+            str(path),
+        )
+    )
+    return joined, pieces
+
+
 def load_scene(
     obj: str | os.PathLike,
     *,
@@ -1186,43 +1397,60 @@ def load_scene(
     free_object: bool = False,
     convex: bool = False,
     scale: float = 1.0,
+    inertia: str = "file",
+    mass: float | None = None,
+    density: float | None = None,
     hand_description: object = None,
 ) -> Scene:
     """Load a hand and an object into Pinocchio and coal.
 
     Args:
         obj: a shipped object's name (``"box"``, ``"cylinder"``, ``"sphere"``, ``"bottle"``), or the
-            path to a URDF with a single link and collision geometry, or to a mesh (.stl, .obj, .dae,
-            .ply).
+            path to a URDF with a single link (its ``<collision>`` one geometry or several, as a
+            convex decomposition's pieces), or to a mesh (.stl, .obj, .dae, .ply).
         hand: a shipped hand's name (:data:`~pingrasp.scene.hands.SHIPPED_HANDS`), a hand URDF's path, or
             a :class:`~pingrasp.scene.hands.Hand`.
         object_pose: the object frame in the hand's root frame, ``wMo`` (default: the hand's
-            default object placement).
+            default object placement, backed off along the hand's approach axis until the open
+            hand clears the object by :data:`PLACEMENT_CLEARANCE`).
         palm_pose: the hand's root frame in the object frame, ``oMw`` (the inverse of
             ``object_pose``: give one or the other), so that a planner can move the hand.
         free_object: put the object on a free-flyer joint (its configuration is then the last 7
             entries of q, and starts at the object's pose).
         convex: use a mesh through its convex hull instead of as it is.
-        scale: multiply a mesh's coordinates by this (e.g. 0.001 for a mesh in millimetres) [-].
+        scale: multiply a mesh's coordinates by this (e.g. 0.001 for a mesh in millimetres), on top
+            of a URDF's own mesh ``scale`` [-].
+        inertia: ``"file"`` (the URDF's ``<inertial>``, checked: a placeholder is refused) or
+            ``"geometry"`` (computed from the collision geometry by coal's exact moments, at the
+            file's mass or ``mass``/``density``). A bare mesh always takes its geometry's.
+        mass: the object's mass [kg]: with ``"file"`` the file's inertia is scaled to it.
+        density: the object's density, its mass then the geometry's volume times it [kg/m^3]
+            (with ``inertia="geometry"`` or a bare mesh; default for a mesh: :data:`MESH_DENSITY`).
         hand_description: a description for a hand URDF (see :mod:`pingrasp.scene.hands`).
 
     Raises:
         ModelError: unknown object or hand, unreadable or malformed file, impossible object.
+        InvalidInputError: an unknown ``inertia``, both ``mass`` and ``density``, or ``density``
+            with a URDF's own inertia.
     """
     free_object = check_bool(free_object, "free_object")
     convex = check_bool(convex, "convex")
     scale = check_positive(scale, "scale")
+    source = check_choice(inertia, "inertia", INERTIA_SOURCES)
+    mass = None if mass is None else check_positive(mass, "mass", "[kg]")
+    density = None if density is None else check_positive(density, "density", "[kg/m^3]")
+    if mass is not None and density is not None:
+        raise InvalidInputError("give mass= or density= (mass is volume times density), not both")
     hand = load_hand(hand if isinstance(hand, Hand | str) else Path(hand), hand_description)
     path, name = _object_files(obj)
     if object_pose is not None and palm_pose is not None:
         raise InvalidInputError("give object_pose or palm_pose (its inverse), not both")
-    if palm_pose is not None:
-        pose = check_se3(palm_pose, "palm_pose").inverse()
-    elif object_pose is not None:
-        pose = check_se3(object_pose, "object_pose")
-    else:
-        pose = _default_pose(hand, str(obj))
+    pieces: list[tuple[coal.CollisionGeometry, pin.SE3]] = []
     if path.suffix.lower() == ".urdf":
+        if density is not None and source == "file":
+            raise InvalidInputError(
+                "density= sets the mass from the geometry's volume: give inertia='geometry' with it"
+            )
         package_dirs = [str(models_dir()), str(path.parent), str(path.parent.parent)]
         body, body_collision, body_visual = load_urdf(path, free_object, package_dirs)
         primitives = [
@@ -1240,10 +1468,33 @@ def load_scene(
             for gmodel in (body_collision, body_visual):
                 for g in gmodel.geometryObjects:
                     if isinstance(g.geometry, coal.BVHModelBase):
-                        g.geometry = _load_mesh(Path(g.meshPath), scale * float(g.meshScale[0]))
-                        g.meshScale = np.full(3, scale * float(g.meshScale[0]))
+                        g.meshScale = scale * np.asarray(g.meshScale, dtype=float)
+                        g.geometry = _load_mesh(Path(g.meshPath), g.meshScale)
+        links = [f.name for f in body.frames if f.type == pin.FrameType.BODY]
+        if len(links) != 1:
+            raise ModelError(f"{path}: an object URDF must have exactly one link, found {links}")
+        frame = body.frames[body.getFrameId(links[0])]
+        body_collision, pieces = _joined(body, body_collision, frame, path)
+        file_inertia = frame.placement.actInv(body.inertias[frame.parentJoint])
+        if source == "geometry":
+            found = _geometry_inertia(
+                pieces, name, mass=mass, density=density, file_mass=float(file_inertia.mass)
+            )
+            body.inertias[frame.parentJoint] = frame.placement.act(found)
+        elif mass is not None:
+            if not file_inertia.mass > 0.0:
+                raise ModelError(
+                    f"{path}: the file gives the object mass {file_inertia.mass:g} kg, so mass= has "
+                    "no inertia to scale; recompute it with inertia='geometry'"
+                )
+            ratio = mass / file_inertia.mass
+            scaled = pin.Inertia(mass, file_inertia.lever, file_inertia.inertia * ratio)
+            body.inertias[frame.parentJoint] = frame.placement.act(scaled)
+        if len(pieces) == 1:
+            pieces = []
     else:
-        body, body_collision, body_visual = _mesh_object(path, free_object, scale)
+        source = "geometry"
+        body, body_collision, body_visual = _mesh_object(path, free_object, scale, mass, density)
     links = [f.name for f in body.frames if f.type == pin.FrameType.BODY]
     if len(links) != 1:
         raise ModelError(f"{path}: an object URDF must have exactly one link, found {links}")
@@ -1253,7 +1504,17 @@ def load_scene(
             f"{path}: frame names {sorted(clashes)} clash with the hand's; rename them"
         )
     frame = body.frames[body.getFrameId(links[0])]
-    inertia = frame.placement.actInv(body.inertias[frame.parentJoint])
+    inertia_of = frame.placement.actInv(body.inertias[frame.parentJoint])
+    if palm_pose is not None:
+        pose = check_se3(palm_pose, "palm_pose").inverse()
+    elif object_pose is not None:
+        pose = check_se3(object_pose, "object_pose")
+    else:
+        gobj = body_collision.geometryObjects[0]
+        shape = gobj.geometry
+        if convex and isinstance(shape, coal.BVHModelBase):
+            shape = _convex_hull(shape, name)
+        pose = _default_placement(hand, str(obj), shape, frame.placement.actInv(gobj.placement))
     placement = pin.SE3.Identity() if free_object else pose
     model, collision = pin.appendModel(
         hand.model, body, hand.collision_model.copy(), body_collision, 0, placement
@@ -1261,4 +1522,17 @@ def load_scene(
     _, visual = pin.appendModel(
         hand.model, body, hand.visual_model.copy(), body_visual, 0, placement
     )
-    return Scene(hand, model, collision, visual, name, links[0], free_object, pose, inertia, convex)
+    return Scene(
+        hand,
+        model,
+        collision,
+        visual,
+        name,
+        links[0],
+        free_object,
+        pose,
+        inertia_of,
+        convex,
+        object_pieces=pieces,
+        inertia_source=source,
+    )
