@@ -8,7 +8,9 @@ hand's preshape and the object's placement in the hand's root frame, never a new
    (about the hand's default grasp centre) and, where the hand has joints that do not close (a
    spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere.
 2. **Close** the hand at each candidate (:meth:`~pingrasp.Scene.close_hand`: whole-hand closing);
-   candidates where the open hand already touches the object are skipped and counted.
+   where the open hand touches the object, the object is first backed off along the approach axis
+   until it clears it by :data:`~pingrasp.scene.scene.PLACEMENT_CLEARANCE` (bisection on coal
+   distances), so no candidate is wasted; those that still cannot be closed are counted by reason.
 3. **Score** every closed grasp: closure verdict, margin and epsilon in one batch per contact count
    (:func:`~pingrasp.score_grasps`), epsilon with the torque scale of the object
    (1 / the radius of its bounding sphere about its frame origin, :attr:`Scene.object_radius`:
@@ -29,6 +31,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -52,6 +55,15 @@ __all__ = [
 
 #: Deepest accepted penetration of a planned grasp [m].
 MAX_PENETRATION = 1e-3
+
+#: plan_grasps' object-loading keywords and their defaults (those of load_scene).
+_LOADING_DEFAULTS = {
+    "scale": 1.0,
+    "convex": False,
+    "inertia": "file",
+    "mass": None,
+    "density": None,
+}
 
 #: Ranking metrics.
 METRICS = ("epsilon", "margin")
@@ -116,12 +128,16 @@ class GraspPlan:
         grasps: distinct good grasps (force closure, no penetration beyond the limit), best first.
         closed: how many candidates were closed.
         force_closure: how many closed candidates were force closure (before removing duplicates).
-        skipped: candidates skipped because the open hand already touched the object.
+        skipped: candidates that could not be closed: the open hand still touched the object
+            after backing off (or closing failed), with the reasons counted in ``skip_reasons``.
         elapsed: wall time [s].
         stopped_by_budget: whether ``time_budget`` ended the search.
         timings: where the time went [s]: ``close``, ``score``, ``other``.
         reason: when ``grasps`` is empty, why.
         scene: the scene planned in.
+        backed_off: candidates whose object was moved back along the approach axis until the
+            open hand cleared it (:meth:`~pingrasp.Scene.backed_off`), then closed.
+        skip_reasons: why candidates were skipped (first line of the error -> count).
     """
 
     grasps: list[PlannedGrasp]
@@ -133,6 +149,8 @@ class GraspPlan:
     timings: dict[str, float]
     reason: str | None = None
     scene: Scene | None = field(default=None, repr=False)
+    backed_off: int = 0
+    skip_reasons: dict[str, int] = field(default_factory=dict)
 
     def save(self, path: str | os.PathLike, *, format: str = "dexgraspbench") -> list[Path]:
         """Write the grasps in the field's format (:func:`pingrasp.save_grasps`): one ``.npy``
@@ -197,7 +215,8 @@ class _Planner:
         ]
         self.preshape_low = np.array([low[i] for i in self.preshape])
         self.preshape_high = np.array([high[i] for i in self.preshape])
-        self.closed = self.skipped = 0
+        self.closed = self.skipped = self.backed = 0
+        self.skip_reasons: dict[str, int] = {}
         self.timings = {"close": 0.0, "score": 0.0}
 
     def out_of_time(self) -> bool:
@@ -248,10 +267,19 @@ class _Planner:
         q[-7:] = pin.SE3ToXYZQUAT(self.wMo(c))
         start = time.perf_counter()
         try:
-            c.grasp = scene.close_hand(q, mu=self.mu)
+            # Back off along the approach axis until the open hand clears the object: the offset
+            # then says where the candidate really is, for its neighbours and for duplicates.
+            cleared = scene.backed_off(q, axis=self.axis)
+            moved = float(np.dot(cleared[-7:-4] - q[-7:-4], self.axis))
+            if moved > 0.0:
+                self.backed += 1
+                c.offset += moved
+            c.grasp = scene.close_hand(cleared, mu=self.mu)
             self.closed += 1
-        except PingraspError:  # the open hand already touches the object here
+        except PingraspError as exc:
             self.skipped += 1
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            self.skip_reasons[why] = self.skip_reasons.get(why, 0) + 1
             c.grasp = None
         self.timings["close"] += time.perf_counter() - start
 
@@ -344,6 +372,11 @@ def plan_grasps(
     top: int = 3,
     random_only: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    scale: float = 1.0,
+    convex: bool = False,
+    inertia: str = "file",
+    mass: float | None = None,
+    density: float | None = None,
 ) -> GraspPlan:
     """Find good grasps of an object with a hand, and rank them (see the module docstring).
 
@@ -360,6 +393,8 @@ def plan_grasps(
         top: how many of the best sampled grasps the annealing starts from.
         random_only: skip the annealing and spend its budget on more random samples (the baseline).
         progress: called as ``progress(done, total)`` after each closed candidate.
+        scale, convex, inertia, mass, density: how an object given by name or path is loaded
+            (as :func:`~pingrasp.load_scene`'s); a :class:`~pingrasp.Scene` is already loaded.
 
     Returns:
         A :class:`GraspPlan`; an empty one says why (``reason``).
@@ -376,14 +411,22 @@ def plan_grasps(
         raise InvalidInputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if time_budget is not None:
         time_budget = check_positive(time_budget, "time_budget", "[s]")
+    loading: dict[str, Any] = {"scale": scale, "convex": convex, "inertia": inertia}
+    loading.update(mass=mass, density=density)
     if isinstance(scene_or_object, Scene):
         scene = scene_or_object
         if not scene.free_object:
             raise InvalidInputError(
                 "plan_grasps needs a free object: load_scene(..., free_object=True)"
             )
+        given = [k for k, v in loading.items() if v != _LOADING_DEFAULTS[k]]
+        if given:
+            raise InvalidInputError(
+                f"{', '.join(given)} load an object; the scene given is already loaded: pass them "
+                "to load_scene, or give plan_grasps the object's name or path"
+            )
     else:
-        scene = load_scene(scene_or_object, hand=hand, free_object=True)
+        scene = load_scene(scene_or_object, hand=hand, free_object=True, **loading)
     start = time.monotonic()
     deadline = start + (time_budget if time_budget is not None else math.inf)
     planner = _Planner(scene, mu, metric, np.random.default_rng(seed), deadline)
@@ -432,7 +475,7 @@ def plan_grasps(
         reason = (
             f"no force-closure grasp among {planner.closed} closed candidates"
             + (
-                f" ({planner.skipped} skipped: the open hand touched the object)"
+                f" ({planner.skipped} could not be closed: {sorted(planner.skip_reasons)[:1]})"
                 if planner.skipped
                 else ""
             )
@@ -448,6 +491,8 @@ def plan_grasps(
         timings=timings,
         reason=reason,
         scene=scene,
+        backed_off=planner.backed,
+        skip_reasons=dict(planner.skip_reasons),
     )
 
 
@@ -457,8 +502,9 @@ def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> li
 
     Each pose turns a random direction of the object onto the hand's approach axis, with a random
     roll about it, a random offset along it (within 0.3 object radii) and a random preshape;
-    poses where the open hand already touches the object are skipped (so fewer than ``n`` may
-    come back).
+    where the open hand touches the object, the object is backed off along the axis until it
+    clears it (:meth:`~pingrasp.Scene.backed_off`); a pose that still cannot be closed is skipped
+    (so fewer than ``n`` may come back).
 
     Args:
         scene: a scene with a free object.
