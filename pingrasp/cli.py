@@ -36,7 +36,7 @@ from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
 from .scene.hands import SHIPPED_HANDS
-from .scene.scene import SHIPPED_OBJECTS, load_scene
+from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS, load_scene
 
 #: The most processes ``--workers`` starts: four per core (100,000 used to start them all at once).
 MAX_WORKERS = 4 * (os.cpu_count() or 1)
@@ -115,12 +115,23 @@ def analyze(
     convex: bool = False,
     scale: float = 1.0,
     torsion_mu: float = 0.0,
+    inertia: str = "file",
+    mass: float | None = None,
+    density: float | None = None,
 ) -> dict:
     """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
     start with ``_`` hold the scene, grasp and forces, for drawing)."""
     _progress(progress, 1, total, f"loading the {printable(hand)} hand and {printable(obj)}")
     scene = load_scene(
-        obj, hand=hand, object_pose=pose, free_object=True, convex=convex, scale=scale
+        obj,
+        hand=hand,
+        object_pose=pose,
+        free_object=True,
+        convex=convex,
+        scale=scale,
+        inertia=inertia,
+        mass=mass,
+        density=density,
     )
     _progress(progress, 2, total, "closing the hand (coal distance queries)")
     grasp = scene.close_hand(mu=mu, model=model, torsion_mu=torsion_mu)
@@ -296,6 +307,7 @@ def _cmd_demo(args) -> int:
         progress=not args.quiet,
         total=5 if args.no_html else 6,
         hand=args.hand,
+        **_object_options(args),
     )
     _print_report(report)
     if "--html" in outputs:
@@ -314,10 +326,9 @@ def _cmd_analyze(args) -> int:
         model=args.contact_model,
         progress=not args.json,
         hand=args.hand,
-        convex=args.convex,
-        scale=args.scale,
         torsion_mu=args.torsion_mu,
         total=6 if args.html else 5,
+        **_object_options(args),
     )
     if args.json:
         print(json.dumps(_public(report)))
@@ -510,7 +521,7 @@ def _number(value: float) -> float | None:
     return None if np.isnan(value) else float(value)
 
 
-def _bar(stream_enabled: bool):
+def _bar(stream_enabled: bool, what: str = "candidates"):
     """A progress bar on stderr, redrawn at most every 0.2 s (and at the end)."""
     last = [0.0]
 
@@ -522,7 +533,7 @@ def _bar(stream_enabled: bool):
         width = 30
         filled = int(width * done / max(total, 1))
         print(
-            f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} candidates",
+            f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {what}",
             end="",
             file=sys.stderr,
             flush=True,
@@ -545,7 +556,7 @@ def _cmd_plan(args) -> int:
         raise CommandError(
             f"--top must be from 1 to 10000 (grasps reported and written), got {args.top}"
         )
-    scene = load_scene(args.object, hand=args.hand, free_object=True)
+    scene = load_scene(args.object, hand=args.hand, free_object=True, **_object_options(args))
     plan = plan_grasps(
         scene,
         n_samples=args.n,
@@ -632,6 +643,81 @@ def _cmd_plan(args) -> int:
     return 0
 
 
+def _cmd_plan_set(args) -> int:
+    from .dataset import plan_dataset
+
+    if (args.workers != 1) and args.scheduler:
+        raise CommandError("give --workers (a local cluster) or --scheduler (an existing one)")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise CommandError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
+    if args.n <= 0:
+        raise CommandError(f"-n must be >= 1, got {args.n}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CommandError(f"--out {printable(out)} exists and is not a folder")
+    settings = {
+        "hand": args.hand,
+        "grasps_per_object": args.per_object,
+        "out": out,
+        "n_samples": args.n,
+        "seed": args.seed,
+        "mu": args.mu,
+        "time_budget": args.time_budget,
+        "progress": None if args.json else _bar(True, "objects"),
+        **_object_options(args),
+    }
+    if args.workers == 1 and not args.scheduler:
+        run = plan_dataset(args.paths, **settings)
+    else:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:
+            raise CommandError(
+                'plan-set --workers/--scheduler runs on Dask: pip install "pingrasp[cluster]"'
+            ) from exc
+        import logging
+
+        if args.scheduler:
+            with Client(args.scheduler) as client:
+                run = plan_dataset(args.paths, executor=client, **settings)
+        else:
+            with (
+                LocalCluster(
+                    n_workers=args.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                ) as cluster,
+                Client(cluster) as client,
+            ):
+                run = plan_dataset(args.paths, executor=client, **settings)
+    if not args.json:
+        print(file=sys.stderr)
+    summary = {
+        "out": str(run.out.resolve()),
+        "table": str(run.table.resolve()),
+        "objects": len(run.planned) + len(run.already_done),
+        "planned": len(run.planned),
+        "already_done": len(run.already_done),
+        "failed": run.failed,
+        "rows": run.rows,
+        "seconds": run.seconds,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"pingrasp plan-set: {summary['objects']} objects ({len(run.planned)} "
+            f"planned in {run.seconds:.1f} s, {len(run.already_done)} already done, "
+            f"{len(run.failed)} failed); table written: {summary['table']}"
+        )
+        for object_id, error in list(run.failed.items())[:10]:
+            print(f"  {printable(object_id)}: {printable(error)}")
+    return 0
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
@@ -639,7 +725,14 @@ def _interrupt(signum, frame) -> None:
 def _cmd_view(args) -> int:
     from .viz.viewer import GraspViewer
 
-    report = analyze(args.object, pose=_pose(args.pose), mu=args.mu, progress=True, hand=args.hand)
+    report = analyze(
+        args.object,
+        pose=_pose(args.pose),
+        mu=args.mu,
+        progress=True,
+        hand=args.hand,
+        **_object_options(args),
+    )
     # SIGTERM and SIGHUP stop the viewer as Ctrl-C does (the server also ends by itself when this
     # process dies of anything, SIGKILL included: see pingrasp.viz._meshcat_server).
     for signum in (signal.SIGTERM, signal.SIGHUP):
@@ -658,14 +751,57 @@ def _cmd_view(args) -> int:
     return 0
 
 
+def _object_parser() -> _Parser:
+    """The options of every subcommand that loads an object (see :func:`~pingrasp.load_scene`)."""
+    parent = _Parser(add_help=False)
+    group = parent.add_argument_group("object")
+    group.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="multiply a mesh's coordinates by this (0.001 for millimetres), on top of a URDF's",
+    )
+    group.add_argument("--convex", action="store_true", help="use a mesh through its convex hull")
+    group.add_argument(
+        "--inertia",
+        choices=INERTIA_SOURCES,
+        default="file",
+        help="the URDF's <inertial> (checked), or computed from the collision geometry",
+    )
+    group.add_argument(
+        "--mass", type=float, default=None, help="the object's mass [kg] (scales the inertia)"
+    )
+    group.add_argument(
+        "--density",
+        type=float,
+        default=None,
+        help="the object's density [kg/m^3] (with --inertia geometry or a bare mesh)",
+    )
+    return parent
+
+
+def _object_options(args) -> dict:
+    """The :func:`~pingrasp.load_scene` keywords the object options give."""
+    return {
+        "convex": args.convex,
+        "scale": args.scale,
+        "inertia": args.inertia,
+        "mass": args.mass,
+        "density": args.density,
+    }
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
+    loads = [_object_parser()]
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
     hands = f"a shipped hand ({', '.join(SHIPPED_HANDS)}) or a hand URDF path"
 
-    demo = sub.add_parser("demo", help="close the hand on an object, report, write an HTML view")
+    demo = sub.add_parser(
+        "demo", help="close the hand on an object, report, write an HTML view", parents=loads
+    )
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     demo.add_argument("--hand", default="three_finger", help=hands)
     demo.add_argument(
@@ -681,10 +817,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--quiet", action="store_true", help="no progress lines")
     demo.set_defaults(run=_cmd_demo)
 
-    an = sub.add_parser("analyze", help="analyse the hand's grasp of an object")
+    an = sub.add_parser("analyze", help="analyse the hand's grasp of an object", parents=loads)
     an.add_argument("--object", required=True, help=objects)
     an.add_argument("--hand", default="three_finger", help=hands)
-    an.add_argument("--convex", action="store_true", help="use a mesh through its convex hull")
     an.add_argument(
         "--torsion-mu",
         type=float,
@@ -692,12 +827,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)",
     )
     an.add_argument("--html", default=None, help="also write the scene as one HTML file")
-    an.add_argument(
-        "--scale",
-        type=float,
-        default=1.0,
-        help="multiply a mesh's coordinates by this (0.001 for millimetres)",
-    )
     an.add_argument(
         "--pose",
         type=float,
@@ -739,7 +868,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     score.set_defaults(run=_cmd_score)
 
-    plan = sub.add_parser("plan", help="find good grasps of an object with a hand, ranked")
+    plan = sub.add_parser(
+        "plan", help="find good grasps of an object with a hand, ranked", parents=loads
+    )
     plan.add_argument("--object", required=True, help=objects)
     plan.add_argument("--hand", default="three_finger", help=hands)
     plan.add_argument(
@@ -764,7 +895,39 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plan.set_defaults(run=_cmd_plan)
 
-    view = sub.add_parser("view", help="open the live meshcat viewer on a grasp (127.0.0.1)")
+    plan_set = sub.add_parser(
+        "plan-set",
+        parents=loads,
+        help="plan grasps of every object of a set (a folder, glob or list), resumable",
+    )
+    plan_set.add_argument(
+        "paths", nargs="+", metavar="PATH", help="folders, globs, list files (.txt) or objects"
+    )
+    plan_set.add_argument("--hand", default="three_finger", help=hands)
+    plan_set.add_argument(
+        "--per-object", type=int, default=20, help="best distinct grasps kept per object"
+    )
+    plan_set.add_argument(
+        "--out", required=True, help="the output folder (a rerun resumes it, skipping objects done)"
+    )
+    plan_set.add_argument("-n", type=int, default=100, help="random approach poses per object")
+    plan_set.add_argument("--seed", type=int, default=0, help="random seed (same seed, same plan)")
+    plan_set.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    plan_set.add_argument(
+        "--time-budget", type=_seconds, default=None, help="stop each object after this long [s]"
+    )
+    plan_set.add_argument(
+        "--workers", type=int, default=1, help="plan on a local Dask cluster of this many processes"
+    )
+    plan_set.add_argument(
+        "--scheduler", default=None, help="plan on an existing Dask scheduler (tcp://host:port)"
+    )
+    plan_set.add_argument("--json", action="store_true", help="machine-readable summary")
+    plan_set.set_defaults(run=_cmd_plan_set)
+
+    view = sub.add_parser(
+        "view", help="open the live meshcat viewer on a grasp (127.0.0.1)", parents=loads
+    )
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     view.add_argument("--hand", default="three_finger", help=hands)
     view.add_argument(
