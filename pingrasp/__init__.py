@@ -49,6 +49,7 @@ from .core.contact import (
 from .core.grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
 from .core.scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .core.spatial import adjoint, hat, transform_wrench, vee, wrench_transform
+from .dataset import DatasetRun, find_objects, plan_dataset, read_table
 from .dynamics.hold import (
     ENGINES,
     HOLD_DIRECTIONS,
@@ -120,6 +121,7 @@ __all__ = [
     "Contact",
     "ContactModel",
     "ContactSimulator",
+    "DatasetRun",
     "DynamicsError",
     "EmptyGraspError",
     "EpsilonResult",
@@ -169,6 +171,7 @@ __all__ = [
     "closure_tolerances",
     "contact_frame",
     "ferrari_canny",
+    "find_objects",
     "force_closure",
     "friction_cone_edges",
     "grasp_from_qpos",
@@ -188,10 +191,12 @@ __all__ = [
     "min_weight",
     "object_torque_scale",
     "optimal_contact_forces",
+    "plan_dataset",
     "plan_grasps",
     "planar_grasp_map",
     "positively_spans",
     "primitive_wrenches",
+    "read_table",
     "robust_quality",
     "robust_quality_in_scene",
     "sample_contacts",

@@ -25,6 +25,7 @@ STAGES = {
     "viz": 7,
     "grasp_file": 8,
     "exchange": 8,
+    "dataset": 8,
     "seed_grasps": 8,
     "cli": 9,
     "__init__": 10,
