@@ -203,3 +203,39 @@ def test_backed_off_is_the_least_clear_offset():
     assert 0.0143 <= t <= 0.0143 + 1e-6
     with pytest.raises(pg.ModelError, match="still touches"):
         backed_off(lambda t: -1.0, 0.002, reach=0.1)
+
+
+def test_a_coacd_urdf_of_fixed_links_without_masses_loads_as_one_object(tmp_path):
+    """DexGraspBench's CoACD URDFs: one link per convex piece, joined by fixed joints, each with an
+    ``<inertial>`` that gives no mass (urdfdom refuses those)."""
+    a, ca = np.array([0.06, 0.02, 0.02]), np.array([0.0, 0.0, 0.0])
+    b, cb = np.array([0.02, 0.02, 0.05]), np.array([0.02, 0.0, 0.035])
+    (tmp_path / "meshes").mkdir()
+    links, joints = [], []
+    for k, (size, centre) in enumerate(((a, ca), (b, cb))):
+        (tmp_path / "meshes" / f"piece_{k}.stl").write_text(stl(cube(0.5) * size + centre))
+        links.append(
+            f'<link name="piece_{k}.obj"><inertial><origin xyz="0 0 0"/></inertial><collision>'
+            f'<geometry><mesh filename="meshes/piece_{k}.stl"/></geometry></collision></link>'
+        )
+        if k:
+            joints.append(
+                f'<joint name="j{k}" type="fixed"><parent link="piece_0.obj"/>'
+                f'<child link="piece_{k}.obj"/></joint>'
+            )
+    path = tmp_path / "coacd.urdf"
+    path.write_text(f'<robot name="root">{"".join(links)}{"".join(joints)}</robot>')
+    with pytest.raises(pg.ModelError, match=r'mass element.*inertia="geometry"'):
+        pg.load_scene(path)
+    scene = pg.load_scene(path, inertia="geometry", density=1000.0, free_object=True)
+    assert len(scene.object_pieces) == 2 and scene.object_frame == "piece_0.obj"
+    mass, com, inertia = l_shape_inertia(1000.0, a, ca, b, cb)
+    assert scene.object_inertia.mass == pytest.approx(mass)
+    np.testing.assert_allclose(scene.object_inertia.lever, com, atol=1e-12)
+    np.testing.assert_allclose(scene.object_inertia.inertia, inertia, atol=1e-12)
+    moving = tmp_path / "moving.urdf"
+    limit = '<axis xyz="0 0 1"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>'
+    text = path.read_text().replace('type="fixed"', 'type="revolute"')
+    moving.write_text(text.replace("</joint>", limit))
+    with pytest.raises(pg.ModelError, match="one rigid body"):
+        pg.load_scene(moving, inertia="geometry")

@@ -84,23 +84,62 @@ def load_mjcf(path: Path):
     return model, collision, visual
 
 
-def load_urdf(path: Path, free: bool, package_dirs: list[str]):
+def _without_massless_inertials(path: Path) -> str | None:
+    """The URDF's text without its ``<inertial>`` elements that give no ``<mass>`` (urdfdom
+    refuses them; DexGraspBench's CoACD URDFs have them), or None when it has none."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return None  # urdfdom says what is wrong
+    dropped = 0
+    for link in root.iter("link"):
+        for inertial in link.findall("inertial"):
+            if inertial.find("mass") is None:
+                link.remove(inertial)
+                dropped += 1
+    return ElementTree.tostring(root, encoding="unicode") if dropped else None
+
+
+def load_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool = False):
     """(model, collision model, visual model) of a URDF, on a free-flyer root joint if ``free``.
+    With ``geometry_inertia`` (the inertia will be computed from the geometry), ``<inertial>``
+    elements without a ``<mass>`` are dropped first instead of refused.
 
     Raises:
         ModelError: urdfdom or Pinocchio could not parse it (with urdfdom's first message).
     """
     _check_tree(path)
+    text = _without_massless_inertials(path) if geometry_inertia else None
     with captured_stderr() as messages:
         try:
             root = [pin.JointModelFreeFlyer()] if free else []
-            model = pin.buildModelFromUrdf(str(path), *root)
-            collision = pin.buildGeomFromUrdf(
-                model, str(path), pin.COLLISION, package_dirs=package_dirs
-            )
-            visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=package_dirs)
+            if text is None:
+                model = pin.buildModelFromUrdf(str(path), *root)
+                collision = pin.buildGeomFromUrdf(
+                    model, str(path), pin.COLLISION, package_dirs=package_dirs
+                )
+                visual = pin.buildGeomFromUrdf(
+                    model, str(path), pin.VISUAL, package_dirs=package_dirs
+                )
+            else:  # meshes are found through package_dirs (the URDF's folder first)
+                model = pin.buildModelFromXML(text, *root)
+                collision = pin.buildGeomFromUrdfString(
+                    model, text, pin.COLLISION, package_dirs=package_dirs
+                )
+                visual = pin.buildGeomFromUrdfString(
+                    model, text, pin.VISUAL, package_dirs=package_dirs
+                )
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"could not load the URDF {path}: {exc}") from exc
     if "Error" in messages.getvalue():
-        raise ModelError(f"could not parse the URDF {path}: {_first_error(messages.getvalue())}")
+        first = _first_error(messages.getvalue())
+        hint = ""
+        if "nertial" in first and not geometry_inertia:
+            hint = (
+                '; for an object, load_scene(..., inertia="geometry") (--inertia geometry) '
+                "computes the inertia from its collision geometry instead"
+            )
+        raise ModelError(f"could not parse the URDF {path}: {first}{hint}")
     return model, collision, visual

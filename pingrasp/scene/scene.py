@@ -1374,12 +1374,11 @@ def _joined(
     if len(pieces) == 1:
         return collision, pieces
     joined = pin.GeometryModel()
-    first = collision.geometryObjects[0]
     joined.addGeometryObject(
         pin.GeometryObject(
-            first.name,
+            f"{frame.name}_0",
             frame.parentJoint,
-            first.parentFrame,
+            body.getFrameId(frame.name),
             frame.placement,
             merged_mesh(pieces),
             str(path),
@@ -1451,8 +1450,10 @@ def load_scene(
             raise InvalidInputError(
                 "density= sets the mass from the geometry's volume: give inertia='geometry' with it"
             )
-        package_dirs = [str(models_dir()), str(path.parent), str(path.parent.parent)]
-        body, body_collision, body_visual = load_urdf(path, free_object, package_dirs)
+        package_dirs = [str(path.parent), str(models_dir()), str(path.parent.parent)]
+        body, body_collision, body_visual = load_urdf(
+            path, free_object, package_dirs, geometry_inertia=source == "geometry"
+        )
         primitives = [
             g.name
             for g in body_collision.geometryObjects
@@ -1471,9 +1472,14 @@ def load_scene(
                         g.meshScale = scale * np.asarray(g.meshScale, dtype=float)
                         g.geometry = _load_mesh(Path(g.meshPath), g.meshScale)
         links = [f.name for f in body.frames if f.type == pin.FrameType.BODY]
-        if len(links) != 1:
-            raise ModelError(f"{path}: an object URDF must have exactly one link, found {links}")
-        frame = body.frames[body.getFrameId(links[0])]
+        moving = body.nv - (6 if free_object else 0)
+        if not links or moving:
+            raise ModelError(
+                f"{path}: an object URDF must be one rigid body (one link, or links joined by "
+                f"fixed joints, as a convex decomposition's pieces), found links {links} with "
+                f"{moving} moving joint coordinates"
+            )
+        frame = body.frames[body.getFrameId(links[0])]  # the root link: the object frame
         body_collision, pieces = _joined(body, body_collision, frame, path)
         file_inertia = frame.placement.actInv(body.inertias[frame.parentJoint])
         if source == "geometry":
@@ -1496,8 +1502,6 @@ def load_scene(
         source = "geometry"
         body, body_collision, body_visual = _mesh_object(path, free_object, scale, mass, density)
     links = [f.name for f in body.frames if f.type == pin.FrameType.BODY]
-    if len(links) != 1:
-        raise ModelError(f"{path}: an object URDF must have exactly one link, found {links}")
     clashes = {f.name for f in body.frames} & {f.name for f in hand.model.frames} - {"universe"}
     if clashes:
         raise ModelError(
