@@ -34,6 +34,7 @@ STAGES = {
 LAZY_UPWARD = {
     ("scene", "viz"),  # Scene/HandGrasp._repr_html_ draw with the viewer in Jupyter
     ("planning", "exchange"),  # GraspPlan.save writes the field's format
+    ("planning", "dynamics"),  # plan_grasps(validate=k) runs the hold test on its best grasps
 }
 
 

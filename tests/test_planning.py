@@ -173,3 +173,51 @@ def test_random_grasps_close_the_hand_at_reproducible_random_poses():
         random_grasps(pg.load_scene("sphere"), 3)
     with pytest.raises(pg.InvalidInputError):
         random_grasps(scene, 0)
+
+
+def test_no_approach_pose_is_wasted_and_each_is_backed_off_only_as_far_as_needed():
+    scene = pg.load_scene("box", hand="allegro", free_object=True)
+    plan = plan_grasps(scene, n_samples=12, refine=0, seed=3)
+    assert plan.skipped == 0 and plan.closed == 12 and plan.skip_reasons == {}
+    assert plan.backed_off > 0  # the Allegro's open hand touched the box at some poses
+    # backed_off at a pose that touches: clear by the margin afterwards, not 0.2 mm before.
+    axis = scene.hand.object_pose.translation / np.linalg.norm(scene.hand.object_pose.translation)
+    q = scene.neutral()
+    q[-7:-4] -= 0.03 * axis  # the box 3 cm nearer: through the Allegro's palm
+    assert scene.open_gap(q) < 0.0
+    cleared = scene.backed_off(q)
+    gap = scene.open_gap(cleared)
+    assert gap >= pg.scene.scene.PLACEMENT_CLEARANCE - 1e-9
+    moved = float(np.dot(cleared[-7:-4] - q[-7:-4], axis))
+    np.testing.assert_allclose(cleared[-7:-4] - q[-7:-4], moved * axis, atol=1e-12)  # along it
+    nearer = cleared.copy()
+    nearer[-7:-4] -= 2e-4 * axis
+    assert scene.open_gap(nearer) < pg.scene.scene.PLACEMENT_CLEARANCE
+    np.testing.assert_array_equal(scene.backed_off(cleared), cleared)  # clear: unchanged
+    with pytest.raises(pg.InvalidInputError, match="non-zero"):
+        scene.backed_off(q, axis=[0.0, 0.0, 0.0])
+    with pytest.raises(pg.InvalidInputError, match="free object"):
+        pg.load_scene("box").backed_off(pg.load_scene("box").neutral())
+
+
+def test_the_plan_spends_its_budget_when_no_sample_is_force_closure():
+    """The Panda gripper cannot hold the 80 mm sphere: refinement still runs, from the best
+    graded candidates, and the plan uses every call it was given."""
+    plan = plan_grasps("sphere", hand="panda_gripper", n_samples=4, refine=6, seed=0)
+    assert plan.grasps == [] and plan.closed == 10 and plan.reason
+
+
+def test_validate_runs_the_hold_test_and_ranks_held_grasps_first():
+    pytest.importorskip("mujoco")
+    scene = pg.load_scene("box", hand="three_finger", free_object=True)
+    plan = plan_grasps(scene, n_samples=16, refine=0, seed=1, validate=3, validate_engine="mujoco")
+    tested = [g for g in plan.grasps if g.held is not None]
+    assert len(tested) + plan.validation_errors == min(3, len(plan.grasps)) and tested
+    order = [{True: 0, None: 1, False: 2}[g.held] for g in plan.grasps]
+    assert order == sorted(order)
+    for g in tested:  # the verdict is the hold test's, run again here
+        again = pg.simulate_hold(scene, g, engine="mujoco")
+        assert again.held == g.held
+        assert g.displacement == pytest.approx(again.max_translation, abs=1e-12)
+    with pytest.raises(pg.InvalidInputError, match="validate_engine"):
+        plan_grasps(scene, n_samples=2, validate=1, validate_engine="bullet")

@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -43,6 +43,9 @@ from ..core.contact import Contact
 from ..core.scaling import object_torque_scale
 from ..errors import InvalidInputError, PingraspError
 from ..scene.scene import HandGrasp, Scene, load_scene
+
+if TYPE_CHECKING:
+    from ..dynamics.hold import HoldResult
 
 __all__ = [
     "MAX_PENETRATION",
@@ -94,6 +97,8 @@ class PlannedGrasp:
         penetration: the deepest link penetration at q [m] (0 when none).
         finger_status: per finger, touched / missed / blocked.
         parameters: the approach parameters (direction, roll, offset, preshape).
+        hold: the hold test's result when the plan validated this grasp (``validate=``), else
+            None (:func:`~pingrasp.simulate_hold`).
     """
 
     palm_pose: pin.SE3
@@ -111,6 +116,17 @@ class PlannedGrasp:
     parameters: dict = field(repr=False)
     pregrasp_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     squeeze_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    hold: HoldResult | None = field(default=None, repr=False)
+
+    @property
+    def held(self) -> bool | None:
+        """The hold test's verdict, or None when it was not run."""
+        return None if self.hold is None else bool(self.hold.held)
+
+    @property
+    def displacement(self) -> float | None:
+        """The object's largest displacement in the hold test [m], or None when it was not run."""
+        return None if self.hold is None else float(self.hold.max_translation)
 
     @property
     def scene_q(self) -> np.ndarray:
@@ -138,6 +154,7 @@ class GraspPlan:
         backed_off: candidates whose object was moved back along the approach axis until the
             open hand cleared it (:meth:`~pingrasp.Scene.backed_off`), then closed.
         skip_reasons: why candidates were skipped (first line of the error -> count).
+        validation_errors: grasps of ``validate=`` on which the simulator failed (untested).
     """
 
     grasps: list[PlannedGrasp]
@@ -151,6 +168,7 @@ class GraspPlan:
     scene: Scene | None = field(default=None, repr=False)
     backed_off: int = 0
     skip_reasons: dict[str, int] = field(default_factory=dict)
+    validation_errors: int = 0
 
     def save(self, path: str | os.PathLike, *, format: str = "dexgraspbench") -> list[Path]:
         """Write the grasps in the field's format (:func:`pingrasp.save_grasps`): one ``.npy``
@@ -178,6 +196,16 @@ class _Candidate:
     margin: float = 0.0
     epsilon: float = 0.0
     penetration: float = np.inf  # [m], measured once, for force-closure candidates
+
+    @property
+    def value(self) -> float:
+        """The search's objective: the score of a good grasp (>= 0), else a grade in [-3, -2)
+        that counts contacts made (up to 10) and the closure margin (<= 0: nearer closure is
+        higher), so that a search with no good grasp yet still climbs towards one."""
+        if np.isfinite(self.score):
+            return self.score
+        contacts = 0 if self.grasp is None else min(len(self.grasp.contacts), 10)
+        return -3.0 + 0.05 * contacts + 0.45 * (1.0 + float(np.clip(self.margin, -1.0, 0.0)))
 
 
 def _grasp_of(c: _Candidate) -> HandGrasp:
@@ -377,6 +405,8 @@ def plan_grasps(
     inertia: str = "file",
     mass: float | None = None,
     density: float | None = None,
+    validate: int = 0,
+    validate_engine: str = "pinocchio",
 ) -> GraspPlan:
     """Find good grasps of an object with a hand, and rank them (see the module docstring).
 
@@ -395,6 +425,11 @@ def plan_grasps(
         progress: called as ``progress(done, total)`` after each closed candidate.
         scale, convex, inertia, mass, density: how an object given by name or path is loaded
             (as :func:`~pingrasp.load_scene`'s); a :class:`~pingrasp.Scene` is already loaded.
+        validate: run the hold test (:func:`~pingrasp.simulate_hold`, DexGraspBench's protocol)
+            on the ``validate`` best grasps and rank them: held first, then those not tested,
+            then those that fell; each carries its :attr:`PlannedGrasp.hold`. A grasp the
+            simulator fails on stays untested (``validation_errors`` counts it).
+        validate_engine: ``"pinocchio"`` or ``"mujoco"``.
 
     Returns:
         A :class:`GraspPlan`; an empty one says why (``reason``).
@@ -403,6 +438,11 @@ def plan_grasps(
         InvalidInputError: n_samples <= 0, a time budget <= 0, an unknown metric, a fixed object.
     """
     n_samples = check_int(n_samples, "n_samples", 1, 10_000_000)
+    validate = check_int(validate, "validate", 0, 10_000)
+    if validate_engine not in ("pinocchio", "mujoco"):
+        raise InvalidInputError(
+            f"validate_engine must be 'pinocchio' or 'mujoco', got {validate_engine!r}"
+        )
     refine = n_samples if refine is None else check_int(refine, "refine", 0, 10_000_000)
     top = check_int(top, "top", 1, 10_000)
     mu = check_friction(mu, "mu")
@@ -445,8 +485,10 @@ def plan_grasps(
             progress(done, total)
     planner.score(samples)
     found = [c for c in samples if np.isfinite(c.score)]
-    if not random_only and refine and found:
-        ranked = sorted(found, key=lambda c: -c.score)[:top]
+    closed = [c for c in samples if c.grasp is not None]
+    if not random_only and refine and closed:
+        # From the best good grasps; with none yet, from the best graded ones (contacts, margin).
+        ranked = sorted(found or closed, key=lambda c: -c.value)[:top]
         per_chain = max(1, refine // len(ranked))
         for chain_start in ranked:
             current = chain_start
@@ -460,11 +502,12 @@ def plan_grasps(
                 done += 1
                 if progress is not None:
                     progress(done, total)
-                if not np.isfinite(candidate.score):
+                if np.isfinite(candidate.score):
+                    found.append(candidate)
+                elif candidate.grasp is None:
                     continue
-                found.append(candidate)
-                gain = candidate.score - current.score
-                scale = max(current.score, 1e-9) * 0.05 * max(temperature, 1e-3)
+                gain = candidate.value - current.value
+                scale = max(current.value, 1e-9) * 0.05 * max(temperature, 1e-3)
                 if gain > 0 or planner.rng.uniform() < math.exp(gain / scale):
                     current = candidate
     ranked = _distinct(sorted(found, key=lambda c: -c.score), planner)
@@ -481,8 +524,12 @@ def plan_grasps(
             )
             + ("; the time budget ran out" if planner.out_of_time() else "")
         )
+    planned = [planner.planned(c) for c in ranked]
+    errors = 0
+    if validate and planned:
+        planned, errors = _validated(scene, planned, validate, validate_engine)
     return GraspPlan(
-        grasps=[planner.planned(c) for c in ranked],
+        grasps=planned,
         closed=planner.closed,
         force_closure=len(found),
         skipped=planner.skipped,
@@ -493,7 +540,31 @@ def plan_grasps(
         scene=scene,
         backed_off=planner.backed,
         skip_reasons=dict(planner.skip_reasons),
+        validation_errors=errors,
     )
+
+
+def _validated(
+    scene: Scene, grasps: list[PlannedGrasp], k: int, engine: str
+) -> tuple[list[PlannedGrasp], int]:
+    """The grasps with the k best hold-tested, ranked held, untested, fell (stable within each),
+    and how many the simulator failed on."""
+    import dataclasses
+
+    from ..dynamics.hold import simulate_hold  # the hold test is downstream of planning
+    from ..errors import SimulationError
+
+    tested, errors = [], 0
+    for grasp in grasps[:k]:
+        try:
+            tested.append(
+                dataclasses.replace(grasp, hold=simulate_hold(scene, grasp, engine=engine))
+            )
+        except SimulationError:
+            errors += 1
+            tested.append(grasp)
+    ordered = tested + grasps[k:]
+    return sorted(ordered, key=lambda g: {True: 0, None: 1, False: 2}[g.held]), errors
 
 
 def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> list[HandGrasp]:
