@@ -498,6 +498,63 @@ class SceneState:
         return self.geometry_data.distanceResults[self.scene._object_pair[geometry]]
 
 
+@dataclass(frozen=True)
+class _Probed:
+    """What closing the hand reads at one configuration: the moving links' and watched finger
+    pairs' distances, each exact at or below the probe's threshold (else a lower bound above it)."""
+
+    q: np.ndarray
+    links: dict[str, float]
+    pairs: dict[int, float]
+
+
+class _Probe:
+    """Distances for :meth:`Scene.close_hand` without a full :class:`SceneState`: one Pinocchio
+    data reused, only the pairs asked for, and the object's convex hull as a cheap lower bound
+    (a point outside the hull is at least as far from the object), so that the exact mesh query
+    runs only for links within ``threshold`` of the hull. Every comparison the closing makes with
+    a value at most ``threshold`` sees the exact distance: the closing is the same, only faster."""
+
+    def __init__(self, scene: Scene, threshold: float) -> None:
+        self.scene, self.threshold = scene, threshold
+        self.data = scene.model.createData()
+        self.geometry_data = pin.GeometryData(scene.collision_model)
+        self.request = coal.DistanceRequest()
+        self.hull = scene._object_hull
+
+    def __call__(self, q: np.ndarray, links: list[_Link], pairs: list[int]) -> _Probed:
+        scene, data, gdata = self.scene, self.data, self.geometry_data
+        cm = scene.collision_model
+        pin.framesForwardKinematics(scene.model, data, q)
+        pin.updateGeometryPlacements(scene.model, data, cm, gdata)
+        found: dict[str, float] = {}
+        if self.hull is not None:
+            wMo = gdata.oMg[scene._object_geom]
+            target = coal.Transform3s(wMo.rotation, wMo.translation)
+        for link in links:
+            if self.hull is not None:
+                wMl = gdata.oMg[link.geometry]
+                bound = coal.distance(
+                    cm.geometryObjects[link.geometry].geometry,
+                    coal.Transform3s(wMl.rotation, wMl.translation),
+                    self.hull,
+                    target,
+                    self.request,
+                    coal.DistanceResult(),
+                )
+                if bound > self.threshold:
+                    found[link.name] = float(bound)
+                    continue
+            index = scene._object_pair[link.geometry]
+            pin.computeDistance(cm, gdata, index)
+            found[link.name] = float(gdata.distanceResults[index].min_distance)
+        between = {}
+        for index in pairs:
+            pin.computeDistance(cm, gdata, index)
+            between[index] = float(gdata.distanceResults[index].min_distance)
+        return _Probed(q, found, between)
+
+
 class Scene:
     """A hand and an object, loaded into Pinocchio and coal. Build it with :func:`load_scene`.
 
@@ -581,6 +638,12 @@ class Scene:
         self.object_pieces = whole if convex or not object_pieces else tuple(object_pieces)
         self.inertia_source = inertia_source
         check_object(object_name, object_inertia, self.object_shape)
+        self._object_hull: coal.ConvexBase | None = None  # a mesh's hull, for closing the hand
+        if isinstance(self.object_shape, coal.BVHModelBase):
+            try:
+                self._object_hull = _convex_hull(self.object_shape, object_name)
+            except ModelError:  # qhull or coal refused it: every query is then exact
+                self._object_hull = None
         self._setup_pairs()
         self._check_clear_of_palm()
 
@@ -632,6 +695,11 @@ class Scene:
                     else link
                     for link in self._links
                 ]
+        # The q indices of the joints that move each link: its finger's, up to its own.
+        self._drives = {
+            link.name: tuple(self.hand.finger(link.finger).q_indices[: link.chain_position + 1])
+            for link in self._links
+        }
         self._palm = [
             i
             for i, g in enumerate(cm.geometryObjects)
@@ -1074,41 +1142,55 @@ class Scene:
         ]
         touched: set[str] = set()
         blocked_by: dict[str, str] = {}
+        probe = _Probe(self, tol)
+
+        def event(probed: _Probed, tol: float) -> bool:
+            """Whether a moving link is within tol/2 of the object, or two fingers of each other."""
+            return any(d <= tol / 2 for d in probed.links.values()) or any(
+                d <= tol / 2 for d in probed.pairs.values()
+            )
+
         for _ in range(20 * steps):
             if not active.any():
                 break
             step = np.where(active, velocity, 0.0)
             # Only links that still move can start a new touch.
-            moving = {link.name for link in self._links if self._moves(active, link)}
-            watched = [(p, i) for p, i in pairs if p[0].name in moving or p[1].name in moving]
-            state = self._state(np.clip(q + step, low, high))
-            if self._event(state, moving, watched, tol):
+            closing = active.tolist()
+            moving = [
+                link for link in self._links if any(closing[i] for i in self._drives[link.name])
+            ]
+            names = {link.name for link in moving}
+            watched = [(p, i) for p, i in pairs if p[0].name in names or p[1].name in names]
+            indices = [i for _, i in watched]
+            state = probe(np.clip(q + step, low, high), moving, indices)
+            if event(state, tol):
                 t_low, t_high = 0.0, 1.0
                 for _ in range(50):
                     mid = 0.5 * (t_low + t_high)
-                    trial = self._state(np.clip(q + mid * step, low, high))
-                    if self._event(trial, moving, watched, 0.0):  # something penetrates: back off
+                    trial = probe(np.clip(q + mid * step, low, high), moving, indices)
+                    if event(trial, 0.0):  # something penetrates: back off
                         t_high = mid
-                    elif self._event(trial, moving, watched, tol):  # within tol/2, not penetrating
+                    elif event(trial, tol):  # within tol/2, not penetrating
                         state = trial
                         break
                     else:
                         t_low = mid
                 else:
-                    state = self._state(np.clip(q + t_low * step, low, high))
+                    state = probe(np.clip(q + t_low * step, low, high), moving, indices)
             q = np.array(state.q)
             # Joints at their limits stop.
             at_limit = ((velocity > 0) & (q >= high - 1e-12)) | (
                 (velocity < 0) & (q <= low + 1e-12)
             )
             active &= ~at_limit
-            # A link that touches the object stops the joints that move it.
-            for link in self._links:
-                if state.link_distances[link.name] <= tol / 2 + 1e-12:
+            # A link that touches the object stops the joints that move it (a link that does not
+            # move is where it was, already stopped or clear).
+            for link in moving:
+                if state.links[link.name] <= tol / 2 + 1e-12:
                     touched.add(link.finger)
                     self._stop(active, link)
-            for (a, b), index in pairs:
-                if state.geometry_data.distanceResults[index].min_distance <= tol / 2 + 1e-12:
+            for (a, b), index in watched:
+                if state.pairs[index] <= tol / 2 + 1e-12:
                     for x, y in ((a, b), (b, a)):
                         self._stop(active, x)
                         if x.finger not in touched:
@@ -1222,23 +1304,9 @@ class Scene:
                 squeeze[moved] = np.clip(q[moved] + dq, low[moved], high[moved])
         return pregrasp, squeeze
 
-    @staticmethod
-    def _event(state: SceneState, moving: set[str], pairs: list, tol: float) -> bool:
-        """Whether a moving link is within tol/2 of the object, or a pair of fingers of each other."""
-        if any(state.link_distances[name] <= tol / 2 for name in moving):
-            return True
-        results = state.geometry_data.distanceResults
-        return any(results[index].min_distance <= tol / 2 for _, index in pairs)
-
-    def _moves(self, active: np.ndarray, link: _Link) -> bool:
-        """Whether a joint that moves the link (its own or one before it) is still closing."""
-        finger = self.hand.finger(link.finger)
-        return bool(active[list(finger.q_indices[: link.chain_position + 1])].any())
-
     def _stop(self, active: np.ndarray, link: _Link) -> None:
         """Stop the joints of the link's finger up to and including the link's own joint."""
-        finger = self.hand.finger(link.finger)
-        for index in finger.q_indices[: link.chain_position + 1]:
+        for index in self._drives[link.name]:
             active[index] = False
 
     # --- the hand Jacobian ---------------------------------------------------------------------
