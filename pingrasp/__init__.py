@@ -59,6 +59,7 @@ from .dynamics.hold import (
     HoldSettings,
     simulate_hold,
 )
+from .dynamics.margin import HoldMargin, hold_margin
 from .dynamics.simulation import ContactSimulator
 from .errors import (
     CommandError,
@@ -133,6 +134,7 @@ __all__ = [
     "GraspScores",
     "Hand",
     "HandGrasp",
+    "HoldMargin",
     "HoldPhase",
     "HoldResult",
     "HoldSettings",
@@ -179,6 +181,7 @@ __all__ = [
     "grasp_radius",
     "gws_volume",
     "hat",
+    "hold_margin",
     "in_friction_cone",
     "internal_forces",
     "is_manipulable",

@@ -23,6 +23,8 @@ from .lagrange import HolonomicConstraint as HolonomicConstraint
 from .lagrange import ParticleOnParabola as ParticleOnParabola
 from .lagrange import Trajectory as Trajectory
 from .lagrange import constrained_dynamics as constrained_dynamics
+from .margin import HoldMargin as HoldMargin
+from .margin import hold_margin as hold_margin
 from .simulation import ContactSimulator as ContactSimulator
 from .simulation import SimContacts as SimContacts
 from .simulation import SimStep as SimStep
@@ -33,6 +35,7 @@ __all__ = [
     "PROTOCOLS",
     "ContactSimulator",
     "GraspDynamics",
+    "HoldMargin",
     "HoldPhase",
     "HoldResult",
     "HoldSettings",
@@ -44,6 +47,7 @@ __all__ = [
     "constrained_dynamics",
     "grasp_configurations",
     "grasp_dynamics",
+    "hold_margin",
     "holding_torques",
     "mesh_data",
     "mujoco_spec",
