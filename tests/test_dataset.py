@@ -227,8 +227,8 @@ def test_object_flags_on_every_subcommand(tmp_path, capsys):
     path = str(folder / "000" / "000.urdf")
     assert main(["analyze", "--object", path, "--hand", "panda_gripper"]) == 2
     assert "--inertia geometry" in capsys.readouterr().err
-    assert main(["analyze", "--object", path, "--hand", "panda_gripper", "--inertia", "geometry",
-                 "--mass", "0.3", "--json"]) == 0  # fmt: skip
+    command = ["analyze", "--object", path, "--hand", "panda_gripper", "--inertia", "geometry"]
+    assert main([*command, "--mass", "0.3", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["contacts"]
     assert main(["plan", "--object", path, "--inertia", "guess"]) == 2
@@ -244,8 +244,8 @@ def test_object_flags_on_every_subcommand(tmp_path, capsys):
     mm = tmp_path / "cube_mm.stl"
     mm.write_text(stl(cube(20.0)))  # a 4 cm cube written in millimetres
     out = tmp_path / "plan.json"
-    status = main(["plan", "--object", str(mm), "--scale", "0.001", "--hand", "panda_gripper",
-                   "-n", "8", "--out", str(out), "--json"])  # fmt: skip
+    command = ["plan", "--object", str(mm), "--scale", "0.001", "--hand", "panda_gripper"]
+    status = main([*command, "-n", "8", "--out", str(out), "--json"])
     assert status == 0
     assert json.loads(capsys.readouterr().out)["distinct_force_closure"] >= 1
     plan = pg.plan_grasps(str(mm), hand="panda_gripper", scale=0.001, n_samples=8, refine=0)
