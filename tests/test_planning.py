@@ -221,3 +221,90 @@ def test_validate_runs_the_hold_test_and_ranks_held_grasps_first():
         assert g.displacement == pytest.approx(again.max_translation, abs=1e-12)
     with pytest.raises(pg.InvalidInputError, match="validate_engine"):
         plan_grasps(scene, n_samples=2, validate=1, validate_engine="bullet")
+
+
+def l_prism() -> np.ndarray:
+    """An L-shaped prism (arms 8 cm long and 3 cm wide, 3 cm thick) as one closed outward surface:
+    a non-convex solid with no inner faces."""
+    outline = np.array([[0, 0], [8, 0], [8, 3], [3, 3], [3, 8], [0, 8]], float) * 0.01 - 0.03
+    fan = [(3, 4, 5), (3, 5, 0), (3, 0, 1), (3, 1, 2)]  # from the reflex corner
+    low, high = -0.015, 0.015
+    triangles = []
+    for a, b, c in fan:
+        triangles.append([[*outline[a], high], [*outline[b], high], [*outline[c], high]])
+        triangles.append([[*outline[a], low], [*outline[c], low], [*outline[b], low]])
+    for k in range(6):
+        p, q = outline[k], outline[(k + 1) % 6]
+        quad = [[*p, low], [*q, low], [*q, high], [*p, high]]
+        triangles += [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+    return np.array(triangles)
+
+
+def winding_number(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """The generalised winding number of a closed surface at each point (1 inside, 0 outside), by
+    the solid angle of each triangle (Van Oosterom and Strackee)."""
+    a = triangles[None, :, 0] - points[:, None]
+    b = triangles[None, :, 1] - points[:, None]
+    c = triangles[None, :, 2] - points[:, None]
+    la, lb, lc = (np.linalg.norm(v, axis=2) for v in (a, b, c))
+    det = np.einsum("ptk,ptk->pt", a, np.cross(b, c))
+    dot = lambda u, v: np.einsum("ptk,ptk->pt", u, v)  # noqa: E731
+    denominator = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la
+    return (2.0 * np.arctan2(det, denominator)).sum(axis=1) / (4.0 * np.pi)
+
+
+def surface_points(shape) -> np.ndarray:
+    """Points on a link's collision shape, in its frame: a box's faces on a 7 x 7 grid, a sphere's
+    and a cylinder's surface, a mesh's vertices and face centres."""
+    import coal
+
+    if isinstance(shape, coal.Box):
+        g = np.linspace(-1.0, 1.0, 7)
+        grid = np.array(np.meshgrid(g, g, g)).reshape(3, -1).T
+        return grid[np.abs(grid).max(axis=1) == 1.0] * np.asarray(shape.halfSide)
+    rng = np.random.default_rng(0)
+    if isinstance(shape, coal.Sphere):
+        d = rng.normal(size=(400, 3))
+        return shape.radius * d / np.linalg.norm(d, axis=1, keepdims=True)
+    if isinstance(shape, coal.Cylinder | coal.Capsule):
+        t = rng.uniform(0, 2 * np.pi, 400)
+        z = rng.uniform(-shape.halfLength, shape.halfLength, 400)
+        return np.column_stack([shape.radius * np.cos(t), shape.radius * np.sin(t), z])
+    from pingrasp.scene._shapes import mesh_data
+
+    vertices, faces = mesh_data(shape)
+    return np.vstack([vertices, vertices[faces].mean(axis=1)])
+
+
+def test_the_1_mm_rule_holds_by_a_point_in_mesh_test_on_a_non_convex_mesh(tmp_path):
+    """Every planned grasp of an L-shaped mesh: points on every finger link and the palm that
+    lie inside the mesh (by winding number) are within 1 mm of its surface (brute-force distance
+    to its triangles); coal's mesh depth is not used."""
+    from tests.hostile.test_models import stl
+    from tests.test_hands import closest_on_triangles
+
+    triangles = l_prism()
+    probes = np.array([[-0.015, 0.02, 0.0], [0.02, 0.02, 0.0], [0.0, 0.0, 0.02]])
+    np.testing.assert_allclose(winding_number(probes, triangles), [1.0, 0.0, 0.0], atol=1e-9)
+    path = tmp_path / "l.stl"
+    path.write_text(stl(triangles))
+    worst, tested = 0.0, 0
+    for hand in ("three_finger", "allegro"):
+        scene = pg.load_scene(path, hand=hand, free_object=True)
+        assert scene.object_geometry == "mesh"
+        plan = plan_grasps(scene, n_samples=12, refine=12, seed=0)
+        assert plan.grasps, hand
+        for grasp in plan.grasps[:6]:
+            state = scene.at(grasp.scene_q)
+            for i, g in enumerate(scene.collision_model.geometryObjects):
+                if i == scene.object_geometry_id:
+                    continue
+                wMg = state.geometry_data.oMg[i]
+                points = surface_points(g.geometry) @ wMg.rotation.T + wMg.translation
+                local = (points - state.wMo.translation) @ state.wMo.rotation  # object frame
+                tested += len(local)
+                inside = local[winding_number(local, triangles) > 0.5]
+                for p in inside:
+                    worst = max(worst, float(closest_on_triangles(p, triangles).min()))
+    assert tested > 10_000
+    assert worst <= MAX_PENETRATION + 1e-5, worst

@@ -88,7 +88,7 @@ def test_readme_demo_output_is_the_real_output():
 
 
 def test_readme_simulation_example_prints_what_it_says(capsys):
-    block = python_blocks()[3]
+    block = next(b for b in python_blocks() if "simulate_hold" in b)
     exec(compile(block, str(README), "exec"), {})
     printed = capsys.readouterr().out.strip()
     claimed = re.search(r"^# (True .*? deg)", block, flags=re.M).group(1)
@@ -102,3 +102,16 @@ def test_readme_field_format_example_runs(tmp_path, monkeypatch):
     namespace = {"pg": pg, "scene": scene}
     exec(compile(block, str(README), "exec"), namespace)
     assert len(namespace["grasps"]) == len(namespace["plan"].grasps) > 0
+
+
+def test_readme_object_set_example_runs(tmp_path, monkeypatch):
+    from tests.hostile.test_models import cube, stl
+
+    block = next(b for b in python_blocks() if "plan_dataset" in b)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "objects").mkdir()
+    (tmp_path / "objects" / "cube.stl").write_text(stl(cube(0.025)))
+    namespace: dict = {}
+    exec(compile(block, str(README), "exec"), namespace)
+    rows = namespace["rows"]
+    assert {r["object"] for r in rows} == {"cube"} and (tmp_path / "plans" / "run.json").exists()
