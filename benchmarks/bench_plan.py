@@ -1,12 +1,17 @@
-"""Grasp planning against plain random sampling at the same number of close_hand calls.
+"""Grasp planning against two baselines at the same number of close_hand calls, over 3 seeds.
 
-    python benchmarks/bench_plan.py [--samples 100] [--json] [--bound]
+    python benchmarks/bench_plan.py [--samples 100] [--seeds 3] [--json] [--bound]
 
-For each shipped hand with fingers (three_finger, allegro) and each shipped object: the planner
-(``--samples`` random approach poses, then as many annealing steps) and the baseline (2 x
-``--samples`` random approach poses, no annealing), measured in the same run with the same seed.
-Printed: distinct force-closure grasps, best and median epsilon, time, closed grasps per second and
-where the time goes.
+For each shipped hand with fingers (three_finger, allegro) and each shipped object, plus two
+non-convex objects made here (a mug with a handle, as a URDF of 20 convex pieces, and an
+L-shaped drill, one closed mesh): the planner (``--samples`` random approach poses, then as many
+annealing steps), a cross-entropy search (``method="cem"``: the same random poses, then
+generations of 30 from a Gaussian fitted to the 8 best) and random sampling (2 x ``--samples``
+poses), each at the same number of ``close_hand`` calls (refused ones counted) and the same
+seeds, in the same run. Printed: the 3-seed mean best epsilon of each, the planner's ratio to the
+better baseline and to random sampling, its fewest distinct force-closure grasps over the seeds,
+the latest call at which its first force-closure grasp came, and the largest share of refused
+calls.
 
 ``--bound`` adds how far any planner could go with the three-finger hand on the sphere: a rotation
 of the sphere moves no contact (it only turns the pyramids about the normals), so the two finger
@@ -21,6 +26,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -31,49 +38,122 @@ from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 HANDS = ("three_finger", "allegro")
 
 
+def mug_urdf(folder: Path) -> Path:
+    """A mug with a handle as a URDF of convex pieces (a convex decomposition): a 4 cm radius,
+    9 cm tall wall of 16 boxes, a base, and a handle of three boxes."""
+    pieces = [
+        '<origin xyz="0 0 -0.04"/><geometry><cylinder radius="0.04" length="0.01"/></geometry>'
+    ]
+    for k in range(16):
+        a = 2 * np.pi * k / 16
+        x, y = 0.036 * np.cos(a), 0.036 * np.sin(a)
+        pieces.append(
+            f'<origin xyz="{x:.5f} {y:.5f} 0.005" rpy="0 0 {a:.5f}"/>'
+            '<geometry><box size="0.008 0.0155 0.09"/></geometry>'
+        )
+    for xyz, size in (
+        ("0.05 0 0.03", "0.024 0.012 0.008"),
+        ("0.058 0 0.005", "0.008 0.012 0.05"),
+        ("0.05 0 -0.02", "0.024 0.012 0.008"),
+    ):
+        pieces.append(f'<origin xyz="{xyz}"/><geometry><box size="{size}"/></geometry>')
+    body = "".join(f"<collision>{p}</collision>" for p in pieces)
+    path = folder / "mug.urdf"
+    path.write_text(
+        '<robot name="mug"><link name="mug"><inertial><mass value="0.3"/><inertia ixx="1" '
+        f'ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>{body}</link></robot>'
+    )
+    return path
+
+
+def drill_stl(folder: Path) -> Path:
+    """An L-shaped drill: a 12 cm body and a 9 cm grip, 3 cm thick, as one closed surface."""
+    outline = np.array([[0, 0], [3, 0], [3, 6], [12, 6], [12, 9], [0, 9]], float) * 0.01
+    outline -= outline.mean(axis=0)
+    fan = [(2, 3, 4), (2, 4, 5), (2, 5, 0), (2, 0, 1)]  # from the reflex corner
+    low, high = -0.015, 0.015
+    triangles = []
+    for a, b, c in fan:
+        triangles.append([[*outline[a], high], [*outline[b], high], [*outline[c], high]])
+        triangles.append([[*outline[a], low], [*outline[c], low], [*outline[b], low]])
+    for k in range(6):
+        p, q = outline[k], outline[(k + 1) % 6]
+        quad = [[*p, low], [*q, low], [*q, high], [*p, high]]
+        triangles += [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+    lines = ["solid drill"]
+    for tri in np.array(triangles):
+        n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+        n = n / np.linalg.norm(n)
+        lines += [f"facet normal {n[0]} {n[1]} {n[2]}", "outer loop"]
+        lines += [f"vertex {v[0]} {v[1]} {v[2]}" for v in tri]
+        lines += ["endloop", "endfacet"]
+    path = folder / "drill.stl"
+    path.write_text("\n".join([*lines, "endsolid drill"]) + "\n")
+    return path
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=100)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0 to N-1")
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     parser.add_argument("--bound", action="store_true", help="the sphere's grid ceiling too")
     args = parser.parse_args(argv)
     rows = []
     print(
-        f"{'hand':>13} {'object':>9} {'distinct':>8} {'best eps':>9} {'median':>8} {'random best':>11} "
-        f"{'ratio':>6} {'time [s]':>8} {'closed/s':>8}  time in close/score"
+        f"{'hand':>13} {'object':>9} {'planner':>8} {'cem':>8} {'random':>8} {'vs best':>7} "
+        f"{'vs rand':>7} {'distinct':>8} {'first':>5} {'refused':>7}  (3-seed means of best epsilon)"
     )
+    folder = Path(tempfile.mkdtemp(prefix="bench_plan_"))
+    objects = [*SHIPPED_OBJECTS, str(mug_urdf(folder)), str(drill_stl(folder))]
+    calls = 2 * args.samples
     for hand in HANDS:
-        for obj in SHIPPED_OBJECTS:
-            scene = load_scene(obj, hand=hand, free_object=True)
-            plan = plan_grasps(scene, n_samples=args.samples, refine=args.samples, seed=args.seed)
-            baseline = plan_grasps(
-                scene, n_samples=2 * args.samples, refine=0, seed=args.seed, random_only=True
-            )
-            eps = [g.epsilon for g in plan.grasps]
-            best = eps[0] if eps else 0.0
-            random_best = baseline.grasps[0].epsilon if baseline.grasps else 0.0
+        for obj in objects:
+            name = Path(obj).stem
+            scene = load_scene(obj, hand=hand, free_object=True, inertia="geometry")
+            best: dict[str, list[float]] = {"anneal": [], "cem": [], "random": []}
+            distinct, first, refused, seconds = [], [], [], []
+            for seed in range(args.seeds):
+                for method in ("anneal", "cem", "random"):
+                    plan = plan_grasps(
+                        scene,
+                        n_samples=calls if method == "random" else args.samples,
+                        refine=0 if method == "random" else args.samples,
+                        seed=seed,
+                        method="anneal" if method == "random" else method,
+                        random_only=method == "random",
+                    )
+                    best[method].append(plan.grasps[0].epsilon if plan.grasps else 0.0)
+                    if method == "anneal":
+                        distinct.append(len(plan.grasps))
+                        first.append(_first_call(scene, seed, args.samples))
+                        refused.append(plan.skipped / max(plan.closed + plan.skipped, 1))
+                        seconds.append(plan.elapsed)
+            mean = {k: float(np.mean(v)) for k, v in best.items()}
+            baseline = max(mean["cem"], mean["random"])
             row = {
                 "hand": hand,
-                "object": obj,
-                "distinct_force_closure": len(plan.grasps),
-                "best_epsilon": best,
-                "median_epsilon": float(np.median(eps)) if eps else 0.0,
-                "random_best_epsilon": random_best,
-                "random_distinct_force_closure": len(baseline.grasps),
-                "ratio": best / random_best if random_best else float("inf"),
-                "seconds": plan.elapsed,
-                "closed_per_second": plan.closed / plan.elapsed,
-                "close_calls": plan.closed + plan.skipped,
-                "baseline_close_calls": baseline.closed + baseline.skipped,
-                "timings": plan.timings,
+                "object": name,
+                "calls": calls,
+                "seeds": args.seeds,
+                "best_epsilon": mean["anneal"],
+                "cem_best_epsilon": mean["cem"],
+                "random_best_epsilon": mean["random"],
+                "per_seed": best,
+                "vs_better_baseline": mean["anneal"] / baseline if baseline else float("inf"),
+                "vs_random": mean["anneal"] / mean["random"] if mean["random"] else float("inf"),
+                "min_distinct_force_closure": int(min(distinct)),
+                "max_first_force_closure_call": max(first),
+                "refused_share": float(max(refused)),
+                "seconds": float(np.mean(seconds)),
             }
             rows.append(row)
-            t = plan.timings
             print(
-                f"{hand:>13} {obj:>9} {row['distinct_force_closure']:8d} {best:9.4f} "
-                f"{row['median_epsilon']:8.4f} {random_best:11.4f} {row['ratio']:6.2f} "
-                f"{plan.elapsed:8.1f} {row['closed_per_second']:8.1f}  {t['close']:.1f}/{t['score']:.1f} s"
+                f"{hand:>13} {name:>9} {mean['anneal']:8.4f} {mean['cem']:8.4f} "
+                f"{mean['random']:8.4f} {row['vs_better_baseline']:7.2f} {row['vs_random']:7.2f} "
+                f"{row['min_distinct_force_closure']:8d} {row['max_first_force_closure_call']:>5} "
+                f"{row['refused_share']:7.1%}",
+                flush=True,
             )
     if args.bound:
         ceiling = sphere_ceiling()
@@ -91,6 +171,18 @@ def main(argv: list[str] | None = None) -> None:
         rows.append({"sphere_ceiling": ceiling, "random_best_epsilon": random_best})
     if args.json:
         print(json.dumps(rows))
+
+
+def _first_call(scene, seed: int, samples: int) -> int | None:
+    """The call at which the planner's random phase first closes a force-closure grasp."""
+    planner = _Planner(scene, 0.5, "epsilon", np.random.default_rng(seed), math.inf)
+    for k in range(samples):
+        candidate = planner.random()
+        planner.close(candidate)
+        planner.score([candidate])
+        if np.isfinite(candidate.score):
+            return k + 1
+    return None
 
 
 def sphere_ceiling(spreads: int = 25, rotations: int = 300) -> dict:

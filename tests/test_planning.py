@@ -308,3 +308,13 @@ def test_the_1_mm_rule_holds_by_a_point_in_mesh_test_on_a_non_convex_mesh(tmp_pa
                     worst = max(worst, float(closest_on_triangles(p, triangles).min()))
     assert tested > 10_000
     assert worst <= MAX_PENETRATION + 1e-5, worst
+
+
+def test_the_cross_entropy_search_spends_the_same_budget_reproducibly():
+    scene = pg.load_scene("bottle", hand="three_finger", free_object=True)
+    plans = [plan_grasps(scene, n_samples=10, refine=12, seed=4, method="cem") for _ in range(2)]
+    assert plans[0].closed + plans[0].skipped == 22
+    assert [g.epsilon for g in plans[0].grasps] == [g.epsilon for g in plans[1].grasps]
+    assert all(g.is_force_closure and g.penetration <= MAX_PENETRATION for g in plans[0].grasps)
+    with pytest.raises(pg.InvalidInputError, match="'anneal', 'cem'"):
+        plan_grasps(scene, n_samples=2, method="bayes")

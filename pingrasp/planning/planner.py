@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._validation import check_friction, check_int, check_positive, check_seed
+from .._validation import check_choice, check_friction, check_int, check_positive, check_seed
 from ..analysis.batch import score_grasps
 from ..analysis.forces import ForceResult, optimal_contact_forces
 from ..core.contact import Contact
@@ -49,6 +49,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAX_PENETRATION",
+    "METHODS",
     "METRICS",
     "GraspPlan",
     "PlannedGrasp",
@@ -70,6 +71,10 @@ _LOADING_DEFAULTS = {
 
 #: Ranking metrics.
 METRICS = ("epsilon", "margin")
+
+#: Search methods after the random samples: simulated annealing (GraspIt!'s) or the cross-entropy
+#: method (generations sampled from a Gaussian fitted to the best so far).
+METHODS = ("anneal", "cem")
 
 #: Two planned grasps are the same when their palm poses differ by less than this [m, rad].
 DISTINCT_TRANSLATION = 0.005
@@ -282,6 +287,39 @@ class _Planner:
             np.clip(pre, self.preshape_low, self.preshape_high),
         )
 
+    def drawn(self, pool: list[_Candidate], elite: int) -> _Candidate:
+        """A candidate from the Gaussian fitted to the ``elite`` best of ``pool`` (the
+        cross-entropy method): each parameter's mean and spread, the roll about the best's."""
+        best = sorted(pool, key=lambda c: -c.value)[:elite]
+        directions = np.array([c.direction for c in best])
+        rolls = np.array([c.roll for c in best])
+        rolls = best[0].roll + np.angle(np.exp(1j * (rolls - best[0].roll)))  # unwrapped
+        offsets = np.array([c.offset for c in best])
+        pre = np.array([c.preshape for c in best]).reshape(len(best), -1)
+        span = self.preshape_high - self.preshape_low
+        d = directions.mean(axis=0) + np.maximum(directions.std(axis=0), 0.05) * self.rng.normal(
+            size=3
+        )
+        norm = float(np.linalg.norm(d))
+        d = d / norm if norm > 0 else best[0].direction
+        return _Candidate(
+            d,
+            float(rolls.mean() + max(rolls.std(), 0.05) * self.rng.normal()),
+            float(
+                np.clip(
+                    offsets.mean() + max(offsets.std(), 0.01 * self.radius) * self.rng.normal(),
+                    -0.5 * self.radius,
+                    0.5 * self.radius,
+                )
+            ),
+            np.clip(
+                pre.mean(axis=0)
+                + np.maximum(pre.std(axis=0), 0.02 * span) * self.rng.normal(size=pre.shape[1]),
+                self.preshape_low,
+                self.preshape_high,
+            ),
+        )
+
     def wMo(self, c: _Candidate) -> pin.SE3:
         """The object in the hand's root frame: its direction c.direction turned onto the axis."""
         R = pin.AngleAxis(c.roll, self.axis).matrix() @ _rotation_onto(c.direction, self.axis)
@@ -407,6 +445,7 @@ def plan_grasps(
     density: float | None = None,
     validate: int = 0,
     validate_engine: str = "pinocchio",
+    method: str = "anneal",
 ) -> GraspPlan:
     """Find good grasps of an object with a hand, and rank them (see the module docstring).
 
@@ -430,6 +469,9 @@ def plan_grasps(
             then those that fell; each carries its :attr:`PlannedGrasp.hold`. A grasp the
             simulator fails on stays untested (``validation_errors`` counts it).
         validate_engine: ``"pinocchio"`` or ``"mujoco"``.
+        method: the search after the random samples, ``"anneal"`` (simulated annealing from the
+            ``top`` best) or ``"cem"`` (the cross-entropy method: generations of up to 30 drawn
+            from a Gaussian fitted to the 8 best so far, by the graded objective).
 
     Returns:
         A :class:`GraspPlan`; an empty one says why (``reason``).
@@ -449,6 +491,7 @@ def plan_grasps(
     seed = check_seed(seed)
     if metric not in METRICS:
         raise InvalidInputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    method = check_choice(method, "method", METHODS)
     if time_budget is not None:
         time_budget = check_positive(time_budget, "time_budget", "[s]")
     loading: dict[str, Any] = {"scale": scale, "convex": convex, "inertia": inertia}
@@ -486,7 +529,22 @@ def plan_grasps(
     planner.score(samples)
     found = [c for c in samples if np.isfinite(c.score)]
     closed = [c for c in samples if c.grasp is not None]
-    if not random_only and refine and closed:
+    if not random_only and refine and closed and method == "cem":
+        used = 0
+        pool = list(closed)
+        while used < refine and not planner.out_of_time():
+            size = min(30, refine - used)
+            generation = [planner.drawn(pool, 8) for _ in range(size)]
+            for candidate in generation:
+                planner.close(candidate)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+            planner.score(generation)
+            used += size
+            found += [c for c in generation if np.isfinite(c.score)]
+            pool += [c for c in generation if c.grasp is not None]
+    elif not random_only and refine and closed:
         # From the best good grasps; with none yet, from the best graded ones (contacts, margin).
         ranked = sorted(found or closed, key=lambda c: -c.value)[:top]
         per_chain = max(1, refine // len(ranked))
