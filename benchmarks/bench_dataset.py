@@ -11,12 +11,15 @@ grasp, the grasps per object, the seconds per object, the failures and the deepe
 Then, on the first ``--speedup-objects`` objects with the last hand, in the same run: one process
 (the loop a user writes), 2 Dask workers (a ``LocalCluster``), and the standard library's
 ``ProcessPoolExecutor`` with 2 processes (the skilled user's own parallel baseline), each into a
-fresh folder; the speed-ups are over the one process. From the one-process time per object: the
+fresh folder, every process warmed first (pingrasp imported, its compiled kernels loaded: a
+worker's first task pays that once); the speed-ups are over the one process. From the one-process time per object: the
 hours that 1,000 objects x ``--per-object`` grasps take on 2 workers (the overnight estimate).
 
 With ``--json`` the last line is one JSON object (keys ``objects``, ``fc_share_<hand>``,
 ``grasps_per_object_<hand>``, ``s_per_object_<hand>``, ``speedup_dask_2``,
-``speedup_processes_2``, ``hours_1000_objects``, ...).
+``speedup_processes_2``, ``machine_ceiling_2``, ``hours_1000_objects``, ...). The machine's ceiling
+is the throughput of 2 processes over 1 on a pure-Python loop, measured in the same run: on a VM
+whose 2 cores share one physical core, no pool can pass it.
 """
 
 from __future__ import annotations
@@ -46,6 +49,31 @@ def random_urdfs(count: int) -> list[str]:
     return [str(root / f"{k:03d}" / f"{k:03d}.urdf") for k in range(count)]
 
 
+def warm(hand: str = "allegro") -> None:
+    """Import pingrasp and load its compiled kernels in this process (a worker's first task)."""
+    pg.plan_grasps("box", hand=hand, n_samples=2, refine=0)
+
+
+def busy(_: int = 0) -> float:
+    """Seconds for a fixed pure-Python loop: the machine's own scaling over processes."""
+    start = time.perf_counter()
+    total = 0
+    for i in range(4_000_000):
+        total += i * i
+    return time.perf_counter() - start
+
+
+def machine_ceiling() -> float:
+    """Throughput of 2 processes over 1 on the same loop (2.0 on 2 free cores)."""
+    with ProcessPoolExecutor(max_workers=2, initializer=die_with_parent) as pool:
+        list(pool.map(busy, [0, 0]))  # started
+        one = min(busy() for _ in range(2))
+        start = time.perf_counter()
+        list(pool.map(busy, [0, 0]))
+        two = time.perf_counter() - start
+    return 2.0 * one / two
+
+
 def summary(run: pg.DatasetRun) -> dict:
     rows = pg.read_table(run.table)
     objects = sorted({r["object"] for r in rows})
@@ -71,13 +99,14 @@ def main() -> None:
     parser.add_argument("-n", type=int, default=20, help="random approach poses per object")
     parser.add_argument("--per-object", type=int, default=20, help="grasps kept per object")
     parser.add_argument("--speedup-objects", type=int, default=10)
+    parser.add_argument("--speedup-only", action="store_true", help="skip the per-hand sets")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     objects = random_urdfs(args.objects)
     settings = {"grasps_per_object": args.per_object, "n_samples": args.n, "inertia": "geometry"}
     result: dict = {"objects": len(objects), "n_samples": args.n, "per_object": args.per_object}
     with tempfile.TemporaryDirectory() as folder:
-        for hand in args.hands:
+        for hand in [] if args.speedup_only else args.hands:
             run = pg.plan_dataset(objects, hand=hand, out=Path(folder) / hand, **settings)
             s = summary(run)
             for key, value in s.items():
@@ -90,6 +119,7 @@ def main() -> None:
             )
         hand, subset = args.hands[-1], objects[: args.speedup_objects]
         wall = {}
+        warm(hand)
         start = time.monotonic()
         pg.plan_dataset(subset, hand=hand, out=Path(folder) / "one", **settings)
         wall["one_process"] = time.monotonic() - start
@@ -101,16 +131,19 @@ def main() -> None:
             ) as cluster,
             Client(cluster) as client,
         ):
+            client.run(warm, hand)  # every worker imports and loads its kernels first
             start = time.monotonic()
             pg.plan_dataset(
                 subset, hand=hand, out=Path(folder) / "dask", executor=client, **settings
             )
             wall["dask_2"] = time.monotonic() - start
         with ProcessPoolExecutor(max_workers=2, initializer=die_with_parent) as pool:
+            list(pool.map(warm, [hand, hand]))
             start = time.monotonic()
             pg.plan_dataset(subset, hand=hand, out=Path(folder) / "pool", executor=pool, **settings)
             wall["processes_2"] = time.monotonic() - start
     result["cpus"] = os.cpu_count()
+    result["machine_ceiling_2"] = machine_ceiling()
     result["speedup_hand"] = hand
     result["wall_s"] = wall
     result["speedup_dask_2"] = wall["one_process"] / wall["dask_2"]
@@ -121,7 +154,8 @@ def main() -> None:
         f"{len(subset)} objects with the {hand}: one process {wall['one_process']:.1f} s, "
         f"2 Dask workers {wall['dask_2']:.1f} s ({result['speedup_dask_2']:.2f}x), "
         f"2 processes (concurrent.futures) {wall['processes_2']:.1f} s "
-        f"({result['speedup_processes_2']:.2f}x); 1,000 objects x {args.per_object} grasps on "
+        f"({result['speedup_processes_2']:.2f}x); this machine's own 2-process ceiling "
+        f"{result['machine_ceiling_2']:.2f}x (a pure-Python loop); 1,000 objects x {args.per_object} grasps on "
         f"2 Dask workers: {result['hours_1000_objects']:.1f} h"
     )
     if args.json:
