@@ -143,7 +143,8 @@ def main(argv: list[str] | None = None) -> None:
                 "vs_better_baseline": mean["anneal"] / baseline if baseline else float("inf"),
                 "vs_random": mean["anneal"] / mean["random"] if mean["random"] else float("inf"),
                 "min_distinct_force_closure": int(min(distinct)),
-                "max_first_force_closure_call": max(first),
+                # None: some seed found no force-closure grasp in its random phase
+                "max_first_force_closure_call": None if None in first else max(first),
                 "refused_share": float(max(refused)),
                 "seconds": float(np.mean(seconds)),
             }
@@ -151,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
             print(
                 f"{hand:>13} {name:>9} {mean['anneal']:8.4f} {mean['cem']:8.4f} "
                 f"{mean['random']:8.4f} {row['vs_better_baseline']:7.2f} {row['vs_random']:7.2f} "
-                f"{row['min_distinct_force_closure']:8d} {row['max_first_force_closure_call']:>5} "
+                f"{row['min_distinct_force_closure']:8d} {row['max_first_force_closure_call']!s:>5} "
                 f"{row['refused_share']:7.1%}",
                 flush=True,
             )
