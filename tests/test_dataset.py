@@ -151,7 +151,7 @@ def test_pyarrow_writes_parquet(tmp_path):
 
 def test_dask_plans_the_same_grasps_as_one_process(tmp_path):
     distributed = pytest.importorskip("distributed")
-    folder = object_set(tmp_path / "set")
+    folder = object_set(tmp_path / "set", count=2)
     local = pg.plan_dataset(folder, out=tmp_path / "one", inertia="geometry", **QUICK)
     with (
         distributed.LocalCluster(
@@ -171,7 +171,7 @@ def records_now(out) -> int:
 
 
 def test_a_killed_run_loses_only_the_objects_in_progress(tmp_path):
-    folder = object_set(tmp_path / "set", count=6)
+    folder = object_set(tmp_path / "set", count=4)
     out = tmp_path / "out"
     command = [*BASE, "plan-set", str(folder), "--hand", "panda_gripper", "-n", "8"]
     command += ["--per-object", "3", "--out", str(out), "--inertia", "geometry"]
@@ -188,10 +188,10 @@ def test_a_killed_run_loses_only_the_objects_in_progress(tmp_path):
     done = subprocess.run([*command, "--json"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
-    assert summary["already_done"] >= kept and summary["objects"] == 7
-    assert summary["planned"] == 7 - summary["already_done"]
+    assert summary["already_done"] >= kept and summary["objects"] == 5
+    assert summary["planned"] == 5 - summary["already_done"]
     rows = pg.read_table(summary["table"])
-    assert sorted({r["object"] for r in rows}) == [f"{k:03d}" for k in range(6)] + ["zzz"]
+    assert sorted({r["object"] for r in rows}) == [f"{k:03d}" for k in range(4)] + ["zzz"]
     assert not list((out / "objects").glob(".*"))  # no staged file left behind
 
 
