@@ -39,7 +39,14 @@ import numpy as np
 import pinocchio as pin
 
 from ._files import write_all
-from ._validation import check_choice, check_friction, check_int, check_seed
+from ._validation import (
+    check_bool,
+    check_choice,
+    check_friction,
+    check_int,
+    check_positive,
+    check_seed,
+)
 from .errors import InvalidInputError, InvalidTypeError
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS
 
@@ -417,7 +424,19 @@ def plan_dataset(
     """
     if not isinstance(hand, str | os.PathLike):
         raise InvalidTypeError("hand", "a shipped hand's name or a URDF path", hand)
+    # Settings are checked here, once, not by every object failing with the same error.
+    from .scene.hands import load_hand
+
+    load_hand(hand if isinstance(hand, str) else Path(hand))
     check_choice(inertia, "inertia", INERTIA_SOURCES)
+    scale = check_positive(scale, "scale")
+    convex = check_bool(convex, "convex")
+    mass = None if mass is None else check_positive(mass, "mass", "[kg]")
+    density = None if density is None else check_positive(density, "density", "[kg/m^3]")
+    if mass is not None and density is not None:
+        raise InvalidInputError("give mass= or density= (mass is volume times density), not both")
+    if time_budget is not None:
+        time_budget = check_positive(time_budget, "time_budget", "[s]")
     task_base: dict[str, Any] = {
         "hand": os.fspath(hand),
         "grasps_per_object": check_int(grasps_per_object, "grasps_per_object", 1, 10_000),

@@ -120,6 +120,13 @@ def test_plan_dataset_records_every_object_and_resumes(tmp_path):
         pg.plan_dataset(folder, out=out, inertia="geometry", **{**QUICK, "n_samples": 9})
     with pytest.raises(pg.InvalidInputError, match="submit"):
         pg.plan_dataset(folder, out=tmp_path / "x", executor=object(), **QUICK)
+    # Bad settings are refused before any object is planned, not recorded as every object failing.
+    bad_settings = [{"time_budget": -1.0}, {"scale": 0.0}, {"mass": 1.0, "density": 2.0}]
+    bad_settings += [{"convex": "yes"}, {"inertia": "guess"}, {"hand": "octopus"}]
+    for bad in bad_settings:
+        with pytest.raises(pg.PingraspError):
+            pg.plan_dataset(folder, out=tmp_path / "bad", **{**QUICK, **bad})
+        assert not (tmp_path / "bad").exists()
 
 
 def test_the_table_falls_back_to_csv_without_pyarrow(tmp_path, monkeypatch):
