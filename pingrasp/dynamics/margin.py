@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import as_array, check_choice, check_edge_count, check_positive
-from ..core.contact import Contact, ContactModel
 from ..core.grasp import grasp_map
 from ..errors import InvalidInputError, SolverError
 from ..scene.scene import Scene
@@ -124,7 +123,7 @@ def hold_margin(
     found = scene.contacts(state, mu=settings.mu, tol=2e-3, on_penetration="report")
     if not found.contacts:
         raise InvalidInputError("the grasp has no contacts: nothing can resist a push")
-    contacts = [Contact(c.oMc, ContactModel.POINT_FRICTION, settings.mu) for c in found.contacts]
+    contacts = found.contacts  # point contacts with friction at settings.mu
     G = grasp_map(contacts)
     n = len(contacts)
     J = scene.hand_jacobian(state, found)

@@ -373,11 +373,7 @@ class _Planner:
 
     def penetration(self, c: _Candidate) -> float:
         """The deepest penetration of a finger link or of the palm into the object [m]."""
-        state = self.scene.at(_grasp_of(c).q)
-        results = state.geometry_data.distanceResults
-        distances = [*state.link_distances.values()]
-        distances += [results[i].min_distance for i in self.scene._palm_pairs]
-        return max(0.0, -min(distances))
+        return max(0.0, -self.scene.open_gap(_grasp_of(c).q))
 
     def planned(self, c: _Candidate) -> PlannedGrasp:
         scene, grasp = self.scene, _grasp_of(c)
@@ -481,10 +477,7 @@ def plan_grasps(
     """
     n_samples = check_int(n_samples, "n_samples", 1, 10_000_000)
     validate = check_int(validate, "validate", 0, 10_000)
-    if validate_engine not in ("pinocchio", "mujoco"):
-        raise InvalidInputError(
-            f"validate_engine must be 'pinocchio' or 'mujoco', got {validate_engine!r}"
-        )
+    check_choice(validate_engine, "validate_engine", ("pinocchio", "mujoco"))
     refine = n_samples if refine is None else check_int(refine, "refine", 0, 10_000_000)
     top = check_int(top, "top", 1, 10_000)
     mu = check_friction(mu, "mu")

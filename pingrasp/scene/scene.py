@@ -255,6 +255,8 @@ def _load_mesh(path: Path, scale: float | np.ndarray) -> coal.BVHModelBase:
 
 
 def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
+    if mesh.convex is not None:  # built already (by the loader, the scene or close_hand's bound)
+        return mesh.convex
     if mesh.num_vertices < 4:
         raise ModelError(
             f"the mesh {name!r} has {mesh.num_vertices} vertices: a solid needs at least 4 (a "
@@ -1047,21 +1049,12 @@ class Scene:
         placements = state.geometry_data.oMg
         hand = [link.geometry for link in self._links] + list(self._palm)
         wMs = pin.SE3(placements[self._object_geom])
-        shape, request = self.object_shape, coal.DistanceRequest()
-        hand_shapes = [
-            (
-                self.collision_model.geometryObjects[i].geometry,
-                coal.Transform3s(placements[i].rotation, placements[i].translation),
-            )
-            for i in hand
-        ]
+        geometries = [self.collision_model.geometryObjects[i].geometry for i in hand]
+        hand_shapes = _placed(geometries, [placements[i] for i in hand])
 
         def gap(t: float) -> float:
-            moved = coal.Transform3s(wMs.rotation, wMs.translation + t * direction)
-            return min(
-                float(coal.distance(g, T, shape, moved, request, coal.DistanceResult()))
-                for g, T in hand_shapes
-            )
+            moved = pin.SE3(wMs.rotation, wMs.translation + t * direction)
+            return _least_distance(hand_shapes, self.object_shape, moved)
 
         t = backed_off(gap, clearance, reach=4.0 * self.object_radius + 1.0)
         result = np.array(state.q)
@@ -1360,28 +1353,22 @@ def _default_pose(hand: Hand, name: str) -> pin.SE3:
     return pose
 
 
-def _open_hand_gap(hand: Hand, shape: coal.CollisionGeometry, wMs: pin.SE3) -> float:
-    """The least signed distance from the open hand's collision geometries (fingers and palm) to
-    a shape placed at ``wMs`` in the hand's root frame, by coal [m]."""
-    data = hand.model.createData()
-    geometry_data = pin.GeometryData(hand.collision_model)
-    pin.framesForwardKinematics(hand.model, data, hand.q_open)
-    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, geometry_data)
-    target = coal.Transform3s(wMs.rotation, wMs.translation)
-    request, gap = coal.DistanceRequest(), np.inf
-    for i, g in enumerate(hand.collision_model.geometryObjects):
-        wMg = geometry_data.oMg[i]
-        result = coal.DistanceResult()
-        d = coal.distance(
-            g.geometry,
-            coal.Transform3s(wMg.rotation, wMg.translation),
-            shape,
-            target,
-            request,
-            result,
-        )
-        gap = min(gap, float(d))
-    return gap
+def _placed(geometries: list[coal.CollisionGeometry], placements: list[pin.SE3]) -> list:
+    """Shapes with their coal transforms, for :func:`_least_distance`."""
+    return [
+        (g, coal.Transform3s(M.rotation, M.translation))
+        for g, M in zip(geometries, placements, strict=True)
+    ]
+
+
+def _least_distance(hand_shapes: list, shape: coal.CollisionGeometry, wMs: pin.SE3) -> float:
+    """The least signed distance from placed shapes (:func:`_placed`) to a shape at ``wMs``, by
+    coal [m]."""
+    target, request = coal.Transform3s(wMs.rotation, wMs.translation), coal.DistanceRequest()
+    return min(
+        float(coal.distance(g, T, shape, target, request, coal.DistanceResult()))
+        for g, T in hand_shapes
+    )
 
 
 def backed_off(
@@ -1420,10 +1407,16 @@ def _default_placement(
     hand clears the object by :data:`PLACEMENT_CLEARANCE` (unchanged when it already does)."""
     pose = _default_pose(hand, obj)
     axis = hand.object_pose.translation / np.linalg.norm(hand.object_pose.translation)
+    data = hand.model.createData()
+    geometry_data = pin.GeometryData(hand.collision_model)
+    pin.framesForwardKinematics(hand.model, data, hand.q_open)
+    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, geometry_data)
+    geometries = [g.geometry for g in hand.collision_model.geometryObjects]
+    hand_shapes = _placed(geometries, list(geometry_data.oMg))  # the open hand, placed once
 
     def gap(t: float) -> float:
         moved = pin.SE3(pose.rotation, pose.translation + t * axis)
-        return _open_hand_gap(hand, shape, moved * oMg)
+        return _least_distance(hand_shapes, shape, moved * oMg)
 
     shape.computeLocalAABB()
     size = float(np.linalg.norm(np.asarray(shape.aabb_local.max_) - shape.aabb_local.min_))
