@@ -652,13 +652,10 @@ def _cmd_plan_set(args) -> int:
         raise CommandError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
     if args.n <= 0:
         raise CommandError(f"-n must be >= 1, got {args.n}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CommandError(f"--out {printable(out)} exists and is not a folder")
     settings = {
         "hand": args.hand,
         "grasps_per_object": args.per_object,
-        "out": out,
+        "out": Path(args.out),  # plan_dataset refuses one that is not a folder
         "n_samples": args.n,
         "seed": args.seed,
         "mu": args.mu,

@@ -78,7 +78,6 @@ TABLE_COLUMNS = (
 
 #: The settings recorded in ``run.json``; a rerun must ask for the same.
 _SETTINGS = ("hand", "grasps_per_object", "n_samples", "refine", "seed", "mu", "time_budget")
-_LOADING = ("scale", "convex", "inertia", "mass", "density")
 
 
 @dataclass(frozen=True)
@@ -151,8 +150,9 @@ def _expand(text: str) -> list[str]:
     if text in SHIPPED_OBJECTS:
         return [text]
     if path.is_dir():
-        urdfs = sorted(str(p) for p in path.rglob("*") if p.suffix.lower() in _URDF)
-        return urdfs or sorted(str(p) for p in path.rglob("*") if p.suffix.lower() in _MESHES)
+        files = sorted(str(p) for p in path.rglob("*"))  # one walk of the folder
+        urdfs = [f for f in files if Path(f).suffix.lower() in _URDF]
+        return urdfs or [f for f in files if Path(f).suffix.lower() in _MESHES]
     if path.is_file() and path.suffix.lower() in (".txt", ".lst"):
         lines = path.read_text(encoding="utf-8").splitlines()
         entries = [line.strip() for line in lines]
@@ -251,12 +251,19 @@ def _safe_id(object_id: str) -> str:
     return object_id
 
 
-def _read_record(path: Path) -> dict[str, Any] | None:
+def _read_json(path: Path) -> dict[str, Any]:
+    """A JSON object from a file, {} when it is missing, unreadable or not an object."""
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
+        value = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return None  # unreadable: the object is planned again
-    return record if isinstance(record, dict) and "status" in record else None
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
+def _read_record(path: Path) -> dict[str, Any] | None:
+    """An object's record, or None when there is none to trust (the object is planned again)."""
+    record = _read_json(path)
+    return record if "status" in record else None
 
 
 def _rows(record: dict[str, Any]) -> list[dict[str, Any]]:
@@ -349,7 +356,7 @@ def _settings(task: dict[str, Any]) -> dict[str, Any]:
 def _check_run(out: Path, settings: dict[str, Any]) -> None:
     run = out / "run.json"
     if run.exists():
-        earlier = _read_record_any(run)
+        earlier = _read_json(run)
         if earlier != settings:
             differ = sorted(k for k in settings if earlier.get(k) != settings[k])
             raise InvalidInputError(
@@ -359,14 +366,6 @@ def _check_run(out: Path, settings: dict[str, Any]) -> None:
             )
     else:
         write_all([(run, json.dumps(settings, indent=1).encode("utf-8"))])
-
-
-def _read_record_any(path: Path) -> dict[str, Any]:
-    try:
-        value = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    return value if isinstance(value, dict) else {}
 
 
 def _completed(executor: Any, futures: list[Any]) -> Iterable[Any]:
