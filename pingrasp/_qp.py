@@ -20,7 +20,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from proxsuite import proxqp
 
 from .errors import InvalidInputError, SolverError
 
@@ -152,6 +151,8 @@ def _init(qp, problem: DenseQP) -> None:
 
 
 def _outcome(qp, problem: DenseQP) -> QPSolution | SolverError:
+    from proxsuite import proxqp
+
     info = qp.results.info
     status = info.status.name
     if info.status != proxqp.PROXQP_SOLVED:
@@ -181,6 +182,8 @@ def solve_qp(problem: DenseQP, settings: SolverSettings = DEFAULT_SETTINGS) -> Q
     Raises:
         SolverError: proxsuite did not report ``PROXQP_SOLVED``.
     """
+    from proxsuite import proxqp
+
     n, n_eq, n_in = problem.dims
     qp = proxqp.dense.QP(
         n, n_eq, n_in, False, proxqp.dense.HessianType.Dense, proxqp.dense.DenseBackend.PrimalLDLT
@@ -203,6 +206,8 @@ def solve_qps(
         For each problem, its solution, or the :class:`~pingrasp.errors.SolverError` that says why
         it did not solve (returned, not raised, so that one failure does not lose the others).
     """
+    from proxsuite import proxqp
+
     if not problems:
         return []
     batch = proxqp.dense.BatchQP()

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 import pingrasp as pg
-from pingrasp.analysis import _epa, _hull
+from pingrasp.analysis import _epa
 from pingrasp.analysis._hull import (
     _qhull_epsilon,
     batch_hull_epsilon,
@@ -164,7 +164,7 @@ def test_qhull_decides_where_the_polytope_declines(monkeypatch):
         B, _, d = points.shape
         return np.zeros(B), np.zeros((B, d)), np.zeros(B, int), np.full(B, _epa.DEGENERATE)
 
-    monkeypatch.setattr(_hull, "batch_epa_epsilon", declines)
+    monkeypatch.setattr(_epa, "batch_epa_epsilon", declines)  # read at each call
     np.testing.assert_allclose(batch_hull_epsilon(W), expected, rtol=1e-9)
     assert hull_epsilon(W[1])[0] == pytest.approx(expected[1], rel=1e-9)
     small = np.split(wrenches(contacts[0], edges=3).astype(float), 4, axis=1)

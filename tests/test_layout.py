@@ -103,3 +103,43 @@ def test_every_public_name_is_declared_and_every_helper_is_private():
             and node.name not in declared
         ]
     assert not undeclared, undeclared
+
+
+#: What ``import pingrasp`` must not load: each is imported by the function that needs it (numba
+#: compiles nothing until a kernel runs, and a user who only reads a grasp file never waits for
+#: scipy, proxsuite, MuJoCo, meshcat or Dask).
+DEFERRED = (
+    "numba",
+    "scipy",
+    "proxsuite",
+    "mujoco",
+    "meshcat",
+    "distributed",
+    "dask",
+    "pandas",
+    "pyarrow",
+    "matplotlib",
+)
+
+
+def test_import_pingrasp_defers_the_heavy_libraries():
+    import subprocess
+    import sys
+
+    code = f"import sys, pingrasp; print(' '.join(m for m in {DEFERRED!r} if m in sys.modules))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
+    )
+    assert out.stdout.split() == []
+    # ... and the first call that needs them still finds them.
+    code = (
+        "import sys, pingrasp as pg; "
+        "c = [pg.Contact.from_point_normal([x, 0, 0], [-x, 0, 0], 'point_friction', 0.5)"
+        " for x in (1, -1)]; "
+        "pg.force_closure(c); pg.optimal_contact_forces(c, [0, 0, -1, 0, 0, 0]); "
+        "print(' '.join(m for m in ('numba', 'proxsuite', 'scipy') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert set(out.stdout.split()) >= {"proxsuite", "scipy"}

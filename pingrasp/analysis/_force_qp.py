@@ -16,8 +16,6 @@ from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import Contact, ContactModel, check_contacts
 from ..errors import SolverError
 from ._gauge import contact_edge_list, planar_tangents
-from ._kernels import OK as KERNEL_OK
-from ._kernels import min_norm_forces_single
 
 __all__ = [
     "CERTIFICATE_TOL",
@@ -377,6 +375,9 @@ def solve_forces(
     F_s /= second
     magnitude = first * second
     if solver == "kernel":
+        from ._kernels import OK as KERNEL_OK
+        from ._kernels import min_norm_forces_single
+
         status, x = min_norm_forces_single(G, centre, float(scale), C, F_s)
         if status == KERNEL_OK:
             f = magnitude * x

@@ -8,10 +8,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import HullError, InvalidInputError
-from ._epa import OK, batch_epa_epsilon
 
 __all__ = [
     "MAX_L1_WRENCHES",
@@ -41,6 +39,8 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     Raises:
         HullError: qhull failed even on joggled input.
     """
+    from ._epa import OK, batch_epa_epsilon
+
     eps, normals, facets, status = batch_epa_epsilon(points[None])
     if status[0] == OK:
         return float(eps[0]), normals[0], int(facets[0])
@@ -50,6 +50,8 @@ def hull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
 def batch_hull_epsilon(points: np.ndarray, groups: int = 0) -> np.ndarray:
     """:func:`hull_epsilon` of each point set (B, N, d), or with ``groups`` n > 0
     :func:`minkowski_epsilon` of each set split into n equal consecutive groups: epsilons (B,)."""
+    from ._epa import OK, batch_epa_epsilon
+
     eps, _, _, status = batch_epa_epsilon(
         points, groups=groups, parallel=points.shape[0] >= PARALLEL_FROM
     )
@@ -77,6 +79,8 @@ def minkowski_epsilon(sets: Sequence[np.ndarray]) -> tuple[float, np.ndarray, in
         HullError: the expanding polytope declined and the sum is too large for qhull, or qhull
             failed.
     """
+    from ._epa import OK, batch_epa_epsilon
+
     points = np.hstack(sets).T
     sizes = [s.shape[1] for s in sets]
     if len(set(sizes)) == 1:
@@ -118,6 +122,8 @@ def _qhull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
     Raises:
         HullError: qhull failed even on joggled input.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     points = np.unique(points, axis=0)
     if points.shape[1] >= 5:
         # Without qhull's exact pre-merging (Q0) a 6-D hull of 32 wrenches takes about a third of
@@ -154,6 +160,8 @@ def minkowski_vertices(sets: Sequence[np.ndarray]) -> np.ndarray:
 
     Sums are pruned to hull vertices after each step where the partial sum is full dimensional.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     points = np.zeros((1, sets[0].shape[0]))
     for wrenches in sets:
         candidates = np.vstack([np.zeros((1, wrenches.shape[0])), wrenches.T])

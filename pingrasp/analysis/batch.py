@@ -68,16 +68,6 @@ from ._gauge import (
     planar_tangents,
 )
 from ._hull import batch_hull_epsilon, check_hull_size
-from ._kernels import (
-    BOUNDARY,
-    CLOSURE,
-    NOT_CLOSURE,
-    OK,
-    RANK_DOUBTFUL,
-    UNDECIDED,
-    batch_closure,
-    batch_min_norm_forces,
-)
 from .closure import MARGIN_TOL, planar_edges
 from .conventions import CONVENTIONS, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
@@ -330,6 +320,8 @@ def _score_chunk(
         A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
         ``status="failed"``; it never raises for the whole batch.
     """
+    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, UNDECIDED, batch_closure
+
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     tol = check_tolerance(tol)
@@ -553,6 +545,8 @@ def _forces_chunk(
         exist, or a solver limit) are decided one by one as in the one-grasp function; one that no
         solve decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
     """
+    from ._kernels import OK, batch_min_norm_forces
+
     model = ContactModel.parse(model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
     settings = check_settings(settings)

@@ -54,7 +54,6 @@ import numpy as np
 from ..core._wrench import condition_dual, conditioning
 from ..core.contact import Contact, ContactModel
 from ..errors import SolverError
-from ._epa import CONE_SUMS, CONES, DEGENERATE, LIMIT, OK, expand, set_size
 from ._gauge import GaugeOutcome
 
 __all__ = [
@@ -139,6 +138,8 @@ def exact_epsilon(
     Raises:
         SolverError: the polytope could not be built (a flat set: the grasp is not force closure).
     """
+    from ._epa import CONE_SUMS, CONES, LIMIT, OK, expand
+
     table = cone_table(contacts, scale=torque_scale)
     mode = CONES if norm == "L1" else CONE_SUMS
     normal = np.zeros(6)
@@ -163,6 +164,8 @@ def exact_closure(
         internal forces (stacked, contact coordinates, total normal force 1 N) when force
         closure; bounds None when the set is flat (``"degenerate"``, to be settled by the caller).
     """
+    from ._epa import CONES, DEGENERATE, expand
+
     points = np.array([c.oMc.translation for c in contacts])
     centre, scale = conditioning(points)
     s = float(scale)
@@ -239,6 +242,8 @@ def _internal_forces(
         ``(t, stacked forces in contact coordinates)`` or None.
     """
     from scipy.optimize import linprog
+
+    from ._epa import CONES, set_size
 
     n, k = len(contacts), len(V)
     size = set_size(table, _NO_GROUPS, CONES)

@@ -53,7 +53,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import ConvexHull, QhullError
 
 from .._validation import (
     as_array,
@@ -282,6 +281,8 @@ def peer_epsilon(
     torque_scale: float | None = None,
 ) -> PeerEpsilon:
     """A peer tool's epsilon of one grasp (see the module docstring and :func:`peer_wrenches`)."""
+    from scipy.spatial import ConvexHull, QhullError
+
     from ._gauge import closure_outcome
 
     W, scale = peer_wrenches(

@@ -42,7 +42,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linprog
 
 from .._validation import as_float_array, check_bool, check_edge_count
 from ..core.contact import Contact, ContactModel, check_contacts
@@ -101,6 +100,8 @@ def internal_forces(
     Raises:
         SolverError: HiGHS did not solve the squeeze LP (never reported as "no squeeze").
     """
+    from scipy.optimize import linprog
+
     contacts = check_contacts(contacts)
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linprog
 
 from .._validation import as_array, as_unit_vectors, check_edge_count, check_friction
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
@@ -106,6 +105,8 @@ def min_weight(
     Raises:
         SolverError: HiGHS did not solve the LP.
     """
+    from scipy.optimize import linprog
+
     points = as_array(points, (None, 3), "points")
     normals = as_unit_vectors(
         as_array(inward_normals, points.shape, "inward_normals"), "inward_normals"

@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from .._qp import DEFAULT_SETTINGS, SolverSettings
 from .._validation import (
@@ -274,6 +273,8 @@ def gws_volume(
     (planar). With ``convention="graspit"`` (or another peer of :mod:`pingrasp.analysis.conventions`) it is
     the volume of that tool's wrench hull (GraspIt!: qhull's ``totvol`` with ``Qx QJ C-0.0001``).
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     if convention != "pingrasp":
         contacts = check_contacts(contacts)
         if norm != "L1" or planar or len({c.mu for c in contacts}) != 1:

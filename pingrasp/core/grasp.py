@@ -38,7 +38,6 @@ from ..errors import (
     NotPlanarError,
     ShapeError,
 )
-from ._compiled import tangent_grasp_maps
 from .contact import Contact, ContactModel, basis_rows, check_contacts, tangent_basis
 
 __all__ = [
@@ -207,6 +206,8 @@ def batch_grasp_map(
     Returns:
         Array of shape (B, 6, sum of m_i), or (B, 3, sum of m_i) when ``planar``.
     """
+    from ._compiled import tangent_grasp_maps
+
     points = check_points(points, (None, None, 3), "points")
     normals = as_array(inward_normals, (None, None, 3), "inward_normals")
     if normals.shape != points.shape:

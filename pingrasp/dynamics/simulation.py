@@ -42,7 +42,6 @@ import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-import scipy.linalg
 
 from .._validation import as_array, check_friction, check_nonnegative, check_positive
 from ..errors import InvalidInputError, SimulationError
@@ -461,4 +460,6 @@ class ContactSimulator:
 
 def _cho_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve :math:`L L^T x = rhs` with the lower Cholesky factor L."""
+    import scipy.linalg
+
     return scipy.linalg.cho_solve((factor, True), rhs)

@@ -32,7 +32,6 @@ finger's joints as :math:`q \\leftarrow q + s\\,\\sigma`, joints with :math:`\\s
 
 from __future__ import annotations
 
-import importlib.metadata
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -69,6 +68,8 @@ def models_dir() -> Path:
 
 def _example_robot_data(relative: str) -> tuple[Path, Path]:
     """(a file of example-robot-data, the folder that ``package://`` URIs resolve from)."""
+    import importlib.metadata
+
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:
