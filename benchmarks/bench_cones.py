@@ -11,6 +11,9 @@ not, torque scale 1 / 5 cm), in milliseconds per grasp:
 * ``ferrari_canny(cone="exact")`` (L1) beside the 8-edge pyramid and the 64-edge pyramid
   (about 1e-3 from the exact value), for the force-closure grasps.
 
+A last cell puts 4- and 8-contact grasps on the boundary (mu bisected to the friction at which
+the exact gauge is 1, to 1e-12), where a closure must end in ``"boundary"`` as fast as anywhere.
+
 The verdicts of pingrasp and Clarabel must agree wherever neither is within 1e-6 of the boundary,
 and the margins to 1e-6. The last line (``--json``) holds the medians and the worst cells; the
 issue's targets are ``exact_epsilon_vs_pyramid`` <= 3 and ``exact_closure_ms_max`` <= 5.
@@ -46,6 +49,22 @@ def grasps(rng: np.random.Generator, n: int, mu: float, count: int) -> list[list
             ]
         )
     return out
+
+
+def critical_friction(contacts: list[pg.Contact]) -> float | None:
+    """The friction coefficient at which the grasp's exact gauge is 1 (bisection), or None."""
+
+    def gauge(mu: float) -> float:
+        tilted = [pg.Contact(c.oMc, c.model, mu) for c in contacts]
+        return pg.force_closure(tilted, cone="exact", tol=1e-14).gauge
+
+    low, high = 1e-3, 20.0
+    if not gauge(high) < 1.0 < gauge(low):
+        return None
+    for _ in range(60):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if gauge(middle) > 1.0 else (low, middle)
+    return high
 
 
 def timed(function, *args, **kwargs):
@@ -114,8 +133,26 @@ def main() -> None:
                     else ""
                 )
             )
+    boundary_ms, boundary_statuses = [], []
+    for n in (4, 8):
+        for contacts in grasps(rng, n, 0.5, max(3, args.grasps // 3)):
+            mu = critical_friction(contacts)
+            if mu is None:
+                continue
+            tilted = [pg.Contact(c.oMc, c.model, mu) for c in contacts]
+            result, ms = timed(pg.force_closure, tilted, cone="exact")
+            boundary_ms.append(ms)
+            boundary_statuses.append(result.status)
+    closure_all += boundary_ms
+    print(
+        f"boundary (4 and 8 contacts at their critical friction): {len(boundary_ms)} grasps, "
+        f"{boundary_statuses.count('boundary')} 'boundary', median {np.median(boundary_ms):.2f} ms"
+        f" (max {np.max(boundary_ms):.1f})"
+    )
     summary = {
         "exact_closure_ms_median": float(np.median(closure_all)),
+        "boundary_closure_ms_max": float(np.max(boundary_ms)),
+        "boundary_share": boundary_statuses.count("boundary") / len(boundary_statuses),
         "exact_closure_ms_max": float(np.max(closure_all)),
         "exact_epsilon_vs_pyramid": float(np.max(epsilon_ratio)),
         "verdicts_agree": bool(agree),

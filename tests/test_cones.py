@@ -311,3 +311,76 @@ def test_the_kernel_declines_nothing_it_cannot_bound():
         table, np.zeros(1, np.int64), _epa.CONES, 6, np.zeros(6), False, 1e-10, True, normal
     )[3]
     assert status == _epa.DEGENERATE
+
+
+def _without_fast_path(monkeypatch):
+    from pingrasp.analysis import cones
+
+    monkeypatch.setattr(cones, "_polished_gauge", lambda *args: None)
+
+
+def test_the_barrier_and_polish_decide_as_the_polytope_does(monkeypatch):
+    # Two independent methods on the same grasps: the barrier with its active-set polish (the
+    # default) and the expanding polytope (the fallback). Same status, same margin, and the fast
+    # path must actually decide (not hand every grasp to the polytope).
+    from pingrasp.analysis import cones
+
+    rng = np.random.default_rng(11)
+    grasps = [
+        random_grasp(rng, n, model, mu=float(rng.uniform(0.2, 1.0)))
+        for n in (3, 4, 5, 8)
+        for model in ("point_friction", "soft_finger", "point_friction")
+    ] * 3
+    decided = []
+    original = cones._polished_gauge
+
+    def counted(*args):
+        out = original(*args)
+        decided.append(out is not None)
+        return out
+
+    monkeypatch.setattr(cones, "_polished_gauge", counted)
+    fast = [pg.force_closure(c, cone="exact") for c in grasps]
+    assert np.mean(decided) >= 0.95, np.mean(decided)
+    _without_fast_path(monkeypatch)
+    slow = [pg.force_closure(c, cone="exact") for c in grasps]
+    for contacts, a, b in zip(grasps, fast, slow, strict=True):
+        assert a.status == b.status
+        assert abs(a.margin - b.margin) <= 1e-9
+        if a.status == "force_closure":
+            assert abs(a.gauge - b.gauge) <= 1e-9
+        else:  # the polytope stops once the verdict is certain: its gauge is a lower bound
+            assert b.gauge <= a.gauge + 1e-12
+            assert a.gauge == pytest.approx(clarabel_gauge(contacts), rel=1e-8)
+    assert {"force_closure", "not_force_closure"} <= {a.status for a in fast}
+
+
+def test_faces_that_hold_a_whole_disc_are_polished_too():
+    # A contact whose force lies strictly inside its cone at the optimum (the whole disc in the
+    # face: the support function has a kink there) is the common case, not a corner: the
+    # polish must certify it rather than hand it to the polytope.
+    from pingrasp.analysis import cones
+    from pingrasp.analysis._cone_gauge import cone_rows, gauge_barrier
+    from pingrasp.core._wrench import conditioning
+
+    rng = np.random.default_rng(3)
+    inside = certified = 0
+    for _ in range(40):
+        contacts = random_grasp(rng, 4, "point_friction", mu=0.8)
+        points = np.array([c.point for c in contacts])
+        centre, scale = conditioning(points)
+        table = cone_table(contacts, centre, float(scale))
+        p, n = table[:, :3], table[:, 3:6]
+        middle = np.concatenate([n.sum(axis=0), np.cross(p, n).sum(axis=0)]) / 4
+        A, B, _, _ = cone_rows(table)
+        _, u, s, weights, _ = gauge_barrier(A, B, middle, 1e-7, 400)
+        shares = np.linalg.norm(np.einsum("kij,j->ki", B, u), axis=1) / (s - A @ u)
+        has_disc = bool(np.any((weights > 1e-3) & (shares < 0.99)))
+        polished = cones._polished_gauge(contacts, table, middle, float(scale), 1e-10)
+        inside += has_disc
+        certified += has_disc and polished is not None
+        if polished is not None:
+            t_low, t_high, _, _ = polished
+            assert t_low <= t_high + 1e-15 and t_high - t_low <= 1e-10 * max(1.0, t_low)
+            assert 1.0 / t_high == pytest.approx(clarabel_gauge(contacts), abs=1e-8)
+    assert inside >= 5 and certified == inside

@@ -19,29 +19,36 @@ so :math:`h_{P_1} = \\max_i h_i` and :math:`h_{P_\\infty} = \\sum_i \\max(0, h_i
 frame about its normal changes nothing here: the tangent axes never enter.
 
 * **Closure** is decided on :math:`P_1`: the grasp is force closure iff the origin is inside it.
-  The compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode) grows a
-  polytope of exact support points inside :math:`P_1` and casts the ray from the centre
-  :math:`\\bar c = \\frac1n \\sum_i [n_i; p_i \\times n_i]` (the mean of the sections' centres, inside
-  :math:`P_1` when it is full dimensional) through the origin. Where the ray leaves the set,
-  :math:`\\bar c - t^\\star \\bar c`, gives the gauge :math:`\\gamma = 1 / t^\\star` and the **margin**
-  :math:`1 - \\gamma`, which is the limit of the pyramid margin as the pyramids' edge count grows
-  (the mean of a regular pyramid's edges is the section's centre). The polytope brackets
-  :math:`t_{low} \\le t^\\star \\le t_{high}`: the lower end is a point of the polytope (a convex
-  combination of support points, from which the internal forces are read), the upper end
-  :math:`h(n) / n^T r` holds for any n. Force closure when :math:`1 - 1/t_{low}` > ``tol``; not force
-  closure when :math:`1 - 1/t_{high} < -`\\ ``tol``, with the separating wrench u,
-  :math:`\\min_{w \\in P_1} u^T w = -h_{P_1}(-u) > 0`, checked in closed form; otherwise
-  ``"boundary"``, with the bracket. It runs on the conditioned wrenches
+  The ray from the centre :math:`\\bar c = \\frac1n \\sum_i [n_i; p_i \\times n_i]` (the mean of
+  the sections' centres, inside :math:`P_1` when it is full dimensional) through the origin leaves
+  the set at :math:`\\bar c - t^\\star \\bar c`, which gives the gauge :math:`\\gamma = 1 / t^\\star`
+  and the **margin** :math:`1 - \\gamma`, the limit of the pyramid margin as the pyramids' edge
+  count grows (the mean of a regular pyramid's edges is the section's centre). By duality
+  :math:`t^\\star - 1 = \\min \\{\\max_i h_i(u) : \\bar c^T u = -1\\}`, a second-order cone
+  program in six unknowns, solved by a compiled log barrier and a Newton polish of its active
+  cones (:mod:`pingrasp.analysis._cone_gauge`); the bracket :math:`t_{low} \\le t^\\star \\le
+  t_{high}` is then certified here in closed form: the upper end is the support of every section
+  at that u, the lower end non-negative weights on exact points of the sections that put
+  :math:`(1 - t_{low}) \\bar c` in :math:`P_1` (the internal forces are read from them). Where the
+  two do not meet to ``EXACT_TOL`` (a flat set, or a ridge of the boundary where the optimal u is
+  not unique) the compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode)
+  decides instead, bracketing :math:`t^\\star` between a point of a polytope of exact support
+  points inside :math:`P_1` and :math:`h(n) / n^T r` for its facet normal n. Force closure when
+  :math:`1 - 1/t_{low}` > ``tol``; not force closure when :math:`1 - 1/t_{high} < -`\\ ``tol``, with
+  the separating wrench u, :math:`\\min_{w \\in P_1} u^T w = -h_{P_1}(-u) > 0`, checked in closed
+  form; otherwise ``"boundary"``, with the bracket. It runs on the conditioned wrenches
   (:mod:`pingrasp.core._wrench`), which change neither the verdict nor the margin.
 * **Epsilon** is the distance from the origin to the boundary, :math:`\\min_{\\|u\\|=1} h(u)`, by the
   same polytope in nearest-facet mode: the nearest facet's offset is a lower bound (the facets are
   a closed surface of exact support points around the origin) and the support in its normal an
   upper bound; both are in the result, and they meet to ``EXACT_TOL`` of the set's size.
 
-Cost (``benchmarks/bench_cones.py``, random grasps of 3, 4 and 8 contacts): a closure takes 0.5 to
-19 ms in the median of a cell and up to 39 ms, an epsilon 8 to 34 ms (the polytope has 20-70
-vertices and builds thousands of 6-D facets near a curved boundary), against about 1 ms for the
-8-edge pyramids. The pyramids stay the default; ``cone="exact"`` asks for these.
+Cost (``benchmarks/bench_cones.py``, random grasps of 3, 4 and 8 contacts): a closure takes about
+2 ms (the barrier's 40-70 Newton steps and the polish take a tenth of it; the rest is Python), up
+to 4 ms, and where the polytope decides (about half of the 4-contact grasps put exactly on the
+boundary) up to 12 ms; an epsilon 4 to 25 ms (the polytope builds thousands of 6-D facets near a
+curved boundary), against about 1 ms for the 8-edge pyramids. The pyramids stay the default;
+``cone="exact"`` asks for these.
 """
 
 from __future__ import annotations
@@ -173,6 +180,16 @@ def exact_closure(
     n = len(contacts)
     p, nrm = table[:, :3], table[:, 3:6]
     middle = np.concatenate([nrm.sum(axis=0), np.cross(p, nrm).sum(axis=0)]) / n
+    polished = _polished_gauge(contacts, table, middle, s, kernel_tol)
+    if polished is not None:
+        t_low, t_high, normal, forces = polished
+        bounds = ExactBounds(t_low, t_high, normal, 0, 0)
+        if forces is not None and 1.0 - 1.0 / t_low > tol:
+            outcome = GaugeOutcome(
+                "force_closure", 1.0 / t_low, None, None, 1.0 - 1.0 / t_low, "EXACT_CONES", 0
+            )
+            return outcome, forces, bounds
+        return _open_outcome(table, normal, centre, scale, t_low, t_high, tol), None, bounds
     normal = np.zeros(6)
     t_low, t_high, facets, status, V, VS, _, facet = expand(
         table, _NO_GROUPS, CONES, 6, middle, True, kernel_tol, True, normal
@@ -180,7 +197,6 @@ def exact_closure(
     if status == DEGENERATE:
         return _flat(), None, None
     bounds = ExactBounds(float(t_low), float(t_high), normal, int(facets), int(status))
-    margin_high = 1.0 - 1.0 / t_high
     if np.isinf(t_low):  # the centre is the origin: the sections' centres balance
         forces = np.concatenate([_local(c, c.oMc.rotation[:, 2] / n, 0.0) for c in contacts])
         return GaugeOutcome("force_closure", 0.0, None, None, 1.0, "EXACT_CONES", 0), forces, bounds
@@ -196,19 +212,124 @@ def exact_closure(
             )
             return outcome, forces, bounds
     # The separating (or boundary) direction: -n in the conditioned coordinates, in the object's.
-    u = condition_dual(-normal, centre, scale, False)
+    return _open_outcome(table, normal, centre, scale, t_low, t_high, tol), None, bounds
+
+
+def _open_outcome(
+    table: np.ndarray,
+    normal: np.ndarray,
+    centre: np.ndarray,
+    scale: np.ndarray | float,
+    t_low: float,
+    t_high: float,
+    tol: float,
+) -> GaugeOutcome:
+    """Not force closure (checked in closed form: every section's support in ``normal`` is
+    negative) or the boundary, from the ray bracket and the direction of its upper end."""
+    u = condition_dual(-normal, centre, scale, False)  # the separating wrench, object coordinates
     u /= np.linalg.norm(u)
-    if margin_high < -tol:
-        value = float(cone_support(table, normal).max())  # checked in closed form
+    if 1.0 - 1.0 / t_high < -tol:
+        value = float(cone_support(table, normal).max())
         if value < 0.0:
-            return (
-                GaugeOutcome("not_force_closure", 1.0 / t_high, None, u, -value, "EXACT_CONES", 0),
-                None,
-                bounds,
+            return GaugeOutcome(
+                "not_force_closure", 1.0 / t_high, None, u, -value, "EXACT_CONES", 0
             )
     gauge = 1.0 / t_high if t_high > 0 else np.inf
-    certificate = 1.0 - 1.0 / t_low
-    return GaugeOutcome("boundary", gauge, None, u, certificate, "EXACT_CONES", 0), None, bounds
+    return GaugeOutcome("boundary", gauge, None, u, 1.0 - 1.0 / t_low, "EXACT_CONES", 0)
+
+
+#: The barrier's stopping gap on :math:`t^\star` [-] and its Newton budget; the polish's steps.
+_BARRIER_GAP, _BARRIER_STEPS, _POLISH_STEPS = 1e-7, 400, 12
+#: A cone is active when the barrier gives it this share of the largest weight [-] (an inactive
+#: cone's weight is about the gap over its slack).
+_ACTIVE_SHARE = 1e-4
+
+
+def _polished_gauge(
+    contacts: Sequence[Contact],
+    table: np.ndarray,
+    middle: np.ndarray,
+    scale: float,
+    kernel_tol: float,
+) -> tuple[float, float, np.ndarray, np.ndarray | None] | None:
+    r"""The ray bracket by the barrier and the polish (:mod:`pingrasp.analysis._cone_gauge`),
+    certified here in closed form, or None where it does not certify to ``kernel_tol`` (the
+    expanding polytope decides then).
+
+    The upper end :math:`t_{high} = 1 + \max_i h_i(u) / (-\bar c^T u)` holds for any u with
+    :math:`\bar c^T u < 0`. The lower end is t when the weights :math:`\beta_k \ge 0` on the
+    exact support points :math:`w_k(u)` (points of the sections) give
+    :math:`\sum_k \beta_k w_k = (1 - t) \bar c` to rounding; the internal forces
+    :math:`(1 - 1/t) n_i / n + (1/t) \sum_{k \in i} \beta_k f_k` then balance with total normal
+    force 1 N, strictly inside the cones when t > 1.
+
+    Returns:
+        ``(t_low, t_high, u / |u|, stacked internal forces or None)``.
+    """
+    from ._cone_gauge import OK as GAUGE_OK
+    from ._cone_gauge import cone_rows, gauge_barrier, polish, tangents
+
+    if not np.linalg.norm(middle) > 1e-9:
+        return None  # the centre is (nearly) the origin: the polytope's special case
+    A, B, owner, signs = cone_rows(table)
+    try:
+        status, u, gap, weights, _ = gauge_barrier(A, B, middle, _BARRIER_GAP, _BARRIER_STEPS)
+    except np.linalg.LinAlgError:  # a flat set: the Newton system is singular
+        return None
+    if status != GAUGE_OK or not np.all(np.isfinite(u)):
+        return None
+    active = np.flatnonzero(weights > _ACTIVE_SHARE * weights.max())
+    start = weights[active] / weights[active].sum()
+    status, u, beta, phi, inside, t = polish(
+        A, B, table[owner, 3:6], owner, middle, active, u, start, 1.0 + gap, _POLISH_STEPS
+    )
+    denominator = -float(middle @ u)
+    if not denominator > 0.0 or not np.all(np.isfinite(u)):
+        return None
+    t_high = 1.0 + float(cone_support(table, u).max()) / denominator
+    if (
+        status != GAUGE_OK
+        or not beta.min() >= 0.0
+        or not abs(t_high - t) <= kernel_tol * max(1.0, abs(t))
+    ):
+        return None
+    # Each contact's force and torsion (scaled), from its cones' weights: at the friction limit
+    # the support point n + mu v_t / |v_t| in closed form, inside it the disc point n + mu T tau.
+    n = len(contacts)
+    p, nrm, mu, gamma = table[:, :3], table[:, 3:6], table[:, 7], table[:, 8]
+    forces = np.zeros((n, 3))
+    torsion = np.zeros(n)
+    for j, k in enumerate(active):
+        i = int(owner[k])
+        if inside[j]:
+            forces[i] += beta[j] * nrm[i] + mu[i] * (tangents(nrm[i]) @ phi[j])
+        else:
+            v = u[:3] + _cross(u[3:], p[i])
+            tangential = v - (v @ nrm[i]) * nrm[i]
+            length = float(np.linalg.norm(tangential))
+            forces[i] += beta[j] * (nrm[i] + (mu[i] * tangential / length if length > 0 else 0.0))
+        torsion[i] += beta[j] * signs[k] * gamma[i]
+    # The certificate: every contact inside its cone, and the forces put (1 - t) c on the ray.
+    normal_force = np.einsum("ij,ij->i", forces, nrm)
+    slip = np.linalg.norm(forces - normal_force[:, None] * nrm, axis=1)
+    inside_cones = (slip <= mu * normal_force * (1.0 + 1e-12)) & (
+        np.abs(torsion) <= gamma * normal_force * (1.0 + 1e-12)
+    )
+    total = np.zeros(6)
+    for i in range(n):
+        total += np.concatenate([forces[i], _cross(p[i], forces[i]) + torsion[i] * nrm[i]])
+    if not inside_cones.all() or not np.abs(total - (1.0 - t) * middle).max() <= 1e-12 * max(
+        1.0, abs(t)
+    ):
+        return None
+    torsion /= scale
+    normal = u / np.linalg.norm(u)
+    if not t > 1.0:
+        return t, t_high, normal, None
+    forces = (1.0 - 1.0 / t) * nrm / n + forces / t
+    torsion /= t
+    blocks = [_local(c, f, twist) for c, f, twist in zip(contacts, forces, torsion, strict=True)]
+    return t, t_high, normal, np.concatenate(blocks)
 
 
 def _flat() -> GaugeOutcome:
@@ -277,6 +398,13 @@ def _internal_forces(
         torsion[i] += weight * size * source[4] / (t * scale)
     blocks = [_local(c, f, twist) for c, f, twist in zip(contacts, forces, torsion, strict=True)]
     return t, np.concatenate(blocks)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (``np.cross`` costs 20 us a call in a loop)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def _local(contact: Contact, force: np.ndarray, torsion: float) -> np.ndarray:

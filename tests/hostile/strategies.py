@@ -38,6 +38,13 @@ NOT_REAL = [
     np.float64("nan"),
 ]
 
+
+def value_id(value: object) -> str:
+    """A test id that is the same in every process (a bare ``object()``'s repr has its address,
+    which made pytest-xdist's workers collect different tests)."""
+    return "object()" if type(value) is object else repr(value)
+
+
 #: Real values in every accepted form, all equal to 0.5.
 HALF = [0.5, np.float64(0.5), np.float32(0.5), np.array(0.5), np.array(0.5, dtype=np.float32)]
 

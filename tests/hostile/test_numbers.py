@@ -11,7 +11,7 @@ from hypothesis import given
 import pingrasp as pg
 
 from ..grasps import random_grasp
-from .strategies import HALF, NOT_REAL, hostile_scalars
+from .strategies import HALF, NOT_REAL, hostile_scalars, value_id
 
 CONTACTS = random_grasp(np.random.default_rng(3), 3, "point_friction")
 POINTS = np.array([[c.point for c in CONTACTS]])
@@ -58,7 +58,7 @@ INTEGER_CALLS = {
 
 
 @pytest.mark.parametrize("name", sorted(CALLS))
-@pytest.mark.parametrize("value", NOT_REAL, ids=repr)
+@pytest.mark.parametrize("value", NOT_REAL, ids=value_id)
 def test_not_real_is_refused(name, value):
     with pytest.raises(pg.PingraspError):
         CALLS[name](value)
@@ -78,19 +78,19 @@ def test_every_real_form_is_the_same_number(name):
 
 
 @pytest.mark.parametrize("name", sorted(INTEGER_CALLS))
-@pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 8.5, 2, 257, 10_000, 10**8, -3], ids=repr)
+@pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 8.5, 2, 257, 10_000, 10**8, -3], ids=value_id)
 def test_counts_take_integers_in_range_only(name, value):
     with pytest.raises(pg.PingraspError):
         INTEGER_CALLS[name](value)
 
 
-@pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 1, 10**8], ids=repr)
+@pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 1, 10**8], ids=value_id)
 def test_close_hand_steps_take_integers_in_range_only(value):
     with pytest.raises(pg.PingraspError):
         SCENE.close_hand(steps=value)
 
 
-@pytest.mark.parametrize("value", [8, np.int64(8), np.array(8), np.uint8(8)], ids=repr)
+@pytest.mark.parametrize("value", [8, np.int64(8), np.array(8), np.uint8(8)], ids=value_id)
 def test_integer_forms_are_accepted(value):
     assert pg.force_closure(CONTACTS, cone_edges=value).cone_edges == 8
 
