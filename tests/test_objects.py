@@ -239,3 +239,48 @@ def test_a_coacd_urdf_of_fixed_links_without_masses_loads_as_one_object(tmp_path
     moving.write_text(text.replace("</joint>", limit))
     with pytest.raises(pg.ModelError, match="one rigid body"):
         pg.load_scene(moving, inertia="geometry")
+
+
+def test_a_urdf_is_parsed_again_only_when_it_or_a_mesh_changed(tmp_path):
+    # Loading the same hand or object again reuses the parsed models (the Panda's visual meshes
+    # take a second), as copies; editing the URDF or any mesh it names is seen at once.
+    import os
+
+    from pingrasp.scene import _urdf
+
+    mesh = tmp_path / "part.stl"
+    mesh.write_text(stl(cube(0.02)))
+    path = urdf(tmp_path, "part", ['<geometry><mesh filename="part.stl"/></geometry>'])
+    calls = []
+    original = _urdf._parse_urdf
+
+    def counted(*args):
+        if str(args[0]) == path:  # the object's URDF (not the hand's)
+            calls.append(args[0])
+        return original(*args)
+
+    def extent(scene):  # the cube's edge, from its bounding box
+        corners = scene._object_corners()
+        return float(np.ptp(corners, axis=0).max())
+
+    try:
+        _urdf._parse_urdf = counted
+        first = pg.load_scene(path, inertia="geometry")
+        second = pg.load_scene(path, inertia="geometry")
+        assert len(calls) == 1 and extent(first) == pytest.approx(extent(second))
+        # Independent copies: changing one scene's model leaves the other's alone.
+        first.model.lowerPositionLimit[:] = -123.0
+        assert not np.any(second.model.lowerPositionLimit == -123.0)
+        # A mesh edited in place (bigger cube, new time stamp) is read again.
+        mesh.write_text(stl(cube(0.03)))
+        os.utime(mesh, ns=(0, os.stat(mesh).st_mtime_ns + 10**9))
+        third = pg.load_scene(path, inertia="geometry")
+        assert len(calls) == 2 and extent(third) == pytest.approx(0.06, rel=1e-6)
+        # So is the URDF itself (here, the same mesh scaled).
+        text = open(path).read().replace('filename="part.stl"', 'filename="part.stl" scale="2 2 2"')
+        with open(path, "w") as f:
+            f.write(text)
+        fourth = pg.load_scene(path, inertia="geometry")
+        assert len(calls) == 3 and extent(fourth) == pytest.approx(0.12, rel=1e-6)
+    finally:
+        _urdf._parse_urdf = original

@@ -38,44 +38,29 @@ __all__ = ["INSIDE_RATIO", "cone_rows", "gauge_barrier", "polish", "tangents"]
 OK, NOT_CONVERGED, SINGULAR = 0, 1, 2
 
 
-@njit(cache=True)
 def cone_rows(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The cones of a cone table (:func:`pingrasp.analysis.cones.cone_table`): a (K, 6), B (K, 3, 6),
     each cone's contact (K,) and the sign of its torsion (K,: +1 or -1 for a soft finger's two
     cones, 0 for a point contact)."""
-    n = table.shape[0]
-    count = 0
-    for i in range(n):
-        count += 2 if table[i, 8] > 0.0 else 1
-    A = np.zeros((count, 6))
-    B = np.zeros((count, 3, 6))
-    owner = np.zeros(count, dtype=np.int64)
-    signs = np.zeros(count)
-    k = 0
-    for i in range(n):
-        p = table[i, 0:3]
-        nrm = table[i, 3:6]
-        mu = table[i, 7]
-        gamma = table[i, 8]
-        # M = [I, -[p]x]: M u = u_f + u_tau x p; M^T n = [n; p x n].
-        M = np.zeros((3, 6))
-        for r in range(3):
-            M[r, r] = 1.0
-        M[0, 4], M[0, 5] = p[2], -p[1]
-        M[1, 3], M[1, 5] = -p[2], p[0]
-        M[2, 3], M[2, 4] = p[1], -p[0]
-        P = np.eye(3) - np.outer(nrm, nrm)
-        PM = mu * (P @ M)
-        base = M.T @ nrm
-        for side in range(2 if gamma > 0.0 else 1):
-            sign = 0.0 if gamma == 0.0 else 1.0 - 2.0 * side
-            A[k] = base
-            A[k, 3:6] += sign * gamma * nrm
-            B[k] = PM
-            owner[k] = i
-            signs[k] = sign
-            k += 1
-    return A, B, owner, signs
+    p, n, mu, gamma = table[:, :3], table[:, 3:6], table[:, 7], table[:, 8]
+    count = len(table)
+    # M = [I, -[p]x] (M u = u_f + u_tau x p), so M^T n = [n; p x n] and B = mu (I - n n^T) M.
+    M = np.zeros((count, 3, 6))
+    M[:, :, :3] = np.eye(3)
+    M[:, 0, 4], M[:, 0, 5] = p[:, 2], -p[:, 1]
+    M[:, 1, 3], M[:, 1, 5] = -p[:, 2], p[:, 0]
+    M[:, 2, 3], M[:, 2, 4] = p[:, 1], -p[:, 0]
+    P = np.eye(3) - n[:, :, None] * n[:, None, :]
+    base = np.einsum("kri,kr->ki", M, n)
+    Bs = mu[:, None, None] * np.einsum("kab,kbi->kai", P, M)
+    soft = gamma > 0.0
+    owner = np.repeat(np.arange(count), np.where(soft, 2, 1))
+    signs = np.zeros(len(owner))
+    first = np.r_[True, owner[1:] != owner[:-1]]
+    signs[soft[owner]] = np.where(first[soft[owner]], 1.0, -1.0)
+    A = base[owner].copy()
+    A[:, 3:6] += (signs * gamma[owner])[:, None] * n[owner]
+    return A, np.ascontiguousarray(Bs[owner]), owner, signs
 
 
 @njit(cache=True)
@@ -126,48 +111,46 @@ def _cholesky_solve(M, b, out):
     return True
 
 
-@njit(cache=True)
 def gauge_barrier(
     A: np.ndarray, B: np.ndarray, middle: np.ndarray, tol: float, max_newton: int
 ) -> tuple[int, np.ndarray, float, np.ndarray, int]:
-    """Minimise :math:`\\max_k h_k(u)` on :math:`\\bar c^T u = -1` by the log barrier (module docstring).
+    """Minimise :math:`\\max_k h_k(u)` on :math:`\\bar c^T u = -1` by the log barrier (module
+    docstring), with u = u0 + Z y on the plane.
 
     Returns:
         ``(status, u (6,), s, weights (K,), Newton steps)``: s approximates :math:`t^\\star - 1` from
         above; the weights are the barrier's estimate of each cone's normal force (they sum to 1 on
         the central path).
     """
-    K = A.shape[0]
-    c2 = middle @ middle
-    u0 = -middle / c2
-    # An orthonormal basis Z of the plane's directions (c^T Z = 0), from a Householder reflection.
-    norm_c = np.sqrt(c2)
-    v = middle / norm_c
-    j = np.argmax(np.abs(v))
+    u0 = -middle / (middle @ middle)
+    # An orthonormal basis Z of the plane's directions (c^T Z = 0): a Householder reflection maps
+    # e_j to -+c/|c|; its other columns span the plane.
+    v = middle / np.linalg.norm(middle)
+    j = int(np.argmax(np.abs(v)))
     v[j] += 1.0 if v[j] >= 0.0 else -1.0
-    v /= np.sqrt(v @ v)
-    Q = np.eye(6) - 2.0 * np.outer(v, v)  # Q e_j is -+c/|c|; the other columns span the plane
-    Z = np.zeros((6, 5))
-    col = 0
-    for c in range(6):
-        if c != j:
-            Z[:, col] = Q[:, c]
-            col += 1
-    # Affine maps of xi = (y, s): x0_k = g_k . xi + g0_k, x1_k = H_k xi + h_k, u = u0 + Z y.
-    g = np.zeros((K, 6))
-    g0 = np.zeros(K)
+    v /= np.linalg.norm(v)
+    Z = np.delete(np.eye(6) - 2.0 * np.outer(v, v), j, axis=1)
+    # Affine maps of xi = (y, s): x0_k = g_k . xi + g0_k, x1_k = H_k xi + h_k.
+    K = len(A)
+    g = np.ones((K, 6))
+    g[:, :5] = -(A @ Z)
+    g0 = -(A @ u0)
     H = np.zeros((K, 3, 6))
-    h = np.zeros((K, 3))
-    for k in range(K):
-        g[k, :5] = -(A[k] @ Z)
-        g[k, 5] = 1.0
-        g0[k] = -(A[k] @ u0)
-        H[k, :, :5] = B[k] @ Z
-        h[k] = B[k] @ u0
+    H[:, :, :5] = B @ Z
+    h = B @ u0
+    status, xi, weights, steps = _barrier(g, g0, H, h, tol, max_newton)
+    return status, u0 + Z @ xi[:5], float(xi[5]), weights, steps
+
+
+@njit(cache=True)
+def _barrier(g, g0, H, h, tol, max_newton):
+    """The Newton iterations of :func:`gauge_barrier` (scalar loops only: they compile in
+    seconds): ``(status, xi, weights, steps)``."""
+    K = g.shape[0]
     xi = np.zeros(6)
     start = -np.inf
     for k in range(K):
-        value = -g0[k] + np.sqrt(h[k] @ h[k])
+        value = -g0[k] + np.sqrt(h[k, 0] ** 2 + h[k, 1] ** 2 + h[k, 2] ** 2)
         if value > start:
             start = value
     xi[5] = start + 1.0
@@ -216,11 +199,13 @@ def gauge_barrier(
                     hess[e, c] = hess[c, e]
                 minus[c] = -grad[c]
             if not _cholesky_solve(hess, minus, dx):
-                return SINGULAR, u0 + Z @ xi[:5], xi[5], np.zeros(K), steps
-            decrement = -(grad @ dx)
+                return SINGULAR, xi, np.zeros(K), steps
+            decrement = 0.0
+            for c in range(6):
+                decrement -= grad[c] * dx[c]
             steps += 1
             if not decrement >= 0.0:
-                return SINGULAR, u0 + Z @ xi[:5], xi[5], np.zeros(K), steps
+                return SINGULAR, xi, np.zeros(K), steps
             if decrement < 1e-9:
                 centred = True
                 break
@@ -246,43 +231,123 @@ def gauge_barrier(
         rho *= 20.0
     weights = np.zeros(K)
     for k in range(K):
-        x0 = g0[k] + g[k] @ xi
-        x1 = h[k] + H[k] @ xi
-        weights[k] = 2.0 * x0 / (rho * (x0 * x0 - x1 @ x1))
-    return status, u0 + Z @ xi[:5], xi[5], weights, steps
+        x0 = g0[k]
+        for c in range(6):
+            x0 += g[k, c] * xi[c]
+        D = x0 * x0
+        for r in range(3):
+            x1[r] = h[k, r]
+            for c in range(6):
+                x1[r] += H[k, r, c] * xi[c]
+            D -= x1[r] * x1[r]
+        weights[k] = 2.0 * x0 / (rho * D)
+    return status, xi, weights, steps
 
 
 @njit(cache=True)
-def _support_point(A, B, k, u):
-    """The support point w_k(u) = a_k + B_k^T B_k u / |B_k u|, its value h_k(u), the Hessian of h_k,
-    and |B_k u| (zero where h_k has a kink: the support set is a whole disc)."""
-    Bu = B[k] @ u
-    r = np.sqrt(Bu @ Bu)
-    w = A[k].copy()
-    Hk = np.zeros((6, 6))
-    if r > 0.0:
-        t = Bu / r
-        w += B[k].T @ t
-        Hk = B[k].T @ ((np.eye(3) - np.outer(t, t)) @ B[k]) / r
-    return w, A[k] @ u + r, Hk, r
-
-
-#: A cone's tangential share :math:`\|B_k u\| / (s - a_k^T u)` below which its force is taken to be
-#: strictly inside the friction cone (the whole disc in the face) [-].
-INSIDE_RATIO = 0.9999
+def _support_point(A, B, k, u, w, Hk):
+    """Into w and Hk: the support point :math:`w_k(u) = a_k + B_k^T B_k u / |B_k u|` and the
+    Hessian of :math:`h_k`; returns :math:`(h_k(u), |B_k u|)` (zero where h_k has a kink: the
+    support set is then a whole disc)."""
+    Bu = np.zeros(3)
+    for r in range(3):
+        for c in range(6):
+            Bu[r] += B[k, r, c] * u[c]
+    length = np.sqrt(Bu[0] ** 2 + Bu[1] ** 2 + Bu[2] ** 2)
+    value = length
+    for c in range(6):
+        w[c] = A[k, c]
+        value += A[k, c] * u[c]
+    Hk[:, :] = 0.0
+    if length > 0.0:
+        Bt = np.zeros(6)  # B^T t, t = Bu / |Bu|
+        for c in range(6):
+            for r in range(3):
+                Bt[c] += B[k, r, c] * Bu[r] / length
+            w[c] += Bt[c]
+        for c in range(6):
+            for e in range(6):
+                BB = 0.0
+                for r in range(3):
+                    BB += B[k, r, c] * B[k, r, e]
+                Hk[c, e] = (BB - Bt[c] * Bt[e]) / length
+    return value, length
 
 
 @njit(cache=True)
 def tangents(n: np.ndarray) -> np.ndarray:
     """Two orthonormal vectors normal to n (3, 2): coordinates of a disc, never an output."""
-    helper = np.zeros(3)
-    helper[np.argmin(np.abs(n))] = 1.0
-    x = helper - (helper @ n) * n
-    x /= np.sqrt(x @ x)
+    j = 0
+    for c in range(1, 3):
+        if abs(n[c]) < abs(n[j]):
+            j = c
+    x = np.zeros(3)
+    x[j] = 1.0
+    along = n[j]
+    for c in range(3):
+        x[c] -= along * n[c]
+    length = np.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
     T = np.zeros((3, 2))
-    T[:, 0] = x
-    T[:, 1] = np.cross(n, x)
+    for c in range(3):
+        T[c, 0] = x[c] / length
+    T[0, 1] = n[1] * T[2, 0] - n[2] * T[1, 0]
+    T[1, 1] = n[2] * T[0, 0] - n[0] * T[2, 0]
+    T[2, 1] = n[0] * T[1, 0] - n[1] * T[0, 0]
     return T
+
+
+@njit(cache=True)
+def _solve(J, F, d):
+    """Into d, a solution of J d = -F by Gaussian elimination with complete pivoting; directions
+    the (near) singular J leaves free are set to zero (a basic solution, which Newton's method on
+    a consistent rank-deficient system follows as well as the least-norm one). False if the
+    result is not finite."""
+    n = J.shape[0]
+    M = J.copy()
+    r = -F.copy()
+    columns = np.arange(n)
+    largest = 0.0
+    for i in range(n):
+        for j in range(n):
+            largest = max(largest, abs(M[i, j]))
+    rank = n
+    for k in range(n):
+        pi, pj, best = k, k, 0.0
+        for i in range(k, n):
+            for j in range(k, n):
+                if abs(M[i, j]) > best:
+                    pi, pj, best = i, j, abs(M[i, j])
+        if not best > 1e-13 * largest:
+            rank = k
+            break
+        for j in range(n):
+            M[k, j], M[pi, j] = M[pi, j], M[k, j]
+        r[k], r[pi] = r[pi], r[k]
+        for i in range(n):
+            M[i, k], M[i, pj] = M[i, pj], M[i, k]
+        columns[k], columns[pj] = columns[pj], columns[k]
+        for i in range(k + 1, n):
+            factor = M[i, k] / M[k, k]
+            if factor != 0.0:
+                for j in range(k, n):
+                    M[i, j] -= factor * M[k, j]
+                r[i] -= factor * r[k]
+    y = np.zeros(n)
+    for k in range(rank - 1, -1, -1):
+        total = r[k]
+        for j in range(k + 1, rank):
+            total -= M[k, j] * y[j]
+        y[k] = total / M[k, k]
+    for k in range(n):
+        d[columns[k]] = y[k]
+        if not np.isfinite(y[k]):
+            return False
+    return True
+
+
+#: A cone's tangential share :math:`\|B_k u\| / (s - a_k^T u)` below which its force is taken to be
+#: strictly inside the friction cone (the whole disc in the face) [-].
+INSIDE_RATIO = 0.9999
 
 
 @njit(cache=True)
@@ -303,7 +368,10 @@ def polish(
     A cone whose force is at its friction limit has the support point :math:`w_k(u)` (smooth in
     u); one whose force is strictly inside (a whole disc in the face) has :math:`B_k u = 0` and
     the point :math:`a_k + \\tilde B_k^T \\phi_k / \\beta_k` of its disc, with
-    :math:`\\tilde B_k = T_k^T B_k` in two coordinates of the disc and :math:`\\|\\phi_k\\| \\le \\beta_k`.
+    :math:`\\tilde B_k = T_k^T B_k` in two coordinates of the disc and
+    :math:`\\|\\phi_k\\| \\le \\beta_k`. At a ridge of the boundary (a face of few cones, as where the
+    origin first touches it) the optimal u is not unique and the system is singular: the step
+    is then a basic solution of it.
 
     Args:
         normals: each cone's contact normal (K, 3).
@@ -323,87 +391,107 @@ def polish(
     shared = np.zeros(m, dtype=np.bool_)
     Bt = np.zeros((m, 2, 6))
     phi = np.zeros((m, 2))
+    u = u.copy()
+    beta = beta.copy()
     size = 8
     for j in range(m):
         k = active[j]
-        Bu = B[k] @ u
-        x0 = s - A[k] @ u
-        r = np.sqrt(Bu @ Bu)
-        if B[k].any() and not r >= INSIDE_RATIO * x0:
+        Bu = np.zeros(3)
+        x0 = s
+        frictional = False
+        for c in range(6):
+            x0 -= A[k, c] * u[c]
+            for r in range(3):
+                Bu[r] += B[k, r, c] * u[c]
+                frictional = frictional or B[k, r, c] != 0.0
+        length = np.sqrt(Bu[0] ** 2 + Bu[1] ** 2 + Bu[2] ** 2)
+        if frictional and not length >= INSIDE_RATIO * x0:
             inside[j] = True
             if j > 0 and inside[j - 1] and owner[active[j - 1]] == owner[k]:
                 shared[j] = True
                 size += 1
                 continue
             T = tangents(normals[k])
-            Bt[j] = T.T @ B[k]
-            phi[j] = beta[j] * (T.T @ Bu) / x0
+            for a in range(2):
+                for c in range(6):
+                    for r in range(3):
+                        Bt[j, a, c] += T[r, a] * B[k, r, c]
+                for r in range(3):
+                    phi[j, a] += beta[j] * T[r, a] * Bu[r] / x0
             size += 3
         else:
             size += 1
-    u = u.copy()
-    beta = beta.copy()
     J = np.zeros((size, size))
     F = np.zeros(size)
+    d = np.zeros(size)
+    w = np.zeros(6)
+    Hk = np.zeros((6, 6))
     for _ in range(iterations):
         J[:, :] = 0.0
         F[:] = 0.0
         # Rows: 0-5 the balance, 6 the total weight, then each cone's (1 or 3), the plane last.
         # Columns: u (0-5), each cone's beta (and phi) at the same offset as its rows, t, s.
-        F[0:6] = -(1.0 - t) * middle
-        J[0:6, size - 2] = middle
+        for c in range(6):
+            F[c] = -(1.0 - t) * middle[c]
+            J[c, size - 2] = middle[c]
+            F[size - 1] += middle[c] * u[c]
+            J[size - 1, c] = middle[c]
+        F[size - 1] += 1.0
+        F[6] = -1.0
         offset = 0
         for j in range(m):
             k = active[j]
-            c, r0 = 6 + offset, 7 + offset
-            J[6, c] = 1.0
+            col, row = 6 + offset, 7 + offset
+            J[6, col] = 1.0
             F[6] += beta[j]
-            J[r0, size - 1] = -1.0
-            if shared[j]:  # its disc point is the first cone's
-                F[0:6] += beta[j] * A[k]
-                J[0:6, c] = A[k]
-                F[r0] = A[k] @ u - s
-                J[r0, 0:6] = A[k]
-                offset += 1
-            elif inside[j]:
-                F[0:6] += beta[j] * A[k] + Bt[j].T @ phi[j]
-                J[0:6, c] = A[k]
-                J[0:6, c + 1 : c + 3] = Bt[j].T
-                F[r0] = A[k] @ u - s
-                J[r0, 0:6] = A[k]
-                F[r0 + 1 : r0 + 3] = Bt[j] @ u
-                J[r0 + 1 : r0 + 3, 0:6] = Bt[j]
+            J[row, size - 1] = -1.0
+            if inside[j]:  # a point of the disc (or the first cone's, when shared)
+                F[row] = -s
+                for c in range(6):
+                    F[c] += beta[j] * A[k, c]
+                    J[c, col] = A[k, c]
+                    F[row] += A[k, c] * u[c]
+                    J[row, c] = A[k, c]
+                if shared[j]:
+                    offset += 1
+                    continue
+                for a in range(2):
+                    for c in range(6):
+                        F[c] += Bt[j, a, c] * phi[j, a]
+                        J[c, col + 1 + a] = Bt[j, a, c]
+                        F[row + 1 + a] += Bt[j, a, c] * u[c]
+                        J[row + 1 + a, c] = Bt[j, a, c]
                 offset += 3
             else:
-                w, value, Hk, r = _support_point(A, B, k, u)
-                if r == 0.0 and B[k].any():
+                value, length = _support_point(A, B, k, u, w, Hk)
+                if length == 0.0 and B[k].any():
                     return SINGULAR, u, beta, phi, inside, t
-                F[0:6] += beta[j] * w
-                J[0:6, 0:6] += beta[j] * Hk
-                J[0:6, c] = w
-                F[r0] = value - s
-                J[r0, 0:6] = w
+                F[row] = value - s
+                for c in range(6):
+                    F[c] += beta[j] * w[c]
+                    J[c, col] = w[c]
+                    J[row, c] = w[c]
+                    for e in range(6):
+                        J[c, e] += beta[j] * Hk[c, e]
                 offset += 1
-        F[6] -= 1.0
-        F[size - 1] = middle @ u + 1.0
-        J[size - 1, 0:6] = middle
-        if np.abs(F).max() < 1e-15:
+        residual = 0.0
+        for i in range(size):
+            residual = max(residual, abs(F[i]))
+        if residual < 1e-15:
             return OK, u, beta, phi, inside, t
-        # The least-norm Newton step: at a ridge of the boundary (a face of few cones, as where
-        # the origin first touches it) the optimal u is not unique and J is singular; the
-        # least-norm step still converges to one solution.
-        d = np.linalg.lstsq(J, -F, rcond=1e-13)[0]
-        if not np.all(np.isfinite(d)):
+        if not _solve(J, F, d):
             return SINGULAR, u, beta, phi, inside, t
-        u += d[0:6]
-        column = 6
+        for c in range(6):
+            u[c] += d[c]
+        offset = 0
         for j in range(m):
-            beta[j] += d[column]
+            beta[j] += d[6 + offset]
             if inside[j] and not shared[j]:
-                phi[j] += d[column + 1 : column + 3]
-                column += 3
+                phi[j, 0] += d[7 + offset]
+                phi[j, 1] += d[8 + offset]
+                offset += 3
             else:
-                column += 1
+                offset += 1
         t += d[size - 2]
         s += d[size - 1]
     return NOT_CONVERGED, u, beta, phi, inside, t

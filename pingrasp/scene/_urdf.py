@@ -102,14 +102,52 @@ def _without_massless_inertials(path: Path) -> str | None:
     return ElementTree.tostring(root, encoding="unicode") if dropped else None
 
 
+#: URDFs already parsed: key (path, free, package dirs, geometry_inertia) -> (stamps of the URDF
+#: and every mesh it names, models). Parsing is the cost of loading a hand (the Panda's visual
+#: meshes take a second; a data set loads the same hand for every object).
+_PARSED: dict[tuple, tuple[tuple, tuple]] = {}
+_PARSED_LIMIT = 32
+
+
+def _stamps(paths: list[str]) -> tuple:
+    """(path, mtime, size) of each file, (path, -1, -1) for one that is gone."""
+    out: list[tuple[str, int, int]] = []
+    for name in paths:
+        try:
+            stat = os.stat(name)
+        except OSError:
+            out.append((name, -1, -1))
+        else:
+            out.append((name, stat.st_mtime_ns, stat.st_size))
+    return tuple(out)
+
+
 def load_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool = False):
     """(model, collision model, visual model) of a URDF, on a free-flyer root joint if ``free``.
     With ``geometry_inertia`` (the inertia will be computed from the geometry), ``<inertial>``
     elements without a ``<mass>`` are dropped first instead of refused.
 
+    A URDF parsed before is not parsed again while neither it nor any mesh it names has changed
+    (modification time and size): the caller gets copies of the models parsed then.
+
     Raises:
         ModelError: urdfdom or Pinocchio could not parse it (with urdfdom's first message).
     """
+    key = (str(Path(path).resolve()), free, tuple(package_dirs), geometry_inertia)
+    if key in _PARSED:
+        stamps, models = _PARSED[key]
+        if _stamps([name for name, *_ in stamps]) == stamps:
+            return tuple(m.copy() for m in models)
+    models = _parse_urdf(Path(path), free, package_dirs, geometry_inertia)
+    meshes = sorted({g.meshPath for m in models[1:] for g in m.geometryObjects if g.meshPath})
+    if len(_PARSED) >= _PARSED_LIMIT:
+        _PARSED.pop(next(iter(_PARSED)))
+    _PARSED[key] = (_stamps([key[0], *meshes]), models)
+    return tuple(m.copy() for m in models)
+
+
+def _parse_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool):
+    """:func:`load_urdf` without the memory."""
     _check_tree(path)
     text = _without_massless_inertials(path) if geometry_inertia else None
     with captured_stderr() as messages:
