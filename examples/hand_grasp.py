@@ -3,7 +3,8 @@
 For each object (box, cylinder, sphere, bottle) the hand closes from the open pose until its
 fingertips touch (coal distance queries on the URDF collision geometry); the contacts come out in the
 object frame, and pingrasp prints them, the grasp map G (seed eq. 13), the force-closure verdict with
-its depth of closure, the Ferrari-Canny epsilon and the smallest forces that hold the object against gravity.
+its depth of closure, the Ferrari-Canny epsilon and the smallest forces that hold the object against
+gravity, all from one ``pg.analyze_grasp`` call.
 
     python examples/hand_grasp.py
     python examples/hand_grasp.py --objects sphere --mu 0.3 --model soft_finger
@@ -50,26 +51,30 @@ def main(argv: list[str] | None = None) -> None:
             )
         if not grasp.contacts:
             continue
+        # The demo's pipeline in one call: closure, epsilon, holding forces, Pinocchio's check.
+        report = pg.analyze_grasp(scene, grasp)
         G = pg.grasp_map(grasp.contacts)
-        print(f"   G: {G.shape[0]} x {G.shape[1]}, rank {np.linalg.matrix_rank(G)}")
+        print(f"   G: {G.shape[0]} x {G.shape[1]}, rank {report.grasp_map_rank}")
         if args.show_g:
             print(G + 0.0)
-        closure = pg.force_closure(grasp.contacts)
-        epsilon = pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
+        closure, epsilon, hold = report.closure, report.epsilon, report.holding
         print(
             f"   epsilon {epsilon.epsilon:.4f} N (L1, torque scale 1/{1 / epsilon.torque_scale:.3f} m); "
             f"force closure: {closure.is_force_closure} ({closure.status}), depth {closure.margin:.4f}"
         )
         if not closure.is_force_closure:
             print(f"   unresisted wrench: {closure.unresisted_wrench}")
-        weight = scene.gravity_wrench(grasp.q)
-        hold = pg.optimal_contact_forces(grasp.contacts, weight)
         mass = scene.object_inertia.mass
         if hold.feasible:
             print(f"   holding its {mass * 1e3:.0f} g against gravity: |f| = {hold.norm:.3f} N")
         else:
             print(
                 f"   cannot hold its {mass * 1e3:.0f} g against gravity (certificate {hold.certificate})"
+            )
+        if report.dynamics is not None and report.dynamics.skipped is None:
+            print(
+                f"   Pinocchio's contact dynamics with those forces' torques: max acceleration "
+                f"{report.dynamics.max_acceleration:.1e}"
             )
 
 

@@ -91,6 +91,7 @@ from .exchange import grasp_from_qpos, load_grasps, save_grasps
 from .geometry import surfaces as surfaces
 from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
 from .planning.sampling import sample_contacts, surface_samples
+from .report import DynamicsCheck, GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS, Finger, Hand, load_hand
 from .scene.scene import (
     CONTACT_TOL,
@@ -123,6 +124,7 @@ __all__ = [
     "ContactModel",
     "ContactSimulator",
     "DatasetRun",
+    "DynamicsCheck",
     "DynamicsError",
     "EmptyGraspError",
     "EpsilonResult",
@@ -131,6 +133,7 @@ __all__ = [
     "FrameNotFoundError",
     "GraspFileError",
     "GraspPlan",
+    "GraspReport",
     "GraspScores",
     "Hand",
     "HandGrasp",
@@ -168,6 +171,7 @@ __all__ = [
     "ViewerError",
     "__version__",
     "adjoint",
+    "analyze_grasp",
     "batch_grasp_map",
     "batch_optimal_contact_forces",
     "closure_tolerances",

@@ -27,14 +27,10 @@ from ._files import check_outputs, printable, write_all
 from ._processes import die_with_parent
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
-from .analysis.closure import force_closure
-from .analysis.forces import optimal_contact_forces
-from .analysis.quality import ferrari_canny
-from .core.contact import ContactModel
-from .core.grasp import grasp_map
 from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
+from .report import GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS, load_scene
 
@@ -118,9 +114,9 @@ def analyze(
     inertia: str = "file",
     mass: float | None = None,
     density: float | None = None,
-) -> dict:
-    """Close the hand on an object and analyse the grasp; returns a JSON-ready report (the keys that
-    start with ``_`` hold the scene, grasp and forces, for drawing)."""
+) -> GraspReport:
+    """Load the scene, close the hand and :func:`~pingrasp.analyze_grasp` it, saying each stage
+    on stderr when ``progress``."""
     _progress(progress, 1, total, f"loading the {printable(hand)} hand and {printable(obj)}")
     scene = load_scene(
         obj,
@@ -135,92 +131,15 @@ def analyze(
     )
     _progress(progress, 2, total, "closing the hand (coal distance queries)")
     grasp = scene.close_hand(mu=mu, model=model, torsion_mu=torsion_mu)
-    sc = grasp.scene_contacts
-    report: dict = {
-        "object": scene.object_name,
-        "hand": scene.hand.name,
-        "object_geometry": scene.object_geometry,
-        "q": grasp.q.tolist(),
-        "contacts": [
-            {"finger": f, "link": link, "point": c.point.tolist(), "normal": c.normal.tolist()}
-            for f, link, c in zip(sc.fingers, sc.links, grasp.contacts, strict=True)
-        ],
-        "fingers": grasp.finger_status,
-        "missed": list(grasp.missed),
-        "blocked": list(grasp.blocked),
-        "mu": mu,
-        "torsion_mu": torsion_mu,
-        "model": ContactModel.parse(model).value,
-        "_scene": scene,
-        "_grasp": grasp,
-        "_forces": None,
-    }
-    if not grasp.contacts:
-        report.update(force_closure=False, status="no contact")
-        return report
-    _progress(progress, 3, total, "grasp map and force closure (proxsuite)")
-    G = grasp_map(grasp.contacts)
-    closure = force_closure(grasp.contacts)
-    report.update(
-        grasp_map_shape=list(G.shape),
-        grasp_map_rank=int(np.linalg.matrix_rank(G)),
-        force_closure=closure.is_force_closure,
-        status=closure.status,
-        margin=closure.margin,
-        unresisted_wrench=None
-        if closure.unresisted_wrench is None
-        else closure.unresisted_wrench.tolist(),
+    stages = iter(range(3, total + 1))
+    return analyze_grasp(
+        scene,
+        grasp,
+        mu=mu,
+        model=model,
+        torsion_mu=torsion_mu,
+        progress=lambda what: _progress(progress, next(stages), total, what),
     )
-    _progress(progress, 4, total, "epsilon and optimal forces against gravity")
-    # The torque scale of pingrasp.core.scaling's rule with the object known: 1 / its radius.
-    quality = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
-    report["epsilon"] = quality.epsilon
-    report["torque_scale"] = quality.torque_scale
-    weight = scene.gravity_wrench(grasp.q)
-    hold = optimal_contact_forces(grasp.contacts, weight)
-    report["object_mass"] = scene.object_inertia.mass
-    report["holds_weight"] = hold.feasible
-    report["forces"] = hold.forces.tolist() if hold.feasible else None
-    # The same forces labelled: per contact, in its contact frame (z the inward normal) [N, N m].
-    report["contact_forces"] = None
-    if hold.feasible:
-        labelled, start = [], 0
-        for finger, link, contact in zip(sc.fingers, sc.links, grasp.contacts, strict=True):
-            labelled.append(
-                {
-                    "finger": finger,
-                    "link": link,
-                    "frame": "contact (z inward normal)",
-                    "force": hold.forces[start : start + contact.m].tolist(),
-                }
-            )
-            start += contact.m
-        report["contact_forces"] = labelled
-    _progress(progress, 5, total, "dynamics check against Pinocchio's contact dynamics")
-    constraints = np.hstack([scene.hand_jacobian(grasp.q, grasp), -grasp_map(grasp.contacts).T])
-    determinate = np.linalg.matrix_rank(constraints) == constraints.shape[0]
-    if hold.feasible and not determinate:
-        # More contact constraints than the hand and object can move against: the contact forces
-        # are statically indeterminate, and rigid contact dynamics has no unique solution.
-        report["static_check"] = {"skipped": "statically indeterminate contacts"}
-    elif hold.feasible and all(c.m == 3 for c in grasp.contacts):
-        from .dynamics.grasp_dynamics import holding_torques, pinocchio_contact_dynamics
-
-        nv = scene.model.nv
-        tau = holding_torques(scene, grasp.q, grasp, hold.forces)
-        still = pinocchio_contact_dynamics(scene, grasp.q, np.zeros(nv), tau, grasp)
-        report["static_check"] = {
-            "max_acceleration": float(
-                max(np.abs(still.qddot).max(), np.abs(still.object_acceleration).max())
-            ),
-            "max_force_difference": float(np.abs(still.forces - hold.forces).max()),
-        }
-    report["_forces"] = hold.forces if hold.feasible else None
-    return report
-
-
-def _public(report: dict) -> dict:
-    return {k: v for k, v in report.items() if not k.startswith("_")}
 
 
 def _print_report(report: dict) -> None:
@@ -271,10 +190,11 @@ def _print_report(report: dict) -> None:
         )
 
 
-def _scene_html(report: dict, path: Path, progress: bool) -> bytes:
+def _scene_html(full: GraspReport, path: Path, progress: bool) -> bytes:
     """The report's scene as one HTML page (written by the caller, through _files.write_all)."""
     from .viz.viewer import GraspViewer
 
+    report = full.to_dict()
     _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
     info = {
         "scene": f"{report['hand']} hand on the {report['object']}",
@@ -290,8 +210,8 @@ def _scene_html(report: dict, path: Path, progress: bool) -> bytes:
             f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
             f"{report['object_mass'] * 1e3:.0f} g"
         )
-    with GraspViewer(report["_scene"]) as viewer:
-        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"], info=info)
+    with GraspViewer(full.scene) as viewer:
+        viewer.show(full.grasp.q, full.grasp.contacts, full.holding_forces, info=info)
         return viewer.static_html().encode("utf-8")
 
 
@@ -309,7 +229,7 @@ def _cmd_demo(args) -> int:
         hand=args.hand,
         **_object_options(args),
     )
-    _print_report(report)
+    _print_report(report.to_dict())
     if "--html" in outputs:
         path = outputs["--html"]
         write_all([(path, _scene_html(report, path, not args.quiet))])
@@ -331,9 +251,9 @@ def _cmd_analyze(args) -> int:
         **_object_options(args),
     )
     if args.json:
-        print(json.dumps(_public(report)))
+        print(json.dumps(report.to_dict()))
     else:
-        _print_report(report)
+        _print_report(report.to_dict())
     if "--html" in outputs:
         path = outputs["--html"]
         write_all([(path, _scene_html(report, path, not args.json))])
@@ -734,8 +654,8 @@ def _cmd_view(args) -> int:
     # process dies of anything, SIGKILL included: see pingrasp.viz._meshcat_server).
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _interrupt)
-    with GraspViewer(report["_scene"]) as viewer:
-        viewer.show(report["_grasp"].q, report["_grasp"].contacts, report["_forces"])
+    with GraspViewer(report.scene) as viewer:
+        viewer.show(report.grasp.q, report.grasp.contacts, report.holding_forces)
         print(f"meshcat viewer at {viewer.url} (127.0.0.1 only); Ctrl-C to stop", flush=True)
         try:
             if args.seconds is None:

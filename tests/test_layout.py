@@ -26,6 +26,7 @@ STAGES = {
     "grasp_file": 8,
     "exchange": 8,
     "dataset": 8,
+    "report": 8,
     "seed_grasps": 8,
     "cli": 9,
     "__init__": 10,

@@ -36,6 +36,9 @@ def test_readme_scene_example_runs():
     assert set(grasp.finger_status.values()) == {"touched"}  # as the comment in the README says
     assert len(grasp.contacts) > 4  # whole hand: phalanges and fingertips
     assert namespace["J_h"].shape == (3 * len(grasp.contacts), namespace["scene"].model.nv)
+    report = namespace["report"]
+    assert report.closure.status == pg.force_closure(grasp.contacts).status
+    assert report.to_dict()["epsilon"] == report.epsilon.epsilon
 
 
 def test_readme_quick_start_has_two_commands():

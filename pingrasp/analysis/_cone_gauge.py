@@ -64,21 +64,27 @@ def cone_rows(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 
 @njit(cache=True)
+def _cone_point(g, g0, H, h, k, xi, dx, step, x1):
+    """Cone k at xi + step dx: returns (x0, x0^2 - |x1|^2) and writes x1 (3,)."""
+    x0 = g0[k]
+    for c in range(6):
+        x0 += g[k, c] * (xi[c] + step * dx[c])
+    D = x0 * x0
+    for r in range(3):
+        x1[r] = h[k, r]
+        for c in range(6):
+            x1[r] += H[k, r, c] * (xi[c] + step * dx[c])
+        D -= x1[r] * x1[r]
+    return x0, D
+
+
+@njit(cache=True)
 def _inside(g, g0, H, h, xi, dx, step):
     """Whether xi + step dx is strictly inside every cone."""
+    x1 = np.zeros(3)
     for k in range(g.shape[0]):
-        x0 = g0[k]
-        for c in range(6):
-            x0 += g[k, c] * (xi[c] + step * dx[c])
-        if not x0 > 0.0:
-            return False
-        D = x0 * x0
-        for r in range(3):
-            x1 = h[k, r]
-            for c in range(6):
-                x1 += H[k, r, c] * (xi[c] + step * dx[c])
-            D -= x1 * x1
-        if not D > 0.0:
+        x0, D = _cone_point(g, g0, H, h, k, xi, dx, step, x1)
+        if not (x0 > 0.0 and D > 0.0):
             return False
     return True
 
@@ -171,15 +177,7 @@ def _barrier(g, g0, H, h, tol, max_newton):
             grad[5] = rho
             hess[:, :] = 0.0
             for k in range(K):
-                x0 = g0[k]
-                for c in range(6):
-                    x0 += g[k, c] * xi[c]
-                D = x0 * x0
-                for r in range(3):
-                    x1[r] = h[k, r]
-                    for c in range(6):
-                        x1[r] += H[k, r, c] * xi[c]
-                    D -= x1[r] * x1[r]
+                x0, D = _cone_point(g, g0, H, h, k, xi, dx, 0.0, x1)
                 # q = grad D / 2 = x0 g - H^T x1; grad(-log D) = -2 q / D;
                 # hess(-log D) = 4 q q^T / D^2 - 2 (g g^T - H^T H) / D.
                 for c in range(6):
@@ -231,15 +229,7 @@ def _barrier(g, g0, H, h, tol, max_newton):
         rho *= 20.0
     weights = np.zeros(K)
     for k in range(K):
-        x0 = g0[k]
-        for c in range(6):
-            x0 += g[k, c] * xi[c]
-        D = x0 * x0
-        for r in range(3):
-            x1[r] = h[k, r]
-            for c in range(6):
-                x1[r] += H[k, r, c] * xi[c]
-            D -= x1[r] * x1[r]
+        x0, D = _cone_point(g, g0, H, h, k, xi, dx, 0.0, x1)
         weights[k] = 2.0 * x0 / (rho * D)
     return status, xi, weights, steps
 
