@@ -14,9 +14,11 @@ import argparse
 import json
 import math
 import os
+import re
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +55,47 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         raise CommandError(f"{message} (see '{self.prog} --help')")
+
+
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Descriptions as written, and every option's default in its help (when it has one)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "%(default)" not in text
+            and action.option_strings
+            and default is not None
+            and default is not False
+            and default is not argparse.SUPPRESS
+        ):
+            text += " (default: %(default)s)"
+        return text
+
+
+def _plain(text: str) -> str:
+    """Docstring text for a terminal: Sphinx roles and literals as plain words."""
+    text = re.sub(r":[a-z]+:`~?(?:[\w.]+\.)?([^`]+)`", r"\1", text)
+    text = re.sub(r"``([^`]+)``", r"'\1'", text)
+    return text.replace("::\n", ":\n")
+
+
+#: Library keywords in warnings, as the flags that set them.
+_FLAG_WORDS = (
+    (re.compile(r"Pass scale= to load_scene"), "pass --scale"),
+    (re.compile(r"\bscale=([0-9.e-]+)"), r"--scale \1"),
+    (re.compile(r'load_scene\(\.\.\., inertia="geometry"\)'), "--inertia geometry"),
+    (re.compile(r"\bconvex=True"), "--convex"),
+)
+
+
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line, ``pingrasp: warning: ...``, naming the flag instead of the keyword."""
+    text = str(message).splitlines()[0]
+    for pattern, flag in _FLAG_WORDS:
+        text = pattern.sub(flag, text)
+    print(f"pingrasp: warning: {text}", file=sys.stderr)
 
 
 #: The longest a viewer may stay open with --seconds [s] (a year; without it, until Ctrl-C).
@@ -244,7 +287,7 @@ def _cmd_analyze(args) -> int:
         pose=_pose(args.pose),
         mu=args.mu,
         model=args.contact_model,
-        progress=not args.json,
+        progress=not (args.json or args.quiet),
         hand=args.hand,
         torsion_mu=args.torsion_mu,
         total=6 if args.html else 5,
@@ -288,7 +331,7 @@ def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
     # Chunks of 512 grasps keep the progress bar (on stderr, also with --json) moving at least
     # once a second even with epsilon on 4-contact grasps (about 1 ms a grasp here).
     done, chunk = 0, 512
-    show = len(parsed) > chunk
+    show = len(parsed) > chunk and not args.quiet
     for indices in by_size.values():
         for start in range(0, len(indices), chunk):
             part = indices[start : start + chunk]
@@ -483,9 +526,10 @@ def _cmd_plan(args) -> int:
         seed=args.seed,
         time_budget=args.time_budget,
         mu=args.mu,
-        progress=_bar(True),
+        progress=_bar(not args.quiet),
     )
-    print(file=sys.stderr)
+    if not args.quiet:
+        print(file=sys.stderr)
     top = plan.grasps[: args.top]
     ids: list[str | int] = [f"plan-{k}" for k in range(len(top))]
     document = grasp_document(
@@ -580,7 +624,7 @@ def _cmd_plan_set(args) -> int:
         "seed": args.seed,
         "mu": args.mu,
         "time_budget": args.time_budget,
-        "progress": None if args.json else _bar(True, "objects"),
+        "progress": None if args.json or args.quiet else _bar(True, "objects"),
         **_object_options(args),
     }
     if args.workers == 1 and not args.scheduler:
@@ -610,7 +654,7 @@ def _cmd_plan_set(args) -> int:
                 Client(cluster) as client,
             ):
                 run = plan_dataset(args.paths, executor=client, **settings)
-    if not args.json:
+    if not (args.json or args.quiet):
         print(file=sys.stderr)
     summary = {
         "out": str(run.out.resolve()),
@@ -646,7 +690,7 @@ def _cmd_view(args) -> int:
         args.object,
         pose=_pose(args.pose),
         mu=args.mu,
-        progress=True,
+        progress=not args.quiet,
         hand=args.hand,
         **_object_options(args),
     )
@@ -708,33 +752,55 @@ def _object_options(args) -> dict:
     }
 
 
+def _quiet_parser() -> _Parser:
+    """--quiet, on every subcommand: no progress lines or bars on stderr."""
+    parent = _Parser(add_help=False)
+    parent.add_argument("--quiet", action="store_true", help="no progress lines or bars")
+    return parent
+
+
+def _pose_parser() -> _Parser:
+    """--pose, on every subcommand that places the object itself."""
+    parent = _Parser(add_help=False)
+    parent.add_argument(
+        "--pose",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="object pose in the hand's root frame [m, rad] (default: the hand's own)",
+    )
+    return parent
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
-    loads = [_object_parser()]
+    quiet = _quiet_parser()
+    loads = [_object_parser(), quiet]
+    placed = [*loads, _pose_parser()]
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
     hands = f"a shipped hand ({', '.join(SHIPPED_HANDS)}) or a hand URDF path"
 
     demo = sub.add_parser(
-        "demo", help="close the hand on an object, report, write an HTML view", parents=loads
+        "demo",
+        help="close the hand on an object, report, write an HTML view",
+        parents=placed,
+        formatter_class=_Help,
     )
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     demo.add_argument("--hand", default="three_finger", help=hands)
-    demo.add_argument(
-        "--pose",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-        help="object pose in the hand's root frame [m, rad]",
-    )
     demo.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
-    demo.add_argument("--quiet", action="store_true", help="no progress lines")
     demo.set_defaults(run=_cmd_demo)
 
-    an = sub.add_parser("analyze", help="analyse the hand's grasp of an object", parents=loads)
+    an = sub.add_parser(
+        "analyze",
+        help="analyse the hand's grasp of an object",
+        parents=placed,
+        formatter_class=_Help,
+    )
     an.add_argument("--object", required=True, help=objects)
     an.add_argument("--hand", default="three_finger", help=hands)
     an.add_argument(
@@ -744,13 +810,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)",
     )
     an.add_argument("--html", default=None, help="also write the scene as one HTML file")
-    an.add_argument(
-        "--pose",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-        help="object pose in the palm frame [m, rad]",
-    )
     an.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     an.add_argument(
         "--contact-model",
@@ -764,8 +823,9 @@ def build_parser() -> argparse.ArgumentParser:
         "score",
         help="score grasps from a JSON file (see 'pingrasp score --help')",
         description="Score grasps given as contact points and inward normals.\n\n"
-        + grasp_file_module.__doc__.split("\n\n", 1)[1],
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        + _plain(grasp_file_module.__doc__.split("\n\n", 1)[1]),
+        parents=[quiet],
+        formatter_class=_Help,
     )
     score.add_argument("file", help="the JSON grasp file")
     score.add_argument("--json", action="store_true", help="machine-readable output")
@@ -786,7 +846,10 @@ def build_parser() -> argparse.ArgumentParser:
     score.set_defaults(run=_cmd_score)
 
     plan = sub.add_parser(
-        "plan", help="find good grasps of an object with a hand, ranked", parents=loads
+        "plan",
+        help="find good grasps of an object with a hand, ranked",
+        parents=loads,
+        formatter_class=_Help,
     )
     plan.add_argument("--object", required=True, help=objects)
     plan.add_argument("--hand", default="three_finger", help=hands)
@@ -816,6 +879,7 @@ def build_parser() -> argparse.ArgumentParser:
         "plan-set",
         parents=loads,
         help="plan grasps of every object of a set (a folder, glob or list), resumable",
+        formatter_class=_Help,
     )
     plan_set.add_argument(
         "paths", nargs="+", metavar="PATH", help="folders, globs, list files (.txt) or objects"
@@ -843,17 +907,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan_set.set_defaults(run=_cmd_plan_set)
 
     view = sub.add_parser(
-        "view", help="open the live meshcat viewer on a grasp (127.0.0.1)", parents=loads
+        "view",
+        help="open the live meshcat viewer on a grasp (127.0.0.1)",
+        parents=placed,
+        formatter_class=_Help,
     )
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
     view.add_argument("--hand", default="three_finger", help=hands)
-    view.add_argument(
-        "--pose",
-        type=float,
-        nargs=6,
-        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-        help="object pose in the hand's root frame [m, rad]",
-    )
     view.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     view.add_argument(
         "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"
@@ -867,7 +927,9 @@ def main(argv: list[str] | None = None) -> int:
     args = None
     try:
         args = parser.parse_args(argv)
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line
+            return args.run(args)
     except PingraspError as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"pingrasp: error: {message}", file=sys.stderr)

@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 import time
+from argparse import SUPPRESS
 
 import psutil
 import pytest
@@ -284,3 +285,56 @@ def test_long_scores_show_progress_on_stderr_also_with_json(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert len(json.loads(out)) == 1100  # stdout stays pure JSON
     assert "1100/1100 grasps" in err and "512/1100" in err
+
+
+SUBCOMMANDS = ("demo", "analyze", "score", "plan", "plan-set", "view")
+
+
+def _options(sub: str):
+    from pingrasp.cli import build_parser
+
+    parser = build_parser()
+    action = next(a for a in parser._actions if a.dest == "command")
+    return action.choices[sub]
+
+
+@pytest.mark.parametrize("sub", SUBCOMMANDS)
+def test_every_subcommand_says_its_defaults_takes_quiet_and_reads_as_plain_text(sub, capsys):
+    with pytest.raises(SystemExit):
+        main([sub, "--help"])
+    text = capsys.readouterr().out
+    for markup in ("``", ":data:", ":func:", ":class:", ":mod:", "::\n"):
+        assert markup not in text, markup
+    assert "--quiet" in text
+    # Every option with a default names it in its help.
+    collapsed = " ".join(text.split())
+    for action in _options(sub)._actions:
+        default = action.default
+        if action.option_strings and not any(default is v for v in (None, False, SUPPRESS)):
+            assert f"(default: {default})" in collapsed, action.option_strings
+
+
+def test_the_pose_means_one_frame_everywhere():
+    helps = {
+        _options(sub)._option_string_actions["--pose"].help for sub in ("demo", "analyze", "view")
+    }
+    assert len(helps) == 1 and "hand's root frame" in helps.pop()
+
+
+def test_a_warning_is_one_line_naming_the_flag(tmp_path, capsys):
+    from .hostile.test_models import cube, stl
+
+    path = tmp_path / "millimetres.stl"
+    path.write_text(stl(cube(25.0)))  # a 50 mm cube written in millimetres
+    args = ["analyze", "--object", str(path), "--inertia", "geometry", "--density", "1000"]
+    assert main([*args, "--quiet"]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("pingrasp: warning: the mesh of 'millimetres' is 50 m across")
+    assert "--scale 0.001" in lines[0] and "scale=" not in lines[0] and "UserWarning" not in err
+    # --quiet silences the progress lines, and only them.
+    assert main([*args, "--scale", "0.001", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main([*args, "--scale", "0.001"]) == 0
+    assert "[1/5] loading" in capsys.readouterr().err
