@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SimulationError
+from ..scene._shapes import with_mass
 from ..scene.scene import Scene
 from .simulation import ContactSimulator
 
@@ -53,8 +54,7 @@ def object_model(scene: Scene, mass: float | None) -> tuple[pin.Model, int, floa
     joint = model.frames[scene.object_frame_id].parentJoint
     inertia = model.inertias[joint]
     if mass is not None:
-        ratio = mass / inertia.mass
-        model.inertias[joint] = pin.Inertia(mass, inertia.lever, inertia.inertia * ratio)
+        model.inertias[joint] = with_mass(inertia, mass)
     return model, joint, float(model.inertias[joint].mass)
 
 

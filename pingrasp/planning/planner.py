@@ -25,6 +25,7 @@ Grasps that touch with fewer contacts than closure needs, or that penetrate the 
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import time
@@ -60,13 +61,10 @@ __all__ = [
 #: Deepest accepted penetration of a planned grasp [m].
 MAX_PENETRATION = 1e-3
 
-#: plan_grasps' object-loading keywords and their defaults (those of load_scene).
+#: plan_grasps' object-loading keywords and their defaults: load_scene's own, read from it.
 _LOADING_DEFAULTS = {
-    "scale": 1.0,
-    "convex": False,
-    "inertia": "file",
-    "mass": None,
-    "density": None,
+    name: inspect.signature(load_scene).parameters[name].default
+    for name in ("scale", "convex", "inertia", "mass", "density")
 }
 
 #: Ranking metrics.
@@ -431,7 +429,7 @@ def plan_grasps(
     time_budget: float | None = None,
     mu: float = 0.5,
     refine: int | None = None,
-    top: int = 3,
+    starts: int = 3,
     random_only: bool = False,
     progress: Callable[[int, int], None] | None = None,
     scale: float = 1.0,
@@ -455,7 +453,7 @@ def plan_grasps(
         time_budget: stop after this long [s], with what has been found.
         mu: Coulomb friction coefficient [-].
         refine: annealing steps after sampling (default ``n_samples``; 0 for none).
-        top: how many of the best sampled grasps the annealing starts from.
+        starts: how many of the best sampled grasps the annealing starts from (one chain each).
         random_only: skip the annealing and spend its budget on more random samples (the baseline).
         progress: called as ``progress(done, total)`` after each closed candidate.
         scale, convex, inertia, mass, density: how an object given by name or path is loaded
@@ -466,7 +464,7 @@ def plan_grasps(
             simulator fails on stays untested (``validation_errors`` counts it).
         validate_engine: ``"pinocchio"`` or ``"mujoco"``.
         method: the search after the random samples, ``"anneal"`` (simulated annealing from the
-            ``top`` best) or ``"cem"`` (the cross-entropy method: generations of up to 30 drawn
+            ``starts`` best) or ``"cem"`` (the cross-entropy method: generations of up to 30 drawn
             from a Gaussian fitted to the 8 best so far, by the graded objective).
 
     Returns:
@@ -479,7 +477,7 @@ def plan_grasps(
     validate = check_int(validate, "validate", 0, 10_000)
     check_choice(validate_engine, "validate_engine", ("pinocchio", "mujoco"))
     refine = n_samples if refine is None else check_int(refine, "refine", 0, 10_000_000)
-    top = check_int(top, "top", 1, 10_000)
+    starts = check_int(starts, "starts", 1, 10_000)
     mu = check_friction(mu, "mu")
     seed = check_seed(seed)
     if metric not in METRICS:
@@ -539,7 +537,7 @@ def plan_grasps(
             pool += [c for c in generation if c.grasp is not None]
     elif not random_only and refine and closed:
         # From the best good grasps; with none yet, from the best graded ones (contacts, margin).
-        ranked = sorted(found or closed, key=lambda c: -c.value)[:top]
+        ranked = sorted(found or closed, key=lambda c: -c.value)[:starts]
         per_chain = max(1, refine // len(ranked))
         for chain_start in ranked:
             current = chain_start

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 
-__all__ = ["merged_mesh", "mesh_data", "shape_mesh", "unit_density_inertia"]
+__all__ = ["merged_mesh", "mesh_data", "shape_mesh", "unit_density_inertia", "with_mass"]
 
 
 def mesh_data(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray]:
@@ -119,3 +119,9 @@ def unit_density_inertia(shape: coal.CollisionGeometry) -> pin.Inertia:
     volume = float(shape.computeVolume())
     com = np.array(shape.computeCOM())
     return pin.Inertia(volume, com, np.array(shape.computeMomentofInertiaRelatedToCOM()))
+
+
+def with_mass(inertia: pin.Inertia, mass: float) -> pin.Inertia:
+    """The same body at another mass [kg]: the centre of mass stays, the rotational inertia
+    about it scales by ``mass / inertia.mass`` (the same shape, denser or lighter)."""
+    return pin.Inertia(mass, inertia.lever, inertia.inertia * (mass / inertia.mass))

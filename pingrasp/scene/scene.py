@@ -52,7 +52,7 @@ from ..errors import (
     ModelError,
     PenetrationError,
 )
-from ._shapes import merged_mesh, unit_density_inertia
+from ._shapes import merged_mesh, unit_density_inertia, with_mass
 from ._urdf import captured_stderr, load_urdf
 from .hands import Hand, finger_sequence, load_hand, models_dir
 
@@ -313,7 +313,7 @@ def _geometry_inertia(
         mass = density * volume if density is not None else file_mass
     if mass is None or mass <= 0.0:
         mass = MESH_DENSITY * volume
-    return pin.Inertia(mass, total.lever, total.inertia * (mass / volume))
+    return with_mass(total, mass)
 
 
 def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
@@ -1554,9 +1554,7 @@ def load_scene(
                     f"{path}: the file gives the object mass {file_inertia.mass:g} kg, so mass= has "
                     "no inertia to scale; recompute it with inertia='geometry'"
                 )
-            ratio = mass / file_inertia.mass
-            scaled = pin.Inertia(mass, file_inertia.lever, file_inertia.inertia * ratio)
-            body.inertias[frame.parentJoint] = frame.placement.act(scaled)
+            body.inertias[frame.parentJoint] = frame.placement.act(with_mass(file_inertia, mass))
         if len(pieces) == 1:
             pieces = []
     else:
