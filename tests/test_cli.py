@@ -338,3 +338,18 @@ def test_a_warning_is_one_line_naming_the_flag(tmp_path, capsys):
     assert capsys.readouterr().err == ""
     assert main([*args, "--scale", "0.001"]) == 0
     assert "[1/5] loading" in capsys.readouterr().err
+
+
+def test_the_readmes_command_table_matches_the_parser():
+    # Every subcommand has a row, and every flag a row names exists on that subcommand.
+    import re
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    table = readme.split("## The `pingrasp` command", 1)[1].split("\n\n", 2)[1]
+    rows = re.findall(r"^\| `pingrasp ([a-z-]+)([^`]*)` \|", table, flags=re.M)
+    assert {sub for sub, _ in rows} == set(SUBCOMMANDS)
+    for sub, usage in rows:
+        known = set(_options(sub)._option_string_actions)
+        for flag in re.findall(r"(?<![\w-])(--?[a-z][a-z-]*)", usage):
+            assert flag in known, (sub, flag)
