@@ -121,10 +121,10 @@ class GraspReport:
         if self.closure is None or self.epsilon is None or self.holding is None:
             out.update(force_closure=False, status="no contact")
             return out
-        G = grasp_map(grasp.contacts)
+        wrench_basis_columns = sum(c.m for c in grasp.contacts)  # G is 6 x sum of m_i
         unresisted = self.closure.unresisted_wrench
         out.update(
-            grasp_map_shape=list(G.shape),
+            grasp_map_shape=[6, wrench_basis_columns],
             grasp_map_rank=self.grasp_map_rank,
             force_closure=self.closure.is_force_closure,
             status=self.closure.status,
@@ -209,12 +209,14 @@ def analyze_grasp(
     epsilon = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
     holding = optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
     say("dynamics check against Pinocchio's contact dynamics")
-    dynamics = _dynamics_check(scene, grasp, holding) if holding.feasible else None
+    dynamics = _dynamics_check(scene, grasp, G, holding) if holding.feasible else None
     rank = int(np.linalg.matrix_rank(G))
     return GraspReport(scene, grasp, *settings, closure, rank, epsilon, holding, dynamics)
 
 
-def _dynamics_check(scene: Scene, grasp: HandGrasp, holding: ForceResult) -> DynamicsCheck | None:
+def _dynamics_check(
+    scene: Scene, grasp: HandGrasp, G: np.ndarray, holding: ForceResult
+) -> DynamicsCheck | None:
     """The check, its reason for skipping, or None for contacts other than point contacts with
     friction (Pinocchio's point-contact model is what it compares with)."""
     from .dynamics.grasp_dynamics import holding_torques, pinocchio_contact_dynamics
@@ -223,7 +225,7 @@ def _dynamics_check(scene: Scene, grasp: HandGrasp, holding: ForceResult) -> Dyn
         return DynamicsCheck(
             np.nan, np.nan, "the object is fixed (load_scene(..., free_object=True) checks it)"
         )
-    constraints = np.hstack([scene.hand_jacobian(grasp.q, grasp), -grasp_map(grasp.contacts).T])
+    constraints = np.hstack([scene.hand_jacobian(grasp.q, grasp), -G.T])
     if np.linalg.matrix_rank(constraints) != constraints.shape[0]:
         # More contact constraints than the hand and object can move against: the contact forces
         # are statically indeterminate, and rigid contact dynamics has no unique solution.
