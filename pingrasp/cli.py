@@ -545,7 +545,7 @@ def _cmd_plan(args) -> int:
         if "--html" in outputs:
             from .viz.viewer import grid_html
 
-            html = grid_html(scene, [g.scene_q for g in top])
+            html = grid_html(scene, top)
             files.append((outputs["--html"], html.encode("utf-8")))
     write_all(files)  # both or neither
     rows = [

@@ -7,6 +7,7 @@ import io
 import json
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from PIL import Image
 from scipy.spatial import ConvexHull
@@ -102,12 +103,12 @@ def test_plot_grasp_draws_cones_and_forces():
     hold = pg.optimal_contact_forces(contacts, [0, 0, -3.0, 0, 0, 0])
     figure = plots.plot_grasp(contacts, hold.forces)
     ax = figure.axes[0]
-    assert len(ax.lines) == 3 * 8  # every pyramid edge, from its contact outwards
+    assert len(ax.lines) == 3 * 8  # every pyramid edge, from its contact into the object
     for line, contact in zip(ax.lines[::8], contacts, strict=True):
         xs, ys, zs = line.get_data_3d()
         np.testing.assert_allclose([xs[0], ys[0], zs[0]], contact.point)
-        outward = np.array([xs[1] - xs[0], ys[1] - ys[0], zs[1] - zs[0]])
-        assert outward @ contact.normal < 0  # the cone opens away from the object
+        inward = np.array([xs[1] - xs[0], ys[1] - ys[0], zs[1] - zs[0]])
+        assert inward @ contact.normal > 0  # the cone opens into the object, as the forces
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
     image = np.asarray(Image.open(buffer).convert("RGB")).astype(int)
@@ -119,3 +120,30 @@ def test_plot_grasp_draws_cones_and_forces():
         & (np.abs(image[..., 1] - image[..., 2]) < 40)
     )
     assert magenta.sum() > 20 and teal.sum() > 50
+
+
+def test_every_picture_of_a_grasp_shows_the_epsilon_the_command_line_reports():
+    from pingrasp.viz.viewer import _draw_wrench_inset
+
+    from .test_viewer import Node
+
+    scene = pg.load_scene("cylinder")
+    report = pg.analyze_grasp(scene, scene.close_hand())
+    epsilon = report.epsilon.epsilon
+    contacts = report.grasp.contacts
+    radius = scene.object_radius
+    figure = plots.plot_wrench_space(contacts, object_radius=radius)
+    assert f"epsilon = {epsilon:.4f} N" in figure._suptitle.get_text()
+    assert "1 / object radius" in figure._suptitle.get_text()
+    inset = _draw_wrench_inset(Node(), contacts, pin.SE3.Identity(), radius, radius)
+    assert f"epsilon = {epsilon:.4g} N" in inset.caption
+    # Without the object, the plot falls back to the grasp's own scale, and says so.
+    alone = plots.plot_wrench_space(contacts)
+    assert "pass object_radius=" in alone._suptitle.get_text()
+    # A batch plot names the scale its epsilons were measured at.
+    points = np.array([[c.point for c in contacts]])
+    normals = np.array([[c.normal for c in contacts]])
+    scores = pg.score_grasps(points, normals, mu=0.5, object_radius=radius)
+    assert scores.epsilon[0] == pytest.approx(epsilon, rel=1e-9)
+    label = plots.plot_scores(scores).axes[0].get_xlabel()
+    assert f"torque scale {1 / radius:.3g} 1/m" in label

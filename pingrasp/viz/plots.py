@@ -135,6 +135,10 @@ def plot_wrench_space(
 ):
     """The force and torque slices of a grasp's L1 wrench space with its epsilon ball.
 
+    The torque scale follows :mod:`pingrasp.core.scaling`: give ``object_radius`` (a scene's
+    :attr:`~pingrasp.Scene.object_radius`) for the scale every other result of that object uses;
+    the title says which rule gave the scale.
+
     Returns:
         A ``matplotlib.figure.Figure`` with two 3-D panels.
     """
@@ -165,9 +169,19 @@ def plot_wrench_space(
     figure.suptitle(
         title
         or f"L1 grasp wrench space: epsilon = {epsilon:.4f} N at torque scale {scale:.2f} 1/m "
-        "(red: the epsilon ball)"
+        f"({_scale_rule(torque_scale, object_radius)}; red: the epsilon ball)",
+        fontsize=10,
     )
     return figure
+
+
+def _scale_rule(torque_scale: float | str, object_radius: float | None) -> str:
+    """Which rule of :mod:`pingrasp.core.scaling` gave a plot's torque scale, in words."""
+    if not isinstance(torque_scale, str):
+        return "as given"
+    if object_radius is not None:
+        return "1 / object radius"
+    return "1 / largest contact distance: pass object_radius= for the object's"
 
 
 def plot_scores(scores: GraspScores, *, title: str | None = None):
@@ -184,7 +198,17 @@ def plot_scores(scores: GraspScores, *, title: str | None = None):
     eps = scores.epsilon[closure & np.isfinite(scores.epsilon)]
     if len(eps):
         ax.hist(eps, bins=min(40, max(5, len(eps) // 5)), color="tab:blue")
-    ax.set_xlabel("epsilon (L1) [N]")
+    scales = scores.torque_scale[closure & np.isfinite(scores.epsilon)]
+    if len(scales) and np.ptp(scales) <= 1e-12 * scales.max():
+        ax.set_xlabel(f"epsilon (L1) [N], torque scale {scales[0]:.3g} 1/m")
+    elif len(scales):  # each grasp measured at its own scale (no object radius was given)
+        ax.set_xlabel(
+            f"epsilon (L1) [N], each at its grasp's torque scale "
+            f"({scales.min():.3g}-{scales.max():.3g} 1/m)",
+            fontsize=8,
+        )
+    else:
+        ax.set_xlabel("epsilon (L1) [N]")
     ax.set_ylabel("force-closure grasps")
     ax.set_title(f"epsilon of {len(eps)} force-closure grasps")
     ax2 = figure.add_subplot(1, 2, 2)
@@ -209,7 +233,8 @@ def plot_grasp(
     title: str | None = None,
 ):
     """One grasp in the object frame: each contact's point, its friction pyramid (the edges in
-    use, opening outwards from the surface, ``length`` [m] long: default a third of the largest
+    use, from the contact into the object as the forces point, ``length`` [m] long: default a
+    third of the largest
     contact distance from the origin) and, given the stacked contact forces (contact coordinates,
     as :func:`~pingrasp.optimal_contact_forces` returns them), each force as an arrow into the
     object, the longest ``length`` long.
@@ -233,8 +258,8 @@ def plot_grasp(
         edges = (
             c.oMc.rotation @ contact_edges(c, cone_edges)[:3] if c.m > 1 else c.oMc.rotation[:, 2:3]
         )
-        for e in edges.T:  # the cone opens outwards: from the contact, against the edge
-            tip = c.point - length * e / np.linalg.norm(e)
+        for e in edges.T:  # the cone opens into the object, where the forces point
+            tip = c.point + length * e / np.linalg.norm(e)
             ax.plot(*np.column_stack([c.point, tip]), color="teal", linewidth=0.8)
         if forces is not None:
             f = np.asarray(forces)[start : start + c.m]
