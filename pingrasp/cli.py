@@ -235,27 +235,8 @@ def _print_report(report: dict) -> None:
 
 def _scene_html(full: GraspReport, path: Path, progress: bool) -> bytes:
     """The report's scene as one HTML page (written by the caller, through _files.write_all)."""
-    from .viz.viewer import GraspViewer
-
-    report = full.to_dict()
     _progress(progress, 6, 6, f"drawing the scene (meshcat on 127.0.0.1) into {path}")
-    info = {
-        "scene": f"{report['hand']} hand on the {report['object']}",
-        "force closure": f"{'yes' if report.get('force_closure') else 'no'} ({report.get('status')})",
-        "mu": report["mu"],
-    }
-    if "epsilon" in report:
-        info["epsilon"] = (
-            f"{report['epsilon']:.4f} N (L1, torque scale {report['torque_scale']:.1f} 1/m)"
-        )
-    if report.get("forces") is not None:
-        info["holding forces"] = (
-            f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
-            f"{report['object_mass'] * 1e3:.0f} g"
-        )
-    with GraspViewer(full.scene) as viewer:
-        viewer.show(full.grasp.q, full.grasp.contacts, full.holding_forces, info=info)
-        return viewer.static_html().encode("utf-8")
+    return full.to_html().encode("utf-8")
 
 
 def _cmd_demo(args) -> int:

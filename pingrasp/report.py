@@ -98,6 +98,34 @@ class GraspReport:
             return None
         return self.holding.forces
 
+    def to_html(self) -> str:
+        """The report's scene as one self-contained HTML page (:mod:`pingrasp.viz.viewer`): the
+        hand, the object, contacts, cones and holding forces, a panel with the verdict, epsilon
+        (with its torque scale), the holding forces and mu, and the wrench-space inset. A meshcat
+        server runs on 127.0.0.1 for the export only."""
+        from .viz.viewer import GraspViewer
+
+        report = self.to_dict()
+        info = {
+            "scene": f"{report['hand']} hand on the {report['object']}",
+            "force closure": (
+                f"{'yes' if report.get('force_closure') else 'no'} ({report.get('status')})"
+            ),
+            "mu": report["mu"],
+        }
+        if "epsilon" in report:
+            info["epsilon"] = (
+                f"{report['epsilon']:.4f} N (L1, torque scale {report['torque_scale']:.1f} 1/m)"
+            )
+        if report.get("forces") is not None:
+            info["holding forces"] = (
+                f"|f| = {float(np.linalg.norm(report['forces'])):.3f} N against "
+                f"{report['object_mass'] * 1e3:.0f} g"
+            )
+        with GraspViewer(self.scene) as viewer:
+            viewer.show(self.grasp.q, self.grasp.contacts, self.holding_forces, info=info)
+            return viewer.static_html()
+
     def to_dict(self) -> dict[str, Any]:
         """The report as JSON-ready values (the keys ``pingrasp analyze --json`` prints)."""
         grasp, scene = self.grasp, self.scene

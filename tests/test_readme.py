@@ -10,7 +10,8 @@ import numpy as np
 
 import pingrasp as pg
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
 def python_blocks() -> list[str]:
@@ -118,3 +119,22 @@ def test_readme_object_set_example_runs(tmp_path, monkeypatch):
     exec(compile(block, str(README), "exec"), namespace)
     rows = namespace["rows"]
     assert {r["object"] for r in rows} == {"cube"} and (tmp_path / "plans" / "run.json").exists()
+
+
+def test_the_readme_pictures_were_drawn_by_the_code_as_it_is():
+    # scripts/screenshots.py draws them and records the hash of every file that draws them; a
+    # change to one of those files without drawing the pictures again fails here.
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "screenshots", ROOT / "scripts" / "screenshots.py"
+    )
+    screenshots = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(screenshots)
+    kept = json.loads((ROOT / "docs" / "screenshots.json").read_text())
+    now = screenshots.record()
+    stale = [name for name, digest in now["sources"].items() if kept["sources"].get(name) != digest]
+    assert not stale, f"{stale} changed since the README's pictures: run scripts/screenshots.py"
+    assert now["pictures"] == kept["pictures"], "a picture was replaced by hand"
+    for name in screenshots.PICTURES:
+        assert f"(docs/{name})" in README.read_text()

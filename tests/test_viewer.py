@@ -208,7 +208,7 @@ def test_wrench_slice_turns_with_the_object_at_the_scene_scale_and_its_ball_show
     # The three axes are one radius long, along the object's axes, and labelled at their tips.
     assert [text for text, _ in inset.labels] == ["f_x [N]", "f_y [N]", "f_z [N]"]
     for k, (_, point) in enumerate(inset.labels):
-        np.testing.assert_allclose(point - inset.target, 1.12 * 0.05 * wMo.rotation[:, k])
+        np.testing.assert_allclose(point - inset.target, 1.3 * 0.05 * wMo.rotation[:, k])
     # A small epsilon is drawn at the smallest size, and the caption says so.
     small = _draw_wrench_inset(Node(), tilted_tripod(0.5, 0.6), wMo, 0.05, 0.05)
     assert small is not None and "drawn larger" in small.caption

@@ -150,7 +150,10 @@ def plot_wrench_space(
     scale = space.torque_scale
     kind = "slice" if sliced else "projection (not force closure)"
     for index, (vertices, label, axes) in enumerate(
-        ((forces, "force", ("f_x", "f_y", "f_z")), (torques, "torque", ("s t_x", "s t_y", "s t_z")))
+        (
+            (forces, "force", ("f_x [N]", "f_y [N]", "f_z [N]")),
+            (torques, "torque", ("s t_x [N]", "s t_y [N]", "s t_z [N]")),
+        )
     ):
         ax = figure.add_subplot(1, 2, index + 1, projection="3d")
         _draw_polytope(ax, vertices, "tab:blue" if index == 0 else "tab:green")

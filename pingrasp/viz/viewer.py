@@ -385,7 +385,7 @@ def _draw_wrench_inset(
             node[f"axis_{k}_{j}"].set_transform(
                 mt.translation_matrix(place[:3, 3]) @ _y_to(direction) @ local
             )
-        labels.append((f"{name} [N]", place[:3, 3] + 1.12 * radius * direction))
+        labels.append((f"{name} [N]", place[:3, 3] + 1.3 * radius * direction))
     enlarged = " (drawn larger, to be seen)" if drawn > epsilon else ""
     caption = (
         f"Force slice of the L1 wrench space (torque = 0, total normal force 1 N, object axes); "
@@ -458,7 +458,8 @@ _VIEWS_SCRIPT = """
     const div = document.createElement("div");
     div.className = "pingrasp-label";
     div.textContent = label.text;
-    div.style.cssText = "position:absolute;font:12px sans-serif;color:#222;white-space:nowrap";
+    div.style.cssText = "position:absolute;font:12px sans-serif;color:#222;white-space:nowrap;" +
+      "transform:translate(-50%,-50%)";  // centred on its point
     layer.appendChild(div);
     return div;
   }));
@@ -520,8 +521,8 @@ _VIEWS_SCRIPT = """
       (view.labels || []).forEach((label, j) => {
         point.copy(world(label.point)).project(camera);
         const div = elements[k][j];
-        div.style.left = (px + (point.x + 1) / 2 * pw + 2) + "px";
-        div.style.top = (size.y - py - ph + (1 - point.y) / 2 * ph - 8) + "px";
+        div.style.left = (px + (point.x + 1) / 2 * pw) + "px";
+        div.style.top = (size.y - py - ph + (1 - point.y) / 2 * ph) + "px";
       });
       for (const [object, visible] of saved) object.visible = visible;
     });
