@@ -496,6 +496,10 @@ def _cmd_plan(args) -> int:
     outputs = check_outputs(
         {"--out": out, "--html": args.html}, {"--object": args.object, "--hand": args.hand}
     )
+    if not 0 <= args.validate <= 10_000:
+        raise CommandError(
+            f"--validate must be from 0 to 10000 (grasps hold-tested), got {args.validate}"
+        )
     if not 1 <= args.top <= 10_000:
         raise CommandError(
             f"--top must be from 1 to 10000 (grasps reported and written), got {args.top}"
@@ -508,6 +512,7 @@ def _cmd_plan(args) -> int:
         time_budget=args.time_budget,
         mu=args.mu,
         progress=_bar(not args.quiet),
+        validate=args.validate,
     )
     if not args.quiet:
         print(file=sys.stderr)
@@ -543,6 +548,7 @@ def _cmd_plan(args) -> int:
             "palm_quaternion": pin.SE3ToXYZQUAT(g.palm_pose)[3:].tolist(),
             "q": g.q.tolist(),
             "fingers": g.finger_status,
+            "held": g.held,
         }
         for k, g in enumerate(top)
     ]
@@ -844,6 +850,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--top", type=int, default=10, help="how many grasps to report and write")
     plan.add_argument("--time-budget", type=_seconds, default=None, help="stop after this long [s]")
     plan.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    plan.add_argument(
+        "--validate",
+        type=int,
+        default=0,
+        help="run the hold test (DexGraspBench's protocol, Pinocchio) on this many best grasps "
+        "and rank the held ones first",
+    )
     plan.add_argument(
         "--out",
         default=None,

@@ -219,6 +219,14 @@ def test_validate_runs_the_hold_test_and_ranks_held_grasps_first():
         again = pg.simulate_hold(scene, g, engine="mujoco")
         assert again.held == g.held
         assert g.displacement == pytest.approx(again.max_translation, abs=1e-12)
+    # A plan grid's tiles say which grasps held (and nothing for those not tested).
+    from pingrasp.viz.viewer import _tile_label
+
+    for rank, g in enumerate(plan.grasps):
+        label = _tile_label(rank, g)
+        assert label.startswith(f"#{rank + 1}  epsilon {g.epsilon:.4f} N")
+        assert ("held: yes" in label) == (g.held is True)
+        assert ("held: no" in label) == (g.held is False)
     with pytest.raises(pg.InvalidInputError, match="validate_engine"):
         plan_grasps(scene, n_samples=2, validate=1, validate_engine="bullet")
 
