@@ -230,7 +230,7 @@ def test_an_empty_or_wrongly_scaled_scene_explains_itself(tmp_path):
     assert any("--scale 0.001" in n for n in notes) and any("nothing touches" in n for n in notes)
     for note in notes:
         assert _html.escape(note, quote=True) in html
-    (tmp_path / "cube_small.stl").write_text(stl(cube(0.002)))
+    (tmp_path / "cube_small.stl").write_text(stl(cube(0.001)))
     with pytest.warns(UserWarning, match="across"):
         tiny = scene_notes(pg.load_scene(tmp_path / "cube_small.stl"), [])
     assert any("--scale" in n for n in tiny) and len(tiny) == 2

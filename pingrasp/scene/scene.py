@@ -108,6 +108,9 @@ PLACEMENT_CLEARANCE = 2e-3
 #: Density used for the inertia of a bare mesh object [kg/m^3].
 MESH_DENSITY = 1000.0
 
+#: The colour of a bare mesh object: the shipped objects' blue (RGBA, 0-1).
+MESH_COLOUR = (0.2, 0.5, 0.8, 1.0)
+
 #: Extents [m] outside which a mesh probably is in the wrong unit (a warning names ``scale``).
 MESH_EXTENT_WARNING = (0.005, 2.0)
 
@@ -356,6 +359,7 @@ def _mesh_object(path: Path, free: bool, scale: float, mass: float | None, densi
         gmodel = pin.GeometryModel()
         gobj = pin.GeometryObject("object_0", joint, frame, pin.SE3.Identity(), mesh, str(path))
         gobj.meshScale = np.full(3, scale)
+        gobj.meshColor = np.array(MESH_COLOUR)
         gmodel.addGeometryObject(gobj)
         geometries.append(gmodel)
     return model, geometries[0], geometries[1]

@@ -45,12 +45,11 @@ from .._validation import check_positive
 from ..core.contact import Contact, ContactModel
 from ..errors import PingraspError, ViewerError
 from ..planning.planner import PlannedGrasp
-from ..scene.scene import HandGrasp
+from ..scene.scene import MESH_EXTENT_WARNING, HandGrasp
 
 __all__ = [
     "MIN_BALL_SHARE",
     "OBJECT_COLOUR",
-    "PLAUSIBLE_RADIUS",
     "SERVER_START_TIMEOUT",
     "TILE_LABEL_PX",
     "GraspViewer",
@@ -222,25 +221,24 @@ def _aim_camera(
 #: The object's colour in every picture: the shipped objects' blue, semi-transparent so that the
 #: contacts behind it and the forces inside it show (RGBA, 0-1).
 OBJECT_COLOUR = (0.2, 0.5, 0.8, 0.45)
-#: Objects whose bounding-sphere radius is outside this range get a note naming ``--scale`` [m].
-PLAUSIBLE_RADIUS = (0.005, 2.0)
 _FOV = 75.0  # meshcat's default camera, the one the demo page opens with [deg]
 _TEAL, _MAGENTA, _HULL, _BALL = 0x00B3B3, 0xE0119D, 0x3366CC, 0xFF2020
 
 
 def scene_notes(scene, contacts: Sequence[Contact]) -> list[str]:
     """What a picture of ``scene`` with these contacts must say when it would otherwise look empty:
-    no contact, or an object whose size suggests the wrong units (:data:`PLAUSIBLE_RADIUS`)."""
+    no contact, or an object whose size (twice its bounding-sphere radius) is outside
+    :data:`~pingrasp.scene.scene.MESH_EXTENT_WARNING`, which suggests the wrong units."""
     notes = []
-    radius = scene.object_radius
-    low, high = PLAUSIBLE_RADIUS
-    if radius < low or radius > high:
+    size = 2.0 * scene.object_radius
+    low, high = MESH_EXTENT_WARNING
+    if size < low or size > high:
         hint = (
             "a mesh in millimetres? pass --scale 0.001 (load_scene(..., scale=0.001))"
-            if radius > high
+            if size > high
             else "a mesh in metres drawn too small? check --scale (load_scene(..., scale=))"
         )
-        notes.append(f"the object's radius is {radius:.4g} m, outside {low:g}-{high:g} m: {hint}")
+        notes.append(f"the object is {size:.4g} m across, outside {low:g}-{high:g} m: {hint}")
     if not contacts:
         notes.append(
             "nothing touches the object: no contact, no force (move the hand with --pose, or "
