@@ -60,7 +60,7 @@ def _normal_rows(contacts):
     return np.array(rows)
 
 
-def _solve(q, A, b, cones):
+def _solve(q, A, b, cones, almost=False):
     solver_settings = clarabel.DefaultSettings()
     solver_settings.verbose = False
     solver_settings.tol_gap_abs = solver_settings.tol_gap_rel = 1e-10
@@ -70,13 +70,16 @@ def _solve(q, A, b, cones):
         sp.csc_matrix((n, n)), q, sp.csc_matrix(A), b, cones, solver_settings
     )
     solution = solver.solve()
-    assert str(solution.status) == "Solved", solution.status
+    assert str(solution.status) in (("Solved", "AlmostSolved") if almost else ("Solved",)), (
+        solution.status
+    )
     return np.array(solution.x)
 
 
-def clarabel_gauge(contacts) -> float:
+def clarabel_gauge(contacts, almost=False) -> float:
     """The exact gauge as an SOCP: min lambda with sum_i G_i g_i - lambda c = -c,
-    sum_i g_in = lambda, g in the cones (c the mean of the sections' centres)."""
+    sum_i g_in = lambda, g in the cones (c the mean of the sections' centres). ``almost`` accepts
+    Clarabel's "AlmostSolved" (near the boundary, where its interior-point steps stall)."""
     G = pg.grasp_map(contacts)
     centre = np.mean([np.r_[c.normal, np.cross(c.point, c.normal)] for c in contacts], axis=0)
     N = _normal_rows(contacts).sum(axis=0)
@@ -86,7 +89,7 @@ def clarabel_gauge(contacts) -> float:
     cone_rows, cones = _cone_rows(contacts)
     A = np.vstack([A_eq, np.hstack([cone_rows, np.zeros((len(cone_rows), 1))])])
     b = np.r_[b_eq, np.zeros(len(cone_rows))]
-    x = _solve(np.r_[np.zeros(size), 1.0], A, b, [clarabel.ZeroConeT(7), *cones])
+    x = _solve(np.r_[np.zeros(size), 1.0], A, b, [clarabel.ZeroConeT(7), *cones], almost)
     return float(x[-1])
 
 
@@ -316,7 +319,7 @@ def test_the_kernel_declines_nothing_it_cannot_bound():
 def _without_fast_path(monkeypatch):
     from pingrasp.analysis import cones
 
-    monkeypatch.setattr(cones, "_polished_gauge", lambda *args: None)
+    monkeypatch.setattr(cones, "_polished_gauge", lambda *args: (None, None))
 
 
 def test_the_barrier_and_polish_decide_as_the_polytope_does(monkeypatch):
@@ -336,7 +339,7 @@ def test_the_barrier_and_polish_decide_as_the_polytope_does(monkeypatch):
 
     def counted(*args):
         out = original(*args)
-        decided.append(out is not None)
+        decided.append(out[0] is not None)
         return out
 
     monkeypatch.setattr(cones, "_polished_gauge", counted)
@@ -376,7 +379,7 @@ def test_faces_that_hold_a_whole_disc_are_polished_too():
         _, u, s, weights, _ = gauge_barrier(A, B, middle, 1e-7, 400)
         shares = np.linalg.norm(np.einsum("kij,j->ki", B, u), axis=1) / (s - A @ u)
         has_disc = bool(np.any((weights > 1e-3) & (shares < 0.99)))
-        polished = cones._polished_gauge(contacts, table, middle, float(scale), 1e-10)
+        polished, _ = cones._polished_gauge(contacts, table, middle, float(scale), 1e-10)
         inside += has_disc
         certified += has_disc and polished is not None
         if polished is not None:
@@ -384,3 +387,63 @@ def test_faces_that_hold_a_whole_disc_are_polished_too():
             assert t_low <= t_high + 1e-15 and t_high - t_low <= 1e-10 * max(1.0, t_low)
             assert 1.0 / t_high == pytest.approx(clarabel_gauge(contacts), abs=1e-8)
     assert inside >= 5 and certified == inside
+
+
+def critical_friction(contacts, low=0.01, high=3.0):
+    """The friction at which the exact gauge of these contacts is 1 (bisected by Clarabel, an
+    independent conic solver, to 1e-10), or None when they are force closure at no friction."""
+
+    def gauge(mu):
+        return clarabel_gauge([pg.Contact(c.oMc, c.model, mu) for c in contacts], almost=True)
+
+    if not gauge(high) < 1.0 or gauge(low) < 1.0:
+        return None
+    while high - low > 1e-10:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if gauge(middle) >= 1.0 else (low, middle)
+    return 0.5 * (low + high)
+
+
+def test_ridges_of_the_boundary_are_decided_without_the_polytope(monkeypatch):
+    # At a grasp's critical friction about half of the optimal directions are not unique (a
+    # ridge): the polish's system is singular there. The ridge bracket (an LP over exact section
+    # points, closed-form supports) must decide them, as the polytope does, and stay honest.
+    from pingrasp.analysis import _epa, cones
+
+    rng = np.random.default_rng(5)
+    ridges = []
+    original = cones._ridge_bracket
+
+    def counted(table, middle, u, tol):
+        out = original(table, middle, u, tol)
+        ridges.append(out)
+        return out
+
+    monkeypatch.setattr(cones, "_ridge_bracket", counted)
+    expand = _epa.expand
+    expanded = []
+    monkeypatch.setattr(_epa, "expand", lambda *a: expanded.append(1) or expand(*a))
+    seen = 0
+    for _ in range(12):
+        contacts = random_grasp(rng, 4, "point_friction", mu=0.5)
+        mu = critical_friction(contacts)
+        if mu is None:
+            continue
+        for factor, expected in ((1.0, "boundary"), (0.999, "not_force_closure")):
+            on = [pg.Contact(c.oMc, c.model, mu * factor) for c in contacts]
+            ridges.clear()
+            expanded.clear()
+            result = pg.force_closure(on, cone="exact")
+            assert result.status == expected, (factor, result.status)
+            if ridges and ridges[-1] is not None:
+                seen += 1
+                assert not expanded  # decided by the bracket alone
+                t_low, t_high, _ = ridges[-1]
+                truth = 1.0 / clarabel_gauge(on, almost=True)
+                assert t_low <= truth * (1 + 1e-8) and truth <= t_high * (1 + 1e-8)
+                if expected == "boundary":
+                    assert abs(result.margin) <= 1e-6 and t_high - t_low <= 4e-6
+                else:  # the separating wrench: every section's support in it is negative
+                    u = np.asarray(result.unresisted_wrench)
+                    assert (cone_support(cone_table(on), -u) < 0.0).all()
+    assert seen >= 4, seen

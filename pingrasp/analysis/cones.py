@@ -29,10 +29,12 @@ frame about its normal changes nothing here: the tangent axes never enter.
   cones (:mod:`pingrasp.analysis._cone_gauge`); the bracket :math:`t_{low} \\le t^\\star \\le
   t_{high}` is then certified here in closed form: the upper end is the support of every section
   at that u, the lower end non-negative weights on exact points of the sections that put
-  :math:`(1 - t_{low}) \\bar c` in :math:`P_1` (the internal forces are read from them). Where the
-  two do not meet to ``EXACT_TOL`` (a flat set, or a ridge of the boundary where the optimal u is
-  not unique) the compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode)
-  decides instead, bracketing :math:`t^\\star` between a point of a polytope of exact support
+  :math:`(1 - t_{low}) \\bar c` in :math:`P_1` (the internal forces are read from them). On a
+  ridge of the boundary (the optimal u not unique, the polish's system singular) a second bracket
+  (:func:`_ridge_bracket`: the compiled simplex's gauge over exact section points, refined by
+  column generation, against closed-form supports) decides "boundary" or "not force closure"
+  when it is certain at ``tol``. Where neither settles it (a flat set; a force-closure ridge) the
+  compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode) decides, bracketing :math:`t^\\star` between a point of a polytope of exact support
   points inside :math:`P_1` and :math:`h(n) / n^T r` for its facet normal n. Force closure when
   :math:`1 - 1/t_{low}` > ``tol``; not force closure when :math:`1 - 1/t_{high} < -`\\ ``tol``, with
   the separating wrench u, :math:`\\min_{w \\in P_1} u^T w = -h_{P_1}(-u) > 0`, checked in closed
@@ -45,8 +47,8 @@ frame about its normal changes nothing here: the tangent axes never enter.
 
 Cost (``benchmarks/bench_cones.py``, random grasps of 3, 4 and 8 contacts): a closure takes about
 2 ms (the barrier's 40-70 Newton steps and the polish take a tenth of it; the rest is Python), up
-to 4 ms, and where the polytope decides (about half of the 4-contact grasps put exactly on the
-boundary) up to 12 ms; an epsilon 4 to 25 ms (the polytope builds thousands of 6-D facets near a
+to 4 ms, boundary grasps included (about half of the 4-contact grasps put exactly on the boundary
+sit on a ridge, and the ridge bracket settles them in 1.4-2 ms; the polytope took 3-11 ms); an epsilon 4 to 25 ms (the polytope builds thousands of 6-D facets near a
 curved boundary), against about 1 ms for the 8-edge pyramids. The pyramids stay the default;
 ``cone="exact"`` asks for these.
 """
@@ -180,7 +182,15 @@ def exact_closure(
     n = len(contacts)
     p, nrm = table[:, :3], table[:, 3:6]
     middle = np.concatenate([nrm.sum(axis=0), np.cross(p, nrm).sum(axis=0)]) / n
-    polished = _polished_gauge(contacts, table, middle, s, kernel_tol)
+    polished, u_barrier = _polished_gauge(contacts, table, middle, s, kernel_tol)
+    if polished is None and u_barrier is not None:
+        # A ridge, where the polish's system is singular: the verdict may still be certain from an
+        # LP over exact section points (the compiled simplex) and the barrier's direction.
+        ridge = _ridge_bracket(table, middle, u_barrier, tol)
+        if ridge is not None:
+            t_low, t_high, normal = ridge
+            bounds = ExactBounds(t_low, t_high, normal, 0, 0)
+            return _open_outcome(table, normal, centre, scale, t_low, t_high, tol), None, bounds
     if polished is not None:
         t_low, t_high, normal, forces = polished
         bounds = ExactBounds(t_low, t_high, normal, 0, 0)
@@ -251,7 +261,7 @@ def _polished_gauge(
     middle: np.ndarray,
     scale: float,
     kernel_tol: float,
-) -> tuple[float, float, np.ndarray, np.ndarray | None] | None:
+) -> tuple[tuple[float, float, np.ndarray, np.ndarray | None] | None, np.ndarray | None]:
     r"""The ray bracket by the barrier and the polish (:mod:`pingrasp.analysis._cone_gauge`),
     certified here in closed form, or None where it does not certify to ``kernel_tol`` (the
     expanding polytope decides then).
@@ -264,20 +274,24 @@ def _polished_gauge(
     force 1 N, strictly inside the cones when t > 1.
 
     Returns:
-        ``(t_low, t_high, u / |u|, stacked internal forces or None)``.
+        ``((t_low, t_high, u / |u|, stacked internal forces or None) or None, u)``, u the
+        barrier's last direction (None where it has none).
     """
     from ._cone_gauge import OK as GAUGE_OK
     from ._cone_gauge import cone_rows, gauge_barrier, polish, tangents
 
     if not np.linalg.norm(middle) > 1e-9:
-        return None  # the centre is (nearly) the origin: the polytope's special case
+        return None, None  # the centre is (nearly) the origin: the polytope's special case
     A, B, owner, signs = cone_rows(table)
     try:
         status, u, gap, weights, _ = gauge_barrier(A, B, middle, _BARRIER_GAP, _BARRIER_STEPS)
     except np.linalg.LinAlgError:  # a flat set: the Newton system is singular
-        return None
-    if status != GAUGE_OK or not np.all(np.isfinite(u)):
-        return None
+        return None, None
+    if not np.all(np.isfinite(u)):
+        return None, None
+    u_barrier = u.copy()  # any direction on the plane serves the ridge bracket: it is checked
+    if status != GAUGE_OK:  # e.g. a Newton system singular at a ridge, near the end
+        return None, u_barrier
     active = np.flatnonzero(weights > _ACTIVE_SHARE * weights.max())
     start = weights[active] / weights[active].sum()
     status, u, beta, phi, inside, t = polish(
@@ -285,14 +299,14 @@ def _polished_gauge(
     )
     denominator = -float(middle @ u)
     if not denominator > 0.0 or not np.all(np.isfinite(u)):
-        return None
+        return None, u_barrier
     t_high = 1.0 + float(cone_support(table, u).max()) / denominator
     if (
         status != GAUGE_OK
         or not beta.min() >= 0.0
         or not abs(t_high - t) <= kernel_tol * max(1.0, abs(t))
     ):
-        return None
+        return None, u_barrier
     # Each contact's force and torsion (scaled), from its cones' weights: at the friction limit
     # the support point n + mu v_t / |v_t| in closed form, inside it the disc point n + mu T tau.
     n = len(contacts)
@@ -321,15 +335,80 @@ def _polished_gauge(
     if not inside_cones.all() or not np.abs(total - (1.0 - t) * middle).max() <= 1e-12 * max(
         1.0, abs(t)
     ):
-        return None
+        return None, u_barrier
     torsion /= scale
     normal = u / np.linalg.norm(u)
     if not t > 1.0:
-        return t, t_high, normal, None
+        return (t, t_high, normal, None), u_barrier
     forces = (1.0 - 1.0 / t) * nrm / n + forces / t
     torsion /= t
     blocks = [_local(c, f, twist) for c, f, twist in zip(contacts, forces, torsion, strict=True)]
-    return t, t_high, normal, np.concatenate(blocks)
+    return (t, t_high, normal, np.concatenate(blocks)), u_barrier
+
+
+#: Rounds of the ridge bracket: each adds the section points that support the LP's last dual.
+_RIDGE_ROUNDS = 6
+
+
+def _ridge_bracket(
+    table: np.ndarray, middle: np.ndarray, u: np.ndarray, tol: float
+) -> tuple[float, float, np.ndarray] | None:
+    r"""A bracket :math:`t_{low} \le t^\star \le t_{high}` that decides "boundary" or "not force
+    closure" where the polish could not (a ridge: the optimal u is not unique), or None.
+
+    The lower end is the gauge of the origin in the polytope of exact section points (the compiled
+    simplex of the pyramid closure, :func:`pingrasp.analysis._kernels.batch_gauge`): each point
+    :math:`w_k(d) = a_k + B_k^T B_k d / \|B_k d\|` that supports a cone in a direction d, with its
+    mirror image through its contact's section centre, the same number of points per contact so
+    that their mean is :math:`\bar c` and the LP's ray is the exact one; inside :math:`P_1`, its
+    gauge is at least the exact one. The upper end is the closed-form support at the barrier's u
+    and at each LP dual. Each round adds the points that support the last dual (column
+    generation). Decided when the two margins :math:`1 - 1/t` are both within ``tol`` of 0
+    ("boundary": the exact margin is too) or the upper one below ``-tol``; a force-closure verdict
+    is left to the polytope, which also gives the internal forces.
+    """
+    from ._cone_gauge import cone_rows
+    from ._kernels import OK, batch_gauge
+
+    A, B, owner, _ = cone_rows(table)
+    p, nrm = table[:, :3], table[:, 3:6]
+    centres = np.concatenate([nrm, np.cross(p, nrm)], axis=1)  # (n, 6)
+    # Two cone slots per contact (a soft finger's two cones; a point contact's one, twice).
+    slots = np.concatenate([np.flatnonzero(owner == i)[[0, -1]] for i in range(len(table))])
+
+    def upper(d: np.ndarray) -> float:
+        down = -float(middle @ d)
+        return 1.0 + float(cone_support(table, d).max()) / down if down > 0.0 else np.inf
+
+    t_high = upper(u)
+    best = u
+    columns = []
+    direction = u
+    for _ in range(_RIDGE_ROUNDS):
+        Bd = np.einsum("kri,i->kr", B[slots], direction)
+        length = np.linalg.norm(Bd, axis=1)
+        lift = np.where(
+            length[:, None] > 0.0, Bd / np.where(length > 0.0, length, 1.0)[:, None], 0.0
+        )
+        points = A[slots] + np.einsum("kri,kr->ki", B[slots], lift)
+        mirrors = 2.0 * centres[owner[slots]] - points
+        columns += [points, mirrors]
+        W = np.concatenate(columns).T[None]
+        status, beta, y = batch_gauge(W)
+        if status[0] != OK:
+            return None
+        gauge = float(beta[0].sum())
+        t_low = 1.0 / gauge if gauge > 0.0 else np.inf
+        direction = -y[0] / np.linalg.norm(y[0]) if np.linalg.norm(y[0]) > 0 else u
+        t_dual = upper(direction)
+        if t_dual < t_high:
+            t_high, best = t_dual, direction
+        low, high = 1.0 - 1.0 / t_low, 1.0 - 1.0 / t_high
+        if high < -tol or (low >= -tol and high <= tol):
+            return t_low, t_high, best / np.linalg.norm(best)
+        if low > tol:
+            return None  # force closure: the polytope certifies it, with the internal forces
+    return None
 
 
 def _flat() -> GaugeOutcome:
