@@ -9,14 +9,16 @@ not, torque scale 1 / 5 cm), in milliseconds per grasp:
   (Clarabel, ``min lambda`` over the cones; see ``tests/test_cones.py``), built once per grasp
   and solved in the same run, and beside the 8-edge pyramid (``cone="pyramid"``);
 * ``ferrari_canny(cone="exact")`` (L1) beside the 8-edge pyramid and the 64-edge pyramid
-  (about 1e-3 from the exact value), for the force-closure grasps.
+  (about 1e-3 from the exact value), for the force-closure grasps, at the default certified
+  bracket (1e-10 of the set's size) and at ``rel_gap=1e-4`` (still a certified lower bound).
 
 A last cell puts 4- and 8-contact grasps on the boundary (mu bisected to the friction at which
 the exact gauge is 1, to 1e-12), where a closure must end in ``"boundary"`` as fast as anywhere.
 
 The verdicts of pingrasp and Clarabel must agree wherever neither is within 1e-6 of the boundary,
 and the margins to 1e-6. The last line (``--json``) holds the medians and the worst cells; the
-issue's targets are ``exact_epsilon_vs_pyramid`` <= 3 and ``exact_closure_ms_max`` <= 5.
+issue's targets are ``exact_epsilon_vs_pyramid`` <= 3 and ``exact_closure_ms_max`` <= 5; the first
+is met at the relaxed gap (``exact_epsilon_relaxed_vs_pyramid``), not at 1e-10.
 """
 
 from __future__ import annotations
@@ -51,6 +53,10 @@ def grasps(rng: np.random.Generator, n: int, mu: float, count: int) -> list[list
     return out
 
 
+#: The looser bracket of the relaxed epsilon column (``ferrari_canny(rel_gap=)``) [-].
+RELAXED_GAP = 1e-4
+
+
 def critical_friction(contacts: list[pg.Contact]) -> float | None:
     """The friction coefficient at which the grasp's exact gauge is 1 (bisection), or None."""
 
@@ -79,15 +85,20 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print the numbers as a JSON line")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    warm = grasps(rng, 4, 0.5, 1)[0]
-    pg.force_closure(warm, cone="exact")
-    pg.ferrari_canny(warm, cone="exact")
+    # Warm every path once (kernels loaded, qhull imported) on a force-closure grasp of its own.
+    warm = next(g for g in grasps(np.random.default_rng(99), 8, 0.8, 20) if pg.force_closure(g))
+    for cone in ("exact", "pyramid"):
+        pg.force_closure(warm, cone=cone)
+        pg.ferrari_canny(warm, cone=cone)
+    pg.ferrari_canny(warm, cone="exact", rel_gap=RELAXED_GAP)
+    pg.ferrari_canny(warm, cone_edges=64)
     clarabel_gauge(warm)
     rows, agree = [], True
-    closure_all, epsilon_ratio = [], []
+    closure_all, epsilon_ratio, relaxed_ratio = [], [], []
     for n in (3, 4, 8):
         for mu in (0.3, 0.8):
             exact_ms, socp_ms, pyramid_ms, eps_ms, eps8_ms, eps64_ms = [], [], [], [], [], []
+            gap_ms = []
             closures = 0
             for contacts in grasps(rng, n, mu, args.grasps):
                 result, ms = timed(pg.force_closure, contacts, cone="exact")
@@ -102,6 +113,9 @@ def main() -> None:
                 if result.is_force_closure:
                     closures += 1
                     eps_ms.append(timed(pg.ferrari_canny, contacts, cone="exact")[1])
+                    gap_ms.append(
+                        timed(pg.ferrari_canny, contacts, cone="exact", rel_gap=RELAXED_GAP)[1]
+                    )
                     eps8_ms.append(timed(pg.ferrari_canny, contacts)[1])
                     eps64_ms.append(timed(pg.ferrari_canny, contacts, cone_edges=64)[1])
             closure_all += exact_ms
@@ -117,17 +131,20 @@ def main() -> None:
             if eps_ms:
                 row |= {
                     "exact_epsilon_ms": float(np.median(eps_ms)),
+                    "exact_epsilon_relaxed_ms": float(np.median(gap_ms)),
                     "pyramid8_epsilon_ms": float(np.median(eps8_ms)),
                     "pyramid64_epsilon_ms": float(np.median(eps64_ms)),
                 }
                 epsilon_ratio.append(np.median(eps_ms) / np.median(eps8_ms))
+                relaxed_ratio.append(np.median(gap_ms) / np.median(eps8_ms))
             rows.append(row)
             print(
                 f"{n} contacts, mu {mu}: {closures:2d}/{args.grasps} closure | closure "
                 f"exact {row['exact_closure_ms']:6.2f} ms (max {row['exact_closure_ms_max']:6.1f})"
                 f", Clarabel {row['clarabel_ms']:5.2f}, pyramid {row['pyramid_closure_ms']:5.2f}"
                 + (
-                    f" | epsilon exact {row['exact_epsilon_ms']:6.2f} ms, pyramid 8 "
+                    f" | epsilon exact {row['exact_epsilon_ms']:6.2f} ms "
+                    f"({row['exact_epsilon_relaxed_ms']:5.2f} at rel_gap {RELAXED_GAP:g}), pyramid 8 "
                     f"{row['pyramid8_epsilon_ms']:5.2f}, 64 {row['pyramid64_epsilon_ms']:6.2f}"
                     if eps_ms
                     else ""
@@ -155,6 +172,7 @@ def main() -> None:
         "boundary_share": boundary_statuses.count("boundary") / len(boundary_statuses),
         "exact_closure_ms_max": float(np.max(closure_all)),
         "exact_epsilon_vs_pyramid": float(np.max(epsilon_ratio)),
+        "exact_epsilon_relaxed_vs_pyramid": float(np.max(relaxed_ratio)),
         "verdicts_agree": bool(agree),
     }
     if args.json:

@@ -447,3 +447,35 @@ def test_ridges_of_the_boundary_are_decided_without_the_polytope(monkeypatch):
                     u = np.asarray(result.unresisted_wrench)
                     assert (cone_support(cone_table(on), -u) < 0.0).all()
     assert seen >= 4, seen
+
+
+def test_a_looser_gap_keeps_epsilon_certified_and_the_verdicts_unchanged():
+    # rel_gap trades the bracket's width for time; epsilon stays a certified lower bound (the
+    # conic solver reaches at least that far in every direction) and the upper bound is reached
+    # along the weakest direction. The pyramids' shortcuts (inscribed force closure, a separator
+    # that also separates the exact cones) must agree with the exact closure test on every grasp.
+    rng = np.random.default_rng(9)
+    grasps = [random_grasp(rng, n, "point_friction", mu=mu) for n in (3, 4, 8) for mu in (0.3, 0.8)]
+    grasps = grasps * 4
+    rng2 = np.random.default_rng(10)
+    measured = 0
+    for contacts in grasps:
+        contacts = [pg.Contact(c.oMc, c.model, float(rng2.uniform(0.2, 1.0))) for c in contacts]
+        loose = pg.ferrari_canny(contacts, cone="exact", rel_gap=1e-4)
+        closure = pg.force_closure(contacts, cone="exact")
+        assert (loose.epsilon > 0.0) == closure.is_force_closure
+        if loose.epsilon == 0.0:
+            continue
+        measured += 1
+        tight = pg.ferrari_canny(contacts, cone="exact")
+        s = loose.torque_scale
+        assert loose.epsilon <= tight.epsilon * (1 + 1e-9) <= loose.upper_bound * (1 + 1e-9)
+        # The gap is relative to the set's size: its largest section's (1 + mu)(1 + s |p|).
+        size = max((1 + c.mu) * (1 + s * np.linalg.norm(c.point)) for c in contacts)
+        assert loose.upper_bound - loose.epsilon <= 1e-4 * size * (1 + 1e-9)
+        reach = clarabel_reach(contacts, loose.weakest_wrench, s, "L1")
+        assert loose.epsilon * (1 - 1e-7) <= reach <= loose.upper_bound * (1 + 1e-7)
+    assert measured >= 8
+    for bad in (0.0, 1e-13, 0.1, float("nan"), "1e-4"):
+        with pytest.raises((pg.InvalidInputError, pg.InvalidTypeError)):
+            pg.ferrari_canny(grasps[0], cone="exact", rel_gap=bad)

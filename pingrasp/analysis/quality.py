@@ -21,6 +21,7 @@ from .._qp import DEFAULT_SETTINGS, SolverSettings
 from .._validation import (
     check_bool,
     check_edge_count,
+    check_positive,
     check_settings,
     check_tolerance,
 )
@@ -38,7 +39,7 @@ from ._hull import (
     minkowski_vertices,
 )
 from .closure import MARGIN_TOL, RANK_TOL
-from .cones import exact_closure, exact_epsilon
+from .cones import EXACT_TOL, cone_support, cone_table, exact_closure, exact_epsilon
 from .conventions import CONVENTIONS, GRASPIT_QHULL, ObjectExtent, peer_epsilon, peer_wrenches
 
 __all__ = [
@@ -107,6 +108,7 @@ def ferrari_canny(
     extent: ObjectExtent | None = None,
     soft_finger_radius: float | None = None,
     cone: str = "pyramid",
+    rel_gap: float = EXACT_TOL,
 ) -> EpsilonResult:
     """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
 
@@ -147,6 +149,11 @@ def ferrari_canny(
             axes at all (:mod:`pingrasp.analysis.cones`): rotating a contact frame about its
             normal cannot change it. ``cone_edges`` is then unused; planar grasps are exact
             already.
+        rel_gap: with ``cone="exact"``, how close the certified bracket ``[epsilon,
+            upper_bound]`` must close, relative to the wrench set's size [-] (from 1e-12 to
+            1e-2; default :data:`~pingrasp.analysis.cones.EXACT_TOL`). A looser gap is faster
+            (``benchmarks/bench_cones.py``: 1e-4 costs about a third of 1e-10) and ``epsilon``
+            stays a certified lower bound.
 
     Returns:
         An :class:`EpsilonResult`.
@@ -166,8 +173,11 @@ def ferrari_canny(
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     if cone not in CONES:
         raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
+    rel_gap = check_positive(rel_gap, "rel_gap", "[-]")
+    if not 1e-12 <= rel_gap <= 1e-2:
+        raise InvalidInputError(f"rel_gap must be from 1e-12 to 1e-2 [-], got {rel_gap!r}")
     if cone == "exact" and not planar:
-        return _exact_ferrari_canny(contacts, norm, torque_scale, tol, settings)
+        return _exact_ferrari_canny(contacts, norm, torque_scale, tol, settings, rel_gap)
     W, edges = wrench_set(contacts, cone_edges, planar, False)
     check_hull_size([E.shape[1] for E in edges], norm)
     outcome = closure_outcome(W, points, planar, settings, tol)
@@ -186,22 +196,49 @@ def ferrari_canny(
 
 
 def _exact_ferrari_canny(
-    contacts: list[Contact], norm: str, torque_scale: float, tol: float, settings: SolverSettings
+    contacts: list[Contact],
+    norm: str,
+    torque_scale: float,
+    tol: float,
+    settings: SolverSettings,
+    rel_gap: float = EXACT_TOL,
 ) -> EpsilonResult:
-    """:func:`ferrari_canny` with ``cone="exact"``: closure for the exact cones, then epsilon."""
+    """:func:`ferrari_canny` with ``cone="exact"``: closure for the exact cones, then epsilon.
+
+    The inscribed 8-edge pyramids decide first where they can, since their wrench set lies inside
+    the exact one (with the same centre, the mean of a regular pyramid's edges): pyramids in force
+    closure (margin above ``tol``) make the exact cones so too, and a pyramid separator u on which
+    every exact section's support is negative, :math:`h_i(-u) < 0` in closed form, makes the exact
+    grasp not force closure. Only the grasps between the two take the exact closure test
+    (:func:`~pingrasp.analysis.cones.exact_closure`, about 2 ms).
+    """
+    W, _ = wrench_set(contacts, 8, False, False)
+    points = np.array([c.oMc.translation for c in contacts])
+    pyramid = closure_outcome(W, points, False, settings, tol)
+    if pyramid.status == "force_closure":
+        return _exact_epsilon_result(contacts, norm, torque_scale, rel_gap)
+    unresisted = pyramid.separator
+    if unresisted is not None and cone_support(cone_table(contacts), -unresisted).max() < 0.0:
+        weakest = scale_torques(unresisted, 1.0 / torque_scale, False)
+        weakest = weakest / np.linalg.norm(weakest)
+        return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
     outcome, _, _ = exact_closure(contacts, tol)
     if outcome.status != "force_closure":
-        separator = outcome.separator
-        if separator is None:  # a flat set: the pyramids' rank test gives the unresisted wrench
-            W, _ = wrench_set(contacts, 8, False, False)
-            points = np.array([c.oMc.translation for c in contacts])
-            separator = closure_outcome(W, points, False, settings, tol).separator
+        # a flat set has no exact separator: the pyramids' rank test gives the unresisted wrench
+        separator = unresisted if outcome.separator is None else outcome.separator
         if separator is None:  # pragma: no cover - a flat set always has its normal
             raise SolverError("exact-cone closure", "EXACT_CONES_FLAT", 0, 0.0, 0.0)
         separator = scale_torques(separator, 1.0 / torque_scale, False)
         weakest = separator / np.linalg.norm(separator)
         return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
-    bounds = exact_epsilon(contacts, norm, torque_scale)
+    return _exact_epsilon_result(contacts, norm, torque_scale, rel_gap)
+
+
+def _exact_epsilon_result(
+    contacts: list[Contact], norm: str, torque_scale: float, rel_gap: float
+) -> EpsilonResult:
+    """Epsilon of the exact cones of a grasp known to be force closure, as an EpsilonResult."""
+    bounds = exact_epsilon(contacts, norm, torque_scale, rel_gap)
     return EpsilonResult(
         bounds.low,
         bounds.normal,
