@@ -262,3 +262,20 @@ def test_meshes_from_the_command_line_free_and_fixed(tmp_path, capsys):
         warnings.simplefilter("error")
         assert main(["analyze", "--object", str(path), "--convex", "--json"]) == 0
     assert __import__("json").loads(capsys.readouterr().out)["object_geometry"] == "convex hull"
+
+
+@pytest.mark.parametrize("name", ["allegro", "panda_gripper"])
+def test_a_hand_from_example_robot_data_names_the_extra_when_it_is_missing(name, monkeypatch):
+    import importlib.metadata
+
+    real = importlib.metadata.distribution
+
+    def missing(package):
+        if package == "example-robot-data":
+            raise importlib.metadata.PackageNotFoundError(package)
+        return real(package)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    with pytest.raises(pg.ModelError, match=rf"the {name} hand .*pingrasp\[hands\]"):
+        pg.load_hand(name)
+    assert pg.load_hand("three_finger").name == "three_finger"  # shipped in the package itself

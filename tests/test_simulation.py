@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from pingrasp.dynamics.simulation import ContactSimulator, SimContacts
-from pingrasp.errors import InvalidInputError, SimulationError
+from pingrasp.errors import InvalidInputError, InvalidTypeError, SimulationError
 from pingrasp.scene.scene import load_scene
 
 G = 9.81
@@ -167,9 +167,9 @@ def test_simulator_bad_input():
     model, geometry, q = box_on_plane()
     with pytest.raises(InvalidInputError, match="out of range"):
         ContactSimulator(model, geometry, [(0, 5)])
-    with pytest.raises(InvalidInputError, match=r"pinocchio\.Model"):
+    with pytest.raises(InvalidTypeError, match=r"pinocchio\.Model"):
         ContactSimulator("box", geometry, [(0, 1)])
-    with pytest.raises(InvalidInputError, match="GeometryModel"):
+    with pytest.raises(InvalidTypeError, match="GeometryModel"):
         ContactSimulator(model, None, [(0, 1)])
     for pair in [("a", "b"), (0, True), (0,), 3]:
         with pytest.raises(InvalidInputError, match="two geometry indices"):

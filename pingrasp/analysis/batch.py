@@ -498,8 +498,25 @@ class BatchForces(Sequence[ForceResult]):
         )
 
 
-def _empty_forces(num: int, m: int, d: int) -> BatchForces:
-    return BatchForces(
+@dataclass(eq=False)
+class _ForceColumns:
+    """The columns of a :class:`BatchForces` while a chunk fills them (the result is frozen)."""
+
+    feasible: np.ndarray
+    forces: np.ndarray
+    norm: np.ndarray
+    residual: np.ndarray
+    certificate: np.ndarray
+    solver_status: np.ndarray
+    iterations: np.ndarray
+    error: np.ndarray
+
+    def freeze(self) -> BatchForces:
+        return BatchForces(**{f.name: getattr(self, f.name) for f in fields(self)})
+
+
+def _empty_forces(num: int, m: int, d: int) -> _ForceColumns:
+    return _ForceColumns(
         feasible=np.zeros(num, dtype=bool),
         forces=np.full((num, m), np.nan),
         norm=np.full(num, np.nan),
@@ -636,10 +653,10 @@ def _forces_chunk(
         except SolverError as error:
             result = failed_forces(m, error)
         _store(out, index, result)
-    return out
+    return out.freeze()
 
 
-def _store(out: BatchForces, b: int, result: ForceResult) -> None:
+def _store(out: _ForceColumns, b: int, result: ForceResult) -> None:
     out.feasible[b] = result.feasible
     out.forces[b] = result.forces
     out.norm[b] = result.norm

@@ -43,8 +43,8 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from .._validation import as_array, check_friction, check_nonnegative, check_positive
-from ..errors import InvalidInputError, SimulationError
+from .._validation import as_array, check_friction, check_int, check_nonnegative, check_positive
+from ..errors import InvalidInputError, InvalidTypeError, SimulationError
 from ._kkt import solver_settings
 
 __all__ = ["ContactSimulator", "SimContacts", "SimStep"]
@@ -144,11 +144,9 @@ class ContactSimulator:
         damping: npt.ArrayLike = 0.0,
     ) -> None:
         if not isinstance(model, pin.Model):
-            raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+            raise InvalidTypeError("model", "a pinocchio.Model", model)
         if not isinstance(collision_model, pin.GeometryModel):
-            raise InvalidInputError(
-                f"collision_model must be a pinocchio.GeometryModel, got {type(collision_model).__name__}"
-            )
+            raise InvalidTypeError("collision_model", "a pinocchio.GeometryModel", collision_model)
         self.model = model
         self.data = model.createData()
         self.collision_model = collision_model
@@ -163,11 +161,7 @@ class ContactSimulator:
             raise InvalidInputError(f"solver must be 'admm' or 'pgs', got {solver!r}")
         self.solver = solver
         self.tol = check_positive(tol, "tol")
-        if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
-            raise InvalidInputError(f"max_iterations must be an int, got {max_iterations!r}")
-        if max_iterations < 1:
-            raise InvalidInputError(f"max_iterations must be >= 1, got {max_iterations!r}")
-        self.max_iterations = int(max_iterations)
+        self.max_iterations = check_int(max_iterations, "max_iterations", 1)
         nv, ngeom = model.nv, len(collision_model.geometryObjects)
         self.stiffness = self._gains(stiffness, "stiffness", nv)
         self.damping = self._gains(damping, "damping", nv)
@@ -366,7 +360,7 @@ class ContactSimulator:
         if contacts is None:
             contacts = self._detect()
         elif not isinstance(contacts, SimContacts):
-            raise InvalidInputError(f"contacts must be SimContacts, got {type(contacts).__name__}")
+            raise InvalidTypeError("contacts", "SimContacts (from detect)", contacts)
         k = len(contacts)
         if k == 0:
             v_next, impulses, velocities, iterations, residuals = (

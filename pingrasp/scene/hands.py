@@ -66,15 +66,17 @@ def models_dir() -> Path:
     )
 
 
-def _example_robot_data(relative: str) -> tuple[Path, Path]:
-    """(a file of example-robot-data, the folder that ``package://`` URIs resolve from)."""
+def _example_robot_data(relative: str, hand: str) -> tuple[Path, Path]:
+    """(a file of example-robot-data, the folder that ``package://`` URIs resolve from); a missing
+    package is an error that names the hand and the extra that installs it."""
     import importlib.metadata
 
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:
         raise ModelError(
-            "the Allegro hand comes from the example-robot-data package: pip install example-robot-data"
+            f"the {hand} hand comes from the example-robot-data package, which is not installed: "
+            'pip install "pingrasp[hands]" (or pip install example-robot-data)'
         ) from exc
     for entry in distribution.files or ():
         if str(entry).endswith(relative):
@@ -464,7 +466,7 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         shipped = _SHIPPED[spec]
         desc = {**shipped, **_read_description(description)}
         if "example_robot_data" in shipped:
-            path, package = _example_robot_data(shipped["example_robot_data"])
+            path, package = _example_robot_data(shipped["example_robot_data"], spec)
         else:
             path, package = models_dir() / shipped["urdf"], models_dir()
         name = spec
