@@ -6,10 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.optimize import brentq
+from scipy.optimize import nnls as scipy_nnls
 
 import pingrasp as pg
 from pingrasp.analysis._kernels import OK, batch_gauge
 from pingrasp.analysis.batch import batch_primitive_wrenches
+from pingrasp.core._wrench import condition, condition_dual, conditioning
 from pingrasp.core.grasp import batch_grasp_map
 
 from . import grasps
@@ -138,8 +140,27 @@ def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar
         ]
         C = pg.analysis._force_qp.block_halfspaces(contacts, 8, planar)
         assert _kkt_holds(G[b], C, wrench, kernel.forces[b])
-    for b in np.flatnonzero(~kernel.feasible):  # the same certificate as the solver of record
-        np.testing.assert_allclose(kernel.certificate[b], record.certificate[b], atol=1e-9)
+    infeasible = np.flatnonzero(~kernel.feasible)
+    # Where no forces exist the certificate is the compiled projection onto the dual cone (an
+    # NNLS): the certificate QP's own solution (unique: the QP is strongly convex). Checked against
+    # scipy's NNLS of the same projection (exact, to rounding) and against proxsuite's QP, the
+    # solver of record, to its accuracy (about 1e-6 on these degenerate active sets).
+    assert (kernel.solver_status[infeasible] == "KERNEL_CERTIFICATE").mean() >= 0.9
+    _, W = batch_primitive_wrenches(
+        points, normals, mu=0.5, model=model, torsion_mu=0.01, planar=planar
+    )
+    for b in infeasible:
+        centre, scale = conditioning(points[b])
+        W_s = condition(W[b], centre, scale, planar)
+        F_s = condition(wrench, centre, scale, planar)
+        alpha, _ = scipy_nnls(W_s, -F_s, maxiter=10_000)
+        u = condition_dual(F_s + W_s @ alpha, centre, scale, planar)
+        np.testing.assert_allclose(kernel.certificate[b], u / np.linalg.norm(u), atol=1e-12)
+        np.testing.assert_allclose(kernel.certificate[b], record.certificate[b], atol=1e-5)
+        # What the forces leave unbalanced, |W alpha + F|: scipy's exactly, proxsuite's roughly.
+        remainder = np.linalg.norm(W[b] @ alpha + wrench)
+        assert kernel.residual[b] == pytest.approx(remainder, rel=1e-9)
+        assert kernel.residual[b] == pytest.approx(record.residual[b], rel=1e-4)
 
 
 def test_kernel_forces_near_the_closure_boundary_and_at_huge_scale():

@@ -25,12 +25,14 @@ __all__ = [
     "block_diag",
     "block_halfspaces",
     "certificate_problem",
+    "certified",
     "cone_halfspaces",
     "daqp_forces",
     "daqp_forces_many",
     "failed_forces",
     "force_problem",
     "forces_result",
+    "kernel_certificates",
     "scaled_norms",
     "solve_forces",
 ]
@@ -245,6 +247,48 @@ CERTIFICATE_TOL = 1e-6
 FORCE_QP_ITERATIONS = 300
 
 
+def certified(
+    W_s: np.ndarray, F_s: np.ndarray, u_s: np.ndarray, feasibility_tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""Which candidate certificates u (..., d) of wrenches F (..., d) that no forces balance hold,
+    for primitive wrenches W (..., d, k), all conditioned: ``(holds (...), u / |u|)``.
+
+    A certificate holds when :math:`\|u\|` exceeds ``feasibility_tol`` :math:`\|F\|` (F is
+    farther from the cone than the tolerance), every primitive wrench has a component along
+    :math:`\hat u` of at least -:data:`CERTIFICATE_TOL` :math:`\|w_j\|`, and
+    :math:`F^T \hat u` exceeds the same threshold.
+    """
+    distance = np.linalg.norm(u_s, axis=-1)
+    threshold = feasibility_tol * np.linalg.norm(F_s, axis=-1)
+    unit = u_s / np.where(distance > 0.0, distance, 1.0)[..., None]
+    slack = np.einsum("...dk,...d->...k", W_s, unit) / np.maximum(
+        np.linalg.norm(W_s, axis=-2), 1e-300
+    )
+    holds = (
+        (distance > threshold)
+        & (slack.min(axis=-1) >= -CERTIFICATE_TOL)
+        & (np.einsum("...d,...d->...", F_s, unit) > threshold)
+    )
+    return holds, unit
+
+
+def kernel_certificates(
+    G_s: np.ndarray, edges: np.ndarray, F_s: np.ndarray, feasibility_tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Infeasibility certificates of many conditioned force problems (G_s (B, d, m), block edges
+    (B, m, k), F_s (B, d)) by the compiled projection onto the dual cone
+    (:func:`pingrasp.analysis._kernels.dual_cone_projections`, the certificate QP's solution):
+    ``(holds (B,), unit certificates u_s (B, d), multipliers alpha (B, k), NNLS changes (B,))``;
+    where one does not hold, the caller asks the certificate QP of record."""
+    from ._kernels import dual_cone_projections
+
+    W_s = G_s @ edges
+    changes, alpha = dual_cone_projections(W_s, F_s)
+    u_s = F_s + np.einsum("bdk,bk->bd", W_s, alpha)
+    holds, unit = certified(W_s, F_s, u_s, feasibility_tol)
+    return holds & (changes >= 0), unit, alpha, changes
+
+
 def block_edges(contacts: Sequence[Contact], cone_edges: int, planar: bool) -> np.ndarray:
     """Block-diagonal edges E (:math:`f = E\alpha`) of the contacts' friction cones."""
     return block_diag(contact_edge_list(contacts, cone_edges, planar=planar))
@@ -375,10 +419,30 @@ def solve_forces(
     F_s /= second
     magnitude = first * second
     if solver == "kernel":
+        from ._kernels import INFEASIBLE as KERNEL_INFEASIBLE
         from ._kernels import OK as KERNEL_OK
         from ._kernels import min_norm_forces_single
 
         status, x = min_norm_forces_single(G, centre, float(scale), C, F_s)
+        if status == KERNEL_INFEASIBLE:
+            if callable(edges):
+                edges = edges()
+            G_s = condition(G, centre, scale, planar)
+            holds, unit, alpha, changes = kernel_certificates(
+                G_s[None], edges[None], F_s[None], feasibility_tol
+            )
+            if holds[0]:
+                u = condition_dual(unit[0], centre, scale, planar)
+                f = magnitude * (edges @ alpha[0])
+                return ForceResult(
+                    feasible=False,
+                    forces=f,
+                    norm=_scaled_norm(f),
+                    residual=_scaled_norm(G @ f + external_wrench),
+                    certificate=u / np.linalg.norm(u),
+                    solver_status="KERNEL_CERTIFICATE",
+                    iterations=int(changes[0]),
+                )
         if status == KERNEL_OK:
             f = magnitude * x
             return ForceResult(
@@ -405,26 +469,20 @@ def solve_forces(
         edges = edges()
     W_s = G_s @ edges
     certificate = solve_qp(certificate_problem(W_s, F_s), settings)
-    distance = float(np.linalg.norm(certificate.x))
-    threshold = feasibility_tol * float(np.linalg.norm(F_s))
-    if distance > threshold:
-        u_s = certificate.x / distance
-        # The certificate must hold to CERTIFICATE_TOL, relative: every admissible wrench has a
-        # component along u of at least -CERTIFICATE_TOL |w|.
-        slack = (W_s.T @ u_s) / np.maximum(np.linalg.norm(W_s, axis=0), 1e-300)
-        if slack.min() >= -CERTIFICATE_TOL and F_s @ u_s > threshold:
-            u = condition_dual(u_s, centre, scale, planar)
-            u /= np.linalg.norm(u)
-            alpha = np.maximum(-certificate.z, 0.0)  # lower bounds are active: z <= 0
-            f = magnitude * (edges @ alpha)
-            return ForceResult(
-                feasible=False,
-                forces=f,
-                norm=_scaled_norm(f),
-                residual=_scaled_norm(G @ f + external_wrench),
-                certificate=u,
-                solver_status=certificate.status,
-                iterations=certificate.iterations,
-            )
+    holds, u_s = certified(W_s, F_s, certificate.x, feasibility_tol)
+    if holds:
+        u = condition_dual(u_s, centre, scale, planar)
+        u /= np.linalg.norm(u)
+        alpha = np.maximum(-certificate.z, 0.0)  # lower bounds are active: z <= 0
+        f = magnitude * (edges @ alpha)
+        return ForceResult(
+            feasible=False,
+            forces=f,
+            norm=_scaled_norm(f),
+            residual=_scaled_norm(G @ f + external_wrench),
+            certificate=u,
+            solver_status=certificate.status,
+            iterations=certificate.iterations,
+        )
     retry = dataclasses.replace(forces_qp, feasible_by_construction=True)
     return forces_result(G, external_wrench, solve_qp(retry, settings), magnitude, retry)

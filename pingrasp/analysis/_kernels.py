@@ -620,6 +620,41 @@ def batch_min_norm_forces(
     return _forces_serial(*args)
 
 
+# --- The infeasibility certificate: the projection onto the dual cone, by NNLS ---------------------
+#
+# Where no forces balance F, the certificate of record (pingrasp.analysis._force_qp:
+# certificate_problem) is u* = argmin |u - F|^2 / 2 s.t. W^T u >= 0. By Moreau's decomposition
+# u* = F + W a* with a* = argmin_{a >= 0} |W a + F| (W a* is the projection of -F onto the cone of
+# W): the same Lawson-Hanson NNLS, in finitely many steps, with E = W and e = -F.
+
+
+@njit(cache=True)
+def _projection_one(Wt, F, alpha, max_iter) -> int:
+    e = np.empty(F.shape[0])
+    for i in range(F.shape[0]):
+        e[i] = -F[i]
+    return _nnls(Wt, e, alpha, max_iter)
+
+
+@njit(cache=True)
+def _projections(Wt, F, max_iter):
+    B, k, _ = Wt.shape
+    changes = np.zeros(B, dtype=np.int64)
+    alpha = np.zeros((B, k))
+    for b in range(B):
+        changes[b] = _projection_one(Wt[b], F[b], alpha[b], max_iter)
+    return changes, alpha
+
+
+def dual_cone_projections(W: np.ndarray, F: np.ndarray, max_iter: int = 500):
+    r"""The multipliers of the projection of each F (B, d) onto the dual cone of W (B, d, k):
+    (passive-set changes (B,), -1 where the NNLS did not finish; alpha (B, k)), with
+    :math:`u^\star = F + W \alpha` the certificate and :math:`-W \alpha` the wrench the forces
+    :math:`E \alpha` apply."""
+    Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2), dtype=np.float64)
+    return _projections(Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter)
+
+
 # --- Closure with its certification, compiled: rank screen, simplex, certificate checks -----------
 #
 # The same tests as _gauge.degenerate_outcomes (its cheap screen) and _gauge.certify, per

@@ -41,7 +41,7 @@ from .._validation import (
     check_settings,
     check_tolerance,
 )
-from ..core._wrench import condition, conditioning
+from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import ContactModel, friction_cone_edges
 from ..core.grasp import batch_contact_rotations, batch_grasp_map, torque_rows
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
@@ -57,6 +57,7 @@ from ._force_qp import (
     daqp_forces_many,
     failed_forces,
     force_problem,
+    kernel_certificates,
     scaled_norms,
     solve_forces,
 )
@@ -562,7 +563,7 @@ def _forces_chunk(
         exist, or a solver limit) are decided one by one as in the one-grasp function; one that no
         solve decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
     """
-    from ._kernels import OK, batch_min_norm_forces
+    from ._kernels import INFEASIBLE, OK, batch_min_norm_forces
 
     model = ContactModel.parse(model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
@@ -597,12 +598,28 @@ def _forces_chunk(
     out = _empty_forces(num, m, d)
     run = magnitude > 0
     x = np.zeros((num, m))
+    certified = np.zeros(num, dtype=bool)
     if solver == "kernel":
         distinct = np.stack(C_all[:1] if not planar else C_all) if num else np.zeros((0, 0, m))
         which = np.zeros(num, dtype=np.int64) if not planar else np.arange(num)
         kernel_status, x = batch_min_norm_forces(G, centre, scale, distinct, which, F_s)
         done = run & (kernel_status == OK)
         out.solver_status[done] = "KERNEL_OPTIMAL"
+        # Where no forces exist, the certificate too comes from a compiled NNLS (the certificate
+        # QP's solution, by Moreau's decomposition); what it cannot certify goes on below.
+        certified = _kernel_infeasible(
+            out,
+            run & (kernel_status == INFEASIBLE),
+            G,
+            E_all,
+            F_s,
+            centre,
+            scale,
+            planar,
+            magnitude,
+            wrenches,
+            feasibility_tol,
+        )
     else:
         G_s = condition(G, centre, scale, planar)
         if solver == "daqp":
@@ -635,7 +652,7 @@ def _forces_chunk(
         out.norm[done] = scaled_norms(f)
         out.residual[done] = scaled_norms(residual)
         out.feasible[done] = True
-    for index in np.flatnonzero(~done).tolist():
+    for index in np.flatnonzero(~done & ~certified).tolist():
         # Infeasible, hard or a zero wrench: decided alone, with the certificate QP, as the
         # one-grasp function does.
         try:
@@ -654,6 +671,43 @@ def _forces_chunk(
             result = failed_forces(m, error)
         _store(out, index, result)
     return out.freeze()
+
+
+def _kernel_infeasible(
+    out: _ForceColumns,
+    which: np.ndarray,
+    G: np.ndarray,
+    E_all: list[np.ndarray],
+    F_s: np.ndarray,
+    centre: np.ndarray,
+    scale: np.ndarray,
+    planar: bool,
+    magnitude: np.ndarray,
+    wrenches: np.ndarray,
+    feasibility_tol: float,
+) -> np.ndarray:
+    """Certify the grasps ``which`` (B,) whose forces the kernel found do not exist, all at once
+    (:func:`~pingrasp.analysis._force_qp.kernel_certificates`), into ``out``: returns the mask of
+    those certified."""
+    done = np.zeros(len(which), dtype=bool)
+    index = np.flatnonzero(which)
+    if not len(index):
+        return done
+    G_s = condition(G[index], centre[index], scale[index], planar)
+    edges = np.stack([E_all[b] for b in index])
+    holds, unit, alpha, changes = kernel_certificates(G_s, edges, F_s[index], feasibility_tol)
+    index, unit, alpha, changes = index[holds], unit[holds], alpha[holds], changes[holds]
+    u = condition_dual(unit, centre[index], scale[index], planar)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    f = magnitude[index, None] * np.einsum("bmk,bk->bm", edges[holds], alpha)
+    out.forces[index] = f
+    out.norm[index] = scaled_norms(f)
+    out.residual[index] = scaled_norms(np.einsum("bij,bj->bi", G[index], f) + wrenches[index])
+    out.certificate[index] = u
+    out.solver_status[index] = "KERNEL_CERTIFICATE"
+    out.iterations[index] = changes
+    done[index] = True
+    return done
 
 
 def _store(out: _ForceColumns, b: int, result: ForceResult) -> None:
