@@ -4,14 +4,11 @@ the worst cell is the one reported."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
-PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_forces.py"
-spec = importlib.util.spec_from_file_location("bench_forces", PATH)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
+from .scripts import load
+
+bench = load("benchmarks/bench_forces.py")
 
 
 def test_small_run_agrees_with_the_daqp_loop_on_every_cell(capsys):

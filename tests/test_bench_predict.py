@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_predict.py"
-spec = importlib.util.spec_from_file_location("bench_predict", PATH)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
+from .scripts import load
+
+bench = load("benchmarks/bench_predict.py")
 
 
 def brute_auc(scores, labels):

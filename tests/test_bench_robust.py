@@ -3,14 +3,11 @@ perturbed sample, written independently) agree on every verdict and on the epsil
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
-PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_robust.py"
-spec = importlib.util.spec_from_file_location("bench_robust", PATH)
-bench = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench)
+from .scripts import load
+
+bench = load("benchmarks/bench_robust.py")
 
 
 def test_small_run_agrees_with_the_qhull_loop(capsys):

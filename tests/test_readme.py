@@ -124,13 +124,9 @@ def test_readme_object_set_example_runs(tmp_path, monkeypatch):
 def test_the_readme_pictures_were_drawn_by_the_code_as_it_is():
     # scripts/screenshots.py draws them and records the hash of every file that draws them; a
     # change to one of those files without drawing the pictures again fails here.
-    import importlib.util
+    from .scripts import load
 
-    spec = importlib.util.spec_from_file_location(
-        "screenshots", ROOT / "scripts" / "screenshots.py"
-    )
-    screenshots = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(screenshots)
+    screenshots = load("scripts/screenshots.py")
     kept = json.loads((ROOT / "docs" / "screenshots.json").read_text())
     now = screenshots.record()
     stale = [name for name, digest in now["sources"].items() if kept["sources"].get(name) != digest]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from types import SimpleNamespace
 from typing import overload
 
 import numpy as np
@@ -499,25 +500,10 @@ class BatchForces(Sequence[ForceResult]):
         )
 
 
-@dataclass(eq=False)
-class _ForceColumns:
-    """The columns of a :class:`BatchForces` while a chunk fills them (the result is frozen)."""
-
-    feasible: np.ndarray
-    forces: np.ndarray
-    norm: np.ndarray
-    residual: np.ndarray
-    certificate: np.ndarray
-    solver_status: np.ndarray
-    iterations: np.ndarray
-    error: np.ndarray
-
-    def freeze(self) -> BatchForces:
-        return BatchForces(**{f.name: getattr(self, f.name) for f in fields(self)})
-
-
-def _empty_forces(num: int, m: int, d: int) -> _ForceColumns:
-    return _ForceColumns(
+def _empty_forces(num: int, m: int, d: int) -> SimpleNamespace:
+    """The columns of a :class:`BatchForces`, to be filled by a chunk and then frozen
+    (``BatchForces(**vars(columns))``)."""
+    return SimpleNamespace(
         feasible=np.zeros(num, dtype=bool),
         forces=np.full((num, m), np.nan),
         norm=np.full(num, np.nan),
@@ -670,11 +656,11 @@ def _forces_chunk(
         except SolverError as error:
             result = failed_forces(m, error)
         _store(out, index, result)
-    return out.freeze()
+    return BatchForces(**vars(out))
 
 
 def _kernel_infeasible(
-    out: _ForceColumns,
+    out: SimpleNamespace,
     which: np.ndarray,
     G: np.ndarray,
     E_all: list[np.ndarray],
@@ -710,7 +696,7 @@ def _kernel_infeasible(
     return done
 
 
-def _store(out: _ForceColumns, b: int, result: ForceResult) -> None:
+def _store(out: SimpleNamespace, b: int, result: ForceResult) -> None:
     out.feasible[b] = result.feasible
     out.forces[b] = result.forces
     out.norm[b] = result.norm
