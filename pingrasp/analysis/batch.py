@@ -25,7 +25,7 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -71,7 +71,7 @@ from ._gauge import (
 )
 from ._hull import batch_hull_epsilon, check_hull_size
 from .closure import MARGIN_TOL, planar_edges
-from .conventions import CONVENTIONS, peer_epsilon
+from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
 from .quality import NORMS
 
@@ -757,16 +757,14 @@ def _batch_cones(
 CHUNK_SIZE = 4096
 
 
-def _check_options(name: str, options: dict, chunk, extra: set[str]) -> None:
-    """Every keyword of a batch function is one its chunk function (or the function) takes."""
+def _refuse_unknown(name: str, unknown: dict, function) -> None:
+    """A keyword that ``function`` does not take is an error naming the nearest one it does."""
     import inspect
 
-    parameters = inspect.signature(chunk).parameters
-    valid = {k for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY} | extra
-    valid |= {"executor", "chunk_size"}
-    for key in options:
-        if key not in valid:
-            raise UnknownOptionError(name, key, valid)
+    parameters = inspect.signature(function).parameters
+    valid = {k for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY}
+    for key in unknown:
+        raise UnknownOptionError(name, key, valid)
 
 
 def _chunks(num: int, chunk_size: int) -> list[slice]:
@@ -803,37 +801,75 @@ def score_grasps(
     points: npt.ArrayLike,
     inward_normals: npt.ArrayLike,
     *,
+    mu: float | npt.ArrayLike | None = None,
+    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    cone_edges: int = 8,
+    torque_scale: float | npt.ArrayLike | str = TORQUE_SCALE_RULE,
+    object_radius: float | None = None,
+    torsion_mu: float = 0.0,
+    planar: bool = False,
+    norm: str = "L1",
+    margin: bool = True,
+    epsilon: bool = True,
+    tol: float = MARGIN_TOL,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+    x_axes: npt.ArrayLike | None = None,
+    solver: str = "kernel",
+    convention: str = "pingrasp",
+    extent: ObjectExtent | None = None,
+    soft_finger_radius: float | None = None,
     executor=None,
     chunk_size: int = CHUNK_SIZE,
-    **options,
+    **unknown,
 ) -> GraspScores:
     """Closure, margin and epsilon of many grasps of one contact model, in bounded memory.
 
     The grasps are scored in chunks of ``chunk_size`` (serially, or on ``executor``); each chunk is
     a pure function of its arrays, so the scores are the same, bit for bit, however they are run.
-    ``options`` are those of :func:`_score_chunk`:
 
     Args:
         points: contact points in the object frame, shape (B, n, 3) [m].
         inward_normals: unit inward normals, shape (B, n, 3) [-].
+        mu: Coulomb friction coefficient [-], or one per grasp (B,) (required).
+        model, cone_edges, torque_scale, object_radius, torsion_mu, planar, norm, margin, epsilon,
+            tol, settings, x_axes, solver: as in :func:`_score_chunk`, which scores each chunk.
+        convention: ``"pingrasp"``, or a peer's epsilon (with ``extent``, ``soft_finger_radius``:
+            :mod:`pingrasp.analysis.conventions`).
         executor: None (serial), a ``concurrent.futures.Executor`` (e.g. ``ProcessPoolExecutor``) or
             a Dask ``distributed.Client``, to score the chunks in parallel.
         chunk_size: grasps per chunk.
-        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torque_scale``,
-            ``object_radius``, ``convention`` (with ``extent``, ``soft_finger_radius``: a
-            peer's epsilon, :mod:`pingrasp.analysis.conventions`), ``torsion_mu``,
-            ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``, ``settings``, ``solver`` (see
-            :func:`_score_chunk`).
+        **unknown: refused (:class:`~pingrasp.errors.UnknownOptionError`, naming the nearest
+            valid keyword): a misspelt option is never dropped.
 
     Returns:
         A :class:`GraspScores`.
     """
-    _check_options(
-        "score_grasps", options, _score_chunk, {"convention", "extent", "soft_finger_radius"}
-    )
+    _refuse_unknown("score_grasps", unknown, score_grasps)
+    options: dict[str, Any] = {
+        "model": model,
+        "cone_edges": cone_edges,
+        "torque_scale": torque_scale,
+        "object_radius": object_radius,
+        "torsion_mu": torsion_mu,
+        "planar": planar,
+        "norm": norm,
+        "margin": margin,
+        "epsilon": epsilon,
+        "tol": tol,
+        "settings": settings,
+        "solver": solver,
+        "x_axes": x_axes,
+        "convention": convention,
+        "extent": extent,
+        "soft_finger_radius": soft_finger_radius,
+    }
+    if mu is not None:
+        options["mu"] = mu
     x_axes = options.pop("x_axes", None)
     convention = options.pop("convention", "pingrasp")
-    peer_options = {k: options.pop(k) for k in ("extent", "soft_finger_radius") if k in options}
+    peer_options = {
+        k: value for k in ("extent", "soft_finger_radius") if (value := options.pop(k)) is not None
+    }
     if convention != "pingrasp":
         return _peer_scores(
             points, inward_normals, convention, options, peer_options, executor, chunk_size, x_axes
@@ -848,12 +884,14 @@ def score_grasps(
     )
     if "mu" not in options:
         raise InvalidInputError("score_grasps needs mu, the friction coefficient [-]")
-    mu = options.pop("mu")
-    if np.ndim(mu) != 0:  # one per grasp: chunked with the grasps
-        mu = as_float_array(mu, "mu")
-        if mu.shape != (points.shape[0],):
-            raise ShapeError("mu", f"a number or ({points.shape[0]},) (one per grasp)", mu.shape)
-    mus = [mu[p] for p in parts] if np.ndim(mu) != 0 else [mu] * len(parts)
+    friction: Any = options.pop("mu")
+    if np.ndim(friction) != 0:  # one per grasp: chunked with the grasps
+        friction = as_float_array(friction, "mu")
+        if friction.shape != (points.shape[0],):
+            raise ShapeError(
+                "mu", f"a number or ({points.shape[0]},) (one per grasp)", friction.shape
+            )
+    mus = [friction[p] for p in parts] if np.ndim(friction) != 0 else [friction] * len(parts)
     jobs = [(*job, scales[p], m) for job, p, m in zip(jobs, parts, mus, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _score_job(*jobs[0], **options)
@@ -928,9 +966,18 @@ def batch_optimal_contact_forces(
     inward_normals: npt.ArrayLike,
     external_wrenches: npt.ArrayLike,
     *,
+    mu: float | None = None,
+    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    cone_edges: int = 8,
+    torsion_mu: float = 0.0,
+    planar: bool = False,
+    feasibility_tol: float = 1e-6,
+    settings: SolverSettings = DEFAULT_SETTINGS,
+    x_axes: npt.ArrayLike | None = None,
+    solver: str = "kernel",
     executor=None,
     chunk_size: int = CHUNK_SIZE,
-    **options,
+    **unknown,
 ) -> BatchForces:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, in chunks (see :func:`score_grasps`).
 
@@ -939,16 +986,33 @@ def batch_optimal_contact_forces(
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
             wrench for all, shape (6,) [N, N m].
+        mu: Coulomb friction coefficient [-] (required).
+        model, cone_edges, torsion_mu, planar, feasibility_tol, settings, x_axes, solver: as in
+            :func:`_forces_chunk`, which solves each chunk.
         executor: None, a ``concurrent.futures.Executor`` or a Dask ``distributed.Client``.
         chunk_size: grasps per chunk.
-        **options: ``mu`` (required), ``model``, ``cone_edges``, ``torsion_mu``, ``planar``,
-            ``feasibility_tol``, ``settings``, ``solver`` (see :func:`_forces_chunk`).
+        **unknown: refused (:class:`~pingrasp.errors.UnknownOptionError`).
 
     Returns:
         A :class:`BatchForces` (arrays, and a sequence of one
         :class:`~pingrasp.analysis.forces.ForceResult` per grasp).
     """
-    _check_options("batch_optimal_contact_forces", options, _forces_chunk, set())
+    _refuse_unknown("batch_optimal_contact_forces", unknown, batch_optimal_contact_forces)
+    if mu is None:
+        raise InvalidInputError(
+            "batch_optimal_contact_forces needs mu, the friction coefficient [-]"
+        )
+    options: dict[str, Any] = {
+        "mu": mu,
+        "model": model,
+        "cone_edges": cone_edges,
+        "torsion_mu": torsion_mu,
+        "planar": planar,
+        "feasibility_tol": feasibility_tol,
+        "settings": settings,
+        "solver": solver,
+        "x_axes": x_axes,
+    }
     x_axes = options.pop("x_axes", None)
     jobs, parts = _split(points, inward_normals, x_axes, chunk_size)
     wrenches = as_array(

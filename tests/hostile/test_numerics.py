@@ -223,10 +223,18 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
     assert failed.failed == reference.solved and (~solved).sum() == failed.failed
     np.testing.assert_array_equal(failed.status[solved], reference.status[solved])
     assert np.isnan(failed.margin[~solved]).all() and not failed.is_force_closure[~solved].any()
+    # The compiled kernels decide every force problem (solved, or certified infeasible) without
+    # proxsuite, so starving it changes nothing; asked to go first, starved, it fails some, and
+    # those come back "failed" with NaN forces while the others keep their answers.
+    wrench = [0, 0, -1.0, 0, 0, 0]
+    kernels = pg.batch_optimal_contact_forces(points, normals, wrench, mu=0.5, settings=starved)
+    assert "failed" not in set(kernels.status) and (~kernels.feasible).any()
     forces = pg.batch_optimal_contact_forces(
-        points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5, settings=pg.SolverSettings(max_iter=1)
+        points, normals, wrench, mu=0.5, settings=starved, solver="proxsuite"
     )
     assert len(forces) == 30 and {r.status for r in forces} <= {"feasible", "infeasible", "failed"}
+    kept = forces.status != "failed"
+    np.testing.assert_array_equal(forces.feasible[kept], kernels.feasible[kept])
     assert any(r.status == "failed" for r in forces) and all(
         np.isnan(r.forces).all() for r in forces if r.status == "failed"
     )
