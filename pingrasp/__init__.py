@@ -35,7 +35,6 @@ from .analysis.robust import (
     RobustQuality,
     closure_tolerances,
     robust_quality,
-    robust_quality_in_scene,
 )
 from .core.contact import (
     Contact,
@@ -90,6 +89,7 @@ from .errors import (
 from .exchange import grasp_from_qpos, load_grasps, save_grasps
 from .geometry import surfaces as surfaces
 from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
+from .planning.robustness import robust_quality_in_scene
 from .planning.sampling import sample_contacts, surface_samples
 from .report import DynamicsCheck, GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS, Finger, Hand, load_hand

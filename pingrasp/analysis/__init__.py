@@ -59,7 +59,6 @@ from .robust import closure_tolerances as closure_tolerances
 from .robust import perturbed_grasps as perturbed_grasps
 from .robust import perturbed_object_poses as perturbed_object_poses
 from .robust import robust_quality as robust_quality
-from .robust import robust_quality_in_scene as robust_quality_in_scene
 
 __all__ = [
     "CERTIFICATE_TOL",
@@ -115,6 +114,5 @@ __all__ = [
     "positively_spans",
     "primitive_wrenches",
     "robust_quality",
-    "robust_quality_in_scene",
     "score_grasps",
 ]

@@ -48,6 +48,7 @@ from ..core.contact import Contact, ContactModel, check_contacts
 from ..core.grasp import grasp_map, planar_grasp_map
 from ..errors import InvalidInputError, ShapeError, SolverError
 from ._force_qp import block_halfspaces
+from ._gauge import RANK_TOL  # one rank threshold for every rank test
 
 __all__ = [
     "InternalForces",
@@ -56,9 +57,6 @@ __all__ = [
     "is_manipulable",
     "manipulability_ellipsoids",
 ]
-
-#: Relative singular-value threshold of the rank tests.
-RANK_TOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
