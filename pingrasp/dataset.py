@@ -47,6 +47,7 @@ from ._validation import (
     check_positive,
     check_seed,
 )
+from .analysis.batch import Executor
 from .errors import InvalidInputError, InvalidTypeError
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS
 
@@ -385,7 +386,7 @@ def plan_dataset(
     hand: str = "three_finger",
     grasps_per_object: int = 20,
     out: str | os.PathLike,
-    executor: Any = None,
+    executor: Executor | None = None,
     n_samples: int = 100,
     refine: int | None = None,
     seed: int = 0,

@@ -63,3 +63,47 @@ def test_nothing_opts_out_of_the_formatter():
         str(path.relative_to(ROOT)) for path in python_files() if marker in path.read_text()
     ]
     assert not offenders, offenders
+
+
+def unannotated_public_parameters() -> list[str]:
+    """Every parameter of a public function or method (named in a module's ``__all__``) that has
+    no type annotation, as ``module.function: parameter``."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import pingrasp
+
+    found, seen = [], set()
+    for info in pkgutil.walk_packages(pingrasp.__path__, "pingrasp."):
+        if info.name.rsplit(".", 1)[-1].startswith("_"):
+            continue
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", []):
+            value = getattr(module, name)
+            functions = []
+            if inspect.isfunction(value):
+                functions.append((f"{value.__module__}.{value.__qualname__}", value))
+            elif inspect.isclass(value) and value.__module__.startswith("pingrasp"):
+                for attribute, member in vars(value).items():
+                    own = getattr(member, "__qualname__", "").startswith(value.__qualname__ + ".")
+                    if (
+                        inspect.isfunction(member)
+                        and own
+                        and (attribute == "__init__" or not attribute.startswith("_"))
+                    ):
+                        functions.append((f"{value.__module__}.{member.__qualname__}", member))
+            for qualified, function in functions:
+                if qualified in seen or not qualified.startswith("pingrasp"):
+                    continue
+                seen.add(qualified)
+                for parameter in inspect.signature(function).parameters.values():
+                    if parameter.name in ("self", "cls"):
+                        continue
+                    if parameter.annotation is inspect.Parameter.empty:
+                        found.append(f"{qualified}: {parameter.name}")
+    return found
+
+
+def test_every_public_parameter_has_a_type():
+    assert unannotated_public_parameters() == []

@@ -22,10 +22,10 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
-from typing import Any, overload
+from typing import Any, Protocol, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -81,6 +81,7 @@ __all__ = [
     "STATUSES",
     "STATUS_REASONS",
     "BatchForces",
+    "Executor",
     "GraspScores",
     "batch_optimal_contact_forces",
     "batch_primitive_wrenches",
@@ -757,6 +758,13 @@ def _batch_cones(
 CHUNK_SIZE = 4096
 
 
+class Executor(Protocol):
+    """What runs chunks elsewhere: ``submit(fn, *args, **kwargs)`` returning a future with
+    ``result()`` (a ``concurrent.futures`` executor, or a Dask ``distributed.Client``)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any: ...
+
+
 def _refuse_unknown(name: str, unknown: dict, function) -> None:
     """A keyword that ``function`` does not take is an error naming the nearest one it does."""
     import inspect
@@ -818,9 +826,9 @@ def score_grasps(
     convention: str = "pingrasp",
     extent: ObjectExtent | None = None,
     soft_finger_radius: float | None = None,
-    executor=None,
+    executor: Executor | None = None,
     chunk_size: int = CHUNK_SIZE,
-    **unknown,
+    **unknown: object,
 ) -> GraspScores:
     """Closure, margin and epsilon of many grasps of one contact model, in bounded memory.
 
@@ -975,9 +983,9 @@ def batch_optimal_contact_forces(
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: npt.ArrayLike | None = None,
     solver: str = "kernel",
-    executor=None,
+    executor: Executor | None = None,
     chunk_size: int = CHUNK_SIZE,
-    **unknown,
+    **unknown: object,
 ) -> BatchForces:
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, in chunks (see :func:`score_grasps`).
 

@@ -37,6 +37,7 @@ perturbation within them loses closure (the Monte-Carlo radius is never below th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -47,7 +48,7 @@ from ..core.contact import ContactModel
 from ..core.grasp import batch_contact_rotations
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import InvalidInputError, ShapeError
-from .batch import CHUNK_SIZE, score_grasps
+from .batch import CHUNK_SIZE, Executor, score_grasps
 
 __all__ = [
     "DEXNET_DEFAULTS",
@@ -167,7 +168,7 @@ def robust_quality(
     object_radius: float | None = None,
     epsilon: bool = True,
     x_axes: npt.ArrayLike | None = None,
-    executor=None,
+    executor: Executor | None = None,
     chunk_size: int = CHUNK_SIZE,
 ) -> RobustQuality:
     """Probability of force closure and epsilon statistics of each grasp under perturbations.
@@ -205,7 +206,7 @@ def robust_quality(
     ]
     samples = check_int(samples, "samples", 1, MAX_SAMPLES)
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
-    options = dict(
+    options: dict[str, Any] = dict(
         model=model,
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,

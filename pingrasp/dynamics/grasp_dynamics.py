@@ -19,7 +19,7 @@ from .._validation import as_array, check_positive
 from ..core.contact import basis_rows
 from ..core.grasp import grasp_map
 from ..errors import DynamicsError, InvalidInputError
-from ..scene.scene import HandGrasp
+from ..scene.scene import HandGrasp, Scene, SceneContacts
 from ._kkt import solve_kkt, solver_settings
 
 __all__ = [
@@ -83,7 +83,11 @@ def _check_grasp_state(scene, q, v, tau):
 
 
 def grasp_dynamics(
-    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts
+    scene: Scene,
+    q: npt.ArrayLike,
+    v: npt.ArrayLike,
+    tau: npt.ArrayLike,
+    contacts: SceneContacts | HandGrasp,
 ) -> GraspDynamics:
     """Solve the grasp's equations of motion and contact constraint as one KKT system (MLS §6.2).
 
@@ -135,7 +139,11 @@ def grasp_dynamics(
 
 
 def pinocchio_contact_dynamics(
-    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts
+    scene: Scene,
+    q: npt.ArrayLike,
+    v: npt.ArrayLike,
+    tau: npt.ArrayLike,
+    contacts: SceneContacts | HandGrasp,
 ) -> GraspDynamics:
     """The same motion from Pinocchio's ``constraintDynamics`` with a 3-D point contact
     (``RigidConstraintModel(CONTACT_3D, ..., LOCAL)``) between each touching link and the object.
@@ -167,7 +175,13 @@ def pinocchio_contact_dynamics(
 
 
 def pinocchio_constraint_dynamics(
-    scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, contacts, *, tol: float = 1e-12
+    scene: Scene,
+    q: npt.ArrayLike,
+    v: npt.ArrayLike,
+    tau: npt.ArrayLike,
+    contacts: SceneContacts | HandGrasp,
+    *,
+    tol: float = 1e-12,
 ) -> GraspDynamics:
     """The same motion from Pinocchio 4's constraint API: a bilateral
     ``PointAnchorConstraintModel`` per contact, solved by ``ADMMConstraintSolver``.
@@ -235,7 +249,9 @@ def pinocchio_constraint_dynamics(
     return GraspDynamics(a[:-6], a[-6:], forces)
 
 
-def holding_torques(scene, q: npt.ArrayLike, contacts, forces: npt.ArrayLike) -> np.ndarray:
+def holding_torques(
+    scene: Scene, q: npt.ArrayLike, contacts: SceneContacts | HandGrasp, forces: npt.ArrayLike
+) -> np.ndarray:
     """The hand torques that hold a grasp still with contact forces f (static case of MLS §6.2).
 
     .. math::

@@ -285,7 +285,9 @@ class HoldResult:
     settings: HoldSettings = field(repr=False)
 
 
-def grasp_configurations(scene: Scene, grasp: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def grasp_configurations(
+    scene: Scene, grasp: HandGrasp | PlannedGrasp | npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(pregrasp, grasp, squeeze)`` as configurations of the scene (nq,), from a
     :class:`~pingrasp.HandGrasp`, a :class:`~pingrasp.PlannedGrasp` (its joints, the object at
     its palm pose) or a q (its stages by :meth:`~pingrasp.Scene.grasp_stages`).

@@ -24,11 +24,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .._validation import as_array, check_choice, check_edge_count, check_positive
 from ..core.grasp import grasp_map
 from ..errors import InvalidInputError, SolverError
-from ..scene.scene import Scene
+from ..planning.planner import PlannedGrasp
+from ..scene.scene import HandGrasp, Scene
 from ._engine import hand_gains, object_model
 from .hold import HOLD_DIRECTIONS, PUSH_NAMES, HoldSettings, grasp_configurations
 
@@ -73,7 +75,7 @@ def _pyramid_rows(mu: float, edges: int) -> np.ndarray:
 
 def hold_margin(
     scene: Scene,
-    grasp: object,
+    grasp: HandGrasp | PlannedGrasp | npt.ArrayLike,
     *,
     directions: object = None,
     settings: HoldSettings | None = None,

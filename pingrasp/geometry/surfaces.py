@@ -237,11 +237,11 @@ class Sphere(Surface):
     def __init__(self, radius: float) -> None:
         self.radius = check_positive(radius, "radius", "[m]")
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         r = self.radius
         return r * np.array([np.cos(u) * np.cos(v), np.cos(u) * np.sin(v), np.sin(u)])
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         r, cu, su, cv, sv = self.radius, np.cos(u), np.sin(u), np.cos(v), np.sin(v)
         return (
             r * np.array([-su * cv, -su * sv, cu]),
@@ -251,7 +251,7 @@ class Sphere(Surface):
             r * np.array([-cu * cv, -cu * sv, 0.0]),
         )
 
-    def inverse_chart(self, p):
+    def inverse_chart(self, p: np.ndarray) -> np.ndarray:
         p = as_array(p, (3,), "p")
         norm = float(np.linalg.norm(p))
         u = np.arcsin(np.clip(p[2] / norm, -1.0, 1.0)) if norm > 0 else 0.0
@@ -268,10 +268,10 @@ class Cylinder(Surface):
     def __init__(self, radius: float) -> None:
         self.radius = check_positive(radius, "radius", "[m]")
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         return np.array([u, self.radius * np.cos(v), self.radius * np.sin(v)])
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         r, cv, sv = self.radius, np.cos(v), np.sin(v)
         zero = np.zeros(3)
         return (
@@ -282,7 +282,7 @@ class Cylinder(Surface):
             np.array([0.0, -r * cv, -r * sv]),
         )
 
-    def inverse_chart(self, p):
+    def inverse_chart(self, p: np.ndarray) -> np.ndarray:
         p = as_array(p, (3,), "p")
         return self._check_on(p, np.array([p[0], np.arctan2(p[2], p[1])]))
 
@@ -299,11 +299,11 @@ class Torus(Surface):
         if self.r >= self.R:
             raise InvalidInputError(f"a torus needs r < R, got r = {self.r}, R = {self.R}")
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         ring = self.R + self.r * np.cos(u)
         return np.array([ring * np.cos(v), ring * np.sin(v), self.r * np.sin(u)])
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         R, r, cu, su, cv, sv = self.R, self.r, np.cos(u), np.sin(u), np.cos(v), np.sin(v)
         ring = R + r * cu
         return (
@@ -314,7 +314,7 @@ class Torus(Surface):
             np.array([-ring * cv, -ring * sv, 0.0]),
         )
 
-    def inverse_chart(self, p):
+    def inverse_chart(self, p: np.ndarray) -> np.ndarray:
         p = as_array(p, (3,), "p")
         v = np.arctan2(p[1], p[0])
         u = np.arctan2(p[2], np.hypot(p[0], p[1]) - self.R)
@@ -338,10 +338,10 @@ class Ellipsoid(Surface):
             ]
         )
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         return self.axes * np.array([np.cos(u) * np.cos(v), np.cos(u) * np.sin(v), np.sin(u)])
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         s = self.axes
         cu, su, cv, sv = np.cos(u), np.sin(u), np.cos(v), np.sin(v)
         return (
@@ -352,7 +352,7 @@ class Ellipsoid(Surface):
             s * np.array([-cu * cv, -cu * sv, 0.0]),
         )
 
-    def inverse_chart(self, p):
+    def inverse_chart(self, p: np.ndarray) -> np.ndarray:
         p = as_array(p, (3,), "p")
         q = p / self.axes
         u = np.arcsin(np.clip(q[2] / max(np.linalg.norm(q), 1e-300), -1.0, 1.0))
@@ -365,14 +365,14 @@ class Plane(Surface):
 
     name = "plane"
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         return np.array([u, v, 0.0])
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         zero = np.zeros(3)
         return np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), zero, zero, zero
 
-    def inverse_chart(self, p):
+    def inverse_chart(self, p: np.ndarray) -> np.ndarray:
         p = as_array(p, (3,), "p")
         return self._check_on(p, p[:2].copy())
 
@@ -417,10 +417,10 @@ class ChartSurface(Surface):
         self.step2 = check_positive(step2, "step2")
         self.name = name
 
-    def chart(self, u, v):
+    def chart(self, u: float, v: float) -> np.ndarray:
         return as_array(self._chart(u, v), (3,), "chart(u, v)")
 
-    def derivatives(self, u, v):
+    def derivatives(self, u: float, v: float) -> tuple[np.ndarray, ...]:
         c, h, k = self.chart, self.step, self.step2
         c_u = (c(u + h, v) - c(u - h, v)) / (2 * h)
         c_v = (c(u, v + h) - c(u, v - h)) / (2 * h)
@@ -430,7 +430,9 @@ class ChartSurface(Surface):
         c_uv = (c(u + k, v + k) - c(u + k, v - k) - c(u - k, v + k) + c(u - k, v - k)) / (4 * k**2)
         return c_u, c_v, c_uu, c_uv, c_vv
 
-    def inverse_chart(self, p, guess=None, iterations: int = 50):
+    def inverse_chart(
+        self, p: npt.ArrayLike, guess: npt.ArrayLike | None = None, iterations: int = 50
+    ) -> np.ndarray:
         """Gauss-Newton from ``guess`` (required: a user chart has no closed-form inverse)."""
         p = as_array(p, (3,), "p")
         if guess is None:

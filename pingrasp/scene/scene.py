@@ -32,6 +32,7 @@ from pathlib import Path
 
 import coal
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import (
@@ -765,7 +766,7 @@ class Scene:
             q[-7:] = pin.SE3ToXYZQUAT(self._object_pose)
         return q
 
-    def check_q(self, q: object) -> np.ndarray:
+    def check_q(self, q: npt.ArrayLike) -> np.ndarray:
         """q as an array, checked: shape (nq,), finite, the object's quaternion of unit norm (a
         free object), the hand's joints within their limits.
 
@@ -791,7 +792,7 @@ class Scene:
             )
         return q
 
-    def at(self, q: object) -> SceneState:
+    def at(self, q: npt.ArrayLike) -> SceneState:
         """The scene at q: one forward-kinematics and one distance pass, frozen.
 
         Raises:
@@ -817,7 +818,7 @@ class Scene:
         wMo = pin.SE3(data.oMf[self._object_frame_id])
         return SceneState(self, q, data, geometry_data, wMo, link_distances)
 
-    def _as_state(self, q_or_state: object) -> SceneState:
+    def _as_state(self, q_or_state: npt.ArrayLike | SceneState) -> SceneState:
         if isinstance(q_or_state, SceneState):
             if q_or_state.scene is not self:
                 raise InvalidInputError("that SceneState belongs to another scene")
@@ -868,7 +869,7 @@ class Scene:
         :mod:`pingrasp.core.scaling` for grasps of this object."""
         return float(np.linalg.norm(self._object_corners(), axis=1).max())
 
-    def gravity_wrench(self, q: object, gravity: float = 9.81) -> np.ndarray:
+    def gravity_wrench(self, q: npt.ArrayLike | SceneState, gravity: float = 9.81) -> np.ndarray:
         """The weight of the object as a wrench in the object frame (torque about its origin).
 
         .. math::
@@ -895,7 +896,7 @@ class Scene:
 
         return notebook_html(self, self.neutral())
 
-    def object_placement(self, q: object) -> pin.SE3:
+    def object_placement(self, q: npt.ArrayLike | SceneState) -> pin.SE3:
         """``wMo``: the object frame in the world at q (or a :class:`SceneState`)."""
         return self._as_state(q).wMo
 
@@ -903,7 +904,7 @@ class Scene:
 
     def contacts(
         self,
-        q: object,
+        q: npt.ArrayLike | SceneState,
         *,
         model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
@@ -1019,7 +1020,7 @@ class Scene:
 
     # --- clearing the open hand ----------------------------------------------------------------
 
-    def open_gap(self, q: object) -> float:
+    def open_gap(self, q: npt.ArrayLike | SceneState) -> float:
         """The least signed distance from the hand's collision geometries (fingers and palm) to the
         object at q, by coal [m]: negative when they overlap."""
         state = self._as_state(q)
@@ -1028,7 +1029,11 @@ class Scene:
         return float(min([*state.link_distances.values(), *palm]))
 
     def backed_off(
-        self, q: object, *, clearance: float = PLACEMENT_CLEARANCE, axis: object = None
+        self,
+        q: npt.ArrayLike,
+        *,
+        clearance: float = PLACEMENT_CLEARANCE,
+        axis: npt.ArrayLike | None = None,
     ) -> np.ndarray:
         """q with the free object moved back along ``axis`` (in the hand's root frame; default the
         hand's approach axis, from the palm to its default object centre) until the hand at q clears
@@ -1069,7 +1074,7 @@ class Scene:
 
     def close_hand(
         self,
-        q_open: object = None,
+        q_open: npt.ArrayLike | None = None,
         *,
         fingers: Sequence[str] | None = None,
         model: ContactModel | str = ContactModel.POINT_FRICTION,
@@ -1220,8 +1225,8 @@ class Scene:
 
     def grasp_stages(
         self,
-        q: object,
-        q_open: object = None,
+        q: npt.ArrayLike,
+        q_open: npt.ArrayLike | None = None,
         *,
         pregrasp_distance: float = PREGRASP_DISTANCE,
         squeeze_depth: float = SQUEEZE_DEPTH,
@@ -1308,7 +1313,9 @@ class Scene:
 
     # --- the hand Jacobian ---------------------------------------------------------------------
 
-    def hand_jacobian(self, q: object, contacts: SceneContacts | HandGrasp) -> np.ndarray:
+    def hand_jacobian(
+        self, q: npt.ArrayLike | SceneState, contacts: SceneContacts | HandGrasp
+    ) -> np.ndarray:
         """The hand Jacobian :math:`J_h` (MLS eq. 5.14): contact-frame velocities of the links.
 
         .. math::

@@ -37,6 +37,7 @@ import meshcat
 import meshcat.geometry as mg
 import meshcat.transformations as mt
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
@@ -45,7 +46,7 @@ from .._validation import check_positive
 from ..core.contact import Contact, ContactModel
 from ..errors import PingraspError, ViewerError
 from ..planning.planner import PlannedGrasp
-from ..scene.scene import MESH_EXTENT_WARNING, HandGrasp
+from ..scene.scene import MESH_EXTENT_WARNING, HandGrasp, Scene
 
 __all__ = [
     "MIN_BALL_SHARE",
@@ -170,7 +171,9 @@ def _arrow(length: float, radius: float) -> list[tuple[mg.Geometry, np.ndarray]]
     ]
 
 
-def draw_frame(node, homogeneous: np.ndarray, length: float, width: float | None = None) -> None:
+def draw_frame(
+    node: meshcat.Visualizer, homogeneous: np.ndarray, length: float, width: float | None = None
+) -> None:
     """Draw a frame (4 x 4 pose) at a meshcat node as three solid arrows, x red, y green, z blue
     (WebGL draws lines 1 px wide whatever their width: solid axes stay visible)."""
     width = length / 20 if width is None else width
@@ -183,7 +186,9 @@ def draw_frame(node, homogeneous: np.ndarray, length: float, width: float | None
             )
 
 
-def draw_path(node, points: np.ndarray, radius: float, colour: int = 0xCC2222) -> None:
+def draw_path(
+    node: meshcat.Visualizer, points: np.ndarray, radius: float, colour: int = 0xCC2222
+) -> None:
     """Draw a polyline (points (3, N)) at a meshcat node as a tube of cylinders ``radius`` thick."""
     for k in range(points.shape[1] - 1):
         a, b = points[:, k], points[:, k + 1]
@@ -225,7 +230,7 @@ _FOV = 75.0  # meshcat's default camera, the one the demo page opens with [deg]
 _TEAL, _MAGENTA, _HULL, _BALL = 0x00B3B3, 0xE0119D, 0x3366CC, 0xFF2020
 
 
-def scene_notes(scene, contacts: Sequence[Contact]) -> list[str]:
+def scene_notes(scene: Scene, contacts: Sequence[Contact]) -> list[str]:
     """What a picture of ``scene`` with these contacts must say when it would otherwise look empty:
     no contact, or an object whose size (twice its bounding-sphere radius) is outside
     :data:`~pingrasp.scene.scene.MESH_EXTENT_WARNING`, which suggests the wrong units."""
@@ -628,7 +633,7 @@ class GraspViewer:
     MAIN_VIEW = (0.0, 0.0, 0.68, 1.0)
     INSET_VIEW = (0.68, 0.45, 0.32, 0.55)
 
-    def __init__(self, scene, server: LocalMeshcatServer | None = None) -> None:
+    def __init__(self, scene: Scene, server: LocalMeshcatServer | None = None) -> None:
         self.scene = scene
         self._owns_server = server is None
         self.server = LocalMeshcatServer() if server is None else server
@@ -648,7 +653,12 @@ class GraspViewer:
             self.close()
             raise ViewerError(f"could not load the scene into meshcat: {exc}") from exc
 
-    def look_at(self, target: np.ndarray, distance: float, direction=(0.55, 0.45, 0.7)) -> None:
+    def look_at(
+        self,
+        target: np.ndarray,
+        distance: float,
+        direction: tuple[float, float, float] = (0.55, 0.45, 0.7),
+    ) -> None:
         """Aim the default camera at ``target`` (world) from ``distance`` [m] along ``direction``
         (the camera node's y-up axes: right, up, towards the viewer)."""
         _aim_camera(self.viewer, target, distance, direction)
@@ -849,7 +859,7 @@ TILE_LABEL_PX = 38
 
 
 def grid_html(
-    scene,
+    scene: Scene,
     grasps: Sequence[PlannedGrasp | HandGrasp | np.ndarray],
     *,
     columns: int | None = None,
@@ -984,7 +994,9 @@ def _tile_label(rank: int, grasp) -> str:
     return text
 
 
-def notebook_html(scene, q, contacts: Sequence[Contact] = (), *, hold: bool = False) -> str:
+def notebook_html(
+    scene: Scene, q: npt.ArrayLike, contacts: Sequence[Contact] = (), *, hold: bool = False
+) -> str:
     """The scene at q (with its contacts and, with ``hold``, the forces that hold the object
     against gravity) as an iframe whose ``srcdoc`` is the viewer's static page, for Jupyter's
     ``_repr_html_``. A meshcat server runs for the export only (on 127.0.0.1) and is stopped."""
@@ -1002,7 +1014,7 @@ def notebook_html(scene, q, contacts: Sequence[Contact] = (), *, hold: bool = Fa
             "holding forces": f"|f| = {result.norm:.3f} N" if result.feasible else "none exist",
         }
     with GraspViewer(scene) as viewer:
-        viewer.show(q, contacts, forces, info=info)
+        viewer.show(np.asarray(q, dtype=np.float64), contacts, forces, info=info)
         page = viewer.static_html()
     return (
         f'<iframe srcdoc="{_escape(page)}" style="width:100%;height:480px;border:none" '
