@@ -296,7 +296,7 @@ def grasp_from_qpos(
     for key in ("pregrasp_qpos", "squeeze_qpos"):
         scene.check_q(np.concatenate([stages[key][1], q[-7:]]))
     state = scene.at(q)
-    contacts = scene.contacts(state, mu=mu, on_penetration="report")
+    contacts = state.contacts(mu=mu, on_penetration="report")
     distances = [r.min_distance for r in state.geometry_data.distanceResults]
     radius = scene.object_radius
     epsilon, margin, status, closure = 0.0, 0.0, "too few contacts", False

@@ -234,9 +234,18 @@ def test_scene_states_are_frozen_and_queries_do_not_change_the_scene():
     assert first.wMo == again.wMo and first.link_distances == again.link_distances
     with pytest.raises(ValueError):
         first.q[0] = 1.0  # read-only
-    np.testing.assert_allclose(scene.gravity_wrench(first), scene.gravity_wrench(q0))
-    J = scene.hand_jacobian(scene.at(grasp.q), grasp)
+    # The state answers the queries; the scene's are shorthands for scene.at(q).query().
+    np.testing.assert_allclose(first.gravity_wrench(), scene.gravity_wrench(q0))
+    J = scene.at(grasp.q).hand_jacobian(grasp)
     np.testing.assert_array_equal(J, scene.hand_jacobian(grasp.q, grasp))
+    assert first.wMo.isApprox(scene.object_placement(q0))
+    assert first.open_gap() == scene.open_gap(q0)
+    found = scene.at(grasp.q).contacts(mu=0.5)
+    assert [c.point.tolist() for c in found.contacts] == [
+        c.point.tolist() for c in scene.contacts(grasp.q, mu=0.5).contacts
+    ]
+    with pytest.raises(pg.InvalidTypeError, match="answers its own queries"):
+        scene.contacts(first)  # a state is not a configuration
 
 
 def test_palm_pose_places_the_hand_relative_to_the_object():

@@ -25,14 +25,14 @@ def grasps():
 
 def clarabel_margin(scene, grasp, direction, tau, settings, edges=8) -> float:
     state = scene.at(grasp.q)
-    found = scene.contacts(state, mu=settings.mu, tol=2e-3, on_penetration="report")
+    found = state.contacts(mu=settings.mu, tol=2e-3, on_penetration="report")
     contacts = [
         pg.Contact(c.oMc, pg.ContactModel.POINT_FRICTION, settings.mu) for c in found.contacts
     ]
     n = len(contacts)
     G = pg.grasp_map(contacts)
     _, _, mass = object_model(scene, settings.object_mass)
-    J = scene.hand_jacobian(state, found)[:, : len(tau)]
+    J = state.hand_jacobian(found)[:, : len(tau)]
     push = state.wMo.rotation.T @ (mass * settings.push * np.asarray(direction, float))
     w = np.concatenate([push, np.cross(scene.object_inertia.lever, push)])
     size = 3 * n + 1
@@ -96,8 +96,8 @@ def test_the_limiting_forces_balance_the_push_inside_the_pyramids_and_torques(gr
         assert np.all(f[:, 2] >= -1e-9)
         assert np.all(np.linalg.norm(f[:, :2], axis=1) <= settings.mu * f[:, 2] + 1e-7)  # cones
         state = scene.at(grasp.q)
-        found = scene.contacts(state, mu=settings.mu, tol=2e-3, on_penetration="report")
-        J = scene.hand_jacobian(state, found)[:, : len(result.torque_limits)]
+        found = state.contacts(mu=settings.mu, tol=2e-3, on_penetration="report")
+        J = state.hand_jacobian(found)[:, : len(result.torque_limits)]
         assert np.all(np.abs(J.T @ f.ravel()) <= result.torque_limits + 1e-6)
         contacts = [pg.Contact(c.oMc, "point_friction", settings.mu) for c in found.contacts]
         k = int(result.per_direction.argmin())

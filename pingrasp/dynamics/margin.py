@@ -122,13 +122,13 @@ def hold_margin(
         names = [f"d{k}" for k in range(len(u))]
     _, q, squeeze = grasp_configurations(scene, grasp)
     state = scene.at(q)
-    found = scene.contacts(state, mu=settings.mu, tol=2e-3, on_penetration="report")
+    found = state.contacts(mu=settings.mu, tol=2e-3, on_penetration="report")
     if not found.contacts:
         raise InvalidInputError("the grasp has no contacts: nothing can resist a push")
     contacts = found.contacts  # point contacts with friction at settings.mu
     G = grasp_map(contacts)
     n = len(contacts)
-    J = scene.hand_jacobian(state, found)
+    J = state.hand_jacobian(found)
     model, _, mass = object_model(scene, settings.object_mass)
     nh = model.nv - 6
     J = J[:, :nh]

@@ -378,7 +378,7 @@ class _Planner:
         state = scene.at(grasp.q)
         holding = None
         if c.status == "force_closure":
-            holding = optimal_contact_forces(grasp.contacts, scene.gravity_wrench(state))
+            holding = optimal_contact_forces(grasp.contacts, state.gravity_wrench())
         nh = scene.model.nq - 7
         hand_q = np.array(grasp.q[:nh])
         return PlannedGrasp(

@@ -501,6 +501,140 @@ class SceneState:
         """The spatial Jacobian of a joint's body in the world frame (Pinocchio's WORLD), (6, nv)."""
         return pin.getJointJacobian(self.scene.model, self._jacobians, joint, pin.WORLD)
 
+    def gravity_wrench(self, gravity: float = 9.81) -> np.ndarray:
+        """The weight of the object as a wrench in the object frame (torque about its origin).
+
+        .. math::
+
+            F = \\begin{bmatrix} f \\\\ c \\times f \\end{bmatrix}, \\quad
+            f = R_{wo}^T (0, 0, -m g), \\quad c: \\text{centre of mass in o}
+
+        Args:
+            gravity: acceleration of gravity, along the world frame's -z [m/s^2].
+
+        Returns:
+            Shape (6,) [N, N m].
+        """
+        gravity = check_nonnegative(gravity, "gravity", "[m/s^2]")
+        inertia = self.scene.object_inertia
+        force = self.wMo.rotation.T @ np.array([0.0, 0.0, -inertia.mass * gravity])
+        return np.concatenate([force, np.cross(inertia.lever, force)])
+
+    def contacts(
+        self,
+        *,
+        model: ContactModel | str = ContactModel.POINT_FRICTION,
+        mu: float = 0.5,
+        torsion_mu: float = 0.0,
+        tol: float = CONTACT_TOL,
+        on_penetration: str = "raise",
+    ) -> SceneContacts:
+        """The contacts at this configuration, from coal distance queries.
+
+        Every finger geometry whose signed distance d to the object has :math:`|d| \\le` ``tol``
+        makes a contact at the witness point on the object's surface, with z along coal's normal
+        (the inward normal: the face normal, or at an edge or vertex the direction from the finger
+        to the nearest point). A box-shaped phalanx lying along a face gives up to
+        :data:`CONTACTS_PER_LINK` contacts: the witness point and the points of its surface (corners,
+        edge and face centres) that are also within ``tol``, at least :data:`CONTACT_SPACING` apart.
+
+        Args:
+            model: contact model of every contact.
+            mu: Coulomb friction coefficient [-].
+            torsion_mu: torsional friction coefficient [m].
+            tol: contact tolerance [m].
+            on_penetration: ``"raise"`` (a :class:`~pingrasp.errors.PenetrationError`) or
+                ``"report"`` (listed in ``penetrating``) for a link deeper than ``tol``.
+        """
+        model = ContactModel.parse(model)
+        mu = check_friction(mu, "mu")
+        torsion_mu = check_friction(torsion_mu, "torsion_mu")
+        tol = check_positive(tol, "tol", "[m]")
+        if on_penetration not in ("raise", "report"):
+            raise InvalidInputError(
+                f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"
+            )
+        scene, state = self.scene, self
+        contacts, fingers, links, joints = [], [], [], []
+        penetrating, colliding, touching = set(), set(), set()
+        tip_distance: dict[str, float] = {}
+        for link in scene._links:
+            d = state.link_distances[link.name]
+            if link.is_tip:
+                tip_distance[link.finger] = min(d, tip_distance.get(link.finger, np.inf))
+            if d > tol:
+                continue
+            if not link.is_tip:
+                colliding.add(link.finger)
+            if d < -tol:
+                if on_penetration == "raise":
+                    raise PenetrationError(link.finger, -d, tol, link.link)
+                penetrating.add(link.finger)
+                continue
+            touching.add(link.finger)
+            for point, normal in scene._link_contacts(state, link, tol):
+                contacts.append(Contact.from_point_normal(point, normal, model, mu, torsion_mu))
+                fingers.append(link.finger)
+                links.append(link.link)
+                joints.append(link.joint)
+        order = list(scene.hand.finger_names)
+        return SceneContacts(
+            contacts,
+            tuple(fingers),
+            tuple(links),
+            tuple(joints),
+            {f: tip_distance.get(f, np.inf) for f in order},
+            tuple(f for f in order if f not in touching and f not in penetrating),
+            tuple(f for f in order if f in penetrating),
+            tuple(f for f in order if f in colliding),
+        )
+
+    def open_gap(self) -> float:
+        """The least signed distance from the hand's collision geometries (fingers and palm) to the
+        object, by coal [m]: negative when they overlap."""
+        results = self.geometry_data.distanceResults
+        palm = [results[i].min_distance for i in self.scene._palm_pairs]
+        return float(min([*self.link_distances.values(), *palm]))
+
+    def hand_jacobian(self, contacts: SceneContacts | HandGrasp) -> np.ndarray:
+        """The hand Jacobian :math:`J_h` (MLS eq. 5.14): contact-frame velocities of the links.
+
+        .. math::
+
+            J_h = \\begin{bmatrix} B_{c_1}^T \\mathrm{Ad}^{-1}_{g_{w c_1}} J^s_{l_1} \\\\ \\vdots
+            \\end{bmatrix}, \\qquad J^s_{l_i}: \\text{Pinocchio's joint Jacobian in WORLD},
+
+        so that :math:`J_h \\dot q` stacks, for each contact, the components (selected by its wrench
+        basis) of the twist of the link-fixed frame that coincides with the contact frame, in
+        contact coordinates. The grasp constraint of a rigid grasp is :math:`J_h \\dot q = G^T V_o`.
+
+        Args:
+            contacts: the :class:`SceneContacts` or :class:`HandGrasp` of this scene.
+
+        Returns:
+            Array of shape (sum of m_i, nv); the columns of the object's free-flyer, if any, are zero.
+        """
+        if isinstance(contacts, HandGrasp):
+            contacts = contacts.scene_contacts
+        if not isinstance(contacts, SceneContacts):
+            raise InvalidTypeError(
+                "contacts",
+                "the SceneContacts or HandGrasp of this scene (it says which link each contact "
+                "belongs to; a list of Contact does not)",
+                contacts,
+            )
+        state, scene = self, self.scene
+        rows = []
+        for joint, contact in zip(contacts.joints, contacts.contacts, strict=True):
+            wMc = state.wMo * contact.oMc
+            J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
+            if scene.free_object:
+                J_c[:, -6:] = 0.0
+            rows.append(J_c[list(basis_rows(contact.model))])
+        if not rows:
+            return np.zeros((0, scene.model.nv))
+        return np.vstack(rows)
+
     def distance_result(self, geometry: int) -> coal.DistanceResult:
         return self.geometry_data.distanceResults[self.scene._object_pair[geometry]]
 
@@ -799,6 +933,13 @@ class Scene:
             InvalidInputError: q has the wrong size, is outside the joint limits, or its object
                 quaternion is not a unit one.
         """
+        if isinstance(q, SceneState):
+            raise InvalidTypeError(
+                "q",
+                "a configuration (a SceneState answers its own queries: state.contacts(), "
+                "state.gravity_wrench(), state.hand_jacobian(...), state.wMo)",
+                q,
+            )
         q = self.check_q(q).copy()
         q.setflags(write=False)
         return self._state(q)
@@ -817,17 +958,6 @@ class Scene:
         }
         wMo = pin.SE3(data.oMf[self._object_frame_id])
         return SceneState(self, q, data, geometry_data, wMo, link_distances)
-
-    def _as_state(self, q_or_state: npt.ArrayLike | SceneState) -> SceneState:
-        if isinstance(q_or_state, SceneState):
-            if q_or_state.scene is not self:
-                raise InvalidInputError("that SceneState belongs to another scene")
-            return q_or_state
-        return self.at(q_or_state)
-
-    def update(self, q: np.ndarray) -> SceneState:  # pragma: no cover - kept for old callers
-        """The :class:`SceneState` at q (the scene itself is no longer changed: use :meth:`at`)."""
-        return self.at(q)
 
     @property
     def object_frame_id(self) -> int:
@@ -869,26 +999,6 @@ class Scene:
         :mod:`pingrasp.core.scaling` for grasps of this object."""
         return float(np.linalg.norm(self._object_corners(), axis=1).max())
 
-    def gravity_wrench(self, q: npt.ArrayLike | SceneState, gravity: float = 9.81) -> np.ndarray:
-        """The weight of the object as a wrench in the object frame (torque about its origin).
-
-        .. math::
-
-            F = \\begin{bmatrix} f \\\\ c \\times f \\end{bmatrix}, \\quad
-            f = R_{wo}^T (0, 0, -m g), \\quad c: \\text{centre of mass in o}
-
-        Args:
-            q: configuration (it sets the object's orientation), or a :class:`SceneState`.
-            gravity: acceleration of gravity, along the world frame's -z [m/s^2].
-
-        Returns:
-            Shape (6,) [N, N m].
-        """
-        gravity = check_nonnegative(gravity, "gravity", "[m/s^2]")
-        rotation = self._as_state(q).wMo.rotation
-        force = rotation.T @ np.array([0.0, 0.0, -self.object_inertia.mass * gravity])
-        return np.concatenate([force, np.cross(self.object_inertia.lever, force)])
-
     def _repr_html_(self) -> str:
         """In Jupyter: the hand and the object at :meth:`neutral`, the viewer's static page in an
         iframe."""
@@ -896,15 +1006,11 @@ class Scene:
 
         return notebook_html(self, self.neutral())
 
-    def object_placement(self, q: npt.ArrayLike | SceneState) -> pin.SE3:
-        """``wMo``: the object frame in the world at q (or a :class:`SceneState`)."""
-        return self._as_state(q).wMo
-
     # --- contacts ------------------------------------------------------------------------------
 
     def contacts(
         self,
-        q: npt.ArrayLike | SceneState,
+        q: npt.ArrayLike,
         *,
         model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
@@ -912,66 +1018,27 @@ class Scene:
         tol: float = CONTACT_TOL,
         on_penetration: str = "raise",
     ) -> SceneContacts:
-        """The contacts at q (or a :class:`SceneState`), from coal distance queries.
-
-        Every finger geometry whose signed distance d to the object has :math:`|d| \\le` ``tol``
-        makes a contact at the witness point on the object's surface, with z along coal's normal
-        (the inward normal: the face normal, or at an edge or vertex the direction from the finger
-        to the nearest point). A box-shaped phalanx lying along a face gives up to
-        :data:`CONTACTS_PER_LINK` contacts: the witness point and the points of its surface (corners,
-        edge and face centres) that are also within ``tol``, at least :data:`CONTACT_SPACING` apart.
-
-        Args:
-            q: configuration [rad, m], or a :class:`SceneState`.
-            model: contact model of every contact.
-            mu: Coulomb friction coefficient [-].
-            torsion_mu: torsional friction coefficient [m].
-            tol: contact tolerance [m].
-            on_penetration: ``"raise"`` (a :class:`~pingrasp.errors.PenetrationError`) or
-                ``"report"`` (listed in ``penetrating``) for a link deeper than ``tol``.
-        """
-        model = ContactModel.parse(model)
-        mu = check_friction(mu, "mu")
-        torsion_mu = check_friction(torsion_mu, "torsion_mu")
-        tol = check_positive(tol, "tol", "[m]")
-        if on_penetration not in ("raise", "report"):
-            raise InvalidInputError(
-                f"on_penetration must be 'raise' or 'report', got {on_penetration!r}"
-            )
-        state = self._as_state(q)
-        contacts, fingers, links, joints = [], [], [], []
-        penetrating, colliding, touching = set(), set(), set()
-        tip_distance: dict[str, float] = {}
-        for link in self._links:
-            d = state.link_distances[link.name]
-            if link.is_tip:
-                tip_distance[link.finger] = min(d, tip_distance.get(link.finger, np.inf))
-            if d > tol:
-                continue
-            if not link.is_tip:
-                colliding.add(link.finger)
-            if d < -tol:
-                if on_penetration == "raise":
-                    raise PenetrationError(link.finger, -d, tol, link.link)
-                penetrating.add(link.finger)
-                continue
-            touching.add(link.finger)
-            for point, normal in self._link_contacts(state, link, tol):
-                contacts.append(Contact.from_point_normal(point, normal, model, mu, torsion_mu))
-                fingers.append(link.finger)
-                links.append(link.link)
-                joints.append(link.joint)
-        order = list(self.hand.finger_names)
-        return SceneContacts(
-            contacts,
-            tuple(fingers),
-            tuple(links),
-            tuple(joints),
-            {f: tip_distance.get(f, np.inf) for f in order},
-            tuple(f for f in order if f not in touching and f not in penetrating),
-            tuple(f for f in order if f in penetrating),
-            tuple(f for f in order if f in colliding),
+        """The contacts at q: ``self.at(q).contacts(...)`` (:meth:`SceneState.contacts`)."""
+        return self.at(q).contacts(
+            model=model, mu=mu, torsion_mu=torsion_mu, tol=tol, on_penetration=on_penetration
         )
+
+    def gravity_wrench(self, q: npt.ArrayLike, gravity: float = 9.81) -> np.ndarray:
+        """The object's weight at q: ``self.at(q).gravity_wrench(gravity)``
+        (:meth:`SceneState.gravity_wrench`) [N, N m]."""
+        return self.at(q).gravity_wrench(gravity)
+
+    def object_placement(self, q: npt.ArrayLike) -> pin.SE3:
+        """``wMo``, the object frame in the world at q: ``self.at(q).wMo``."""
+        return self.at(q).wMo
+
+    def hand_jacobian(self, q: npt.ArrayLike, contacts: SceneContacts | HandGrasp) -> np.ndarray:
+        """:math:`J_h` at q: ``self.at(q).hand_jacobian(contacts)`` (:meth:`SceneState.hand_jacobian`)."""
+        return self.at(q).hand_jacobian(contacts)
+
+    def open_gap(self, q: npt.ArrayLike) -> float:
+        """The open hand's least distance to the object at q: ``self.at(q).open_gap()`` [m]."""
+        return self.at(q).open_gap()
 
     def _link_contacts(
         self, state: SceneState, link: _Link, tol: float
@@ -1020,14 +1087,6 @@ class Scene:
 
     # --- clearing the open hand ----------------------------------------------------------------
 
-    def open_gap(self, q: npt.ArrayLike | SceneState) -> float:
-        """The least signed distance from the hand's collision geometries (fingers and palm) to the
-        object at q, by coal [m]: negative when they overlap."""
-        state = self._as_state(q)
-        results = state.geometry_data.distanceResults
-        palm = [results[i].min_distance for i in self._palm_pairs]
-        return float(min([*state.link_distances.values(), *palm]))
-
     def backed_off(
         self,
         q: npt.ArrayLike,
@@ -1054,7 +1113,7 @@ class Scene:
         if norm == 0.0:
             raise InvalidInputError(f"axis must be a non-zero 3-vector, got {direction.tolist()}")
         direction = direction / norm
-        state = self._as_state(q)
+        state = self.at(q)
         placements = state.geometry_data.oMg
         hand = [link.geometry for link in self._links] + list(self._palm)
         wMs = pin.SE3(placements[self._object_geom])
@@ -1312,48 +1371,6 @@ class Scene:
             active[index] = False
 
     # --- the hand Jacobian ---------------------------------------------------------------------
-
-    def hand_jacobian(
-        self, q: npt.ArrayLike | SceneState, contacts: SceneContacts | HandGrasp
-    ) -> np.ndarray:
-        """The hand Jacobian :math:`J_h` (MLS eq. 5.14): contact-frame velocities of the links.
-
-        .. math::
-
-            J_h = \\begin{bmatrix} B_{c_1}^T \\mathrm{Ad}^{-1}_{g_{w c_1}} J^s_{l_1} \\\\ \\vdots
-            \\end{bmatrix}, \\qquad J^s_{l_i}: \\text{Pinocchio's joint Jacobian in WORLD},
-
-        so that :math:`J_h \\dot q` stacks, for each contact, the components (selected by its wrench
-        basis) of the twist of the link-fixed frame that coincides with the contact frame, in
-        contact coordinates. The grasp constraint of a rigid grasp is :math:`J_h \\dot q = G^T V_o`.
-
-        Args:
-            q: configuration, or a :class:`SceneState`.
-            contacts: the :class:`SceneContacts` or :class:`HandGrasp` of this scene.
-
-        Returns:
-            Array of shape (sum of m_i, nv); the columns of the object's free-flyer, if any, are zero.
-        """
-        if isinstance(contacts, HandGrasp):
-            contacts = contacts.scene_contacts
-        if not isinstance(contacts, SceneContacts):
-            raise InvalidTypeError(
-                "contacts",
-                "the SceneContacts or HandGrasp of this scene (it says which link each contact "
-                "belongs to; a list of Contact does not)",
-                contacts,
-            )
-        state = self._as_state(q)
-        rows = []
-        for joint, contact in zip(contacts.joints, contacts.contacts, strict=True):
-            wMc = state.wMo * contact.oMc
-            J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
-            if self.free_object:
-                J_c[:, -6:] = 0.0
-            rows.append(J_c[list(basis_rows(contact.model))])
-        if not rows:
-            return np.zeros((0, self.model.nv))
-        return np.vstack(rows)
 
 
 def _default_pose(hand: Hand, name: str) -> pin.SE3:
