@@ -135,6 +135,14 @@ def test_bad_input_and_impossible_objects(tmp_path):
     assert empty.grasps == [] and "no force-closure grasp" in empty.reason
 
 
+def test_a_scene_carries_its_hand_and_another_one_is_refused():
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    with pytest.raises(pg.InvalidInputError, match="holds the 'parallel_jaw' hand"):
+        plan_grasps(scene, hand="allegro", n_samples=2, refine=0)
+    plan = plan_grasps(scene, hand="parallel_jaw", n_samples=2, refine=0)  # its own: fine
+    assert plan.closed + plan.skipped == 2
+
+
 def test_a_time_budget_stops_the_search_cleanly():
     plan = plan_grasps("box", n_samples=100_000, time_budget=0.5, seed=0)
     assert plan.stopped_by_budget and plan.closed + plan.skipped < 100_000

@@ -422,7 +422,7 @@ def _distinct(grasps: list[_Candidate], planner: _Planner) -> list[_Candidate]:
 def plan_grasps(
     scene_or_object: Scene | str,
     *,
-    hand: str = "three_finger",
+    hand: str | None = None,
     n_samples: int = 200,
     metric: str = "epsilon",
     seed: int = 0,
@@ -446,7 +446,8 @@ def plan_grasps(
     Args:
         scene_or_object: a :class:`~pingrasp.Scene` with a free object, or an object (a shipped
             name or a path; loaded with ``hand`` and ``free_object=True``).
-        hand: the hand, when an object is given.
+        hand: the hand, when an object is given (default ``"three_finger"``); with a scene, at
+            most its own hand's name (a scene carries its hand: another one is an error).
         n_samples: random approach poses closed in the sampling phase.
         metric: ``"epsilon"`` (Ferrari-Canny L1 at the object's torque scale) or ``"margin"``.
         seed: the random seed; the same seed gives the same plan (without a time budget).
@@ -493,6 +494,11 @@ def plan_grasps(
             raise InvalidInputError(
                 "plan_grasps needs a free object: load_scene(..., free_object=True)"
             )
+        if hand is not None and hand != scene.hand.name:
+            raise InvalidInputError(
+                f"hand={hand!r}, but the scene given holds the {scene.hand.name!r} hand: pass the "
+                "hand to load_scene, or give plan_grasps the object's name or path"
+            )
         given = [k for k, v in loading.items() if v != _LOADING_DEFAULTS[k]]
         if given:
             raise InvalidInputError(
@@ -500,6 +506,7 @@ def plan_grasps(
                 "to load_scene, or give plan_grasps the object's name or path"
             )
     else:
+        hand = "three_finger" if hand is None else hand
         scene = load_scene(scene_or_object, hand=hand, free_object=True, **loading)
     start = time.monotonic()
     deadline = start + (time_budget if time_budget is not None else math.inf)
