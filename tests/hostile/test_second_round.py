@@ -221,9 +221,9 @@ def test_impossible_meshes_are_refused_with_the_reason(tmp_path, vertices, faces
 
 
 def test_meshes_beyond_the_triangle_limit_are_refused(tmp_path, monkeypatch):
-    from pingrasp.scene import scene
+    from pingrasp.scene import _objects
 
-    monkeypatch.setattr(scene, "MAX_TRIANGLES", 3)
+    monkeypatch.setattr(_objects, "MAX_TRIANGLES", 3)
     path = obj_file(tmp_path / "thing.obj", TET_VERTICES, TET_FACES)
     with pytest.raises(pg.ModelError, match="has 4 triangles, more than 3: simplify it"):
         pg.load_scene(path)
