@@ -41,6 +41,15 @@ def main() -> None:
         pg.ferrari_canny(contacts)
         pg.ferrari_canny(contacts, cone="exact")
         pg.optimal_contact_forces(contacts, [0, 0, -9.81, 0, 0, 0])
+    # Forces that cannot exist (3 contacts at mu 0.3 rarely hold a weight): the infeasibility
+    # certificate's kernel, for a batch and for one grasp.
+    batch = pg.batch_optimal_contact_forces(points, normals, [0, 0, -9.81, 0, 0, 0], mu=0.3)
+    for b in np.flatnonzero(~batch.feasible)[:1]:
+        contacts = [
+            pg.Contact.from_point_normal(p, m, "point_friction", 0.3)
+            for p, m in zip(points[b], normals[b], strict=True)
+        ]
+        pg.optimal_contact_forces(contacts, [0, 0, -9.81, 0, 0, 0])
     scene = pg.load_scene("cylinder")
     grasp = scene.close_hand()
     pg.ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
