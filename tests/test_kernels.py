@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 from scipy.optimize import nnls as scipy_nnls
 
 import pingrasp as pg
-from pingrasp.analysis._kernels import OK, batch_gauge
+from pingrasp.analysis._simplex import SOLVED, batch_gauge
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.core._wrench import condition, condition_dual, conditioning
 from pingrasp.core.grasp import batch_grasp_map
@@ -28,7 +28,7 @@ def test_kernel_margins_equal_highs_and_its_separators_hold(n):
     points, normals = random_batch(n, 200, n)
     _, W = batch_primitive_wrenches(points, normals, mu=0.5)
     status, beta, y = batch_gauge(W)
-    assert (status == OK).all()
+    assert (status == SOLVED).all()
     margin = 1.0 - beta.sum(axis=1)
     for b in range(200):
         assert margin[b] == pytest.approx(linprog_margin(W[b]), abs=1e-9)

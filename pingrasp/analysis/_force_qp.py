@@ -277,10 +277,10 @@ def kernel_certificates(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Infeasibility certificates of many conditioned force problems (G_s (B, d, m), block edges
     (B, m, k), F_s (B, d)) by the compiled projection onto the dual cone
-    (:func:`pingrasp.analysis._kernels.dual_cone_projections`, the certificate QP's solution):
+    (:func:`pingrasp.analysis._nnls.dual_cone_projections`, the certificate QP's solution):
     ``(holds (B,), unit certificates u_s (B, d), multipliers alpha (B, k), NNLS changes (B,))``;
     where one does not hold, the caller asks the certificate QP of record."""
-    from ._kernels import dual_cone_projections
+    from ._nnls import dual_cone_projections
 
     W_s = G_s @ edges
     changes, alpha = dual_cone_projections(W_s, F_s)
@@ -389,7 +389,7 @@ def solve_forces(
     whose QP solves never builds it.
 
     With ``solver="kernel"`` the force QP goes first to the compiled least-distance NNLS
-    (:func:`pingrasp.analysis._kernels.min_norm_forces_single`), with ``solver="daqp"`` to daqp, a dual
+    (:func:`pingrasp.analysis._nnls.min_norm_forces_single`), with ``solver="daqp"`` to daqp, a dual
     active-set method (:func:`daqp_forces`); both end in finitely many steps. An optimum is polished
     and returned, and any other outcome (infeasible, a limit) goes on as below, with proxsuite, the
     solver of record.
@@ -419,9 +419,9 @@ def solve_forces(
     F_s /= second
     magnitude = first * second
     if solver == "kernel":
-        from ._kernels import INFEASIBLE as KERNEL_INFEASIBLE
-        from ._kernels import OK as KERNEL_OK
-        from ._kernels import min_norm_forces_single
+        from ._nnls import INFEASIBLE as KERNEL_INFEASIBLE
+        from ._nnls import SOLVED as KERNEL_OK
+        from ._nnls import min_norm_forces_single
 
         status, x = min_norm_forces_single(G, centre, float(scale), C, F_s)
         if status == KERNEL_INFEASIBLE:

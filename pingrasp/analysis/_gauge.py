@@ -321,7 +321,7 @@ def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
 
     Returns, per set, its certified outcome, or None where proxsuite has to decide.
     """
-    from ._kernels import OK, batch_gauge
+    from ._simplex import SOLVED, batch_gauge
 
     if W.shape[0] == 0:
         return []
@@ -330,7 +330,7 @@ def kernel_outcomes(W: np.ndarray, tol: float) -> list[GaugeOutcome | None]:
     k = W.shape[2]
     out: list[GaugeOutcome | None] = []
     for b in range(W.shape[0]):
-        if code[b] != OK:
+        if code[b] != SOLVED:
             out.append(None)
             continue
         margin = 1.0 - float(beta[b].sum())
@@ -389,10 +389,10 @@ def solve_gauge(problem: DenseQP, settings: SolverSettings) -> QPSolution:
 def kernel_outcome(
     W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
 ) -> tuple[GaugeOutcome | None, bool]:
-    """One compiled pass (:func:`pingrasp.analysis._kernels.closure_single`: conditioning, rank screen,
+    """One compiled pass (:func:`pingrasp.analysis._closure_kernel.closure_single`: conditioning, rank screen,
     simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
     it does not decide, and whether the simplex ran (the rank screen passed)."""
-    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, closure_single
+    from ._closure_kernel import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, closure_single
 
     verdict, m, certificate, alpha, y = closure_single(W, centre, float(scale), tol)
     ran = verdict != RANK_DOUBTFUL

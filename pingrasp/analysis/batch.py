@@ -7,7 +7,7 @@ The batch functions give the same verdicts and numbers as the one-grasp function
 1. the grasp maps and primitive wrenches of all grasps are built with array operations;
 2. grasps whose wrench hull is not full dimensional are settled by one batched rank test;
 3. with ``solver="kernel"`` (the default) every other grasp goes to the compiled exact simplex
-   (:mod:`pingrasp.analysis._kernels`), certified in one vectorised pass;
+   (:mod:`pingrasp.analysis._closure_kernel`), certified in one vectorised pass;
 4. what the kernel leaves, or everything with ``solver="proxsuite"``: grasps that are clearly not
    force closure are settled by a certificate (a few vectorised Gilbert steps towards the point of
    the hull nearest the origin give a candidate u, and :math:`\\min_j w_j^T u > 0`, checked
@@ -323,7 +323,14 @@ def _score_chunk(
         A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
         ``status="failed"``; it never raises for the whole batch.
     """
-    from ._kernels import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, UNDECIDED, batch_closure
+    from ._closure_kernel import (
+        BOUNDARY,
+        CLOSURE,
+        NOT_CLOSURE,
+        RANK_DOUBTFUL,
+        UNDECIDED,
+        batch_closure,
+    )
 
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
@@ -357,7 +364,7 @@ def _score_chunk(
 
     settled = by_kernel = 0
     if solver == "kernel":
-        # One compiled pass (pingrasp.analysis._kernels.batch_closure): the rank screen, the simplex and
+        # One compiled pass (pingrasp.analysis._closure_kernel.batch_closure): the rank screen, the simplex and
         # its certification; the exact rank test for the sets the screen doubts, proxsuite (below)
         # for what the kernel does not certify.
         code, kernel_margins, _, _, _ = batch_closure(raw, centre, scale, tol)
@@ -541,7 +548,7 @@ def _forces_chunk(
         mu, model, cone_edges, torsion_mu, planar, x_axes: as in :func:`score_grasps`.
         feasibility_tol: as in :func:`~pingrasp.optimal_contact_forces` [-].
         settings: proxsuite tolerances, limits and threads.
-        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp.analysis._kernels`, all
+        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp.analysis._nnls`, all
             grasps at once), ``"daqp"`` (one active-set solve per grasp) or ``"proxsuite"``
             (``solve_in_parallel``); whichever it is, proxsuite decides what the first pass leaves.
 
@@ -550,7 +557,7 @@ def _forces_chunk(
         exist, or a solver limit) are decided one by one as in the one-grasp function; one that no
         solve decides gets ``status="failed"`` (and NaN forces), without sinking the batch.
     """
-    from ._kernels import INFEASIBLE, OK, batch_min_norm_forces
+    from ._nnls import INFEASIBLE, SOLVED, batch_min_norm_forces
 
     model = ContactModel.parse(model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
@@ -590,7 +597,7 @@ def _forces_chunk(
         distinct = np.stack(C_all[:1] if not planar else C_all) if num else np.zeros((0, 0, m))
         which = np.zeros(num, dtype=np.int64) if not planar else np.arange(num)
         kernel_status, x = batch_min_norm_forces(G, centre, scale, distinct, which, F_s)
-        done = run & (kernel_status == OK)
+        done = run & (kernel_status == SOLVED)
         out.solver_status[done] = "KERNEL_OPTIMAL"
         # Where no forces exist, the certificate too comes from a compiled NNLS (the certificate
         # QP's solution, by Moreau's decomposition); what it cannot certify goes on below.

@@ -236,7 +236,7 @@ def force_closure(
         max_cone_edges: the refinement limit of that fallback.
         tol: margin within which the grasp counts as on the boundary [-].
         settings: proxsuite tolerances and limits.
-        solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp.analysis._kernels`), certified like
+        solver: ``"kernel"``: the compiled exact simplex (:mod:`pingrasp.analysis._simplex`), certified like
             any answer, with proxsuite where it does not certify; ``"proxsuite"``: proxsuite only
             (the solver of record; the tests check one against the other).
 

@@ -357,7 +357,7 @@ def _ridge_bracket(
     closure" where the polish could not (a ridge: the optimal u is not unique), or None.
 
     The lower end is the gauge of the origin in the polytope of exact section points (the compiled
-    simplex of the pyramid closure, :func:`pingrasp.analysis._kernels.batch_gauge`): each point
+    simplex of the pyramid closure, :func:`pingrasp.analysis._simplex.batch_gauge`): each point
     :math:`w_k(d) = a_k + B_k^T B_k d / \|B_k d\|` that supports a cone in a direction d, with its
     mirror image through its contact's section centre, the same number of points per contact so
     that their mean is :math:`\bar c` and the LP's ray is the exact one; inside :math:`P_1`, its
@@ -368,7 +368,7 @@ def _ridge_bracket(
     is left to the polytope, which also gives the internal forces.
     """
     from ._cone_gauge import cone_rows
-    from ._kernels import OK, batch_gauge
+    from ._simplex import SOLVED, batch_gauge
 
     A, B, owner, _ = cone_rows(table)
     p, nrm = table[:, :3], table[:, 3:6]
@@ -395,7 +395,7 @@ def _ridge_bracket(
         columns += [points, mirrors]
         W = np.concatenate(columns).T[None]
         status, beta, y = batch_gauge(W)
-        if status[0] != OK:
+        if status[0] != SOLVED:
             return None
         gauge = float(beta[0].sum())
         t_low = 1.0 / gauge if gauge > 0.0 else np.inf

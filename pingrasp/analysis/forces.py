@@ -73,7 +73,7 @@ def optimal_contact_forces(
             (divided by :math:`\\|F_{ext}\\|`, in conditioned coordinates) above which the wrench
             counts as impossible to balance, in (0, 1) [-].
         settings: proxsuite tolerances and limits.
-        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp.analysis._kernels` first),
+        solver: ``"kernel"`` (the compiled least-distance NNLS of :mod:`pingrasp.analysis._nnls` first),
             ``"daqp"`` (the active-set solver first) or ``"proxsuite"`` (proxsuite only); proxsuite
             decides what the first solver does not solve, and gives the infeasibility certificate.
 

@@ -1,0 +1,292 @@
+"""Force closure with its certification, compiled (numba): the rank screen, the simplex of
+:mod:`pingrasp.analysis._simplex` and the checks of its answer, in one pass per wrench set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ._simplex import PARALLEL_FROM, SOLVED, _gauge_one
+
+__all__ = [
+    "BOUNDARY",
+    "CLOSURE",
+    "NOT_CLOSURE",
+    "RANK_DOUBTFUL",
+    "UNDECIDED",
+    "batch_closure",
+    "closure_single",
+]
+
+
+# --- Closure with its certification, compiled: rank screen, simplex, certificate checks -----------
+#
+# The same tests as _gauge.degenerate_outcomes (its cheap screen) and _gauge.certify, per
+# wrench set in one pass, with the symmetric eigenvalues of the small Gram matrices by cyclic Jacobi
+# rotations (exact to rounding for these 6 x 6 and 3 x 3 matrices) instead of one LAPACK call per
+# set. The checks stay independent of the simplex: they only read its answer.
+
+#: Codes of batch_closure.
+UNDECIDED, CLOSURE, NOT_CLOSURE, BOUNDARY, RANK_DOUBTFUL = 0, 1, 2, 3, 4
+
+
+@njit(cache=True)
+def _jacobi_extremes(A: np.ndarray) -> tuple[float, float]:
+    """Smallest and largest eigenvalue of the symmetric matrix A (overwritten)."""
+    d = A.shape[0]
+    for _sweep in range(50):
+        off = 0.0
+        scale = 0.0
+        for i in range(d):
+            scale += A[i, i] * A[i, i]
+            for j in range(i + 1, d):
+                off += A[i, j] * A[i, j]
+        if off <= 1e-32 * scale or off == 0.0:
+            break
+        for p in range(d - 1):
+            for q in range(p + 1, d):
+                apq = A[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (A[q, q] - A[p, p]) / (2.0 * apq)
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(d):
+                    akp, akq = A[k, p], A[k, q]
+                    A[k, p] = c * akp - s * akq
+                    A[k, q] = s * akp + c * akq
+                for k in range(d):
+                    apk, aqk = A[p, k], A[q, k]
+                    A[p, k] = c * apk - s * aqk
+                    A[q, k] = s * apk + c * aqk
+    low, high = A[0, 0], A[0, 0]
+    for i in range(1, d):
+        low = min(low, A[i, i])
+        high = max(high, A[i, i])
+    return low, high
+
+
+@njit(cache=True)
+def _condition_set(raw, centre, scale):
+    """The conditioned copy T w of a wrench set (d, k) (pingrasp.core._wrench: torques about the
+    centre, times the scale), spatial (d = 6) or planar (d = 3)."""
+    d, k = raw.shape
+    W = np.empty((d, k))
+    cx, cy, cz = centre[0], centre[1], centre[2]
+    for j in range(k):
+        if d == 6:
+            fx, fy, fz = raw[0, j], raw[1, j], raw[2, j]
+            W[0, j], W[1, j], W[2, j] = fx, fy, fz
+            W[3, j] = scale * (raw[3, j] - (cy * fz - cz * fy))
+            W[4, j] = scale * (raw[4, j] - (cz * fx - cx * fz))
+            W[5, j] = scale * (raw[5, j] - (cx * fy - cy * fx))
+        else:
+            W[0, j], W[1, j] = raw[0, j], raw[1, j]
+            W[2, j] = scale * (raw[2, j] - (cx * raw[1, j] - cy * raw[0, j]))
+    return W
+
+
+@njit(cache=True)
+def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
+    """(code, margin, certificate) of one wrench set (d, k), conditioned here first; beta then
+    holds the polished internal force alpha (closure) and y the dual (its separator is -y/|y|)."""
+    W = _condition_set(raw, centre, scale)
+    d, k = W.shape
+    # Rank screen on the centred wrenches: lambda_min > 1e-12 lambda_max of their Gram matrix
+    # settles full rank; anything else goes to the exact SVD test of the caller.
+    mean = np.empty(d)
+    for i in range(d):
+        mean[i] = W[i].mean()
+    C = np.empty((d, d))
+    S = np.empty((d, d))
+    for i in range(d):
+        for j in range(i, d):
+            sc = 0.0
+            sw = 0.0
+            for t in range(k):
+                sc += (W[i, t] - mean[i]) * (W[j, t] - mean[j])
+                sw += W[i, t] * W[j, t]
+            C[i, j] = C[j, i] = sc
+            S[i, j] = S[j, i] = sw
+    if k < d + 1:
+        return RANK_DOUBTFUL, 0.0, 0.0
+    low, high = _jacobi_extremes(C)
+    if not low > 1e-12 * high:
+        return RANK_DOUBTFUL, 0.0, 0.0
+    status = _gauge_one(W, beta, y, max_pivots)
+    if status != SOLVED:
+        return UNDECIDED, 0.0, 0.0
+    total = 0.0
+    for j in range(k):
+        total += beta[j]
+    margin = 1.0 - total
+    # Closure: alpha = beta + margin / k polished onto {W a = 0, 1'a = 1} (least norm), then
+    # min alpha > |W alpha| / sigma_min(W).
+    if margin > tol:
+        alpha = np.empty(k)
+        for j in range(k):
+            alpha[j] = beta[j] + margin / k
+        e = d + 1
+        A = np.empty((e, k))
+        for i in range(d):
+            for j in range(k):
+                A[i, j] = W[i, j]
+        for j in range(k):
+            A[d, j] = 1.0
+        defect = np.empty(e)
+        for i in range(e):
+            acc = 0.0
+            for j in range(k):
+                acc += A[i, j] * alpha[j]
+            defect[i] = acc
+        defect[d] -= 1.0
+        gram = np.empty((e, e))
+        for i in range(e):
+            for j in range(i, e):
+                acc = 0.0
+                for t in range(k):
+                    acc += A[i, t] * A[j, t]
+                gram[i, j] = gram[j, i] = acc
+        # Cholesky solve gram z = defect.
+        L = np.zeros((e, e))
+        for i in range(e):
+            for j in range(i + 1):
+                acc = gram[i, j]
+                for t in range(j):
+                    acc -= L[i, t] * L[j, t]
+                if i == j:
+                    if acc <= 0.0:
+                        return UNDECIDED, margin, 0.0
+                    L[i, i] = np.sqrt(acc)
+                else:
+                    L[i, j] = acc / L[j, j]
+        z = np.empty(e)
+        for i in range(e):
+            acc = defect[i]
+            for t in range(i):
+                acc -= L[i, t] * z[t]
+            z[i] = acc / L[i, i]
+        for i in range(e - 1, -1, -1):
+            acc = z[i]
+            for t in range(i + 1, e):
+                acc -= L[t, i] * z[t]
+            z[i] = acc / L[i, i]
+        smallest = np.inf
+        for j in range(k):
+            acc = 0.0
+            for i in range(e):
+                acc += A[i, j] * z[i]
+            alpha[j] -= acc
+            smallest = min(smallest, alpha[j])
+        residual = 0.0
+        for i in range(d):
+            acc = 0.0
+            for j in range(k):
+                acc += W[i, j] * alpha[j]
+            residual += acc * acc
+        lam_low, lam_high = _jacobi_extremes(S)
+        if not lam_low > 1e-10 * lam_high:
+            return UNDECIDED, margin, 0.0
+        certificate = smallest - np.sqrt(residual) / np.sqrt(lam_low)
+        if certificate > 0.0:
+            for j in range(k):
+                beta[j] = alpha[j]
+            return CLOSURE, margin, certificate
+        return UNDECIDED, margin, 0.0
+    if margin < -tol:
+        norm = 0.0
+        for i in range(d):
+            norm += y[i] * y[i]
+        norm = np.sqrt(norm)
+        if norm == 0.0:
+            return UNDECIDED, margin, 0.0
+        smallest = np.inf
+        for j in range(k):
+            acc = 0.0
+            for i in range(d):
+                acc -= W[i, j] * y[i] / norm
+            smallest = min(smallest, acc)
+        if smallest > 0.0:
+            return NOT_CLOSURE, margin, smallest
+        return UNDECIDED, margin, 0.0
+    return BOUNDARY, margin, 0.0
+
+
+@njit(cache=True, parallel=True)
+def _closure_parallel(W, centre, scale, tol, max_pivots):
+    B, d, k = W.shape
+    code = np.zeros(B, dtype=np.int64)
+    margin = np.zeros(B)
+    certificate = np.zeros(B)
+    alpha = np.zeros((B, k))
+    y = np.zeros((B, d))
+    for b in prange(B):
+        code[b], margin[b], certificate[b] = _closure_one(
+            W[b], centre[b], scale[b], tol, max_pivots, alpha[b], y[b]
+        )
+    return code, margin, certificate, alpha, y
+
+
+@njit(cache=True)
+def _closure_serial(W, centre, scale, tol, max_pivots):
+    B, d, k = W.shape
+    code = np.zeros(B, dtype=np.int64)
+    margin = np.zeros(B)
+    certificate = np.zeros(B)
+    alpha = np.zeros((B, k))
+    y = np.zeros((B, d))
+    for b in range(B):
+        code[b], margin[b], certificate[b] = _closure_one(
+            W[b], centre[b], scale[b], tol, max_pivots, alpha[b], y[b]
+        )
+    return code, margin, certificate, alpha, y
+
+
+@njit(cache=True)
+def _closure_single(W, centre, scale, tol, max_pivots):
+    d, k = W.shape
+    alpha = np.zeros(k)
+    y = np.zeros(d)
+    code, margin, certificate = _closure_one(W, centre, scale, tol, max_pivots, alpha, y)
+    return code, margin, certificate, alpha, y
+
+
+def closure_single(
+    W: np.ndarray, centre: np.ndarray, scale: float, tol: float, max_pivots: int = 500
+):
+    """:func:`batch_closure` of one wrench set W (d, k): (code, margin, certificate, alpha (k,),
+    y (d,)), without the batch's arrays (a single call's few microseconds)."""
+    return _closure_single(
+        np.ascontiguousarray(W, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        float(scale),
+        float(tol),
+        max_pivots,
+    )
+
+
+def batch_closure(
+    W: np.ndarray, centre: np.ndarray, scale: np.ndarray, tol: float, max_pivots: int = 500
+):
+    """Certified closure verdicts of wrench sets W (B, d, k) as built (torques about the object
+    origin), conditioned here by ``centre`` (B, 3) and ``scale`` (B,) of
+    :func:`pingrasp.core._wrench.conditioning`: (code (B,), margin (B,), certificate (B,), alpha (B, k),
+    y (B, d)), the last three the witnesses in the conditioned coordinates (the polished internal
+    force for closure; the dual, whose separator is -y/|y|, for the rest).
+
+    Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified exactly as
+    :func:`pingrasp.analysis._gauge.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
+    test decides: possibly degenerate), :data:`UNDECIDED` (proxsuite decides).
+    """
+    args = (
+        np.ascontiguousarray(W, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        np.ascontiguousarray(scale, dtype=np.float64),
+        float(tol),
+        max_pivots,
+    )
+    if args[0].shape[0] >= PARALLEL_FROM:
+        return _closure_parallel(*args)
+    return _closure_serial(*args)

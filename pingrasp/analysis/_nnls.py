@@ -1,0 +1,491 @@
+"""Minimum-norm contact forces and infeasibility certificates, compiled (numba): a least-distance
+program and a projection onto a dual cone, both by one Lawson-Hanson NNLS (the derivations are in
+the section comments below).
+
+Compiled with ``cache=True``, like :mod:`pingrasp.analysis._simplex` (whose threading layer it
+shares).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ._simplex import PARALLEL_FROM
+
+__all__ = [
+    "INFEASIBLE",
+    "PIVOT_LIMIT",
+    "RANK_DEFICIENT",
+    "SOLVED",
+    "batch_min_norm_forces",
+    "dual_cone_projections",
+    "min_norm_forces_single",
+]
+
+#: Statuses of the force kernel (:func:`batch_min_norm_forces`): solved, or why not.
+SOLVED, PIVOT_LIMIT, INFEASIBLE, RANK_DEFICIENT = 0, 1, 2, 4
+
+
+# --- Minimum-norm contact forces: a least-distance program solved by NNLS -----------------------
+#
+# The force QP  min 1/2 |f|^2  s.t.  G f = -F,  C f >= 0  (G: d x m of rank d, C: r x m) becomes,
+# with G^T = Q R (Householder, Q = [Q1 N] orthogonal, N an orthonormal basis of null(G)),
+# f = f0 + N z and f0 = Q1 R^-T (-F) (the least-norm solution of G f = -F, orthogonal to N), the
+# least-distance program (LDP)  min 1/2 |z|^2  s.t.  A z >= b,  A = C N,  b = -C f0, because
+# |f|^2 = |f0|^2 + |z|^2. Lawson and Hanson (Solving Least Squares Problems, 1974, ch. 23) solve an
+# LDP by one non-negative least-squares problem  min_{x >= 0} |E x - e|,  E = [A^T; b^T],
+# e = (0, ..., 0, 1): with rho = E x - e,  rho = 0 means the constraints are inconsistent (no
+# forces exist), and otherwise z = -rho[:q] / rho[q] with multipliers nu = x / -rho[q] >= 0. Their
+# NNLS active-set method ends in finitely many steps.
+
+
+@njit(cache=True, inline="always")
+def _reflect(M: np.ndarray, j: int, R_diag: np.ndarray) -> bool:
+    """Householder reflector zeroing M[j+1:, j]: R_diag[j] gets the diagonal, M[j:, j] the unit
+    reflector vector v (H = I - 2 v v^T). False when the column is already zero below row j - 1."""
+    p = M.shape[0]
+    norm = 0.0
+    for i in range(j, p):
+        norm += M[i, j] * M[i, j]
+    norm = np.sqrt(norm)
+    alpha = -norm if M[j, j] >= 0.0 else norm
+    R_diag[j] = alpha
+    M[j, j] -= alpha
+    vnorm = 0.0
+    for i in range(j, p):
+        vnorm += M[i, j] * M[i, j]
+    vnorm = np.sqrt(vnorm)
+    if vnorm == 0.0:
+        return False
+    for i in range(j, p):
+        M[i, j] /= vnorm
+    return True
+
+
+@njit(cache=True, inline="always")
+def _apply_reflector(M: np.ndarray, j: int, v: np.ndarray) -> None:
+    """v <- H_j v for the reflector stored in M[j:, j]."""
+    dot = 0.0
+    for i in range(j, M.shape[0]):
+        dot += M[i, j] * v[i]
+    for i in range(j, M.shape[0]):
+        v[i] -= 2.0 * dot * M[i, j]
+
+
+@njit(cache=True, inline="always")
+def _apply_reflector_to_column(M: np.ndarray, j: int, c: int) -> None:
+    """M[:, c] <- H_j M[:, c]."""
+    dot = 0.0
+    for i in range(j, M.shape[0]):
+        dot += M[i, j] * M[i, c]
+    for i in range(j, M.shape[0]):
+        M[i, c] -= 2.0 * dot * M[i, j]
+
+
+@njit(cache=True, inline="always")
+def _add_column(Et, j, M, R_diag, qte, count) -> bool:
+    """Append row j of Et (a column of E) to the QR factors of the passive columns: apply the
+    existing reflectors, make a new one, update Q^T e. False if the column is dependent."""
+    p = M.shape[0]
+    for i in range(p):
+        M[i, count] = Et[j, i]
+    for k in range(count):
+        _apply_reflector_to_column(M, k, count)
+    if count >= p or not _reflect(M, count, R_diag):
+        return False
+    largest = 0.0
+    for k in range(count + 1):
+        largest = max(largest, abs(R_diag[k]))
+    if abs(R_diag[count]) <= 1e-12 * largest:
+        return False
+    _apply_reflector(M, count, qte)
+    return True
+
+
+@njit(cache=True)
+def _refactor(Et, passive, count, M, R_diag, e, qte) -> bool:
+    for i in range(M.shape[0]):
+        qte[i] = e[i]
+    for c in range(count):
+        if not _add_column(Et, passive[c], M, R_diag, qte, c):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
+    """Lawson-Hanson NNLS, min |E x - e| over x >= 0, with E^T given (n x p, rows contiguous) and
+    the passive columns' QR updated as columns enter (refactored when one leaves). Returns the
+    number of passive-set changes, or -1 at the limit or on numerically dependent columns."""
+    n, p = Et.shape
+    x[:] = 0.0
+    is_passive = np.zeros(n, dtype=np.bool_)
+    passive = np.empty(n, dtype=np.int64)
+    count = 0
+    rho = e.copy()
+    M = np.empty((p, p))
+    R_diag = np.empty(p)
+    qte = e.copy()
+    sol = np.empty(p)
+    scale = 0.0
+    for j in range(n):
+        for i in range(p):
+            scale = max(scale, abs(Et[j, i]))
+    tol = 10.0 * 2.2e-16 * max(p, n) * max(scale, 1.0)
+    changes = 0
+    for _ in range(max_iter):
+        best, enter = tol, -1
+        for j in range(n):
+            if not is_passive[j]:
+                acc = 0.0
+                for i in range(p):
+                    acc += Et[j, i] * rho[i]
+                if acc > best:
+                    best, enter = acc, j
+        if enter < 0 or count == p:
+            return changes
+        if not _add_column(Et, enter, M, R_diag, qte, count):
+            return -1
+        is_passive[enter] = True
+        passive[count] = enter
+        count += 1
+        changes += 1
+        while True:
+            # Least squares on the passive columns: R sol = (Q^T e)[:count].
+            for c in range(count - 1, -1, -1):
+                acc = qte[c]
+                for k in range(c + 1, count):
+                    acc -= M[c, k] * sol[k]
+                sol[c] = acc / R_diag[c]
+            step, blocking = 2.0, -1
+            for c in range(count):
+                j = passive[c]
+                if sol[c] <= 0.0:
+                    ratio = x[j] / (x[j] - sol[c])
+                    if ratio < step:
+                        step, blocking = ratio, j
+            if blocking < 0:
+                for c in range(count):
+                    x[passive[c]] = sol[c]
+                break
+            # Move towards the solution until the first passive variable reaches zero; drop it.
+            kept = 0
+            for c in range(count):
+                j = passive[c]
+                x[j] += step * (sol[c] - x[j])
+                if j == blocking or x[j] <= 0.0:
+                    x[j] = 0.0
+                    is_passive[j] = False
+                else:
+                    passive[kept] = j
+                    kept += 1
+            count = kept
+            changes += 1
+            if changes > max_iter or not _refactor(Et, passive, count, M, R_diag, e, qte):
+                return -1
+            if count == 0:
+                break
+        for i in range(p):
+            acc = e[i]
+            for c in range(count):
+                acc -= Et[passive[c], i] * x[passive[c]]
+            rho[i] = acc
+    return -1
+
+
+@njit(cache=True)
+def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
+    """Minimum-norm forces of one grasp (see above) into f; a kernel status. G is conditioned on
+    the fly (torques about ``centre``, times ``scale``: :mod:`pingrasp.core._wrench`); the cone rows
+    are given by their nonzeros (``cols``, ``vals``: r x w)."""
+    d, m = G.shape
+    r, width = cols.shape
+    q = m - d
+    if q < 0:
+        return RANK_DEFICIENT
+    # Householder QR of G_s^T (m x d), G_s = T G.
+    M = np.empty((m, d))
+    cx, cy, cz = centre[0], centre[1], centre[2]
+    for i in range(m):
+        if d == 6:
+            fx, fy, fz = G[0, i], G[1, i], G[2, i]
+            M[i, 0], M[i, 1], M[i, 2] = fx, fy, fz
+            M[i, 3] = scale * (G[3, i] - (cy * fz - cz * fy))
+            M[i, 4] = scale * (G[4, i] - (cz * fx - cx * fz))
+            M[i, 5] = scale * (G[5, i] - (cx * fy - cy * fx))
+        else:  # planar (f_x, f_y, tau_z)
+            M[i, 0], M[i, 1] = G[0, i], G[1, i]
+            M[i, 2] = scale * (G[2, i] - (cx * G[1, i] - cy * G[0, i]))
+    R_diag = np.empty(d)
+    largest = 0.0
+    for j in range(d):
+        for k in range(j):
+            _apply_reflector_to_column(M, k, j)
+        if not _reflect(M, j, R_diag):
+            return RANK_DEFICIENT
+        largest = max(largest, abs(R_diag[j]))
+    for j in range(d):
+        if abs(R_diag[j]) <= 1e-12 * largest:
+            return RANK_DEFICIENT
+    # f0 = Q [w; 0] with R^T w = -F; N = Q [0; I] (Q = H_0 ... H_{d-1}).
+    for j in range(m):
+        f[j] = 0.0
+    for j in range(d):
+        acc = -F[j]
+        for k in range(j):
+            acc -= M[k, j] * f[k]
+        f[j] = acc / R_diag[j]
+    for j in range(d - 1, -1, -1):
+        _apply_reflector(M, j, f)
+    N = np.zeros((q, m))  # rows: the null-space basis vectors
+    for c in range(q):
+        N[c, d + c] = 1.0
+        for j in range(d - 1, -1, -1):
+            dot = 0.0
+            for i in range(j, m):
+                dot += M[i, j] * N[c, i]
+            for i in range(j, m):
+                N[c, i] -= 2.0 * dot * M[i, j]
+    # E^T (r x (q + 1)): row a = [(C N)_a, -(C f0)_a], using only C's nonzeros.
+    p = q + 1
+    Et = np.empty((r, p))
+    for a in range(r):
+        for c in range(p):
+            Et[a, c] = 0.0
+        for t in range(width):
+            i, value = cols[a, t], vals[a, t]
+            for c in range(q):
+                Et[a, c] += value * N[c, i]
+            Et[a, q] -= value * f[i]
+    if q == 0:
+        for a in range(r):
+            if Et[a, 0] > 1e-12:  # -(C f0)_a > 0: f0, the only balancing force, leaves a cone
+                return INFEASIBLE
+        return SOLVED
+    e = np.zeros(p)
+    e[q] = 1.0
+    x = np.empty(r)
+    if _nnls(Et, e, x, max_iter) < 0:
+        return PIVOT_LIMIT
+    rho_q = -1.0
+    for a in range(r):
+        rho_q += Et[a, q] * x[a]
+    if -rho_q <= 1e-12:  # the residual vanished: the cone rows are inconsistent with G f = -F
+        return INFEASIBLE
+    z = np.empty(q)
+    for c in range(q):
+        acc = 0.0
+        for a in range(r):
+            acc += Et[a, c] * x[a]
+        z[c] = acc / -rho_q  # z = -rho[:q] / rho[q] = A^T x / (1 - b^T x)
+    _polish(Et, x, z)
+    for c in range(q):
+        for i in range(m):
+            f[i] += z[c] * N[c, i]
+    return SOLVED
+
+
+@njit(cache=True)
+def _polish(Et, x, z) -> None:
+    """Re-solve the LDP on the NNLS's active set: z = the least-norm solution of A_a z = b_a
+    (rows a with x_a > 0), kept if every row still holds. This removes the rounding of the
+    division by rho[q] and leaves an exact KKT point of the force QP."""
+    r, p = Et.shape
+    q = p - 1
+    active = 0
+    for a in range(r):
+        if x[a] > 0.0:
+            active += 1
+    if active == 0 or active > q:
+        return
+    M = np.empty((q, active))  # A_a^T
+    b = np.empty(active)
+    col = 0
+    for a in range(r):
+        if x[a] > 0.0:
+            for i in range(q):
+                M[i, col] = Et[a, i]
+            b[col] = Et[a, q]
+            col += 1
+    R_diag = np.empty(active)
+    largest = 0.0
+    for j in range(active):
+        for k in range(j):
+            _apply_reflector_to_column(M, k, j)
+        if not _reflect(M, j, R_diag):
+            return
+        largest = max(largest, abs(R_diag[j]))
+    for j in range(active):
+        if abs(R_diag[j]) <= 1e-10 * largest:
+            return  # dependent active rows: keep the NNLS solution
+    v = np.zeros(q)
+    for j in range(active):  # R^T w = b, then v = Q [w; 0]
+        acc = b[j]
+        for k in range(j):
+            acc -= M[k, j] * v[k]
+        v[j] = acc / R_diag[j]
+    for j in range(active - 1, -1, -1):
+        _apply_reflector(M, j, v)
+    size = 1.0
+    for a in range(r):
+        size = max(size, abs(Et[a, q]))
+    for a in range(r):
+        acc = -Et[a, q]
+        for i in range(q):
+            acc += Et[a, i] * v[i]
+        if acc < -1e-13 * size:
+            return
+    for i in range(q):
+        z[i] = v[i]
+
+
+@njit(cache=True, parallel=True)
+def _forces_parallel(G, centre, scale, cols, vals, which, F, max_iter):
+    B, _, m = G.shape
+    status = np.zeros(B, dtype=np.int64)
+    f = np.zeros((B, m))
+    for b in prange(B):
+        u = which[b]
+        status[b] = _forces_one(G[b], centre[b], scale[b], cols[u], vals[u], F[b], f[b], max_iter)
+    return status, f
+
+
+@njit(cache=True)
+def _forces_serial(G, centre, scale, cols, vals, which, F, max_iter):
+    B, _, m = G.shape
+    status = np.zeros(B, dtype=np.int64)
+    f = np.zeros((B, m))
+    for b in range(B):
+        u = which[b]
+        status[b] = _forces_one(G[b], centre[b], scale[b], cols[u], vals[u], F[b], f[b], max_iter)
+    return status, f
+
+
+@njit(cache=True)
+def sparse_rows(C: np.ndarray):
+    """The nonzeros of the rows of cone matrices C (U, r, m): columns and values (U, r, w), w the
+    most nonzeros of a row (shorter rows padded with zeros)."""
+    U, r, m = C.shape
+    width = 1
+    for u in range(U):
+        for a in range(r):
+            count = 0
+            for i in range(m):
+                if C[u, a, i] != 0.0:
+                    count += 1
+            width = max(width, count)
+    cols = np.zeros((U, r, width), dtype=np.int64)
+    vals = np.zeros((U, r, width))
+    for u in range(U):
+        for a in range(r):
+            t = 0
+            for i in range(m):
+                if C[u, a, i] != 0.0:
+                    cols[u, a, t] = i
+                    vals[u, a, t] = C[u, a, i]
+                    t += 1
+    return cols, vals
+
+
+@njit(cache=True)
+def _forces_single(G, centre, scale, C, F, max_iter):
+    cols, vals = sparse_rows(C.reshape(1, C.shape[0], C.shape[1]))
+    f = np.zeros(G.shape[1])
+    status = _forces_one(G, centre, scale, cols[0], vals[0], F, f, max_iter)
+    return status, f
+
+
+def min_norm_forces_single(
+    G: np.ndarray,
+    centre: np.ndarray,
+    scale: float,
+    C: np.ndarray,
+    F: np.ndarray,
+    max_iter: int = 200,
+):
+    """:func:`batch_min_norm_forces` of one grasp (G (d, m), C (r, m), F (d,)): (status, forces
+    (m,)), without the batch's arrays."""
+    return _forces_single(
+        np.ascontiguousarray(G, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        float(scale),
+        np.ascontiguousarray(C, dtype=np.float64),
+        np.ascontiguousarray(F, dtype=np.float64),
+        max_iter,
+    )
+
+
+def batch_min_norm_forces(
+    G: np.ndarray,
+    centre: np.ndarray,
+    scale: np.ndarray,
+    C: np.ndarray,
+    which: np.ndarray,
+    F: np.ndarray,
+    max_iter: int = 200,
+):
+    """The minimum-norm force QP of every grasp: (status (B,), forces (B, m)).
+
+    Args:
+        G: grasp maps (B, d, m), d = 6 or 3 (planar), as built (conditioned here by ``centre``
+            (B, 3) and ``scale`` (B,), those of :func:`pingrasp.core._wrench.conditioning`).
+        C: the distinct cone halfspace matrices (U, r, m) (C f >= 0).
+        which: the row of C of each grasp (B,).
+        F: external wrenches (B, d), conditioned and normalised.
+        max_iter: passive-set changes allowed to the NNLS.
+
+    Status 0: solved (an exact KKT point of the conditioned QP up to rounding); INFEASIBLE: the
+    NNLS residual vanished (no forces balance F: the caller certifies it); anything else: the
+    caller solves that grasp otherwise.
+    """
+    G = np.ascontiguousarray(G, dtype=np.float64)
+    cols, vals = sparse_rows(np.ascontiguousarray(C, dtype=np.float64))
+    args = (
+        G,
+        np.ascontiguousarray(centre, dtype=np.float64),
+        np.ascontiguousarray(scale, dtype=np.float64),
+        cols,
+        vals,
+        np.ascontiguousarray(which, dtype=np.int64),
+        np.ascontiguousarray(F, dtype=np.float64),
+        max_iter,
+    )
+    if G.shape[0] >= PARALLEL_FROM:
+        return _forces_parallel(*args)
+    return _forces_serial(*args)
+
+
+# --- The infeasibility certificate: the projection onto the dual cone, by NNLS ---------------------
+#
+# Where no forces balance F, the certificate of record (pingrasp.analysis._force_qp:
+# certificate_problem) is u* = argmin |u - F|^2 / 2 s.t. W^T u >= 0. By Moreau's decomposition
+# u* = F + W a* with a* = argmin_{a >= 0} |W a + F| (W a* is the projection of -F onto the cone of
+# W): the same Lawson-Hanson NNLS, in finitely many steps, with E = W and e = -F.
+
+
+@njit(cache=True)
+def _projection_one(Wt, F, alpha, max_iter) -> int:
+    e = np.empty(F.shape[0])
+    for i in range(F.shape[0]):
+        e[i] = -F[i]
+    return _nnls(Wt, e, alpha, max_iter)
+
+
+@njit(cache=True)
+def _projections(Wt, F, max_iter):
+    B, k, _ = Wt.shape
+    changes = np.zeros(B, dtype=np.int64)
+    alpha = np.zeros((B, k))
+    for b in range(B):
+        changes[b] = _projection_one(Wt[b], F[b], alpha[b], max_iter)
+    return changes, alpha
+
+
+def dual_cone_projections(W: np.ndarray, F: np.ndarray, max_iter: int = 500):
+    r"""The multipliers of the projection of each F (B, d) onto the dual cone of W (B, d, k):
+    (passive-set changes (B,), -1 where the NNLS did not finish; alpha (B, k)), with
+    :math:`u^\star = F + W \alpha` the certificate and :math:`-W \alpha` the wrench the forces
+    :math:`E \alpha` apply."""
+    Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2), dtype=np.float64)
+    return _projections(Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter)
