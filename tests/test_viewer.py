@@ -303,3 +303,37 @@ def test_scenes_and_grasps_display_themselves_in_jupyter():
     inner = html.unescape(page.split('srcdoc="', 1)[1].split('" style=', 1)[0])
     assert "MeshCat" in inner and "pingrasp-overlay" in inner and "epsilon" in inner
     assert "MeshCat" in html.unescape(scene._repr_html_())
+
+
+def test_force_arrows_are_scaled_by_the_largest_force_or_by_newtons():
+    from pingrasp.viz.viewer import _draw_grasp
+
+    from .grasps import tilted_tripod
+
+    contacts = tilted_tripod(0.3, 0.6)
+    forces = pg.optimal_contact_forces(contacts, [0, 0, -3.0, 0, 0, 0]).forces
+    magnitudes = [float(np.linalg.norm(forces[3 * i : 3 * i + 3])) for i in range(3)]
+
+    def lengths(**scale):
+        node = Node()
+        _draw_grasp(
+            node,
+            contacts,
+            forces,
+            pin.SE3.Identity(),
+            triad_scale=0.01,
+            cone_height=0.01,
+            width=1e-4,
+            **scale,
+        )
+        return [
+            sum(node.children[f"contact_{i}"].children[f"force_{k}"].object.height for k in (0, 1))
+            for i in range(3)
+        ]
+
+    np.testing.assert_allclose(
+        lengths(force_length=0.05), 0.05 * np.array(magnitudes) / max(magnitudes)
+    )
+    np.testing.assert_allclose(
+        lengths(force_length=0.05, force_scale=0.002), 0.002 * np.array(magnitudes)
+    )

@@ -281,10 +281,12 @@ def _draw_grasp(
     force_length: float | None,
     width: float,
     triads: bool = True,
+    force_scale: float | None = None,
 ) -> None:
-    """Each contact's frame (``triads``; else a dot where no cone marks it), its friction cone (teal, apex at the contact,
-    opening into the object: the set the contact force lies in) and its force (magenta, from the
-    contact along the force, the longest ``force_length`` long, default ``cone_height * 1.5``)."""
+    """Each contact's frame (``triads``; else a dot where no cone marks it), its friction cone
+    (teal, apex at the contact, opening into the object: the set the contact force lies in) and
+    its force (magenta, from the contact along the force: ``force_scale`` [m/N] long per newton
+    when given, else the longest ``force_length`` long, default ``cone_height * 1.5``)."""
     vectors = []
     start = 0
     for contact in contacts:
@@ -316,9 +318,12 @@ def _draw_grasp(
             magnitude = float(np.linalg.norm(vectors[i]))
             if magnitude > 0:
                 direction = vectors[i] / magnitude
-                for k, (geometry, local) in enumerate(
-                    _arrow(magnitude / longest * force_length, width)
-                ):
+                length = (
+                    magnitude * force_scale
+                    if force_scale is not None
+                    else magnitude / longest * force_length
+                )
+                for k, (geometry, local) in enumerate(_arrow(length, width)):
                     child[f"force_{k}"].set_object(geometry, mg.MeshLambertMaterial(color=_MAGENTA))
                     child[f"force_{k}"].set_transform(
                         mt.translation_matrix(wMc.translation) @ _y_to(direction) @ local
@@ -721,14 +726,6 @@ class GraspViewer:
         cone_height = radius / 3 if cone_height is None else cone_height
         for node in self._object_nodes():
             self.viewer[node].set_property("color", list(OBJECT_COLOUR))
-        longest = None
-        if force_scale is not None and forces is not None:
-            magnitudes = [0.0]
-            start = 0
-            for contact in contacts:
-                magnitudes.append(float(np.linalg.norm(forces[start : start + contact.m])))
-                start += contact.m
-            longest = force_scale * max(magnitudes)
         _draw_grasp(
             overlay,
             contacts,
@@ -736,8 +733,9 @@ class GraspViewer:
             wMo,
             triad_scale=radius / 3 if triad_scale is None else triad_scale,
             cone_height=cone_height,
-            force_length=radius if longest is None else longest,
+            force_length=radius,
             width=max(radius / 60, 5e-4),
+            force_scale=force_scale,
         )
         self._inset = _draw_wrench_inset(
             self.viewer["wrench_inset"], contacts, wMo, radius, self.scene.object_radius
