@@ -34,7 +34,8 @@ frame about its normal changes nothing here: the tangent axes never enter.
   (:func:`_ridge_bracket`: the compiled simplex's gauge over exact section points, refined by
   column generation, against closed-form supports) decides "boundary" or "not force closure"
   when it is certain at ``tol``. Where neither settles it (a flat set; a force-closure ridge) the
-  compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode) decides, bracketing :math:`t^\\star` between a point of a polytope of exact support
+  compiled expanding polytope (:func:`pingrasp.analysis._epa.expand`, gauge mode) decides,
+  bracketing :math:`t^\\star` between a point of a polytope of exact support
   points inside :math:`P_1` and :math:`h(n) / n^T r` for its facet normal n. Force closure when
   :math:`1 - 1/t_{low}` > ``tol``; not force closure when :math:`1 - 1/t_{high} < -`\\ ``tol``, with
   the separating wrench u, :math:`\\min_{w \\in P_1} u^T w = -h_{P_1}(-u) > 0`, checked in closed
@@ -48,9 +49,10 @@ frame about its normal changes nothing here: the tangent axes never enter.
 Cost (``benchmarks/bench_cones.py``, random grasps of 3, 4 and 8 contacts): a closure takes about
 2 ms (the barrier's 40-70 Newton steps and the polish take a tenth of it; the rest is Python), up
 to 4 ms, boundary grasps included (about half of the 4-contact grasps put exactly on the boundary
-sit on a ridge, and the ridge bracket settles them in 1.4-2 ms; the polytope took 3-11 ms); an epsilon 4 to 25 ms (the polytope builds thousands of 6-D facets near a
-curved boundary), against about 1 ms for the 8-edge pyramids. The pyramids stay the default;
-``cone="exact"`` asks for these.
+sit on a ridge, and the ridge bracket settles them in 1.4-2 ms; the polytope took 3-11 ms); an
+epsilon 2.5 to 13 ms at the default bracket (the polytope builds thousands of 6-D facets near a
+curved boundary) and 0.9 to 3 ms at ``rel_gap=1e-4``, against 0.5 to 1.4 ms for the 8-edge
+pyramids. The pyramids stay the default; ``cone="exact"`` asks for these.
 """
 
 from __future__ import annotations

@@ -219,19 +219,23 @@ def _exact_ferrari_canny(
         return _exact_epsilon_result(contacts, norm, torque_scale, rel_gap)
     unresisted = pyramid.separator
     if unresisted is not None and cone_support(cone_table(contacts), -unresisted).max() < 0.0:
-        weakest = scale_torques(unresisted, 1.0 / torque_scale, False)
-        weakest = weakest / np.linalg.norm(weakest)
-        return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
+        return _unresisted_result(unresisted, norm, torque_scale)
     outcome, _, _ = exact_closure(contacts, tol)
     if outcome.status != "force_closure":
         # a flat set has no exact separator: the pyramids' rank test gives the unresisted wrench
         separator = unresisted if outcome.separator is None else outcome.separator
         if separator is None:  # pragma: no cover - a flat set always has its normal
             raise SolverError("exact-cone closure", "EXACT_CONES_FLAT", 0, 0.0, 0.0)
-        separator = scale_torques(separator, 1.0 / torque_scale, False)
-        weakest = separator / np.linalg.norm(separator)
-        return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
+        return _unresisted_result(separator, norm, torque_scale)
     return _exact_epsilon_result(contacts, norm, torque_scale, rel_gap)
+
+
+def _unresisted_result(separator: np.ndarray, norm: str, torque_scale: float) -> EpsilonResult:
+    """Epsilon 0 of a grasp that is not force closure for the exact cones, with its unresisted
+    wrench (object coordinates) as the weakest direction in scaled wrench coordinates."""
+    weakest = scale_torques(separator, 1.0 / torque_scale, False)
+    weakest = weakest / np.linalg.norm(weakest)
+    return EpsilonResult(0.0, weakest, norm, torque_scale, 0, cone="exact", upper_bound=0.0)
 
 
 def _exact_epsilon_result(

@@ -647,12 +647,7 @@ class GraspViewer:
         self._inset: _Inset | None = None
         self._distance = 0.45
         try:
-            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on connecting
-                self.viewer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
-            self.robot = MeshcatVisualizer(scene.model, scene.collision_model, _visual_model(scene))
-            self.robot.initViewer(viewer=self.viewer)
-            self.robot.loadViewerModel(rootNodeName="pingrasp")
-            self.viewer["/Axes"].set_property("visible", False)
+            self.viewer, self.robot = _load(scene, self.server)
             self.look_at(np.array([0.0, 0.0, 0.08]), distance=0.45)
         except Exception as exc:
             self.close()
@@ -677,10 +672,6 @@ class GraspViewer:
     def url(self) -> str:
         """The page of the live viewer (on 127.0.0.1)."""
         return self.server.web_url
-
-    def _object_nodes(self) -> list[str]:
-        """The meshcat paths of the object's visual geometries."""
-        return _object_nodes(self.scene, self.robot.viewerVisualGroupName)
 
     def show(
         self,
@@ -717,15 +708,12 @@ class GraspViewer:
             contacts = grasp.contacts if contacts is None else contacts
         contacts = () if contacts is None else contacts
         self.robot.display(q)
-        self.viewer["/Grid"].set_property("visible", False)
         overlay = self.viewer["grasp"]
         overlay.delete()
         self.viewer["wrench_inset"].delete()
         wMo = self.scene.object_placement(q)
         radius = self.scene.object_radius
         cone_height = radius / 3 if cone_height is None else cone_height
-        for node in self._object_nodes():
-            self.viewer[node].set_property("color", list(OBJECT_COLOUR))
         _draw_grasp(
             overlay,
             contacts,
@@ -844,6 +832,21 @@ def _visual_model(scene) -> pin.GeometryModel:
     return model
 
 
+def _load(scene: Scene, server: LocalMeshcatServer) -> tuple[meshcat.Visualizer, MeshcatVisualizer]:
+    """The scene loaded into the server's meshcat by Pinocchio's ``MeshcatVisualizer`` (root node
+    ``pingrasp``), the object in :data:`OBJECT_COLOUR`, axes and grid hidden."""
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on connecting
+        viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
+    robot = MeshcatVisualizer(scene.model, scene.collision_model, _visual_model(scene))
+    robot.initViewer(viewer=viewer)
+    robot.loadViewerModel(rootNodeName="pingrasp")
+    for node in _object_nodes(scene, robot.viewerVisualGroupName):
+        viewer[node].set_property("color", list(OBJECT_COLOUR))
+    viewer["/Axes"].set_property("visible", False)
+    viewer["/Grid"].set_property("visible", False)
+    return viewer, robot
+
+
 def _object_nodes(scene, group: str) -> list[str]:
     """The meshcat paths of the object's visual geometries under a robot's visual group."""
     frame = scene.object_frame_id
@@ -894,15 +897,7 @@ def grid_html(
     views = []
     texts = []
     with LocalMeshcatServer() as server:
-        with contextlib.redirect_stdout(io.StringIO()):
-            viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
-        robot = MeshcatVisualizer(scene.model, scene.collision_model, _visual_model(scene))
-        robot.initViewer(viewer=viewer)
-        robot.loadViewerModel(rootNodeName="pingrasp")
-        for node in _object_nodes(scene, robot.viewerVisualGroupName):
-            viewer[node].set_property("color", list(OBJECT_COLOUR))
-        viewer["/Axes"].set_property("visible", False)
-        viewer["/Grid"].set_property("visible", False)
+        viewer, robot = _load(scene, server)
         live = robot.viewer
         for k, grasp in enumerate(grasps):
             contacts: Sequence[Contact] = ()
