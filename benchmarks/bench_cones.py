@@ -91,7 +91,7 @@ def main() -> None:
         pg.force_closure(warm, cone=cone)
         pg.ferrari_canny(warm, cone=cone)
     pg.ferrari_canny(warm, cone="exact", rel_gap=RELAXED_GAP)
-    pg.ferrari_canny(warm, cone_edges=64)
+    pg.ferrari_canny(warm, cone="pyramid", cone_edges=64)
     clarabel_gauge(warm)
     rows, agree = [], True
     closure_all, epsilon_ratio, relaxed_ratio = [], [], []

@@ -61,7 +61,7 @@ def cell_grasps(obj: str, n: int, mu: float, count: int, rng: np.random.Generato
     points, normals = surface_samples(obj, 4000, seed=int(rng.integers(1 << 30)))
     picks = np.array([rng.choice(len(points), n, replace=False) for _ in range(40 * count)])
     P, N = points[picks], normals[picks]
-    scores = pg.score_grasps(P, N, mu=mu, cone_edges=EDGES)
+    scores = pg.score_grasps(P, N, mu=mu, cone="pyramid", cone_edges=EDGES)
     closure = np.flatnonzero(scores.is_force_closure)[:count]
     feasible = (P[closure], N[closure], np.tile(GRAVITY, (len(closure), 1)))
     chosen, wrenches = [], []
@@ -72,7 +72,7 @@ def cell_grasps(obj: str, n: int, mu: float, count: int, rng: np.random.Generato
             pg.Contact.from_point_normal(p, q, "point_friction", mu)
             for p, q in zip(P[b], N[b], strict=True)
         ]
-        u = pg.force_closure(contacts).unresisted_wrench
+        u = pg.force_closure(contacts, cone="pyramid").unresisted_wrench
         if u is None:
             continue
         chosen.append(b)

@@ -181,9 +181,11 @@ def single_call_medians() -> dict:
             for p, n in zip(points, normals, strict=True)
         ]
 
-    pg.force_closure(contacts())
+    pg.force_closure(contacts(), cone="pyramid")
     pg.optimal_contact_forces(contacts(), gravity)
-    closure = timeit.repeat(lambda: pg.force_closure(contacts()), number=200, repeat=7)
+    closure = timeit.repeat(
+        lambda: pg.force_closure(contacts(), cone="pyramid"), number=200, repeat=7
+    )
     forces = timeit.repeat(
         lambda: pg.optimal_contact_forces(contacts(), gravity), number=200, repeat=7
     )
@@ -200,7 +202,9 @@ def peak_kb_per_grasp(num: int, rng: np.random.Generator) -> float:
     points, normals = candidates(num, 4, rng)
     tracemalloc.start()
     base = tracemalloc.get_traced_memory()[0]
-    scores = pg.score_grasps(points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    scores = pg.score_grasps(
+        points, normals, mu=MU, cone="pyramid", cone_edges=EDGES, epsilon=False
+    )
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     outputs = sum(
@@ -255,7 +259,9 @@ def main(argv: list[str] | None = None) -> dict:
     gravity = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
     # Load the compiled kernels (numba's cache) and daqp before timing anything.
     warm_points, warm_normals = candidates(2000, 4, np.random.default_rng(args.seed + 1))
-    warm = pg.score_grasps(warm_points, warm_normals, mu=MU, cone_edges=EDGES, epsilon=False)
+    warm = pg.score_grasps(
+        warm_points, warm_normals, mu=MU, cone="pyramid", cone_edges=EDGES, epsilon=False
+    )
     held = warm.is_force_closure  # (enough grasps for the kernels' parallel loops too)
     pg.batch_optimal_contact_forces(warm_points[held], warm_normals[held], gravity, mu=MU)
     pg.batch_optimal_contact_forces(warm_points[:4], warm_normals[:4], gravity, mu=MU)

@@ -37,7 +37,7 @@ def random_closure_grasps(rng: np.random.Generator, n: int, count: int):
         p *= 0.05 / np.linalg.norm(p, axis=2, keepdims=True)
         m = -p / 0.05 + 0.3 * rng.normal(size=p.shape)
         m /= np.linalg.norm(m, axis=2, keepdims=True)
-        keep = pg.score_grasps(p, m, mu=MU, epsilon=False).is_force_closure
+        keep = pg.score_grasps(p, m, cone="pyramid", mu=MU, epsilon=False).is_force_closure
         points += list(p[keep])
         normals += list(m[keep])
     return np.array(points[:count]), np.array(normals[:count])
@@ -82,7 +82,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     options = dict(
-        mu=MU, cone_edges=EDGES, torque_scale=SCALE, seed=args.seed, **pg.DEXNET_DEFAULTS
+        mu=MU,
+        cone="pyramid",
+        cone_edges=EDGES,
+        torque_scale=SCALE,
+        seed=args.seed,
+        **pg.DEXNET_DEFAULTS,
     )
     pg.robust_quality(*random_closure_grasps(rng, 3, 40), **options)  # compile / load the kernels
     result: dict = {}

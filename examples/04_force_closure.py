@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> None:
     print("\nExact Coulomb cones: fingers tilted by beta need tan(beta) < mu")
     for factor in (0.99, 1.01):
         contacts = tilted_tripod(np.arctan(factor * args.mu), args.mu)
-        pyramid = pg.force_closure(contacts, cone_edges=8)
+        pyramid = pg.force_closure(contacts, cone="pyramid", cone_edges=8)
         exact = pg.force_closure(contacts, cone="exact")
         print(
             f"  tan(beta) = {factor:.2f} mu: 8-edge pyramid says {pyramid.is_force_closure}, "

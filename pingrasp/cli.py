@@ -309,9 +309,10 @@ def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
     # The file's torque scale, else the rule of pingrasp.core.scaling (1 / object_radius when the file
     # gives it, else 1 / max |p| per grasp): one array of scales per call, never a split by scale.
     rule = TORQUE_SCALE_RULE if grasp_file.torque_scale is None else grasp_file.torque_scale
-    # Chunks of 512 grasps keep the progress bar (on stderr, also with --json) moving at least
-    # once a second even with epsilon on 4-contact grasps (about 1 ms a grasp here).
-    done, chunk = 0, 512
+    # Chunks of 512 pyramid grasps (about 1 ms a grasp with epsilon, 4 contacts) or 64 exact ones
+    # (about 2-15 ms) keep the progress bar (on stderr, also with --json) moving about once a second.
+    pyramid = grasp_file.cone == "pyramid"
+    done, chunk = 0, 512 if pyramid else 64 * args.workers
     show = len(parsed) > chunk and not args.quiet
     for indices in by_size.values():
         for start in range(0, len(indices), chunk):
@@ -323,12 +324,13 @@ def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
                 normals,
                 mu=grasp_file.mu,
                 model=grasp_file.model,
+                cone=grasp_file.cone,
                 cone_edges=grasp_file.cone_edges,
                 torsion_mu=grasp_file.torsion_mu,
                 torque_scale=rule,
                 object_radius=grasp_file.object_radius,
                 executor=executor,
-                chunk_size=max(64, -(-len(part) // (2 * args.workers))),
+                chunk_size=max(64 if pyramid else 16, -(-len(part) // (2 * args.workers))),
             )
             for k, j in enumerate(part):
                 results[j] = {

@@ -6,7 +6,8 @@ A grasp file (read by ``pingrasp score``) is one JSON object::
       "mu": 0.5,                      # friction coefficient [-]             (default 0.5)
       "model": "point_friction",      # frictionless | point_friction | soft_finger
       "torsion_mu": 0.0,              # soft-finger torsion coefficient [m]  (default 0)
-      "cone_edges": 8,                # edges of each friction pyramid, 3-256 (default 8)
+      "cone": "exact",                # exact | pyramid  (default exact; pyramid if cone_edges is given)
+      "cone_edges": 8,                # edges of each friction pyramid, 3-256 (cone pyramid; default 8)
       "torque_scale": 20.0,           # [1/m] for epsilon     (default: 1 / object_radius, or 1 / max |p|)
       "object_radius": 0.05,          # the object's bounding-sphere radius about its origin [m]
       "grasps": [                     # or, for one grasp, "contacts" at the top level
@@ -74,7 +75,10 @@ class GraspFile:
         mu: friction coefficient [-].
         model: the contact model of every contact.
         torsion_mu: torsional friction coefficient [m].
-        cone_edges: edges of each friction pyramid.
+        cone: ``"exact"`` (the Coulomb cones) or ``"pyramid"``; a file that gives ``cone_edges``
+            and no ``cone`` means pyramids (what it was scored with before the exact cones
+            became the default).
+        cone_edges: edges of each friction pyramid (``cone="pyramid"``), else None.
         torque_scale: the file's torque scale [1/m], or None (then the rule of
             :mod:`pingrasp.core.scaling`: 1 / ``object_radius`` if given, else 1 / max |p| per grasp).
         object_radius: the object's bounding-sphere radius about its origin [m], or None.
@@ -86,7 +90,8 @@ class GraspFile:
     mu: float
     model: ContactModel
     torsion_mu: float
-    cone_edges: int
+    cone: str
+    cone_edges: int | None
     torque_scale: float | None
     object_radius: float | None
     ids: list[str | int]
@@ -170,6 +175,7 @@ _TOP_KEYS = frozenset(
         "mu",
         "model",
         "torsion_mu",
+        "cone",
         "cone_edges",
         "torque_scale",
         "object_radius",
@@ -224,6 +230,8 @@ def _conforms(document: dict) -> bool:
         if key in document and not (_is_number(document[key]) and document[key] >= 0):
             return False
     if "model" in document and document["model"] not in _MODELS:
+        return False
+    if "cone" in document and document["cone"] not in ("exact", "pyramid"):
         return False
     if "cone_edges" in document:
         edges = document["cone_edges"]
@@ -367,12 +375,20 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
                 "and an unnamed grasp's id is its index); give each grasp its own",
             )
         seen[text] = i
+    cone = document.get("cone", "pyramid" if "cone_edges" in document else "exact")
+    if cone == "exact" and "cone_edges" in document:
+        raise GraspFileError(
+            where,
+            '"cone_edges" sets the edges of friction pyramids, and "cone": "exact" has none: '
+            'give "cone": "pyramid" with it, or drop "cone_edges"',
+        )
     splits = np.cumsum(counts)[:-1]
     return GraspFile(
         mu=mu,
         model=ContactModel.parse(document.get("model", "point_friction")),
         torsion_mu=torsion_mu,
-        cone_edges=int(document.get("cone_edges", 8)),
+        cone=cone,
+        cone_edges=int(document.get("cone_edges", 8)) if cone == "pyramid" else None,
         torque_scale=scale,
         object_radius=radius,
         ids=ids,
@@ -387,7 +403,8 @@ def grasp_document(
     *,
     mu: float,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | None = None,
     object_radius: float | None = None,
     ids: list[str | int] | None = None,
@@ -410,8 +427,10 @@ def grasp_document(
     document: dict = {
         "mu": float(mu),
         "model": ContactModel.parse(model).value,
-        "cone_edges": int(cone_edges),
+        "cone": cone,
     }
+    if cone_edges is not None:
+        document["cone_edges"] = int(cone_edges)
     if torque_scale is not None:
         document["torque_scale"] = float(torque_scale)
     if object_radius is not None:

@@ -230,7 +230,7 @@ def analyze_grasp(
     )
     if not grasp.contacts:
         return GraspReport(scene, grasp, *settings, None, None, None, None, None)
-    say("grasp map and force closure (proxsuite)")
+    say("grasp map and force closure (the exact friction cones)")
     G = grasp_map(grasp.contacts)
     closure = force_closure(grasp.contacts)
     say("epsilon and optimal forces against gravity")

@@ -29,17 +29,19 @@ def main() -> None:
         points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
         normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
         normals /= np.linalg.norm(normals, axis=2, keepdims=True)
-        pg.score_grasps(points, normals, mu=0.8)  # batch closure, parallel epsilon
-        pg.score_grasps(points[:2], normals[:2], mu=0.8, norm="Linf")  # serial, Minkowski
+        # batch closure, parallel epsilon; serial, Minkowski
+        pg.score_grasps(points, normals, mu=0.8, cone="pyramid")
+        pg.score_grasps(points[:2], normals[:2], mu=0.8, cone="pyramid", norm="Linf")
+        pg.score_grasps(points[:8], normals[:8], mu=0.8)  # the exact cones' batch
         pg.batch_optimal_contact_forces(points, normals, [0, 0, -9.81, 0, 0, 0], mu=0.8)
         contacts = [
             pg.Contact.from_point_normal(p, m, "point_friction", 0.8)
             for p, m in zip(points[0], normals[0], strict=True)
         ]
         pg.force_closure(contacts)
-        pg.force_closure(contacts, cone="exact")
+        pg.force_closure(contacts, cone="pyramid")
         pg.ferrari_canny(contacts)
-        pg.ferrari_canny(contacts, cone="exact")
+        pg.ferrari_canny(contacts, cone="pyramid")
         pg.optimal_contact_forces(contacts, [0, 0, -9.81, 0, 0, 0])
     # Forces that cannot exist (3 contacts at mu 0.3 rarely hold a weight): the infeasibility
     # certificate's kernel, for a batch and for one grasp.

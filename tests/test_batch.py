@@ -43,13 +43,15 @@ def contacts_of(points, normals, model, mu, torsion_mu=0.0):
     ],
 )
 @pytest.mark.parametrize("solver", ["kernel", "proxsuite"])
-def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver):
+@pytest.mark.parametrize("cone", ["exact", "pyramid"])
+def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver, cone):
     points, normals = candidates(n, 80, n, planar)
     scores = pg.score_grasps(
         points,
         normals,
         mu=0.5,
         model=model,
+        cone=cone,
         torque_scale=20.0,
         torsion_mu=0.003,
         planar=planar,
@@ -61,12 +63,35 @@ def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver):
         contacts = contacts_of(points[b], normals[b], model, 0.5, 0.003)
         # The single function with the other solver: kernel and proxsuite checked one by the other.
         other = "proxsuite" if solver == "kernel" else "kernel"
-        single = pg.force_closure(contacts, planar=planar, solver=other)
+        single = pg.force_closure(contacts, cone=cone, planar=planar, solver=other)
         assert scores.is_force_closure[b] == single.is_force_closure
+        assert scores.status[b] == single.status
         assert scores.margin[b] == pytest.approx(single.margin, abs=1e-6)
-        eps = pg.ferrari_canny(contacts, planar=planar, torque_scale=20.0).epsilon
+        eps = pg.ferrari_canny(contacts, cone=cone, planar=planar, torque_scale=20.0).epsilon
         assert scores.epsilon[b] == pytest.approx(eps, rel=1e-9, abs=1e-12)
     assert scores.is_force_closure.any() and not scores.is_force_closure.all()
+
+
+def test_the_exact_batch_is_the_one_grasp_functions_bit_for_bit_and_its_screen_is_sound():
+    """The default batch (exact cones) gives each grasp the one-grasp functions' numbers exactly,
+    in both modes; the pyramid screen settles most grasps without an exact solve, and every grasp
+    it settles is settled the way the exact closure decides it."""
+    points, normals = candidates(7, 120, 4)
+    for margin in (True, False):
+        scores = pg.score_grasps(points, normals, mu=0.5, object_radius=0.05, margin=margin)
+        assert scores.settled_by_certificate + scores.solved == 120
+        assert scores.settled_by_certificate > 40
+        for b in range(120):
+            contacts = contacts_of(points[b], normals[b], "point_friction", 0.5, 0.0)
+            single = pg.force_closure(contacts)
+            assert scores.is_force_closure[b] == single.is_force_closure
+            assert scores.status[b] == single.status
+            if margin or not single.is_force_closure:
+                assert scores.margin[b] == single.margin
+            else:  # the screen certified closure without the exact margin, or it was solved
+                assert np.isnan(scores.margin[b]) or scores.margin[b] == single.margin
+            assert scores.epsilon[b] == pg.ferrari_canny(contacts, object_radius=0.05).epsilon
+    assert 0 < scores.is_force_closure.sum() < 120
 
 
 def test_screening_mode_gives_the_same_verdicts():

@@ -74,7 +74,7 @@ def test_verdicts_and_margins_match_linprog(model):
     verdicts = []
     for _ in range(60):
         contacts = random_grasp(rng, int(rng.integers(2, 9)), model)
-        result = pg.force_closure(contacts)
+        result = pg.force_closure(contacts, cone="pyramid")
         W = pg.primitive_wrenches(contacts)
         verdicts.append(result.is_force_closure)
         assert result.is_force_closure == linprog_closure(W), result
@@ -226,7 +226,7 @@ def test_exact_cones_decide_where_pyramids_cannot(factor, expected, monkeypatch)
     # best one (radial) makes the angle beta with each normal: closure iff tan(beta) < mu, exactly.
     mu = 0.5
     contacts = tilted_tripod(np.arctan(factor * mu), mu)
-    pyramid = pg.force_closure(contacts, cone_edges=8)
+    pyramid = pg.force_closure(contacts, cone="pyramid", cone_edges=8)
     assert not pyramid.is_force_closure  # the 8-edge inner pyramid is too small either way
     exact = pg.force_closure(contacts, cone="exact")
     assert exact.is_force_closure is expected and exact.cone == "exact"
@@ -244,7 +244,7 @@ def test_exact_cones_decide_where_pyramids_cannot(factor, expected, monkeypatch)
     monkeypatch.setattr(closure, "exact_closure", unbuilt)
     refined = pg.force_closure(contacts, cone="exact")
     assert refined.is_force_closure is expected and refined.cone_edges >= 16
-    limited = pg.force_closure(contacts, cone="exact", cone_edges=8, max_cone_edges=8)
+    limited = pg.force_closure(contacts, cone="exact", max_cone_edges=8)
     assert limited.status == "undecided" and not limited.is_force_closure
 
 
@@ -295,9 +295,12 @@ def test_symmetric_tripod_has_margin_one():
 
 def test_proxsuite_failure_falls_back_on_highs_with_the_same_verdict():
     contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
-    reference = pg.force_closure(contacts, solver="proxsuite")
+    reference = pg.force_closure(contacts, cone="pyramid", solver="proxsuite")
     starved = pg.force_closure(
-        contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1), solver="proxsuite"
+        contacts,
+        cone="pyramid",
+        settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1),
+        solver="proxsuite",
     )
     assert starved.solver_status == "HIGHS_OPTIMAL" and reference.solver_status == "PROXQP_SOLVED"
     assert starved.is_force_closure == reference.is_force_closure
@@ -314,7 +317,10 @@ def test_solver_failure_is_an_error_not_a_verdict(monkeypatch):
     contacts = random_grasp(np.random.default_rng(1), 4, "point_friction")
     with pytest.raises(pg.SolverError) as info:
         pg.force_closure(
-            contacts, settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1), solver="proxsuite"
+            contacts,
+            cone="pyramid",
+            settings=pg.SolverSettings(eps_abs=1e-14, max_iter=1),
+            solver="proxsuite",
         )
     assert info.value.status == "PROXQP_MAX_ITER_REACHED" and info.value.iterations == 1
     assert info.value.fallback_status == "HIGHS_4"

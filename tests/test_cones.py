@@ -205,7 +205,7 @@ def test_the_tilted_tripod_flips_exactly_at_the_friction_angle(factor, expected)
     # Closure iff tan(beta) < mu for the true cones (the 8-edge inner pyramid says no either way).
     mu = 0.5
     contacts = tilted_tripod(np.arctan(factor * mu), mu)
-    assert not pg.force_closure(contacts, cone_edges=8).is_force_closure
+    assert not pg.force_closure(contacts, cone="pyramid", cone_edges=8).is_force_closure
     exact = pg.force_closure(contacts, cone="exact")
     assert exact.is_force_closure is expected
     assert exact.status == ("force_closure" if expected else "not_force_closure")
@@ -266,7 +266,7 @@ def test_exact_epsilon_lies_between_the_inner_and_outer_pyramids():
             continue
         s = exact.torque_scale
         for k in (8, 16):
-            inner = pg.ferrari_canny(contacts, cone_edges=k, torque_scale=s).epsilon
+            inner = pg.ferrari_canny(contacts, cone="pyramid", cone_edges=k, torque_scale=s).epsilon
             W = pg.primitive_wrenches(contacts, cone_edges=k, outer=True)
             W[3:] *= s
             outer = pg.analysis.quality.hull_epsilon(W.T)[0]
@@ -479,3 +479,21 @@ def test_a_looser_gap_keeps_epsilon_certified_and_the_verdicts_unchanged():
     for bad in (0.0, 1e-13, 0.1, float("nan"), "1e-4"):
         with pytest.raises((pg.InvalidInputError, pg.InvalidTypeError)):
             pg.ferrari_canny(grasps[0], cone="exact", rel_gap=bad)
+
+
+def test_contacts_on_one_face_span_a_flat_set_and_say_so():
+    """Three contacts on one flat face with one normal: every section lies in the hyperplane
+    n.f = 1, so the exact set is flat and the ray from its centre leaves it at once (t = 0; this
+    divided by zero). Both cones call it degenerate, one grasp or in a batch."""
+    points = np.array([[0.06, -0.016, 0.003], [0.06, 0.003, -0.0097], [0.06, 0.0035, 0.017]])
+    normals = np.tile([-1.0, 0.0, -4.9e-12], (3, 1))
+    contacts = [
+        pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
+        for p, n in zip(points, normals, strict=True)
+    ]
+    for cone in ("exact", "pyramid"):
+        result = pg.force_closure(contacts, cone=cone)
+        assert result.status == "degenerate" and not result.is_force_closure
+        assert pg.ferrari_canny(contacts, cone=cone).epsilon == 0.0
+    scores = pg.score_grasps(points[None], normals[None], mu=0.5)
+    assert scores.status[0] == "degenerate" and scores.epsilon[0] == 0.0

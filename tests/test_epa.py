@@ -43,7 +43,7 @@ def closure_grasps(rng, n, count, model="point_friction", mu=0.5, edges=8):
     found = []
     while len(found) < count:
         contacts = random_grasp(rng, n, model, mu)
-        if pg.force_closure(contacts, cone_edges=edges).is_force_closure:
+        if pg.force_closure(contacts, cone="pyramid", cone_edges=edges).is_force_closure:
             found.append(contacts)
     return found
 
@@ -253,7 +253,7 @@ def test_degenerate_wrench_sets_equal_qhull():
                 pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
                 for p, n in zip(points, normals, strict=True)
             ]
-            assert pg.force_closure(contacts, cone_edges=edges).is_force_closure
+            assert pg.force_closure(contacts, cone="pyramid", cone_edges=edges).is_force_closure
             W = wrenches(contacts, edges, scale=10.0).T
             eps, _, _, status = epa(W)
             assert status == _epa.OK

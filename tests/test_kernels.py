@@ -45,8 +45,10 @@ def test_kernel_margins_equal_highs_and_its_separators_hold(n):
 @pytest.mark.parametrize("n", [3, 4])
 def test_kernel_and_proxsuite_give_the_same_scores(n):
     points, normals = random_batch(n, 300, 10 + n)
-    fast = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
-    slow = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0, solver="proxsuite")
+    fast = pg.score_grasps(points, normals, cone="pyramid", mu=0.5, torque_scale=20.0)
+    slow = pg.score_grasps(
+        points, normals, cone="pyramid", mu=0.5, torque_scale=20.0, solver="proxsuite"
+    )
     assert fast.solved_by_kernel > 0.9 * 300
     np.testing.assert_array_equal(fast.is_force_closure, slow.is_force_closure)
     np.testing.assert_allclose(fast.margin, slow.margin, atol=1e-6)
@@ -66,24 +68,27 @@ def test_within_1e6_of_the_boundary():
         contacts = tilted_tripod(beta, mu)
         expected = margin(beta) > 0
         for solver in ("kernel", "proxsuite"):
-            result = pg.force_closure(contacts, solver=solver)
+            result = pg.force_closure(contacts, cone="pyramid", solver=solver)
             assert result.status == "boundary" or result.is_force_closure == expected, (
                 beta,
                 solver,
             )
-        assert pg.force_closure(contacts, tol=1e-9).is_force_closure == expected
+        assert pg.force_closure(contacts, cone="pyramid", tol=1e-9).is_force_closure == expected
 
 
 def test_single_calls_use_the_kernel_and_agree_with_proxsuite():
     rng = np.random.default_rng(4)
     for _ in range(100):
         contacts = random_grasp(rng, 4, "point_friction")
-        fast, slow = pg.force_closure(contacts), pg.force_closure(contacts, solver="proxsuite")
+        fast, slow = (
+            pg.force_closure(contacts, cone="pyramid"),
+            pg.force_closure(contacts, cone="pyramid", solver="proxsuite"),
+        )
         assert fast.is_force_closure == slow.is_force_closure
         assert fast.margin == pytest.approx(slow.margin, abs=1e-6)
         assert fast.solver_status in ("KERNEL_OPTIMAL", "not run")
     with pytest.raises(pg.InvalidInputError, match="solver"):
-        pg.force_closure(contacts, solver="gurobi")
+        pg.force_closure(contacts, cone="pyramid", solver="gurobi")
 
 
 # --- Minimum-norm forces: the compiled least-distance NNLS -----------------------------------------

@@ -40,7 +40,7 @@ def test_mls_proposition_5_2_closure_iff_onto_and_a_strictly_internal_force():
     agreed, seen = 0, set()
     for _ in range(80):
         contacts = random_grasp(rng, int(rng.integers(2, 5)), "point_friction", mu=0.4)
-        closure = pg.force_closure(contacts)
+        closure = pg.force_closure(contacts, cone="pyramid")
         if closure.status == "boundary":
             continue  # both tests are at their tolerances there
         internal = pg.internal_forces(contacts)

@@ -26,7 +26,7 @@ def test_value_is_the_closure_margin_over_k(seed):
         pg.Contact.from_point_normal(p, n, "point_friction", 0.5)
         for p, n in zip(points, normals, strict=True)
     ]
-    closure = pg.force_closure(contacts, cone_edges=4)
+    closure = pg.force_closure(contacts, cone="pyramid", cone_edges=4)
     assert (result.value > 1e-9) == closure.is_force_closure
     if closure.is_force_closure:
         assert result.value == pytest.approx(closure.margin / 16, rel=1e-6)

@@ -64,16 +64,26 @@ def test_score_csv_and_plot_from_the_command(tmp_path):
     assert blue.mean() > 0.002 and green.mean() > 0.002
 
 
-def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
+@pytest.mark.parametrize("cone", ["pyramid", "exact"])
+def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull(cone):
     contacts = tilted_tripod(0.3, 0.6)
-    space = plots.wrench_space_slices(contacts)
+    space = plots.wrench_space_slices(contacts, cone=cone)
     forces, torques, epsilon = space.forces, space.torques, space.epsilon
     assert space.sliced and epsilon > 0
-    quality = pg.ferrari_canny(contacts)
-    assert space.torque_scale == quality.torque_scale
-    W = pg.primitive_wrenches(contacts)
+    quality = pg.ferrari_canny(contacts, cone=cone)
+    assert space.torque_scale == quality.torque_scale and epsilon == quality.epsilon
+    # The exact cones are drawn with inscribed 16-edge pyramids, whose ball is the smaller one.
+    edges = 8 if cone == "pyramid" else plots.DRAWN_EDGES
+    W = pg.primitive_wrenches(contacts, cone_edges=edges)
     W[3:] *= quality.torque_scale
     equations = ConvexHull(W.T).equations
+    ball = -equations[:, -1].max()  # the drawn hull's epsilon, by qhull
+    if cone == "pyramid":
+        assert ball == pytest.approx(epsilon, rel=1e-9)
+    else:  # the exact set lies between the inscribed and the circumscribed pyramids
+        outer = pg.primitive_wrenches(contacts, cone_edges=edges, outer=True)
+        outer[3:] *= quality.torque_scale
+        assert ball - 1e-12 <= epsilon <= -ConvexHull(outer.T).equations[:, -1].max() + 1e-12
     zeros = np.zeros_like(forces)
     for vertices, full in (
         (forces, np.hstack([forces, zeros])),
@@ -82,9 +92,9 @@ def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull():
         # Every vertex of the slice is a point of the 6-D hull (on its boundary) ...
         slack = full @ equations[:, :-1].T + equations[:, -1]
         assert slack.max() <= 1e-9 and np.abs(slack.max(axis=1)).max() <= 1e-9
-        # ... and the slice contains the 3-D ball of radius epsilon.
+        # ... and the slice contains the 3-D ball of the drawn hull's epsilon.
         inner = -ConvexHull(vertices).equations[:, -1]
-        assert inner.min() >= epsilon - 1e-9
+        assert inner.min() >= ball - 1e-9
     figure = plots.plot_wrench_space(contacts)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")

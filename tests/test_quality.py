@@ -73,7 +73,7 @@ def test_epsilon_linf_planar_is_the_zonotope_inradius():
 
 def test_epsilon_l1_spatial_matches_brute_force():
     contacts = tilted_tripod(0.1, 0.6)
-    result = pg.ferrari_canny(contacts, cone_edges=4, torque_scale=20.0)
+    result = pg.ferrari_canny(contacts, cone="pyramid", cone_edges=4, torque_scale=20.0)
     W = pg.primitive_wrenches(contacts, cone_edges=4)
     W[3:] *= 20.0
     assert result.epsilon > 0
@@ -87,9 +87,9 @@ def test_epsilon_l1_random_grasps_against_radial_lps():
     checked = 0
     for _ in range(30):
         contacts = random_grasp(rng, 4, "point_friction")
-        result = pg.ferrari_canny(contacts, torque_scale=20.0)
+        result = pg.ferrari_canny(contacts, cone="pyramid", torque_scale=20.0)
         if result.epsilon == 0:
-            assert not pg.force_closure(contacts).is_force_closure
+            assert not pg.force_closure(contacts, cone="pyramid").is_force_closure
             continue
         checked += 1
         W = pg.primitive_wrenches(contacts)
@@ -117,8 +117,8 @@ def test_epsilon_is_invariant_under_rotating_the_object_frame(aMo):
     contacts = tilted_tripod(0.05, 0.5)
     rotation = pin.SE3(aMo.rotation, np.zeros(3))
     rotated = [pg.Contact(rotation * c.oMc, c.model, c.mu) for c in contacts]
-    a = pg.ferrari_canny(contacts, torque_scale=20.0).epsilon
-    b = pg.ferrari_canny(rotated, torque_scale=20.0).epsilon
+    a = pg.ferrari_canny(contacts, cone="pyramid", torque_scale=20.0).epsilon
+    b = pg.ferrari_canny(rotated, cone="pyramid", torque_scale=20.0).epsilon
     assert a == pytest.approx(b, rel=1e-7)
 
 

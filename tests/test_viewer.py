@@ -58,7 +58,7 @@ def exported(tmp_path_factory):
             grasp,  # a HandGrasp: its q and its contacts
             None,
             hold.forces,
-            info={"force closure": "yes", "epsilon": "0.0669 N", "mu": 0.5},
+            info={"force closure": "yes", "epsilon": "0.0700 N", "mu": 0.5},
         )
         html = viewer.static_html()
         pid = viewer.server.process.pid
@@ -163,7 +163,10 @@ def test_headless_chromium_renders_the_scene_beside_its_panel_and_inset(exported
     dom = chromium(exported, "--dump-dom")
     for name in ("f_x [N]", "f_y [N]", "f_z [N]"):
         assert name in dom  # the axes' labels, placed by the page
-    assert "each axis runs 0 to 1 N" in dom and "epsilon = 0.06" in dom
+    # The inset's epsilon is ferrari_canny's (the exact cones, at the object's torque scale).
+    scene = pg.load_scene("cylinder")
+    epsilon = pg.ferrari_canny(scene.close_hand().contacts, object_radius=scene.object_radius)
+    assert "each axis runs 0 to 1 N" in dom and f"epsilon = {epsilon.epsilon:.4g} N" in dom
 
 
 class Node:

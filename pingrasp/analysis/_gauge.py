@@ -17,6 +17,7 @@ from typing import Literal
 import numpy as np
 
 from .._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_lp_highs, solve_qp
+from .._validation import check_edge_count
 from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import Contact, ContactModel, friction_cone_edges
 from ..core.grasp import grasp_map, planar_grasp_map
@@ -24,12 +25,14 @@ from ..errors import InvalidInputError, SolverError
 
 __all__ = [
     "CONES",
+    "DEFAULT_CONE_EDGES",
     "MARGIN_TOL",
     "RANK_TOL",
     "SOLVERS",
     "ClosureStatus",
     "GaugeOutcome",
     "certify",
+    "check_cone",
     "check_solver",
     "closure_outcome",
     "contact_edge_list",
@@ -57,7 +60,30 @@ RANK_TOL = 1e-9
 
 
 #: Cone choices of :func:`force_closure`.
-CONES = ("pyramid", "exact")
+CONES = ("exact", "pyramid")
+
+#: Edges of each friction pyramid where none are asked for [-].
+DEFAULT_CONE_EDGES = 8
+
+
+def check_cone(cone: object, cone_edges: object, planar: bool) -> tuple[str, int]:
+    """The cone and the pyramids' edge count: ``cone_edges`` (default 8) is for ``cone="pyramid"``.
+
+    With ``cone="exact"`` (the default) there are no pyramid edges to set, so an explicit
+    ``cone_edges`` is refused instead of being ignored (planar grasps use the exact planar cone
+    whatever is passed, as before).
+    """
+    if cone not in CONES:
+        raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
+    if cone_edges is None:
+        return str(cone), DEFAULT_CONE_EDGES
+    edges = check_edge_count(cone_edges)
+    if cone == "exact" and not planar:
+        raise InvalidInputError(
+            f"cone_edges={edges} sets the edges of friction pyramids, and cone='exact' (the "
+            "default) has none: pass cone='pyramid' with it"
+        )
+    return str(cone), edges
 
 
 def planar_edges(rotations: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:

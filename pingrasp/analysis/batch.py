@@ -43,7 +43,7 @@ from .._validation import (
     check_tolerance,
 )
 from ..core._wrench import condition, condition_dual, conditioning
-from ..core.contact import ContactModel, friction_cone_edges
+from ..core.contact import Contact, ContactModel, friction_cone_edges
 from ..core.grasp import batch_contact_rotations, batch_grasp_map, torque_rows
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import (
@@ -63,6 +63,8 @@ from ._force_qp import (
     solve_forces,
 )
 from ._gauge import (
+    DEFAULT_CONE_EDGES,
+    check_cone,
     check_solver,
     degenerate_outcomes,
     gauge_problem,
@@ -70,7 +72,8 @@ from ._gauge import (
     planar_tangents,
 )
 from ._hull import batch_hull_epsilon, check_hull_size
-from .closure import MARGIN_TOL, planar_edges
+from .closure import MARGIN_TOL, force_closure, planar_edges
+from .cones import EXACT_TOL, check_rel_gap, exact_epsilon
 from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
 from .quality import NORMS
@@ -199,7 +202,14 @@ def _interior_certified(
 
 
 #: Per-grasp statuses of :class:`GraspScores`.
-STATUSES = ("force_closure", "not_force_closure", "boundary", "degenerate", "failed")
+STATUSES = (
+    "force_closure",
+    "not_force_closure",
+    "boundary",
+    "degenerate",
+    "undecided",
+    "failed",
+)
 
 #: What each status means, as the outputs of ``pingrasp score`` say it.
 STATUS_REASONS = {
@@ -210,7 +220,9 @@ STATUS_REASONS = {
     "certifies",
     "degenerate": "the primitive wrenches span less than the wrench space (too few contacts, or "
     "aligned ones)",
-    "failed": "no solver solved the closure LP (proxsuite and HiGHS)",
+    "undecided": "the exact cones' sections are flat and the inscribed and circumscribed pyramids "
+    "still disagree at max_cone_edges",
+    "failed": "no solver solved the closure problem (proxsuite and HiGHS, or the exact cones')",
 }
 
 
@@ -230,8 +242,9 @@ class GraspScores:
             ``"failed"`` when neither proxsuite nor HiGHS solved its LP (its verdict is then
             ``False`` and means nothing; the other grasps are unaffected) (B,).
         settled_by_rank: grasps settled by the rank check (no solve).
-        settled_by_certificate: grasps settled by a separation or interior certificate (no solve).
-        solved: grasps that went to proxsuite.
+        settled_by_certificate: grasps settled by a separation or interior certificate (no solve;
+            with ``cone="exact"``, by the pyramid screen of :func:`_exact_chunk`).
+        solved: grasps that went to proxsuite (with ``cone="exact"``: to the exact closure).
         failed: grasps whose LP no solver solved.
         solved_by_kernel: grasps decided by the compiled simplex (``solver="kernel"``).
     """
@@ -277,7 +290,8 @@ def _score_chunk(
     *,
     mu: float | np.ndarray,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     torsion_mu: float = 0.0,
@@ -289,6 +303,7 @@ def _score_chunk(
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: np.ndarray | None = None,
     solver: str = "kernel",
+    rel_gap: float = EXACT_TOL,
 ) -> GraspScores:
     """Closure, margin and epsilon of many grasps of one contact model.
 
@@ -297,7 +312,11 @@ def _score_chunk(
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         mu: Coulomb friction coefficient [-], or one per grasp (B,).
         model: the contact model of every contact.
-        cone_edges: edges of each friction pyramid (inscribed).
+        cone: ``"exact"`` (the default): closure, margin and epsilon for the Coulomb (and
+            soft-finger) cones themselves, as :func:`~pingrasp.force_closure` and
+            :func:`~pingrasp.ferrari_canny` give them (:func:`_exact_chunk`); ``"pyramid"``: for
+            the inscribed pyramids, all in compiled batch kernels (the fastest).
+        cone_edges: edges of each friction pyramid, with ``cone="pyramid"`` only (default 8).
         torque_scale: multiplies the torque rows for epsilon: a number [1/m], one per grasp (B,)
             [1/m], or ``"object"`` (:mod:`pingrasp.core.scaling`); the values used are
             ``GraspScores.torque_scale``.
@@ -318,6 +337,8 @@ def _score_chunk(
         solver: ``"kernel"`` (the compiled exact simplex, every answer certified, proxsuite for the
             rest; margins then always computed) or ``"proxsuite"`` (certificates, then proxsuite's
             ``solve_in_parallel``, HiGHS where proxsuite fails).
+        rel_gap: with ``cone="exact"``, the exact epsilon's bracket, as in
+            :func:`~pingrasp.ferrari_canny`.
 
     Returns:
         A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
@@ -339,6 +360,30 @@ def _score_chunk(
     epsilon = check_bool(epsilon, "epsilon")
     settings = check_settings(settings)
     solver = check_solver(solver)
+    planar = check_bool(planar, "planar")
+    cone, cone_edges = check_cone(cone, cone_edges, planar)
+    rel_gap = check_rel_gap(rel_gap)
+    if (
+        cone == "exact"
+        and not planar
+        and ContactModel.parse(model) is not (ContactModel.FRICTIONLESS)
+    ):
+        return _exact_chunk(
+            points,
+            inward_normals,
+            mu=mu,
+            model=ContactModel.parse(model),
+            torque_scale=torque_scale,
+            object_radius=object_radius,
+            torsion_mu=torsion_mu,
+            norm=norm,
+            margin=margin,
+            epsilon=epsilon,
+            tol=tol,
+            settings=settings,
+            solver=solver,
+            rel_gap=rel_gap,
+        )
     _, raw = batch_primitive_wrenches(
         points,
         inward_normals,
@@ -439,6 +484,118 @@ def _score_chunk(
         solved=len(candidates),
         failed=failed,
         solved_by_kernel=by_kernel,
+    )
+
+
+def _exact_chunk(
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike,
+    *,
+    mu: float | np.ndarray,
+    model: ContactModel,
+    torque_scale: float | np.ndarray | str,
+    object_radius: float | None,
+    torsion_mu: float,
+    norm: str,
+    margin: bool,
+    epsilon: bool,
+    tol: float,
+    settings: SolverSettings,
+    solver: str,
+    rel_gap: float,
+) -> GraspScores:
+    """:func:`_score_chunk` for the exact cones: each grasp's numbers are the one-grasp functions'.
+
+    The inscribed 8-edge pyramids screen the batch first, in the compiled kernel
+    (:func:`pingrasp.analysis._closure_kernel.batch_closure`), since their wrench set lies inside
+    the exact one, with the same centre :math:`\bar c`:
+
+    * pyramid force closure certifies exact force closure (with ``margin=False`` no more is done:
+      the margin is NaN, as for pyramids);
+    * a pyramid separator :math:`-u` (:math:`u^T w_j < 0` for every primitive wrench) whose exact
+      supports are all negative, :math:`\\max_i h_i(u) < 0` in closed form, bounds the exact ray
+      parameter, :math:`t^\\star \\le t_{high} = 1 + \\max_i h_i(u) / (-\bar c^T u)` (the dual of
+      :mod:`pingrasp.analysis.cones`); where :math:`1 - 1/t_{high} < -` ``tol`` the grasp is not
+      force closure, as :func:`~pingrasp.force_closure` would certify it.
+
+    Every other grasp takes :func:`~pingrasp.force_closure` (``cone="exact"``), and the
+    force-closure ones :func:`~pingrasp.analysis.cones.exact_epsilon`, so that the batch and the
+    one-grasp functions agree to the bit. A grasp whose solver fails gets ``status="failed"``.
+    """
+    from ._closure_kernel import CLOSURE, NOT_CLOSURE, batch_closure
+
+    _, raw = batch_primitive_wrenches(
+        points,
+        inward_normals,
+        mu=mu,
+        model=model,
+        cone_edges=DEFAULT_CONE_EDGES,
+        torsion_mu=torsion_mu,
+    )
+    points = np.asarray(points, dtype=np.float64)
+    normals = np.asarray(inward_normals, dtype=np.float64)
+    num, n = points.shape[:2]
+    scales = torque_scales(torque_scale, points, object_radius=object_radius)
+    mus = np.broadcast_to(np.asarray(mu, dtype=np.float64), (num,))
+    centre, scale = conditioning(points)
+    code, _, _, _, y = batch_closure(raw, centre, scale, tol)
+
+    # The closed-form bound of the pyramid separators (conditioned coordinates, as the kernel's).
+    p = scale[:, None, None] * (points - centre[:, None, :])
+    moments = np.cross(p, normals)
+    middle = np.concatenate([normals.sum(axis=1), moments.sum(axis=1)], axis=1) / n
+    u = y / np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.finfo(float).tiny)
+    v = u[:, None, :3] + np.cross(u[:, None, 3:], p)
+    vn = np.einsum("bij,bij->bi", v, normals)
+    tangential = np.linalg.norm(v - vn[..., None] * normals, axis=-1)
+    gamma = scale * torsion_mu if model is ContactModel.SOFT_FINGER else np.zeros(num)
+    twist = np.abs(np.einsum("bj,bij->bi", u[:, 3:], normals))
+    reach = (vn + mus[:, None] * tangential + gamma[:, None] * twist).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_high = 1.0 + reach / -np.einsum("bj,bj->b", middle, u)
+        separated = (code == NOT_CLOSURE) & (reach < 0.0) & (1.0 - 1.0 / t_high < -tol)
+
+    closure = code == CLOSURE
+    margins = np.where(closure, np.nan, 0.0)
+    eps = np.zeros(num) if epsilon else np.full(num, np.nan)
+    status = np.where(closure, "force_closure", "not_force_closure").astype(
+        f"<U{max(map(len, STATUSES))}"
+    )
+    to_solve = np.flatnonzero(~separated & ~closure | (closure & margin))
+    failed = 0
+
+    def grasp(b: int) -> list[Contact]:
+        return [
+            Contact.from_point_normal(points[b, i], normals[b, i], model, mus[b], torsion_mu)
+            for i in range(n)
+        ]
+
+    for b in to_solve.tolist():
+        try:
+            result = force_closure(grasp(b), tol=tol, settings=settings, solver=solver)
+        except SolverError:
+            closure[b], status[b], margins[b], eps[b] = False, "failed", np.nan, np.nan
+            failed += 1
+            continue
+        closure[b] = result.is_force_closure
+        margins[b] = result.margin if result.is_force_closure else 0.0
+        status[b] = result.status
+    for b in np.flatnonzero(closure).tolist() if epsilon else []:
+        try:
+            eps[b] = exact_epsilon(grasp(b), norm, float(scales[b]), rel_gap).low
+        except SolverError:
+            status[b], eps[b] = "failed", np.nan
+            failed += 1
+    return GraspScores(
+        is_force_closure=closure,
+        margin=margins,
+        epsilon=eps,
+        status=status,
+        torque_scale=scales,
+        settled_by_rank=0,
+        settled_by_certificate=num - len(to_solve),
+        solved=len(to_solve),
+        failed=failed,
     )
 
 
@@ -818,7 +975,8 @@ def score_grasps(
     *,
     mu: float | npt.ArrayLike | None = None,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | npt.ArrayLike | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     torsion_mu: float = 0.0,
@@ -833,6 +991,7 @@ def score_grasps(
     convention: str = "pingrasp",
     extent: ObjectExtent | None = None,
     soft_finger_radius: float | None = None,
+    rel_gap: float = EXACT_TOL,
     executor: Executor | None = None,
     chunk_size: int = CHUNK_SIZE,
     **unknown: object,
@@ -846,8 +1005,13 @@ def score_grasps(
         points: contact points in the object frame, shape (B, n, 3) [m].
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         mu: Coulomb friction coefficient [-], or one per grasp (B,) (required).
-        model, cone_edges, torque_scale, object_radius, torsion_mu, planar, norm, margin, epsilon,
-            tol, settings, x_axes, solver: as in :func:`_score_chunk`, which scores each chunk.
+        model, cone, cone_edges, torque_scale, object_radius, torsion_mu, planar, norm, margin,
+            epsilon, tol, settings, x_axes, solver, rel_gap: as in :func:`_score_chunk`, which
+            scores each chunk. The default ``cone="exact"`` gives the Coulomb cones' numbers of
+            :func:`~pingrasp.force_closure` and :func:`~pingrasp.ferrari_canny` (about 2-15 ms
+            a force-closure grasp, ``benchmarks/bench_cones.py``); ``cone="pyramid"`` runs
+            everything in the compiled batch kernels (tens of microseconds a grasp), for the
+            inscribed pyramids.
         convention: ``"pingrasp"``, or a peer's epsilon (with ``extent``, ``soft_finger_radius``:
             :mod:`pingrasp.analysis.conventions`).
         executor: None (serial), a ``concurrent.futures.Executor`` (e.g. ``ProcessPoolExecutor``) or
@@ -862,6 +1026,7 @@ def score_grasps(
     _refuse_unknown("score_grasps", unknown, score_grasps)
     options: dict[str, Any] = {
         "model": model,
+        "cone": cone,
         "cone_edges": cone_edges,
         "torque_scale": torque_scale,
         "object_radius": object_radius,
@@ -877,6 +1042,7 @@ def score_grasps(
         "convention": convention,
         "extent": extent,
         "soft_finger_radius": soft_finger_radius,
+        "rel_gap": rel_gap,
     }
     if mu is not None:
         options["mu"] = mu
@@ -944,6 +1110,11 @@ def _peer_scores(
     scale = options.pop("torque_scale", None)
     scale = None if isinstance(scale, str) else scale
     options["epsilon"] = False
+    # The peer's pyramids have cone_edges edges (8 by default); pingrasp's verdicts are for the
+    # cone asked for (the exact cones by default, which take no edge count).
+    edges = DEFAULT_CONE_EDGES if options["cone_edges"] is None else options["cone_edges"]
+    if options.get("cone", "exact") == "exact":
+        options["cone_edges"] = None
     scores = score_grasps(
         points, normals, executor=executor, chunk_size=chunk_size, x_axes=x_axes, **options
     )
@@ -955,7 +1126,7 @@ def _peer_scores(
             n,
             convention,
             mu=mu,
-            cone_edges=options.get("cone_edges", 8),
+            cone_edges=edges,
             torque_scale=scale,
             **peer_options,
         )

@@ -1,5 +1,9 @@
 """Force closure and positive span (seed problem 4; MLS §5.3-5.4), posed as proxsuite problems.
 
+:func:`force_closure` decides for the exact friction cones by default
+(:mod:`pingrasp.analysis.cones`); what follows is its ``cone="pyramid"`` form, which is also the
+exact form's fallback and what :func:`positively_spans` solves.
+
 **Primitive wrenches.** Each friction cone is replaced by a polyhedral cone with edges
 :math:`e_{i1}, \\dots, e_{ik_i}` (unit normal force each, see
 :func:`~pingrasp.friction_cone_edges`); the *primitive wrenches* are the images of the edges,
@@ -67,6 +71,7 @@ from ._gauge import (
     SOLVERS,
     ClosureStatus,
     GaugeOutcome,
+    check_cone,
     check_solver,
     closure_outcome,
     gauge_outcome,
@@ -205,9 +210,9 @@ def _result(
 def force_closure(
     contacts: Sequence[Contact],
     *,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     planar: bool = False,
-    cone: str = "pyramid",
     max_cone_edges: int = 256,
     tol: float = MARGIN_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
@@ -215,24 +220,28 @@ def force_closure(
 ) -> ClosureResult:
     """Whether a grasp is force closure, :math:`G(FC) = \\mathbb{R}^d` (seed eq. 21).
 
-    Implements the positive-span theorem (seed problem 4.3; MLS §5.3-5.4, Prop. 5.3): force closure
-    iff the primitive wrenches positively span the wrench space, decided by the gauge LP of the module
-    docstring, solved in its compact d-variable dual by proxsuite, and certified afterwards.
+    By default for the Coulomb (and soft-finger) cones themselves: the origin is inside the hull of
+    the contacts' cone sections (:mod:`pingrasp.analysis.cones`), decided with no tangent axes, so
+    turning a contact frame about its normal cannot change the verdict or the margin. With
+    ``cone="pyramid"`` it implements the positive-span theorem (seed problem 4.3; MLS §5.3-5.4,
+    Prop. 5.3) for the inscribed pyramids: force closure iff the primitive wrenches positively span
+    the wrench space, decided by the gauge LP of the module docstring, solved in its compact
+    d-variable dual by proxsuite (or the compiled simplex), and certified afterwards.
 
     Args:
         contacts: the contacts (any mix of models), frames in the object frame.
-        cone_edges: edges k of each friction pyramid (the inscribed pyramid: a conservative verdict
-            for the true Coulomb cones).
+        cone: ``"exact"`` (the default): the verdict for the true quadratic cones (seed eq. 18),
+            with no tangent axes, by the exact-cone gauge of :mod:`pingrasp.analysis.cones` (the
+            margin is the exact gauge, the limit of the pyramid margins; ``"boundary"`` within
+            ``tol``; ``solver_status="EXACT_CONES"``, ``cone_edges=0``). Where that cannot be
+            settled (a flat set of sections), pyramids decide: the inscribed one certifies
+            closure, the circumscribed one non-closure, k doubling from 8 up to
+            ``max_cone_edges`` (then ``status="undecided"``). ``"pyramid"``: the inscribed
+            pyramid with ``cone_edges`` edges (a conservative verdict for the Coulomb cones).
+        cone_edges: edges k of each friction pyramid, with ``cone="pyramid"`` only (default 8).
         planar: decide closure in the planar wrench space :math:`(f_x, f_y, \\tau_z)`: the contacts
             must lie in the object's x-y plane with in-plane normals; the planar Coulomb cone is
             used exactly (2 edges), ``cone_edges`` is then unused.
-        cone: ``"pyramid"``: the inscribed pyramid with ``cone_edges`` edges. ``"exact"``: the verdict
-            for the true quadratic cones (seed eq. 18), with no tangent axes, by the exact-cone
-            polytope of :mod:`pingrasp.analysis.cones` (the margin is the exact gauge, the limit of
-            the pyramid margins; ``"boundary"`` within ``tol``; ``solver_status="EXACT_CONES"``,
-            ``cone_edges=0``). Where that polytope cannot be built, pyramids decide: the inscribed
-            one certifies closure, the circumscribed one non-closure, k doubling from
-            ``cone_edges`` up to ``max_cone_edges`` (then ``status="undecided"``).
         max_cone_edges: the refinement limit of that fallback.
         tol: margin within which the grasp counts as on the boundary [-].
         settings: proxsuite tolerances and limits.
@@ -247,13 +256,11 @@ def force_closure(
         SolverError: proxsuite did not solve a problem (never reported as "not force closure").
     """
     contacts = check_contacts(contacts)
-    cone_edges = check_edge_count(cone_edges)
     tol = check_tolerance(tol)
     planar = check_bool(planar, "planar")
+    cone, cone_edges = check_cone(cone, cone_edges, planar)
     settings = check_settings(settings)
     solver = check_solver(solver)
-    if cone not in CONES:
-        raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
     wrench_dim = 3 if planar else 6
     frictional = any(c.model is not ContactModel.FRICTIONLESS for c in contacts)
     if planar or cone == "pyramid" or not frictional:

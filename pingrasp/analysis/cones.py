@@ -62,14 +62,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validation import check_positive
 from ..core._wrench import condition_dual, conditioning
 from ..core.contact import Contact, ContactModel
-from ..errors import SolverError
+from ..errors import InvalidInputError, SolverError
 from ._gauge import GaugeOutcome
 
 __all__ = [
     "EXACT_TOL",
     "ExactBounds",
+    "check_rel_gap",
     "cone_support",
     "cone_table",
     "exact_closure",
@@ -80,6 +82,14 @@ __all__ = [
 EXACT_TOL = 1e-10
 
 _NO_GROUPS = np.zeros(1, dtype=np.int64)
+
+
+def check_rel_gap(value: object) -> float:
+    """The exact epsilon's relative bracket, from 1e-12 to 1e-2 [-]."""
+    gap = check_positive(value, "rel_gap", "[-]")
+    if not 1e-12 <= gap <= 1e-2:
+        raise InvalidInputError(f"rel_gap must be from 1e-12 to 1e-2 [-], got {value!r}")
+    return gap
 
 
 def cone_table(
@@ -191,10 +201,14 @@ def exact_closure(
         ridge = _ridge_bracket(table, middle, u_barrier, tol)
         if ridge is not None:
             t_low, t_high, normal = ridge
+            if not t_high > 0.0:  # the centre on the boundary: the sections span a flat set
+                return _flat(), None, None
             bounds = ExactBounds(t_low, t_high, normal, 0, 0)
             return _open_outcome(table, normal, centre, scale, t_low, t_high, tol), None, bounds
     if polished is not None:
         t_low, t_high, normal, forces = polished
+        if not t_high > 0.0:  # the centre on the boundary: the sections span a flat set
+            return _flat(), None, None
         bounds = ExactBounds(t_low, t_high, normal, 0, 0)
         if forces is not None and 1.0 - 1.0 / t_low > tol:
             outcome = GaugeOutcome(
@@ -247,7 +261,8 @@ def _open_outcome(
                 "not_force_closure", 1.0 / t_high, None, u, -value, "EXACT_CONES", 0
             )
     gauge = 1.0 / t_high if t_high > 0 else np.inf
-    return GaugeOutcome("boundary", gauge, None, u, 1.0 - 1.0 / t_low, "EXACT_CONES", 0)
+    margin_low = 1.0 - 1.0 / t_low if t_low > 0 else -np.inf
+    return GaugeOutcome("boundary", gauge, None, u, margin_low, "EXACT_CONES", 0)
 
 
 #: The barrier's stopping gap on :math:`t^\star` [-] and its Newton budget; the polish's steps.

@@ -21,7 +21,6 @@ from .._qp import DEFAULT_SETTINGS, SolverSettings
 from .._validation import (
     check_bool,
     check_edge_count,
-    check_positive,
     check_settings,
     check_tolerance,
 )
@@ -29,7 +28,7 @@ from ..core.contact import Contact, ContactModel, check_contacts
 from ..core.grasp import grasp_map, planar_grasp_map, scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
 from ..errors import InvalidInputError, SolverError
-from ._gauge import CONES, closure_outcome, wrench_set
+from ._gauge import DEFAULT_CONE_EDGES, check_cone, closure_outcome, wrench_set
 from ._hull import (
     MAX_L1_WRENCHES,
     MAX_LINF_SUMS,
@@ -39,7 +38,14 @@ from ._hull import (
     minkowski_vertices,
 )
 from .closure import MARGIN_TOL, RANK_TOL
-from .cones import EXACT_TOL, cone_support, cone_table, exact_closure, exact_epsilon
+from .cones import (
+    EXACT_TOL,
+    check_rel_gap,
+    cone_support,
+    cone_table,
+    exact_closure,
+    exact_epsilon,
+)
 from .conventions import CONVENTIONS, GRASPIT_QHULL, ObjectExtent, peer_epsilon, peer_wrenches
 
 __all__ = [
@@ -76,8 +82,8 @@ class EpsilonResult:
         convention: whose definition of epsilon (:data:`pingrasp.analysis.conventions.CONVENTIONS`).
         reported: the number that tool itself reports (its sentinel or transform, see
             :mod:`pingrasp.analysis.conventions`); epsilon for pingrasp's own.
-        cone: ``"pyramid"`` (inscribed pyramids of ``cone_edges`` edges) or ``"exact"`` (the
-            Coulomb cones themselves, :mod:`pingrasp.analysis.cones`).
+        cone: ``"exact"`` (the Coulomb cones themselves, :mod:`pingrasp.analysis.cones`),
+            ``"pyramid"`` (inscribed pyramids) or ``"planar"`` (the exact planar cones).
         upper_bound: with ``cone="exact"``, the certified upper end of the bracket whose lower end
             is ``epsilon`` (they meet to :data:`pingrasp.analysis.cones.EXACT_TOL` of the set's
             size); None for pyramids, whose epsilon is exact for the pyramid [N].
@@ -97,7 +103,8 @@ class EpsilonResult:
 def ferrari_canny(
     contacts: Sequence[Contact],
     *,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     norm: str = "L1",
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
@@ -107,7 +114,6 @@ def ferrari_canny(
     convention: str = "pingrasp",
     extent: ObjectExtent | None = None,
     soft_finger_radius: float | None = None,
-    cone: str = "pyramid",
     rel_gap: float = EXACT_TOL,
 ) -> EpsilonResult:
     """The Ferrari-Canny metric :math:`\\epsilon`: the largest ball about the origin in the GWS.
@@ -130,7 +136,13 @@ def ferrari_canny(
 
     Args:
         contacts: the contacts.
-        cone_edges: edges of each friction pyramid (inscribed).
+        cone: ``"exact"`` (the default): the GWS of the Coulomb (and soft-finger) cones
+            themselves, with closure decided for them too, and no tangent axes at all
+            (:mod:`pingrasp.analysis.cones`): rotating a contact frame about its normal cannot
+            change it. ``"pyramid"``: the GWS of the inscribed pyramids above (a lower bound of
+            the exact epsilon). Planar grasps use the exact planar cones either way.
+        cone_edges: edges of each friction pyramid, with ``cone="pyramid"`` or a peer's
+            ``convention`` only (default 8).
         norm: ``"L1"`` or ``"Linf"``.
         torque_scale: multiplies the torque rows [1/m], or ``"object"``
             (:mod:`pingrasp.core.scaling`); the value used is ``EpsilonResult.torque_scale``.
@@ -144,11 +156,6 @@ def ferrari_canny(
             is then the tool's own number, or derived from ``extent`` by its rule).
         extent: the object's centre of mass, bounding box and max radius, for the peers' rules.
         soft_finger_radius: Dex-Net's soft-finger model with this finger radius [m].
-        cone: ``"pyramid"`` (the inscribed pyramids above) or ``"exact"``: the GWS of the Coulomb
-            (and soft-finger) cones themselves, with closure decided for them too, and no tangent
-            axes at all (:mod:`pingrasp.analysis.cones`): rotating a contact frame about its
-            normal cannot change it. ``cone_edges`` is then unused; planar grasps are exact
-            already.
         rel_gap: with ``cone="exact"``, how close the certified bracket ``[epsilon,
             upper_bound]`` must close, relative to the wrench set's size [-] (from 1e-12 to
             1e-2; default :data:`~pingrasp.analysis.cones.EXACT_TOL`). A looser gap is faster
@@ -159,23 +166,20 @@ def ferrari_canny(
         An :class:`EpsilonResult`.
     """
     if convention != "pingrasp":
+        peer_edges = DEFAULT_CONE_EDGES if cone_edges is None else cone_edges
         return _peer_ferrari_canny(
-            contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+            contacts, convention, peer_edges, norm, torque_scale, planar, extent, soft_finger_radius
         )
     contacts = check_contacts(contacts)
-    cone_edges = check_edge_count(cone_edges)
     points = np.array([c.oMc.translation for c in contacts])
     torque_scale = torque_scale_of(torque_scale, points, object_radius=object_radius)
     planar = check_bool(planar, "planar")
+    cone, cone_edges = check_cone(cone, cone_edges, planar)
     tol = check_tolerance(tol)
     settings = check_settings(settings)
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
-    if cone not in CONES:
-        raise InvalidInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
-    rel_gap = check_positive(rel_gap, "rel_gap", "[-]")
-    if not 1e-12 <= rel_gap <= 1e-2:
-        raise InvalidInputError(f"rel_gap must be from 1e-12 to 1e-2 [-], got {rel_gap!r}")
+    rel_gap = check_rel_gap(rel_gap)
     if cone == "exact" and not planar:
         return _exact_ferrari_canny(contacts, norm, torque_scale, tol, settings, rel_gap)
     W, edges = wrench_set(contacts, cone_edges, planar, False)
@@ -184,7 +188,10 @@ def ferrari_canny(
     W = scale_torques(W, torque_scale, planar)
     if outcome.status != "force_closure" and outcome.separator is not None:
         separator = scale_torques(outcome.separator, 1.0 / torque_scale, planar)
-        return EpsilonResult(0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0)
+        label = "planar" if planar else "pyramid"
+        return EpsilonResult(
+            0.0, separator / np.linalg.norm(separator), norm, torque_scale, 0, cone=label
+        )
     if norm == "L1":
         epsilon, normal, facets = hull_epsilon(W.T)
     else:
@@ -192,7 +199,9 @@ def ferrari_canny(
         epsilon, normal, facets = minkowski_epsilon(
             [W[:, a:b] for a, b in itertools.pairwise(sizes)]
         )
-    return EpsilonResult(epsilon, normal, norm, torque_scale, facets)
+    return EpsilonResult(
+        epsilon, normal, norm, torque_scale, facets, cone="planar" if planar else "pyramid"
+    )
 
 
 def _exact_ferrari_canny(
@@ -305,8 +314,10 @@ def gws_volume(
     extent: ObjectExtent | None = None,
 ) -> float:
     """The volume of the grasp wrench space, GraspIt!'s second quality measure (Miller and Allen,
-    1999): the d-dimensional volume of the hull of :func:`ferrari_canny`'s GWS (torque rows scaled,
-    :mod:`pingrasp.core.scaling`) [N^3 (N m s)^3 with s the torque scale, i.e. N^d in scaled units].
+    1999): the d-dimensional volume of the hull of :func:`ferrari_canny`'s GWS for the inscribed
+    pyramids of ``cone_edges`` edges (``cone="pyramid"``; the exact cones' curved set has no such
+    hull) (torque rows scaled, :mod:`pingrasp.core.scaling`) [N^3 (N m s)^3 with s the torque
+    scale, i.e. N^d in scaled units].
 
     Unlike epsilon it is positive for any grasp whose wrenches span the space, force closure or
     not (a large volume says the grasp resists many wrenches well, not that it resists all); it is

@@ -162,7 +162,8 @@ def robust_quality(
     samples: int = 25,
     seed: int | None = None,
     model: ContactModel | str = ContactModel.POINT_FRICTION,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torsion_mu: float = 0.0,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
@@ -187,7 +188,8 @@ def robust_quality(
             rotation [rad] (Dex-Net: 0.001).
         samples: perturbations per grasp, 1 to 10,000.
         seed: seed of the perturbations (``numpy.random.default_rng``); None for fresh entropy.
-        model, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps`.
+        model, cone, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps` (the
+            exact cones by default; ``cone="pyramid"`` is the fastest).
         torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.core.scaling`), applied to
             the unperturbed grasps.
         epsilon: compute the epsilon statistics (one expanding polytope per force-closure sample:
@@ -208,6 +210,7 @@ def robust_quality(
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
     options: dict[str, Any] = dict(
         model=model,
+        cone=cone,
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,
         epsilon=epsilon,
@@ -283,13 +286,16 @@ def closure_tolerances(
     inward_normals: npt.ArrayLike,
     *,
     mu: float,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     x_axes: npt.ArrayLike | None = None,
 ) -> ClosureTolerance:
-    """The position, rotation and friction errors each grasp (B, n, 3) provably tolerates, from its
-    epsilon (point contacts with friction; 0 for grasps that are not force closure)."""
+    r"""The position, rotation and friction errors each grasp (B, n, 3) provably tolerates, from its
+    epsilon (point contacts with friction; 0 for grasps that are not force closure), for the exact
+    cones (the default) or the inscribed pyramids (``cone="pyramid"``, ``cone_edges``): every
+    point of either set's section has :math:`\|f\| \le \sqrt{1 + \mu^2}`."""
     points = as_array(points, (None, None, 3), "points")
     if np.ndim(mu) != 0:
         raise ShapeError("mu", "a number", np.shape(mu))
@@ -297,6 +303,7 @@ def closure_tolerances(
         points,
         inward_normals,
         mu=mu,
+        cone=cone,
         cone_edges=cone_edges,
         torque_scale=torque_scale,
         object_radius=object_radius,

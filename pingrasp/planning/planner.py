@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from .._validation import check_choice, check_friction, check_int, check_positive, check_seed
 from ..analysis.batch import score_grasps
+from ..analysis.closure import CONES
 from ..analysis.forces import ForceResult, optimal_contact_forces
 from ..core.contact import Contact
 from ..core.scaling import object_torque_scale
@@ -224,9 +225,16 @@ def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 class _Planner:
     def __init__(
-        self, scene: Scene, mu: float, metric: str, rng: np.random.Generator, deadline: float
+        self,
+        scene: Scene,
+        mu: float,
+        metric: str,
+        rng: np.random.Generator,
+        deadline: float,
+        cone: str = "exact",
     ):
         self.scene, self.mu, self.metric, self.rng, self.deadline = scene, mu, metric, rng, deadline
+        self.cone = cone
         hand = scene.hand
         centre = hand.object_pose.translation
         self.axis = centre / np.linalg.norm(centre)  # the hand's approach axis, in the root frame
@@ -359,7 +367,9 @@ class _Planner:
             grasps = [_grasp_of(c) for c in members]
             points = np.array([[k.point for k in g.contacts] for g in grasps])
             normals = np.array([[k.normal for k in g.contacts] for g in grasps])
-            scores = score_grasps(points, normals, mu=self.mu, object_radius=self.radius)
+            scores = score_grasps(
+                points, normals, mu=self.mu, cone=self.cone, object_radius=self.radius
+            )
             for k, c in enumerate(members):
                 c.status = str(scores.status[k])
                 c.margin, c.epsilon = float(scores.margin[k]), float(scores.epsilon[k])
@@ -440,6 +450,7 @@ def plan_grasps(
     validate: int = 0,
     validate_engine: str = "pinocchio",
     method: str = "anneal",
+    cone: str = "exact",
 ) -> GraspPlan:
     """Find good grasps of an object with a hand, and rank them (see the module docstring).
 
@@ -467,6 +478,9 @@ def plan_grasps(
         method: the search after the random samples, ``"anneal"`` (simulated annealing from the
             ``starts`` best) or ``"cem"`` (the cross-entropy method: generations of up to 30 drawn
             from a Gaussian fitted to the 8 best so far, by the graded objective).
+        cone: the friction cones of closure and epsilon (:func:`~pingrasp.score_grasps`):
+            ``"exact"`` (the Coulomb cones) or ``"pyramid"`` (the inscribed 8-edge pyramids,
+            faster to score).
 
     Returns:
         A :class:`GraspPlan`; an empty one says why (``reason``).
@@ -484,6 +498,7 @@ def plan_grasps(
     if metric not in METRICS:
         raise InvalidInputError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     method = check_choice(method, "method", METHODS)
+    cone = check_choice(cone, "cone", CONES)
     if time_budget is not None:
         time_budget = check_positive(time_budget, "time_budget", "[s]")
     loading: dict[str, Any] = {"scale": scale, "convex": convex, "inertia": inertia}
@@ -510,7 +525,7 @@ def plan_grasps(
         scene = load_scene(scene_or_object, hand=hand, free_object=True, **loading)
     start = time.monotonic()
     deadline = start + (time_budget if time_budget is not None else math.inf)
-    planner = _Planner(scene, mu, metric, np.random.default_rng(seed), deadline)
+    planner = _Planner(scene, mu, metric, np.random.default_rng(seed), deadline, cone)
     total = n_samples + refine
     done = 0
     samples: list[_Candidate] = []

@@ -158,7 +158,8 @@ def sample_contacts(
     *,
     mu: float,
     seed: int | None = None,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidate contact sets on the object's surface (see the module docstring for the rules).
 
@@ -168,7 +169,9 @@ def sample_contacts(
         n_grasps: how many grasps to return at most.
         mu: Coulomb friction coefficient [-].
         seed: the random seed.
-        cone_edges: pyramid edges of the closure test (three or more contacts).
+        cone: the cones of the closure test (three or more contacts): ``"exact"`` or
+            ``"pyramid"`` (:func:`~pingrasp.score_grasps`).
+        cone_edges: pyramid edges of that test, with ``cone="pyramid"``.
 
     Returns:
         ``(points, inward_normals)`` of shape (B, n_contacts, 3), B <= n_grasps (fewer when the
@@ -199,7 +202,9 @@ def sample_contacts(
         tries += 1
         sets = rng.integers(0, count, size=(4 * n_grasps, n_contacts))
         p, n = points[sets], normals[sets]
-        scores = score_grasps(p, n, mu=mu, cone_edges=cone_edges, margin=False, epsilon=False)
+        scores = score_grasps(
+            p, n, mu=mu, cone=cone, cone_edges=cone_edges, margin=False, epsilon=False
+        )
         found_p.append(p[scores.is_force_closure])
         found_n.append(n[scores.is_force_closure])
     p, n = np.concatenate(found_p)[:n_grasps], np.concatenate(found_n)[:n_grasps]

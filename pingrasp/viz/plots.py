@@ -62,24 +62,38 @@ class WrenchSlices:
     sliced: bool
 
 
+#: Edges of the inscribed pyramids that draw the exact cones' wrench space (within
+#: :math:`1 - \cos(\pi / 16)`, 2 %, of it) [-].
+DRAWN_EDGES = 16
+
+
 def wrench_space_slices(
     contacts: Sequence[Contact],
     *,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
 ) -> WrenchSlices:
     """The force slice (torque = 0) and the torque slice (force = 0) of the L1 GWS.
 
+    ``epsilon`` is :func:`~pingrasp.ferrari_canny`'s for ``cone``. The slices are polytopes: of
+    the pyramids with ``cone="pyramid"`` (``cone_edges`` edges, default 8), and of the inscribed
+    :data:`DRAWN_EDGES`-edge pyramids for the exact cones, whose curved set they draw to 2 %.
     When the grasp is not force closure the origin is not inside the hull, the slices may be empty,
     and the projections of the wrenches are returned instead (``sliced`` False).
     """
     contacts = check_contacts(contacts)
     quality = ferrari_canny(
-        contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
+        contacts,
+        cone=cone,
+        cone_edges=cone_edges,
+        torque_scale=torque_scale,
+        object_radius=object_radius,
     )
     scale = quality.torque_scale
-    W = scale_torques(primitive_wrenches(contacts, cone_edges=cone_edges), scale, False)
+    edges = DRAWN_EDGES if cone == "exact" else (cone_edges or 8)
+    W = scale_torques(primitive_wrenches(contacts, cone_edges=edges), scale, False)
     if quality.epsilon <= 0.0:
         return WrenchSlices(W[:3].T, W[3:].T, 0.0, scale, False)
     equations = ConvexHull(W.T).equations  # a . w + b <= 0 inside
@@ -128,7 +142,8 @@ def _draw_ball(ax, radius: float) -> None:
 def plot_wrench_space(
     contacts: Sequence[Contact],
     *,
-    cone_edges: int = 8,
+    cone: str = "exact",
+    cone_edges: int | None = None,
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     title: str | None = None,
@@ -144,7 +159,11 @@ def plot_wrench_space(
     """
     figure = _figure()(figsize=(10, 5), dpi=100)
     space = wrench_space_slices(
-        contacts, cone_edges=cone_edges, torque_scale=torque_scale, object_radius=object_radius
+        contacts,
+        cone=cone,
+        cone_edges=cone_edges,
+        torque_scale=torque_scale,
+        object_radius=object_radius,
     )
     forces, torques, epsilon, sliced = space.forces, space.torques, space.epsilon, space.sliced
     scale = space.torque_scale
@@ -171,11 +190,18 @@ def plot_wrench_space(
         ax.set_box_aspect((1, 1, 1))  # a ball looks round
     figure.suptitle(
         title
-        or f"L1 grasp wrench space: epsilon = {epsilon:.4f} N at torque scale {scale:.2f} 1/m "
-        f"({_scale_rule(torque_scale, object_radius)}; red: the epsilon ball)",
+        or f"L1 grasp wrench space ({_cone_words(cone, cone_edges)}): epsilon = {epsilon:.4f} N\n"
+        f"at torque scale {scale:.2f} 1/m ({_scale_rule(torque_scale, object_radius)}; red: the "
+        "epsilon ball)",
         fontsize=10,
     )
     return figure
+
+
+def _cone_words(cone: str, cone_edges: int | None) -> str:
+    if cone == "exact":
+        return f"exact cones, drawn with {DRAWN_EDGES}-edge pyramids"
+    return f"{cone_edges or 8}-edge pyramids"
 
 
 def _scale_rule(torque_scale: float | str, object_radius: float | None) -> str:

@@ -141,6 +141,7 @@ def test_any_document_is_scored_or_refused_in_one_line(tmp_path_factory, documen
             parsed.normals[0][None],
             mu=parsed.mu,
             model=parsed.model,
+            cone="pyramid",
             cone_edges=parsed.cone_edges,
             torsion_mu=parsed.torsion_mu,
         )

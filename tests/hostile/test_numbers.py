@@ -51,8 +51,10 @@ CALLS = {
 }
 
 INTEGER_CALLS = {
-    "force_closure cone_edges": lambda v: pg.force_closure(CONTACTS, cone_edges=v),
-    "score_grasps cone_edges": lambda v: pg.score_grasps(POINTS, NORMALS, mu=0.5, cone_edges=v),
+    "force_closure cone_edges": lambda v: pg.force_closure(CONTACTS, cone="pyramid", cone_edges=v),
+    "score_grasps cone_edges": lambda v: pg.score_grasps(
+        POINTS, NORMALS, mu=0.5, cone="pyramid", cone_edges=v
+    ),
     "friction_cone_edges num_edges": lambda v: pg.friction_cone_edges("point_friction", 0.5, v),
 }
 
@@ -80,8 +82,24 @@ def test_every_real_form_is_the_same_number(name):
 @pytest.mark.parametrize("name", sorted(INTEGER_CALLS))
 @pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 8.5, 2, 257, 10_000, 10**8, -3], ids=value_id)
 def test_counts_take_integers_in_range_only(name, value):
+    if value is None and name.endswith("cone_edges"):
+        # None is cone_edges' default (8 pyramid edges): accepted, and asked for nothing else
+        assert INTEGER_CALLS[name](value) is not None
+        return
     with pytest.raises(pg.PingraspError):
         INTEGER_CALLS[name](value)
+
+
+def test_cone_edges_with_the_exact_cones_is_refused_not_ignored():
+    for call in (
+        lambda: pg.force_closure(CONTACTS, cone_edges=16),
+        lambda: pg.ferrari_canny(CONTACTS, cone_edges=16),
+        lambda: pg.score_grasps(POINTS, NORMALS, mu=0.5, cone_edges=16),
+    ):
+        with pytest.raises(pg.InvalidInputError, match="cone='pyramid'"):
+            call()
+    assert pg.force_closure(CONTACTS).cone == "exact"
+    assert pg.force_closure(CONTACTS, cone="pyramid").cone_edges == 8
 
 
 @pytest.mark.parametrize("value", [*NOT_REAL, 8.0, 1, 10**8], ids=value_id)
@@ -92,7 +110,7 @@ def test_close_hand_steps_take_integers_in_range_only(value):
 
 @pytest.mark.parametrize("value", [8, np.int64(8), np.array(8), np.uint8(8)], ids=value_id)
 def test_integer_forms_are_accepted(value):
-    assert pg.force_closure(CONTACTS, cone_edges=value).cone_edges == 8
+    assert pg.force_closure(CONTACTS, cone="pyramid", cone_edges=value).cone_edges == 8
 
 
 @given(value=hostile_scalars)

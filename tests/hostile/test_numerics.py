@@ -125,7 +125,7 @@ def test_near_boundary_grasps_never_raise_and_agree_with_highs():
     mu = 0.5
     for beta in np.arctan(mu) + rng.uniform(-1e-3, 1e-3, size=40):
         contacts = tilted_tripod(beta, mu)
-        result = pg.force_closure(contacts)
+        result = pg.force_closure(contacts, cone="pyramid")
         W = pg.primitive_wrenches(contacts)
         if result.status != "boundary":
             assert result.is_force_closure == linprog_closure(W)
@@ -170,16 +170,16 @@ def test_bounded_work_is_refused_up_front():
     rng = np.random.default_rng(0)
     many = random_grasp(rng, 1000, "point_friction")
     with pytest.raises(pg.InvalidInputError, match="more than 1024"):
-        pg.ferrari_canny(many, torque_scale=20.0)
+        pg.ferrari_canny(many, cone="pyramid", torque_scale=20.0)
     five = random_grasp(rng, 5, "point_friction")
     # The Linf volume needs qhull's whole hull of the Minkowski sum (9^5 candidate vertices);
     # the Linf epsilon does not (the expanding polytope reads only the sum's support function).
     with pytest.raises(pg.InvalidInputError, match="Minkowski sum"):
         pg.gws_volume(five, norm="Linf", torque_scale=20.0)
     with pytest.raises(pg.InvalidInputError, match="256"):
-        pg.force_closure(five, cone_edges=10_000)
+        pg.force_closure(five, cone="pyramid", cone_edges=10_000)
     with pytest.raises(pg.InvalidInputError, match="256"):
-        pg.force_closure(five, cone_edges=10**8)
+        pg.force_closure(five, cone="pyramid", cone_edges=10**8)
 
 
 @pytest.mark.parametrize("magnitude", [1e-300, 1e-9, 1.0, 1e9, 1e300])
@@ -200,11 +200,13 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
     grasps = [random_grasp(rng, 4, "point_friction") for _ in range(30)]
     points = np.array([[c.point for c in g] for g in grasps])
     normals = np.array([[c.normal for c in g] for g in grasps])
-    reference = pg.score_grasps(points, normals, mu=0.5, epsilon=False, solver="proxsuite")
+    reference = pg.score_grasps(
+        points, normals, cone="pyramid", mu=0.5, epsilon=False, solver="proxsuite"
+    )
     # proxsuite starved of iterations: HiGHS solves every LP, with the same verdicts.
     starved = pg.SolverSettings(max_iter=1)
     fallback = pg.score_grasps(
-        points, normals, mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
+        points, normals, cone="pyramid", mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
     )
     np.testing.assert_array_equal(fallback.status, reference.status)
     np.testing.assert_allclose(fallback.margin, reference.margin, atol=1e-7)
@@ -217,7 +219,7 @@ def test_one_hard_grasp_never_sinks_a_batch(monkeypatch):
         lambda *a, **k: scipy.optimize.OptimizeResult(status=4, message="forced"),
     )
     failed = pg.score_grasps(
-        points, normals, mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
+        points, normals, cone="pyramid", mu=0.5, epsilon=False, settings=starved, solver="proxsuite"
     )
     solved = failed.status != "failed"
     assert failed.failed == reference.solved and (~solved).sum() == failed.failed
