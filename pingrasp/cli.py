@@ -29,6 +29,7 @@ from ._files import check_outputs, printable, write_all
 from ._processes import die_with_parent
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
+from .analysis.closure import CONES
 from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
@@ -157,6 +158,7 @@ def analyze(
     inertia: str = "file",
     mass: float | None = None,
     density: float | None = None,
+    cone: str = "exact",
 ) -> GraspReport:
     """Load the scene, close the hand and :func:`~pingrasp.analyze_grasp` it, saying each stage
     on stderr when ``progress``."""
@@ -181,6 +183,7 @@ def analyze(
         mu=mu,
         model=model,
         torsion_mu=torsion_mu,
+        cone=cone,
         progress=lambda what: _progress(progress, next(stages), total, what),
     )
 
@@ -206,9 +209,10 @@ def _print_report(report: dict) -> None:
     print(f"  grasp map G: {rows} x {cols}, rank {report['grasp_map_rank']}")
     # The headline: epsilon with its norm and torque scale, then the forces that hold the weight;
     # the verdict and the depth of closure (the margin) after them.
+    cones = "exact cones" if report["cone"] == "exact" else "8-edge pyramids"
     print(
-        f"  epsilon (L1, torque scale {report['torque_scale']:.1f} 1/m = 1 / object radius): "
-        f"{report['epsilon']:.4f} N"
+        f"  epsilon (L1, {cones}, torque scale {report['torque_scale']:.1f} 1/m = 1 / object "
+        f"radius): {report['epsilon']:.4f} N"
     )
     mass = report["object_mass"] * 1e3
     if report["holds_weight"]:
@@ -251,6 +255,7 @@ def _cmd_demo(args) -> int:
         progress=not args.quiet,
         total=5 if args.no_html else 6,
         hand=args.hand,
+        cone=args.cone,
         **_object_options(args),
     )
     _print_report(report.to_dict())
@@ -272,6 +277,7 @@ def _cmd_analyze(args) -> int:
         hand=args.hand,
         torsion_mu=args.torsion_mu,
         total=6 if args.html else 5,
+        cone=args.cone,
         **_object_options(args),
     )
     if args.json:
@@ -515,6 +521,7 @@ def _cmd_plan(args) -> int:
         mu=args.mu,
         progress=_bar(not args.quiet),
         validate=args.validate,
+        cone=args.cone,
     )
     if not args.quiet:
         print(file=sys.stderr)
@@ -524,6 +531,7 @@ def _cmd_plan(args) -> int:
         [np.array([c.point for c in g.contacts]) for g in top],
         [np.array([c.normal for c in g.contacts]) for g in top],
         mu=args.mu,
+        cone=args.cone,
         object_radius=scene.object_radius,
         ids=ids,
     )
@@ -681,6 +689,7 @@ def _cmd_view(args) -> int:
         mu=args.mu,
         progress=not args.quiet,
         hand=args.hand,
+        cone=args.cone,
         **_object_options(args),
     )
     # SIGTERM and SIGHUP stop the viewer as Ctrl-C does (the server also ends by itself when this
@@ -761,11 +770,25 @@ def _pose_parser() -> _Parser:
     return parent
 
 
+def _cone_parser() -> _Parser:
+    """--cone, on every subcommand that decides closure and measures epsilon."""
+    parent = _Parser(add_help=False)
+    parent.add_argument(
+        "--cone",
+        choices=CONES,
+        default="exact",
+        help="friction cones of closure and epsilon: the Coulomb cones themselves (exact) or the "
+        "inscribed 8-edge pyramids",
+    )
+    return parent
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
     quiet = _quiet_parser()
     loads = [_object_parser(), quiet]
-    placed = [*loads, _pose_parser()]
+    cones = _cone_parser()
+    placed = [*loads, _pose_parser(), cones]
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
@@ -837,7 +860,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan = sub.add_parser(
         "plan",
         help="find good grasps of an object with a hand, ranked",
-        parents=loads,
+        parents=[*loads, cones],
         formatter_class=_Help,
     )
     plan.add_argument("--object", required=True, help=objects)

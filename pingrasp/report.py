@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_friction, check_nonnegative
-from .analysis.closure import ClosureResult, force_closure
+from ._validation import check_choice, check_friction, check_nonnegative
+from .analysis.closure import CONES, ClosureResult, force_closure
 from .analysis.forces import ForceResult, optimal_contact_forces
 from .analysis.quality import EpsilonResult, ferrari_canny
 from .core.contact import ContactModel
@@ -29,6 +29,9 @@ from .errors import InvalidTypeError
 from .scene.scene import HandGrasp, Scene
 
 __all__ = ["DynamicsCheck", "GraspReport", "analyze_grasp"]
+
+#: How the outputs name each kind of cone.
+_CONE_WORDS = {"exact": "exact cones", "pyramid": "8-edge pyramids"}
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,8 @@ class GraspReport:
         mu: the Coulomb friction coefficient the grasp was closed with [-].
         model: its contact model.
         torsion_mu: its torsional friction coefficient [m].
+        cone: the friction cones of closure and epsilon, ``"exact"`` (the Coulomb cones) or
+            ``"pyramid"`` (the inscribed 8-edge pyramids).
         closure: force closure, None when nothing touches.
         grasp_map_rank: rank of the grasp map G, None when nothing touches.
         epsilon: the L1 epsilon at the object's torque scale (1 / its radius), None when nothing
@@ -75,6 +80,7 @@ class GraspReport:
     mu: float
     model: ContactModel
     torsion_mu: float
+    cone: str
     closure: ClosureResult | None
     grasp_map_rank: int | None
     epsilon: EpsilonResult | None
@@ -115,7 +121,8 @@ class GraspReport:
         }
         if "epsilon" in report:
             info["epsilon"] = (
-                f"{report['epsilon']:.4f} N (L1, torque scale {report['torque_scale']:.1f} 1/m)"
+                f"{report['epsilon']:.4f} N (L1, {_CONE_WORDS[self.cone]}, torque scale "
+                f"{report['torque_scale']:.1f} 1/m)"
             )
         if report.get("forces") is not None:
             info["holding forces"] = (
@@ -145,6 +152,7 @@ class GraspReport:
             "mu": self.mu,
             "torsion_mu": self.torsion_mu,
             "model": self.model.value,
+            "cone": self.cone,
         }
         if self.closure is None or self.epsilon is None or self.holding is None:
             out.update(force_closure=False, status="no contact")
@@ -197,6 +205,7 @@ def analyze_grasp(
     mu: float | None = None,
     model: ContactModel | str | None = None,
     torsion_mu: float | None = None,
+    cone: str = "exact",
     progress: Callable[[str], None] | None = None,
 ) -> GraspReport:
     """Analyse a closed grasp of ``scene``'s hand (module docstring).
@@ -206,6 +215,8 @@ def analyze_grasp(
         grasp: a :class:`~pingrasp.HandGrasp` (from :meth:`~pingrasp.Scene.close_hand`).
         mu, model, torsion_mu: the contact settings the grasp was closed with, for the report;
             each defaults to its contacts' (or, when nothing touches, to ``close_hand``'s).
+        cone: the friction cones of closure and epsilon: ``"exact"`` (the Coulomb cones) or
+            ``"pyramid"`` (inscribed 8-edge pyramids), as in :func:`~pingrasp.force_closure`.
         progress: called with a short description before each stage (grasp map and closure,
             epsilon and forces, the dynamics check).
 
@@ -227,14 +238,15 @@ def analyze_grasp(
             (first.torsion_mu if first else 0.0) if torsion_mu is None else torsion_mu,
             "torsion_mu",
         ),
+        check_choice(cone, "cone", CONES),
     )
     if not grasp.contacts:
         return GraspReport(scene, grasp, *settings, None, None, None, None, None)
-    say("grasp map and force closure (the exact friction cones)")
+    say(f"grasp map and force closure (the {_CONE_WORDS[cone]})")
     G = grasp_map(grasp.contacts)
-    closure = force_closure(grasp.contacts)
+    closure = force_closure(grasp.contacts, cone=cone)
     say("epsilon and optimal forces against gravity")
-    epsilon = ferrari_canny(grasp.contacts, object_radius=scene.object_radius)
+    epsilon = ferrari_canny(grasp.contacts, cone=cone, object_radius=scene.object_radius)
     holding = optimal_contact_forces(grasp.contacts, scene.gravity_wrench(grasp.q))
     say("dynamics check against Pinocchio's contact dynamics")
     dynamics = _dynamics_check(scene, grasp, G, holding) if holding.feasible else None

@@ -55,7 +55,7 @@ def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
     assert "force closure: yes" in out and "grasp map G: 6 x 9, rank 6" in out
     assert "holding forces against gravity" in out and "dynamics check" in out
     # The headline is epsilon (with its norm and torque scale); the margin follows as a depth.
-    assert out.index("epsilon (L1, torque scale") < out.index("force closure: yes")
+    assert out.index("epsilon (L1, exact cones, torque scale") < out.index("force closure: yes")
     assert "depth of closure" in out and "margin" not in out
     assert "[6/6]" in result.stderr  # progress lines go to stderr
     html = (tmp_path / "pingrasp_demo.html").read_text()
@@ -353,3 +353,53 @@ def test_the_readmes_command_table_matches_the_parser():
         known = set(_options(sub)._option_string_actions)
         for flag in re.findall(r"(?<![\w-])(--?[a-z][a-z-]*)", usage):
             assert flag in known, (sub, flag)
+
+
+def test_the_cone_is_the_exact_one_unless_pyramids_are_asked_for(tmp_path, capsys):
+    """analyze and score use the exact cones by default and say so; --cone pyramid and a file's
+    "cone" (or an old file's bare "cone_edges") give the pyramids' numbers; and two files that
+    differ only by float noise in one horizontal normal's z (the mug's -1.2e-15 against 0.0 of the
+    issue) give the same epsilon under either cone."""
+    import numpy as np
+
+    import pingrasp as pg
+
+    scene = pg.load_scene("box")
+    contacts = scene.close_hand().contacts
+    for cone, flags in (("exact", []), ("pyramid", ["--cone", "pyramid"])):
+        assert main(["analyze", "--object", "box", "--json", "--quiet", *flags]) == 0
+        report = json.loads(capsys.readouterr().out)
+        expected = pg.ferrari_canny(contacts, cone=cone, object_radius=scene.object_radius)
+        assert report["cone"] == cone and report["epsilon"] == expected.epsilon
+    assert main(["analyze", "--object", "box", "--quiet"]) == 0
+    assert "epsilon (L1, exact cones," in capsys.readouterr().out
+    ring = [
+        {"point": [0.05, 0, 0.01], "normal": [-1, 0, -1.2e-15]},
+        {"point": [-0.025, 0.0433, 0], "normal": [0.5, -0.866025403784, 0]},
+        {"point": [-0.025, -0.0433, -0.01], "normal": [0.5, 0.866025403784, 0]},
+    ]
+    noiseless = json.loads(json.dumps(ring))
+    noiseless[0]["normal"][2] = 0.0
+    numbers = {}
+    for name, keys in (
+        ("exact", {}),
+        ("pyramid", {"cone": "pyramid"}),
+        ("old file", {"cone_edges": 8}),
+    ):
+        for label, contacts_ in (("noisy", ring), ("clean", noiseless)):
+            path = tmp_path / f"{name}-{label}.json"
+            path.write_text(json.dumps({"mu": 0.5, "contacts": contacts_, **keys}))
+            assert main(["score", str(path), "--json"]) == 0
+            numbers[name, label] = json.loads(capsys.readouterr().out)[0]["epsilon"]
+        # the exact epsilon's certified bracket is 1e-10 of the set's size; pyramids are exact
+        gap = 1e-9 if name == "exact" else 1e-12
+        assert numbers[name, "noisy"] == pytest.approx(numbers[name, "clean"], rel=gap)
+    assert numbers["pyramid", "clean"] == numbers["old file", "clean"]
+    assert numbers["exact", "clean"] > numbers["pyramid", "clean"]
+    points = np.array([c["point"] for c in noiseless], dtype=float)[None]
+    normals = np.array([c["normal"] for c in noiseless], dtype=float)[None]
+    assert numbers["exact", "clean"] == pg.score_grasps(points, normals, mu=0.5).epsilon[0]
+    path = tmp_path / "both.json"
+    path.write_text(json.dumps({"cone": "exact", "cone_edges": 8, "contacts": ring}))
+    assert main(["score", str(path)]) == 2
+    assert '"cone": "pyramid"' in capsys.readouterr().err
