@@ -15,6 +15,9 @@ not, torque scale 1 / 5 cm), in milliseconds per grasp:
 A last cell puts 4- and 8-contact grasps on the boundary (mu bisected to the friction at which
 the exact gauge is 1, to 1e-12), where a closure must end in ``"boundary"`` as fast as anywhere.
 
+The batch, ``score_grasps`` (closure, margin and epsilon of a cell's grasps at once), exact (at
+both brackets) beside ``cone="pyramid"`` (the compiled kernels), on the same grasps.
+
 The verdicts of pingrasp and Clarabel must agree wherever neither is within 1e-6 of the boundary,
 and the margins to 1e-6. The last line (``--json``) holds the medians and the worst cells; the
 issue's targets are ``exact_epsilon_vs_pyramid`` <= 3 and ``exact_closure_ms_max`` <= 5; the first
@@ -79,11 +82,34 @@ def timed(function, *args, **kwargs):
     return value, 1e3 * (time.perf_counter() - start)
 
 
-def main() -> None:
+def as_arrays(cell: list[list[pg.Contact]]) -> tuple[np.ndarray, np.ndarray]:
+    """The grasps of a cell as (B, n, 3) points and inward normals, for the batch functions."""
+    points = np.array([[c.point for c in g] for g in cell])
+    return points, np.array([[c.normal for c in g] for g in cell])
+
+
+def batch_cell(cell: list[list[pg.Contact]], mu: float) -> dict:
+    """score_grasps (closure, margin and epsilon) of a cell, exact (at both brackets) and
+    pyramid: ``{cone: (scores, ms a grasp)}``."""
+    points, normals = as_arrays(cell)
+    batch = {}
+    for name, cone, extra in (
+        ("exact", "exact", {}),
+        ("relaxed", "exact", {"rel_gap": RELAXED_GAP}),
+        ("pyramid", "pyramid", {}),
+    ):
+        scores, ms = timed(
+            pg.score_grasps, points, normals, mu=mu, cone=cone, object_radius=0.05, **extra
+        )
+        batch[name] = (scores, ms / len(cell))
+    return batch
+
+
+def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grasps", type=int, default=30, help="grasps per cell")
     parser.add_argument("--json", action="store_true", help="print the numbers as a JSON line")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
     # Warm every path once (kernels loaded, qhull imported) on a force-closure grasp of its own.
     warm = next(g for g in grasps(np.random.default_rng(99), 8, 0.8, 20) if pg.force_closure(g))
@@ -93,19 +119,29 @@ def main() -> None:
     pg.ferrari_canny(warm, cone="exact", rel_gap=RELAXED_GAP)
     pg.ferrari_canny(warm, cone="pyramid", cone_edges=64)
     clarabel_gauge(warm)
+    batch_cell([warm] * 2, 0.8)
     rows, agree = [], True
-    closure_all, epsilon_ratio, relaxed_ratio = [], [], []
+    closure_all, epsilon_ratio, relaxed_ratio, batch_ratio, batch_relaxed = [], [], [], [], []
+    batch_exact_ms, batch_pyramid_ms = [], []
     for n in (3, 4, 8):
         for mu in (0.3, 0.8):
             exact_ms, socp_ms, pyramid_ms, eps_ms, eps8_ms, eps64_ms = [], [], [], [], [], []
             gap_ms = []
             closures = 0
-            for contacts in grasps(rng, n, mu, args.grasps):
+            cell = grasps(rng, n, mu, args.grasps)
+            # The batch on the same grasps: the exact one must give the one-grasp verdicts.
+            batch = batch_cell(cell, mu)
+            batch_exact_ms.append(batch["exact"][1])
+            batch_pyramid_ms.append(batch["pyramid"][1])
+            batch_ratio.append(batch["exact"][1] / batch["pyramid"][1])
+            batch_relaxed.append(batch["relaxed"][1] / batch["pyramid"][1])
+            for b, contacts in enumerate(cell):
                 result, ms = timed(pg.force_closure, contacts, cone="exact")
                 exact_ms.append(ms)
+                agree &= bool(batch["exact"][0].is_force_closure[b] == result.is_force_closure)
                 gauge, ms = timed(clarabel_gauge, contacts)
                 socp_ms.append(ms)
-                pyramid_ms.append(timed(pg.force_closure, contacts)[1])
+                pyramid_ms.append(timed(pg.force_closure, contacts, cone="pyramid")[1])
                 if abs(1.0 - gauge) > 1e-6 and result.status != "boundary":
                     agree &= result.is_force_closure == (gauge < 1.0)
                     if result.is_force_closure:
@@ -116,8 +152,10 @@ def main() -> None:
                     gap_ms.append(
                         timed(pg.ferrari_canny, contacts, cone="exact", rel_gap=RELAXED_GAP)[1]
                     )
-                    eps8_ms.append(timed(pg.ferrari_canny, contacts)[1])
-                    eps64_ms.append(timed(pg.ferrari_canny, contacts, cone_edges=64)[1])
+                    eps8_ms.append(timed(pg.ferrari_canny, contacts, cone="pyramid")[1])
+                    eps64_ms.append(
+                        timed(pg.ferrari_canny, contacts, cone="pyramid", cone_edges=64)[1]
+                    )
             closure_all += exact_ms
             row = {
                 "contacts": n,
@@ -127,6 +165,9 @@ def main() -> None:
                 "exact_closure_ms_max": float(np.max(exact_ms)),
                 "clarabel_ms": float(np.median(socp_ms)),
                 "pyramid_closure_ms": float(np.median(pyramid_ms)),
+                "batch_exact_ms": batch["exact"][1],
+                "batch_exact_relaxed_ms": batch["relaxed"][1],
+                "batch_pyramid_ms": batch["pyramid"][1],
             }
             if eps_ms:
                 row |= {
@@ -149,6 +190,9 @@ def main() -> None:
                     if eps_ms
                     else ""
                 )
+                + f" | batch exact {row['batch_exact_ms']:6.2f} ms a grasp "
+                f"({row['batch_exact_relaxed_ms']:5.2f} at rel_gap {RELAXED_GAP:g}), pyramid "
+                f"{row['batch_pyramid_ms']:6.3f}"
             )
     boundary_ms, boundary_statuses = [], []
     for n in (4, 8):
@@ -173,10 +217,15 @@ def main() -> None:
         "exact_closure_ms_max": float(np.max(closure_all)),
         "exact_epsilon_vs_pyramid": float(np.max(epsilon_ratio)),
         "exact_epsilon_relaxed_vs_pyramid": float(np.max(relaxed_ratio)),
+        "batch_exact_ms_per_grasp_max": float(np.max(batch_exact_ms)),
+        "batch_pyramid_ms_per_grasp_max": float(np.max(batch_pyramid_ms)),
+        "batch_exact_vs_pyramid": float(np.max(batch_ratio)),
+        "batch_exact_relaxed_vs_pyramid": float(np.max(batch_relaxed)),
         "verdicts_agree": bool(agree),
     }
     if args.json:
         print(json.dumps(summary))
+    return summary
 
 
 if __name__ == "__main__":

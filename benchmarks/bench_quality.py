@@ -273,16 +273,26 @@ def main(argv: list[str] | None = None) -> dict:
     for points, normals in groups:
         num = len(points)
         fast, t = timed(
-            pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, margin=False, epsilon=False
+            pg.score_grasps,
+            points,
+            normals,
+            mu=MU,
+            cone="pyramid",
+            cone_edges=EDGES,
+            margin=False,
+            epsilon=False,
         )
         totals["verdict"] += t
-        full, t = timed(pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False)
+        full, t = timed(
+            pg.score_grasps, points, normals, mu=MU, cone="pyramid", cone_edges=EDGES, epsilon=False
+        )
         totals["margin"] += t
         eps, t = timed(
             pg.score_grasps,
             points,
             normals,
             mu=MU,
+            cone="pyramid",
             cone_edges=EDGES,
             torque_scale=TORQUE_SCALE,
             margin=False,
@@ -333,7 +343,14 @@ def main(argv: list[str] | None = None) -> dict:
     eps_ours = eps_qhull = 0.0
     for points, normals in groups:
         scores, t = best_of(
-            REPEATS, pg.score_grasps, points, normals, mu=MU, cone_edges=EDGES, epsilon=False
+            REPEATS,
+            pg.score_grasps,
+            points,
+            normals,
+            mu=MU,
+            cone="pyramid",
+            cone_edges=EDGES,
+            epsilon=False,
         )
         ours_closure += t
         n_closure += len(points)
@@ -382,6 +399,7 @@ def main(argv: list[str] | None = None) -> dict:
             points[fc],
             normals[fc],
             mu=MU,
+            cone="pyramid",
             cone_edges=EDGES,
             torque_scale=TORQUE_SCALE,
         )
