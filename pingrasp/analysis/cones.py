@@ -52,7 +52,8 @@ to 4 ms, boundary grasps included (about half of the 4-contact grasps put exactl
 sit on a ridge, and the ridge bracket settles them in 1.4-2 ms; the polytope took 3-11 ms); an
 epsilon 2.5 to 13 ms at the default bracket (the polytope builds thousands of 6-D facets near a
 curved boundary) and 0.9 to 3 ms at ``rel_gap=1e-4``, against 0.5 to 1.4 ms for the 8-edge
-pyramids. The pyramids stay the default; ``cone="exact"`` asks for these.
+pyramids. These are pingrasp's default cones (``cone="exact"``); ``cone="pyramid"`` asks for the
+inscribed pyramids.
 """
 
 from __future__ import annotations
