@@ -29,13 +29,12 @@ import json
 import os
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 import pingrasp as pg
-from pingrasp._processes import die_with_parent
+from pingrasp._processes import worker_pool
 
 
 def random_urdfs(count: int) -> list[str]:
@@ -65,7 +64,7 @@ def busy(_: int = 0) -> float:
 
 def machine_ceiling() -> float:
     """Throughput of 2 processes over 1 on the same loop (2.0 on 2 free cores)."""
-    with ProcessPoolExecutor(max_workers=2, initializer=die_with_parent) as pool:
+    with worker_pool(2) as pool:
         list(pool.map(busy, [0, 0]))  # started
         one = min(busy() for _ in range(2))
         start = time.perf_counter()
@@ -137,7 +136,7 @@ def main() -> None:
                 subset, hand=hand, out=Path(folder) / "dask", executor=client, **settings
             )
             wall["dask_2"] = time.monotonic() - start
-        with ProcessPoolExecutor(max_workers=2, initializer=die_with_parent) as pool:
+        with worker_pool(2) as pool:
             list(pool.map(warm, [hand, hand]))
             start = time.monotonic()
             pg.plan_dataset(subset, hand=hand, out=Path(folder) / "pool", executor=pool, **settings)

@@ -20,13 +20,12 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 import pingrasp as pg
-from pingrasp._processes import die_with_parent
+from pingrasp._processes import worker_pool
 from pingrasp.errors import SimulationError
 
 
@@ -98,7 +97,7 @@ def main(argv: list[str] | None = None) -> None:
     hands = sorted({e["hand"] for e in entries})
     start = time.perf_counter()
     if args.workers > 1:
-        with ProcessPoolExecutor(args.workers, initializer=die_with_parent) as pool:
+        with worker_pool(args.workers) as pool:
             rows = [r for part in pool.map(evaluate, tasks) for r in part]
     else:
         rows = [r for t in tasks for r in evaluate(t)]

@@ -23,13 +23,12 @@ import argparse
 import json
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy.stats import rankdata
 
 import pingrasp as pg
-from pingrasp._processes import die_with_parent
+from pingrasp._processes import worker_pool
 from pingrasp.errors import PingraspError, SimulationError
 from pingrasp.planning.planner import random_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
@@ -185,7 +184,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     start = time.perf_counter()
     if args.workers > 1:
-        with ProcessPoolExecutor(args.workers, initializer=die_with_parent) as pool:
+        with worker_pool(args.workers) as pool:
             parts = list(pool.map(evaluate, tasks))
     else:
         parts = [evaluate(t) for t in tasks]

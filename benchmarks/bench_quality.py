@@ -30,6 +30,15 @@ The baseline loops run on a subset (``--baseline``) to keep the run short; rates
 
     python benchmarks/bench_quality.py            # the table
     python benchmarks/bench_quality.py --json     # the table, then one JSON line
+    python benchmarks/bench_quality.py --large 1000000 --json   # one million grasps (below)
+
+``--large N`` (not in CI: minutes) scores N four-contact grasps with epsilon in one
+``score_grasps`` call, ``cone="pyramid"`` (the compiled kernels), serially and then on a
+``ProcessPoolExecutor`` of 2 workers, and reports the time, the process's peak resident memory
+(``getrusage``, inputs included), tracemalloc's peak beyond inputs and outputs per grasp (on at
+most 100,000 of them: tracemalloc slows every allocation), the executor's
+speed-up, the verdicts' agreement, and the time the default exact cones would take, from a
+2,000-grasp sample (``large_*`` keys).
 """
 
 from __future__ import annotations
@@ -240,6 +249,56 @@ def best_of(repeats: int, function, *args, **kwargs):
     return runs[0][0], min(t for _, t in runs)
 
 
+def large_run(num: int, seed: int) -> dict:
+    """``--large``: ``num`` four-contact grasps scored at once (module docstring)."""
+    import resource
+    import tracemalloc
+
+    from pingrasp._processes import worker_pool
+
+    rng = np.random.default_rng(seed)
+    points, normals = candidates(num, 4, rng)
+    options = dict(mu=MU, cone="pyramid", cone_edges=EDGES, object_radius=RADIUS)
+    pg.score_grasps(points[:4096], normals[:4096], **options)  # the kernels loaded
+    serial, t_serial = timed(pg.score_grasps, points, normals, **options)
+    rss_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is in KiB
+    # tracemalloc slows every allocation, so it watches a run of its own (at most 100,000 grasps).
+    few = slice(0, min(num, 100_000))
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    watched = pg.score_grasps(points[few], normals[few], **options)
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    outputs = sum(
+        a.nbytes
+        for a in (watched.is_force_closure, watched.margin, watched.epsilon, watched.status)
+    )
+    with worker_pool(2) as executor:
+        pg.score_grasps(points[:8192], normals[:8192], executor=executor, **options)  # warm
+        pooled, t_pool = timed(
+            pg.score_grasps, points, normals, executor=executor, chunk_size=65536, **options
+        )
+    sample = slice(0, 2000)
+    _, t_exact = timed(
+        pg.score_grasps, points[sample], normals[sample], mu=MU, object_radius=RADIUS
+    )
+    return {
+        "large_grasps": num,
+        "large_s": t_serial,
+        "large_us_per_grasp": 1e6 * t_serial / num,
+        "large_force_closure_share": float(serial.is_force_closure.mean()),
+        "large_peak_rss_gb": rss_gb,
+        "large_traced_kb_per_grasp_beyond_io": (peak - outputs) / len(watched.epsilon) / 1024,
+        "large_s_2_workers": t_pool,
+        "large_speedup_2_workers": t_serial / t_pool,
+        "large_agree": bool(
+            np.array_equal(serial.is_force_closure, pooled.is_force_closure)
+            and np.array_equal(serial.epsilon, pooled.epsilon, equal_nan=True)
+        ),
+        "large_exact_estimate_s": t_exact / 2000 * num,
+    }
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grasps", type=int, default=10_000, help="candidates scored by pingrasp")
@@ -247,7 +306,17 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--memory", type=int, default=200_000, help="grasps of the memory measure")
     parser.add_argument("--json", action="store_true", help="end with one JSON line of the ratios")
+    parser.add_argument(
+        "--large", type=int, default=0, metavar="N", help="only the N-grasp run (module docstring)"
+    )
     args = parser.parse_args(argv)
+    if args.large:
+        result = large_run(args.large, args.seed)
+        for key, value in result.items():
+            print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
+        if args.json:
+            print(json.dumps(result))
+        return result
     if args.grasps < 2 or args.baseline < 2:
         parser.error("--grasps and --baseline must be at least 2")
 

@@ -21,13 +21,12 @@ import argparse
 import json
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 import pingrasp as pg
-from pingrasp._processes import die_with_parent
+from pingrasp._processes import worker_pool
 
 HANDS = ("allegro", "three_finger", "panda_gripper")
 
@@ -88,7 +87,7 @@ def main() -> None:
         for obj, convex in objects(args.random_objects)
     ]
     start = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=die_with_parent) as pool:
+    with worker_pool(args.workers) as pool:
         rows = list(pool.map(evaluate, tasks))
     result: dict = {"objects": len(tasks) // len(args.hands), "n_samples": args.n, "top": args.top}
     for hand in args.hands:

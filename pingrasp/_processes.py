@@ -1,5 +1,13 @@
 """Processes that end with their parent (internal): pingrasp's worker pools and its viewer server.
 
+:func:`worker_pool` is the process pool pingrasp starts itself (``score --workers``, the
+benchmarks): its workers are spawned, never forked, and die with their parent.
+:func:`check_executor` refuses a ``ProcessPoolExecutor`` that forks: a process that has run a
+parallel kernel (numba's worker threads) and is feeding an executor (its queue thread pickling a
+chunk) forks children that can hang before their first instruction, on a lock a thread of the
+parent held at the fork (measured here: 200,000 grasps in chunks of 65,536 on a forking pool, both
+workers at 0 s of CPU after 13 minutes; Python 3.12 warns of it and 3.14 stops forking by default).
+
 :func:`die_with_parent` is run first in a child process (a ``ProcessPoolExecutor`` initializer, the
 meshcat server's ``main``): on Linux it asks the kernel for a signal when the parent dies
 (``prctl(PR_SET_PDEATHSIG)``), and everywhere a daemon thread polls the parent's pid, so that a
@@ -16,10 +24,43 @@ import sys
 import threading
 import time
 
-__all__ = ["PARENT_POLL", "die_with_parent"]
+__all__ = ["PARENT_POLL", "check_executor", "die_with_parent", "worker_pool"]
 
 #: How often the watchdog checks that the parent is alive [s].
 PARENT_POLL = 0.2
+
+
+def worker_pool(max_workers: int):
+    """A ``ProcessPoolExecutor`` of ``max_workers`` spawned workers that die with this process."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # The pid is passed, not read in the worker: a spawned worker imports for a second or two
+    # before its initializer runs, and a parent killed meanwhile would already be replaced by init.
+    return ProcessPoolExecutor(
+        max_workers=max_workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=die_with_parent,
+        initargs=(os.getpid(),),
+    )
+
+
+def check_executor(executor: object) -> None:
+    """Refuse a ``ProcessPoolExecutor`` whose workers are forked (module docstring)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .errors import InvalidInputError
+
+    if not isinstance(executor, ProcessPoolExecutor):
+        return
+    context = getattr(executor, "_mp_context", None)
+    if context is not None and context.get_start_method() == "fork":
+        raise InvalidInputError(
+            "a ProcessPoolExecutor that forks its workers can hang them (this process runs "
+            "pingrasp's parallel kernels and the executor's own threads while it forks): pass "
+            "mp_context=multiprocessing.get_context('spawn') (or 'forkserver') to it, or use a "
+            "Dask distributed.Client"
+        )
 
 
 def die_with_parent(parent: int | None = None, signum: int = signal.SIGKILL) -> None:

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from . import grasp_file as grasp_file_module
 from ._files import check_outputs, printable, write_all
-from ._processes import die_with_parent
+from ._processes import worker_pool
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
 from .analysis.closure import CONES
@@ -300,9 +300,7 @@ def _cmd_score(args) -> int:
     grasp_file = load_grasp_file(args.file)
     if args.workers == 1:
         return _score(args, grasp_file, None, outputs)
-    from concurrent.futures import ProcessPoolExecutor
-
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=die_with_parent) as executor:
+    with worker_pool(args.workers) as executor:
         return _score(args, grasp_file, executor, outputs)
 
 

@@ -39,6 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._files import write_all
+from ._processes import check_executor
 from ._validation import (
     check_bool,
     check_choice,
@@ -503,6 +504,7 @@ def plan_dataset(
         for task in todo:
             keep(_plan_one(task))
     else:
+        check_executor(executor)
         futures = [executor.submit(_plan_one, task) for task in todo]
         for future in _completed(executor, futures):
             keep(future.result())

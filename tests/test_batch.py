@@ -174,13 +174,33 @@ def test_empty_batches_give_empty_results():
     assert len(forces) == 0 and list(forces) == [] and forces.forces.shape == (0, 9)
 
 
-def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
+def test_a_forking_process_pool_is_refused_with_the_remedy():
+    """A ProcessPoolExecutor that forks can hang its workers (pingrasp._processes): refused before
+    any work is sent, with the context to pass instead; a spawning one is taken."""
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
+
+    points, normals = candidates(4, 8, 4)
+    fork = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=1, mp_context=fork) as executor:
+        for call in (
+            lambda: pg.score_grasps(points, normals, mu=0.5, executor=executor),
+            lambda: pg.batch_optimal_contact_forces(
+                points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5, executor=executor
+            ),
+        ):
+            with pytest.raises(pg.InvalidInputError, match="get_context\\('spawn'\\)"):
+                call()
+        assert not executor._processes  # nothing was forked
+
+
+def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
+    from pingrasp._processes import worker_pool
 
     points, normals = candidates(4, 300, 4)
     serial = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
     chunked = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0, chunk_size=37)
-    with ProcessPoolExecutor(max_workers=2) as executor:
+    with worker_pool(2) as executor:
         parallel = pg.score_grasps(
             points, normals, mu=0.5, torque_scale=20.0, executor=executor, chunk_size=64
         )

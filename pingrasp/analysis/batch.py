@@ -30,6 +30,7 @@ from typing import Any, Protocol, overload
 import numpy as np
 import numpy.typing as npt
 
+from .._processes import check_executor
 from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from .._validation import (
     MAX_FRICTION,
@@ -953,6 +954,7 @@ def _map(function, jobs: list[tuple], kwargs: dict, executor) -> list:
         raise InvalidInputError(
             "executor must have submit() (a concurrent.futures executor or a distributed.Client)"
         )
+    check_executor(executor)
     futures = [executor.submit(function, *job, **kwargs) for job in jobs]
     return [future.result() for future in futures]
 
