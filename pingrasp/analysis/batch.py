@@ -1016,8 +1016,9 @@ def score_grasps(
             inscribed pyramids.
         convention: ``"pingrasp"``, or a peer's epsilon (with ``extent``, ``soft_finger_radius``:
             :mod:`pingrasp.analysis.conventions`).
-        executor: None (serial), a ``concurrent.futures.Executor`` (e.g. a ``ProcessPoolExecutor`` that spawns: one that forks is refused, see :mod:`pingrasp._processes`) or
-            a Dask ``distributed.Client``, to score the chunks in parallel.
+        executor: None (serial), a ``concurrent.futures.Executor`` (e.g. a ``ProcessPoolExecutor``
+            that spawns: one that forks is refused, see :mod:`pingrasp._processes`) or a Dask
+            ``distributed.Client``, to score the chunks in parallel.
         chunk_size: grasps per chunk.
         **unknown: refused (:class:`~pingrasp.errors.UnknownOptionError`, naming the nearest
             valid keyword): a misspelt option is never dropped.
