@@ -33,6 +33,7 @@ from .analysis.closure import CONES
 from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
+from .planning.planner import METRICS
 from .report import GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS, load_scene
@@ -520,6 +521,7 @@ def _cmd_plan(args) -> int:
         progress=_bar(not args.quiet),
         validate=args.validate,
         cone=args.cone,
+        metric=args.metric,
     )
     if not args.quiet:
         print(file=sys.stderr)
@@ -557,6 +559,7 @@ def _cmd_plan(args) -> int:
             "q": g.q.tolist(),
             "fingers": g.finger_status,
             "held": g.held,
+            "hold_margin": g.hold_margin,
         }
         for k, g in enumerate(top)
     ]
@@ -873,6 +876,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--top", type=int, default=10, help="how many grasps to report and write")
     plan.add_argument("--time-budget", type=_seconds, default=None, help="stop after this long [s]")
     plan.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    plan.add_argument(
+        "--metric",
+        choices=METRICS,
+        default="epsilon",
+        help="what ranks the grasps: epsilon, the closure margin, or the holding margin against "
+        "DexGraspBench's pushes (an LP per push and force-closure candidate)",
+    )
     plan.add_argument(
         "--validate",
         type=int,

@@ -334,3 +334,16 @@ def test_the_cross_entropy_search_spends_the_same_budget_reproducibly():
     assert all(g.is_force_closure and g.penetration <= MAX_PENETRATION for g in plans[0].grasps)
     with pytest.raises(pg.InvalidInputError, match="'anneal', 'cem'"):
         plan_grasps(scene, n_samples=2, method="bayes")
+
+
+def test_metric_hold_ranks_by_the_holding_margin_recomputed_from_the_plan():
+    """plan_grasps(metric="hold") ranks its grasps by hold_margin, and each grasp's margin is the
+    one hold_margin gives when called again on the planned grasp (its palm pose and joints)."""
+    scene = pg.load_scene("box", free_object=True)
+    plan = pg.plan_grasps(scene, n_samples=20, seed=0, metric="hold")
+    margins = [g.hold_margin for g in plan.grasps]
+    assert len(margins) >= 3 and all(m is not None and m > 0 for m in margins)
+    assert margins == sorted(margins, reverse=True)
+    for g in plan.grasps[:3]:
+        assert pg.hold_margin(scene, g).margin == pytest.approx(g.hold_margin, rel=1e-6)
+    assert all(g.hold_margin is None for g in pg.plan_grasps(scene, n_samples=5, seed=0).grasps)

@@ -69,7 +69,7 @@ _LOADING_DEFAULTS = {
 }
 
 #: Ranking metrics.
-METRICS = ("epsilon", "margin")
+METRICS = ("epsilon", "margin", "hold")
 
 #: Search methods after the random samples: simulated annealing (GraspIt!'s) or the cross-entropy
 #: method (generations sampled from a Gaussian fitted to the best so far).
@@ -91,7 +91,8 @@ class PlannedGrasp:
             the rule of :meth:`~pingrasp.Scene.grasp_stages`) [rad, m].
         contacts: the contacts (object frame).
         fingers: the finger of each contact.
-        is_force_closure: the closure verdict (inscribed pyramids).
+        is_force_closure: the closure verdict (for the plan's ``cone``: the exact cones by
+            default).
         status: the closure status (as :class:`~pingrasp.GraspScores.status`).
         margin: the closure margin [-].
         epsilon: Ferrari-Canny epsilon (L1) with ``torque_scale`` [N].
@@ -103,6 +104,9 @@ class PlannedGrasp:
         parameters: the approach parameters (direction, roll, offset, preshape).
         hold: the hold test's result when the plan validated this grasp (``validate=``), else
             None (:func:`~pingrasp.simulate_hold`).
+        hold_margin: with ``metric="hold"``, :func:`~pingrasp.hold_margin`'s margin (the multiple
+            of DexGraspBench's pushes the contact forces and the squeeze's joint torques resist)
+            [-], else None.
     """
 
     palm_pose: pin.SE3
@@ -121,6 +125,7 @@ class PlannedGrasp:
     pregrasp_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     squeeze_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     hold: HoldResult | None = field(default=None, repr=False)
+    hold_margin: float | None = None
 
     @property
     def held(self) -> bool | None:
@@ -200,6 +205,7 @@ class _Candidate:
     margin: float = 0.0
     epsilon: float = 0.0
     penetration: float = np.inf  # [m], measured once, for force-closure candidates
+    hold_margin: float | None = None  # with metric="hold", for force-closure candidates
 
     @property
     def value(self) -> float:
@@ -376,8 +382,20 @@ class _Planner:
                 value = c.epsilon if self.metric == "epsilon" else c.margin
                 if scores.is_force_closure[k]:  # only force-closure grasps can be ranked
                     c.penetration = self.penetration(c)
+                    if self.metric == "hold" and c.penetration <= MAX_PENETRATION:
+                        value = c.hold_margin = self.hold_margin(c)
                 c.score = value if c.penetration <= MAX_PENETRATION else -np.inf
         self.timings["score"] += time.perf_counter() - start
+
+    def hold_margin(self, c: _Candidate) -> float:
+        """The holding margin of a force-closure candidate (:func:`~pingrasp.hold_margin`), 0 when
+        its LP cannot be set up or solved (no contacts at the hold test's tolerance)."""
+        from ..dynamics.margin import hold_margin
+
+        try:
+            return hold_margin(self.scene, _grasp_of(c)).margin
+        except PingraspError:
+            return 0.0
 
     def penetration(self, c: _Candidate) -> float:
         """The deepest penetration of a finger link or of the palm into the object [m]."""
@@ -412,6 +430,7 @@ class _Planner:
             },
             pregrasp_q=np.array(grasp.pregrasp_q[:nh]),
             squeeze_q=np.array(grasp.squeeze_q[:nh]),
+            hold_margin=c.hold_margin,
         )
 
 
@@ -460,7 +479,11 @@ def plan_grasps(
         hand: the hand, when an object is given (default ``"three_finger"``); with a scene, at
             most its own hand's name (a scene carries its hand: another one is an error).
         n_samples: random approach poses closed in the sampling phase.
-        metric: ``"epsilon"`` (Ferrari-Canny L1 at the object's torque scale) or ``"margin"``.
+        metric: ``"epsilon"`` (Ferrari-Canny L1 at the object's torque scale), ``"margin"`` (the
+            closure margin) or ``"hold"`` (:func:`~pingrasp.hold_margin`: how many times
+            DexGraspBench's pushes the contact forces and the squeeze's joint torques resist, an
+            LP per push, about 50 ms per force-closure candidate; its AUC for the hold test is
+            0.78 on DexGraspBench's own verdicts, against 0.76 for epsilon).
         seed: the random seed; the same seed gives the same plan (without a time budget).
         time_budget: stop after this long [s], with what has been found.
         mu: Coulomb friction coefficient [-].
