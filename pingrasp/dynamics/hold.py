@@ -37,6 +37,7 @@ import pinocchio as pin
 from .._validation import (
     as_array,
     check_bool,
+    check_choice,
     check_friction,
     check_int,
     check_nonnegative,
@@ -327,14 +328,6 @@ def grasp_configurations(
     return pre, q, squeeze
 
 
-def _check_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        raise InvalidInputError(
-            f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}"
-        )
-    return value
-
-
 def _make_engine(name: str, scene: Scene, settings: HoldSettings) -> Engine:
     if name == "pinocchio":
         return PinocchioEngine(scene, settings)
@@ -386,8 +379,8 @@ def simulate_hold(
         raise InvalidInputError(
             "simulate_hold needs a free object: load_scene(..., free_object=True)"
         )
-    protocol = _check_choice(protocol, "protocol", PROTOCOLS)
-    engine = _check_choice(engine, "engine", ENGINES)
+    protocol = check_choice(protocol, "protocol", PROTOCOLS)
+    engine = check_choice(engine, "engine", ENGINES)
     if settings is None:
         settings = HoldSettings()
     elif not isinstance(settings, HoldSettings):
