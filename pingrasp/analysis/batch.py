@@ -2,7 +2,10 @@
 
 The batch functions give the same verdicts and numbers as the one-grasp functions
 (:func:`~pingrasp.force_closure`, :func:`~pingrasp.ferrari_canny`,
-:func:`~pingrasp.optimal_contact_forces`), and are faster because
+:func:`~pingrasp.optimal_contact_forces`). For the exact friction cones (``score_grasps``'s
+default) the compiled pyramid kernel screens the batch and the grasps it leaves take the
+one-grasp functions (:func:`_exact_chunk`). With ``cone="pyramid"``, and for the forces, they are
+much faster because
 
 1. the grasp maps and primitive wrenches of all grasps are built with array operations;
 2. grasps whose wrench hull is not full dimensional are settled by one batched rank test;

@@ -6,8 +6,9 @@ point, torque scaling, soft-finger model), so their numbers for one grasp differ
 module builds each tool's wrench set from contact points and inward normals exactly as its source
 does, and measures it as the tool does; :func:`peer_epsilon` returns the epsilon and also the number
 the tool itself reports (its sentinel or transform). pingrasp's own convention is
-:func:`pingrasp.ferrari_canny` (inscribed pyramids, torques about the object origin, the torque-scale
-rule of :mod:`pingrasp.core.scaling`).
+:func:`pingrasp.ferrari_canny` (the exact friction cones by default, or inscribed pyramids with
+``cone="pyramid"``; torques about the object origin, the torque-scale rule of
+:mod:`pingrasp.core.scaling`).
 
 For a contact at p with inward unit normal n, friction coefficient mu, k edges, tangent basis
 (t1, t2) and angles :math:`\\theta_j = 2\\pi j / k`:

@@ -14,7 +14,7 @@ force 1 N that lies deepest inside the (inscribed) cones,
 
 with C the unit cone halfspace rows of :func:`~pingrasp.analysis.forces.cone_halfspaces` (t is then the
 smallest distance of f from a cone facet [N]). t > 0 with G onto is exactly force closure (for the
-pyramids), which the tests check against :func:`~pingrasp.force_closure`.
+pyramids), which the tests check against :func:`~pingrasp.force_closure` with ``cone="pyramid"``.
 
 **Manipulable grasps** (MLS Definition 5.4): a grasp by a hand with Jacobian :math:`J_h` is
 manipulable if every object motion can be produced by the fingers without breaking the contacts,

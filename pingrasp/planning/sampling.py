@@ -10,8 +10,8 @@
   with soft fingers is force closure (MLS Prop. 5.7 for two soft fingers); pingrasp draws surface
   samples, pairs every two of them, and keeps the pairs that satisfy the rule exactly.
 - with three or more contacts: sets of surface samples drawn at random and kept when they are
-  force closure with the inscribed pyramids (:func:`~pingrasp.score_grasps`, ``margin=False``):
-  rejection by the closure test itself.
+  force closure (:func:`~pingrasp.score_grasps`, ``margin=False``; the exact cones by default,
+  the inscribed pyramids with ``cone="pyramid"``): rejection by the closure test itself.
 
 The output, ``(points, inward_normals)`` of shape (B, n, 3), feeds :func:`~pingrasp.score_grasps`.
 """
