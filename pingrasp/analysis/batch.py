@@ -518,7 +518,7 @@ def _exact_chunk(
       the margin is NaN, as for pyramids);
     * a pyramid separator :math:`-u` (:math:`u^T w_j < 0` for every primitive wrench) whose exact
       supports are all negative, :math:`\\max_i h_i(u) < 0` in closed form, bounds the exact ray
-      parameter, :math:`t^\\star \\le t_{high} = 1 + \\max_i h_i(u) / (-\bar c^T u)` (the dual of
+      parameter, :math:`t^\\star \\le t_{high} = 1 + \\max_i h_i(u) / (-\\bar c^T u)` (the dual of
       :mod:`pingrasp.analysis.cones`); where :math:`1 - 1/t_{high} < -` ``tol`` the grasp is not
       force closure, as :func:`~pingrasp.force_closure` would certify it.
 
@@ -537,7 +537,8 @@ def _exact_chunk(
         torsion_mu=torsion_mu,
     )
     points = np.asarray(points, dtype=np.float64)
-    normals = np.asarray(inward_normals, dtype=np.float64)
+    normals = np.asarray(inward_normals, dtype=np.float64)  # unit to 1e-6, checked above
+    unit = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
     num, n = points.shape[:2]
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
     mus = np.broadcast_to(np.asarray(mu, dtype=np.float64), (num,))
@@ -546,14 +547,14 @@ def _exact_chunk(
 
     # The closed-form bound of the pyramid separators (conditioned coordinates, as the kernel's).
     p = scale[:, None, None] * (points - centre[:, None, :])
-    moments = np.cross(p, normals)
-    middle = np.concatenate([normals.sum(axis=1), moments.sum(axis=1)], axis=1) / n
+    moments = np.cross(p, unit)
+    middle = np.concatenate([unit.sum(axis=1), moments.sum(axis=1)], axis=1) / n
     u = y / np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.finfo(float).tiny)
     v = u[:, None, :3] + np.cross(u[:, None, 3:], p)
-    vn = np.einsum("bij,bij->bi", v, normals)
-    tangential = np.linalg.norm(v - vn[..., None] * normals, axis=-1)
+    vn = np.einsum("bij,bij->bi", v, unit)
+    tangential = np.linalg.norm(v - vn[..., None] * unit, axis=-1)
     gamma = scale * torsion_mu if model is ContactModel.SOFT_FINGER else np.zeros(num)
-    twist = np.abs(np.einsum("bj,bij->bi", u[:, 3:], normals))
+    twist = np.abs(np.einsum("bj,bij->bi", u[:, 3:], unit))
     reach = (vn + mus[:, None] * tangential + gamma[:, None] * twist).max(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_high = 1.0 + reach / -np.einsum("bj,bj->b", middle, u)
