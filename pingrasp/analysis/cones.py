@@ -125,7 +125,7 @@ def cone_support(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     p, n = table[:, :3], table[:, 3:6]
     a, mu, gamma = table[:, 6], table[:, 7], table[:, 8]
     uf, ut = u[..., None, :3], u[..., None, 3:]
-    v = uf + np.cross(ut, p)
+    v = uf + _cross_rows(ut, p)
     vn = np.einsum("...ij,ij->...i", v, n)
     tangential = np.linalg.norm(v - vn[..., None] * n, axis=-1)
     twist = np.abs(np.einsum("...ij,ij->...i", ut, n))
@@ -194,7 +194,7 @@ def exact_closure(
     table = cone_table(contacts, centre, s)
     n = len(contacts)
     p, nrm = table[:, :3], table[:, 3:6]
-    middle = np.concatenate([nrm.sum(axis=0), np.cross(p, nrm).sum(axis=0)]) / n
+    middle = np.concatenate([nrm.sum(axis=0), _cross_rows(p, nrm).sum(axis=0)]) / n
     polished, u_barrier = _polished_gauge(contacts, table, middle, s, kernel_tol)
     if polished is None and u_barrier is not None:
         # A ridge, where the polish's system is singular: the verdict may still be certain from an
@@ -390,7 +390,7 @@ def _ridge_bracket(
 
     A, B, owner, _ = cone_rows(table)
     p, nrm = table[:, :3], table[:, 3:6]
-    centres = np.concatenate([nrm, np.cross(p, nrm)], axis=1)  # (n, 6)
+    centres = np.concatenate([nrm, _cross_rows(p, nrm)], axis=1)  # (n, 6)
     # Two cone slots per contact (a soft finger's two cones; a point contact's one, twice).
     slots = np.concatenate([np.flatnonzero(owner == i)[[0, -1]] for i in range(len(table))])
 
@@ -495,6 +495,14 @@ def _internal_forces(
         torsion[i] += weight * size * source[4] / (t * scale)
     blocks = [_local(c, f, twist) for c, f, twist in zip(contacts, forces, torsion, strict=True)]
     return t, np.concatenate(blocks)
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b along the last axis (broadcast), the products and differences ``np.cross`` forms,
+    without its axis handling (a third of an exact closure's time in NumPy)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
