@@ -77,7 +77,14 @@ from ._gauge import (
 )
 from ._hull import batch_hull_epsilon, check_hull_size
 from .closure import MARGIN_TOL, force_closure, planar_edges
-from .cones import EXACT_TOL, check_rel_gap, exact_epsilon
+from .cones import (
+    EXACT_TOL,
+    check_rel_gap,
+    cone_tables,
+    exact_epsilon,
+    ray_bound,
+    section_centres,
+)
 from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
 from .quality import NORMS
@@ -229,6 +236,9 @@ STATUS_REASONS = {
     "failed": "no solver solved the closure problem (proxsuite and HiGHS, or the exact cones')",
 }
 
+# The per-grasp status array's dtype: wide enough for every status.
+_STATUS_DTYPE = f"<U{max(map(len, STATUSES))}"
+
 
 @dataclass(frozen=True, eq=False)
 class GraspScores:
@@ -367,16 +377,13 @@ def _score_chunk(
     planar = check_bool(planar, "planar")
     cone, cone_edges = check_cone(cone, cone_edges, planar)
     rel_gap = check_rel_gap(rel_gap)
-    if (
-        cone == "exact"
-        and not planar
-        and ContactModel.parse(model) is not (ContactModel.FRICTIONLESS)
-    ):
+    model = ContactModel.parse(model)
+    if cone == "exact" and not planar and model is not ContactModel.FRICTIONLESS:
         return _exact_chunk(
             points,
             inward_normals,
             mu=mu,
-            model=ContactModel.parse(model),
+            model=model,
             torque_scale=torque_scale,
             object_radius=object_radius,
             torsion_mu=torsion_mu,
@@ -409,7 +416,7 @@ def _score_chunk(
     closure = np.zeros(num, dtype=bool)
     margins = np.zeros(num)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = np.full(num, "not_force_closure", dtype=f"<U{max(map(len, STATUSES))}")
+    status = np.full(num, "not_force_closure", dtype=_STATUS_DTYPE)
 
     settled = by_kernel = 0
     if solver == "kernel":
@@ -518,9 +525,10 @@ def _exact_chunk(
       the margin is NaN, as for pyramids);
     * a pyramid separator :math:`-u` (:math:`u^T w_j < 0` for every primitive wrench) whose exact
       supports are all negative, :math:`\\max_i h_i(u) < 0` in closed form, bounds the exact ray
-      parameter, :math:`t^\\star \\le t_{high} = 1 + \\max_i h_i(u) / (-\\bar c^T u)` (the dual of
-      :mod:`pingrasp.analysis.cones`); where :math:`1 - 1/t_{high} < -` ``tol`` the grasp is not
-      force closure, as :func:`~pingrasp.force_closure` would certify it.
+      parameter, :math:`t^\\star \\le t_{high} = 1 + \\max_i h_i(u) / (-\\bar c^T u)`
+      (:func:`~pingrasp.analysis.cones.ray_bound`, the ridge bracket's bound); where
+      :math:`1 - 1/t_{high} < -` ``tol`` the grasp is not force closure, as
+      :func:`~pingrasp.force_closure` would certify it.
 
     Every other grasp takes :func:`~pingrasp.force_closure` (``cone="exact"``), and the
     force-closure ones :func:`~pingrasp.analysis.cones.exact_epsilon`, so that the batch and the
@@ -545,35 +553,31 @@ def _exact_chunk(
     centre, scale = conditioning(points)
     code, _, _, _, y = batch_closure(raw, centre, scale, tol)
 
-    # The closed-form bound of the pyramid separators (conditioned coordinates, as the kernel's).
-    p = scale[:, None, None] * (points - centre[:, None, :])
-    moments = np.cross(p, unit)
-    middle = np.concatenate([unit.sum(axis=1), moments.sum(axis=1)], axis=1) / n
+    # The closed-form bound of the pyramid separators, in the kernel's conditioned coordinates:
+    # the exact ridge bracket's (pingrasp.analysis.cones.ray_bound) on every grasp at once.
+    tables = cone_tables(points, unit, mus, model, torsion_mu, centre, scale)
+    middle = section_centres(tables).sum(axis=1) / n
     u = y / np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.finfo(float).tiny)
-    v = u[:, None, :3] + np.cross(u[:, None, 3:], p)
-    vn = np.einsum("bij,bij->bi", v, unit)
-    tangential = np.linalg.norm(v - vn[..., None] * unit, axis=-1)
-    gamma = scale * torsion_mu if model is ContactModel.SOFT_FINGER else np.zeros(num)
-    twist = np.abs(np.einsum("bj,bij->bi", u[:, 3:], unit))
-    reach = (vn + mus[:, None] * tangential + gamma[:, None] * twist).max(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_high = 1.0 + reach / -np.einsum("bj,bj->b", middle, u)
-        separated = (code == NOT_CLOSURE) & (reach < 0.0) & (1.0 - 1.0 / t_high < -tol)
+    t_high = ray_bound(tables, middle, u)
+    with np.errstate(divide="ignore"):
+        separated = (code == NOT_CLOSURE) & (t_high < 1.0) & (1.0 - 1.0 / t_high < -tol)
 
     closure = code == CLOSURE
     margins = np.where(closure, np.nan, 0.0)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = np.where(closure, "force_closure", "not_force_closure").astype(
-        f"<U{max(map(len, STATUSES))}"
-    )
+    status = np.where(closure, "force_closure", "not_force_closure").astype(_STATUS_DTYPE)
     to_solve = np.flatnonzero(~separated & ~closure | (closure & margin))
     failed = 0
+    built: dict[int, list[Contact]] = {}
 
     def grasp(b: int) -> list[Contact]:
-        return [
-            Contact.from_point_normal(points[b, i], normals[b, i], model, mus[b], torsion_mu)
-            for i in range(n)
-        ]
+        """Grasp b's contacts, built once for its closure and its epsilon."""
+        if b not in built:
+            built[b] = [
+                Contact.from_point_normal(points[b, i], normals[b, i], model, mus[b], torsion_mu)
+                for i in range(n)
+            ]
+        return built[b]
 
     for b in to_solve.tolist():
         try:

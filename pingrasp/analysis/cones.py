@@ -75,8 +75,11 @@ __all__ = [
     "check_rel_gap",
     "cone_support",
     "cone_table",
+    "cone_tables",
     "exact_closure",
     "exact_epsilon",
+    "ray_bound",
+    "section_centres",
 ]
 
 #: Relative tolerance (to the wrench set's size) at which the exact polytope stops [-].
@@ -116,20 +119,58 @@ def cone_table(
     return table
 
 
+def cone_tables(
+    points: np.ndarray,
+    normals: np.ndarray,
+    mu: np.ndarray,
+    model: ContactModel,
+    torsion_mu: float,
+    centre: np.ndarray,
+    scale: np.ndarray,
+) -> np.ndarray:
+    """:func:`cone_table` of many grasps of one contact model at once: points and unit inward
+    normals (B, n, 3), mu (B,), torques about ``centre`` (B, 3) times ``scale`` (B,): (B, n, 9)."""
+    tables = np.zeros((*points.shape[:2], 9))
+    tables[..., :3] = scale[:, None, None] * (points - centre[:, None, :])
+    tables[..., 3:6] = normals
+    tables[..., 6] = 1.0
+    if model is not ContactModel.FRICTIONLESS:
+        tables[..., 7] = mu[:, None]
+    if model is ContactModel.SOFT_FINGER:
+        tables[..., 8] = (scale * torsion_mu)[:, None]
+    return tables
+
+
 def cone_support(table: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Each section's support :math:`h_i(u)` (module docstring) for directions u (..., 6): (..., n).
+    """Each section's support :math:`h_i(u)` (module docstring) for directions u (..., 6): (..., n),
+    of one table (n, 9) or of a table per direction (..., n, 9).
 
     Written with NumPy, apart from the compiled kernel, so that tests and callers check it.
     """
     u = np.asarray(u, dtype=np.float64)
-    p, n = table[:, :3], table[:, 3:6]
-    a, mu, gamma = table[:, 6], table[:, 7], table[:, 8]
+    p, n = table[..., :3], table[..., 3:6]
+    a, mu, gamma = table[..., 6], table[..., 7], table[..., 8]
     uf, ut = u[..., None, :3], u[..., None, 3:]
     v = uf + _cross_rows(ut, p)
-    vn = np.einsum("...ij,ij->...i", v, n)
+    vn = np.einsum("...ij,...ij->...i", v, n)
     tangential = np.linalg.norm(v - vn[..., None] * n, axis=-1)
-    twist = np.abs(np.einsum("...ij,ij->...i", ut, n))
+    twist = np.abs(np.einsum("...ij,...ij->...i", ut, n))
     return a * vn + a * mu * tangential + gamma * twist
+
+
+def section_centres(table: np.ndarray) -> np.ndarray:
+    """Each section's centre, the wrench of its unit normal force ``[n; p x n]``: (..., n, 6)."""
+    p, n = table[..., :3], table[..., 3:6]
+    return np.concatenate([n, _cross_rows(p, n)], axis=-1)
+
+
+def ray_bound(table: np.ndarray, middle: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The upper end :math:`t_{high} = 1 + \\max_i h_i(u) / (-\\bar c^T u)` of the ray parameter
+    that any direction u with :math:`\\bar c^T u < 0` certifies (the dual of the module docstring;
+    inf for any other u), for one table or one per direction: (...)."""
+    down = -np.einsum("...j,...j->...", middle, u)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(down > 0.0, 1.0 + cone_support(table, u).max(axis=-1) / down, np.inf)
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,8 +234,7 @@ def exact_closure(
     s = float(scale)
     table = cone_table(contacts, centre, s)
     n = len(contacts)
-    p, nrm = table[:, :3], table[:, 3:6]
-    middle = np.concatenate([nrm.sum(axis=0), _cross_rows(p, nrm).sum(axis=0)]) / n
+    middle = section_centres(table).sum(axis=0) / n
     polished, u_barrier = _polished_gauge(contacts, table, middle, s, kernel_tol)
     if polished is None and u_barrier is not None:
         # A ridge, where the polish's system is singular: the verdict may still be certain from an
@@ -389,14 +429,12 @@ def _ridge_bracket(
     from ._simplex import SOLVED, batch_gauge
 
     A, B, owner, _ = cone_rows(table)
-    p, nrm = table[:, :3], table[:, 3:6]
-    centres = np.concatenate([nrm, _cross_rows(p, nrm)], axis=1)  # (n, 6)
+    centres = section_centres(table)  # (n, 6)
     # Two cone slots per contact (a soft finger's two cones; a point contact's one, twice).
     slots = np.concatenate([np.flatnonzero(owner == i)[[0, -1]] for i in range(len(table))])
 
     def upper(d: np.ndarray) -> float:
-        down = -float(middle @ d)
-        return 1.0 + float(cone_support(table, d).max()) / down if down > 0.0 else np.inf
+        return float(ray_bound(table, middle, d))
 
     t_high = upper(u)
     best = u
