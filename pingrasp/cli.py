@@ -34,7 +34,7 @@ from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
 from .planning.planner import METRICS
-from .report import GraspReport, analyze_grasp
+from .report import CONE_WORDS, GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS, load_scene
 
@@ -210,10 +210,9 @@ def _print_report(report: dict) -> None:
     print(f"  grasp map G: {rows} x {cols}, rank {report['grasp_map_rank']}")
     # The headline: epsilon with its norm and torque scale, then the forces that hold the weight;
     # the verdict and the depth of closure (the margin) after them.
-    cones = "exact cones" if report["cone"] == "exact" else "8-edge pyramids"
     print(
-        f"  epsilon (L1, {cones}, torque scale {report['torque_scale']:.1f} 1/m = 1 / object "
-        f"radius): {report['epsilon']:.4f} N"
+        f"  epsilon (L1, {CONE_WORDS[report['cone']]}, torque scale "
+        f"{report['torque_scale']:.1f} 1/m = 1 / object radius): {report['epsilon']:.4f} N"
     )
     mass = report["object_mass"] * 1e3
     if report["holds_weight"]:

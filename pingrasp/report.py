@@ -28,10 +28,10 @@ from .core.grasp import grasp_map
 from .errors import InvalidTypeError
 from .scene.scene import HandGrasp, Scene
 
-__all__ = ["DynamicsCheck", "GraspReport", "analyze_grasp"]
+__all__ = ["CONE_WORDS", "DynamicsCheck", "GraspReport", "analyze_grasp"]
 
-#: How the outputs name each kind of cone.
-_CONE_WORDS = {"exact": "exact cones", "pyramid": "8-edge pyramids"}
+#: How the outputs (the report's page, the CLI's text) name each kind of cone.
+CONE_WORDS = {"exact": "exact cones", "pyramid": "8-edge pyramids"}
 
 
 @dataclass(frozen=True)
@@ -121,7 +121,7 @@ class GraspReport:
         }
         if "epsilon" in report:
             info["epsilon"] = (
-                f"{report['epsilon']:.4f} N (L1, {_CONE_WORDS[self.cone]}, torque scale "
+                f"{report['epsilon']:.4f} N (L1, {CONE_WORDS[self.cone]}, torque scale "
                 f"{report['torque_scale']:.1f} 1/m)"
             )
         if report.get("forces") is not None:
@@ -242,7 +242,7 @@ def analyze_grasp(
     )
     if not grasp.contacts:
         return GraspReport(scene, grasp, *settings, None, None, None, None, None)
-    say(f"grasp map and force closure (the {_CONE_WORDS[cone]})")
+    say(f"grasp map and force closure (the {CONE_WORDS[cone]})")
     G = grasp_map(grasp.contacts)
     closure = force_closure(grasp.contacts, cone=cone)
     say("epsilon and optimal forces against gravity")
