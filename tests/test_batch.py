@@ -216,17 +216,36 @@ def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
         np.testing.assert_array_equal(a.forces, b.forces)
 
 
+def listening_addresses() -> list[tuple[str, int]]:
+    """The (host, port) of every TCP socket this process and its children listen on."""
+    import psutil
+    me = psutil.Process()
+    found = []
+    for proc in [me, *me.children(recursive=True)]:
+        for conn in proc.net_connections(kind="inet"):
+            if conn.status == psutil.CONN_LISTEN:
+                found.append((conn.laddr.ip, conn.laddr.port))
+    return found
+
+
 def test_a_dask_cluster_on_loopback_gives_the_same_scores():
     distributed = pytest.importorskip("distributed")
     points, normals = candidates(5, 200, 3)
     serial = pg.score_grasps(points, normals, mu=0.5, torque_scale=20.0)
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
     ) as cluster:
         with distributed.Client(cluster) as client:
             remote = pg.score_grasps(
                 points, normals, mu=0.5, torque_scale=20.0, executor=client, chunk_size=50
             )
+            listening = listening_addresses()
+    # The scheduler, its HTTP server and the workers all listen on loopback only.
+    assert listening and all(host == "127.0.0.1" for host, _ in listening), listening
     for field in ("is_force_closure", "margin", "epsilon", "status"):
         np.testing.assert_array_equal(getattr(remote, field), getattr(serial, field))
 

@@ -162,7 +162,7 @@ def test_dask_plans_the_same_grasps_as_one_process(tmp_path):
     local = pg.plan_dataset(folder, out=tmp_path / "one", inertia="geometry", **QUICK)
     with (
         distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+            n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0"
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
