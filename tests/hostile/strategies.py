@@ -63,6 +63,11 @@ RING = [
     {"point": [-0.025, -0.0433, 0], "normal": [0.5, 0.866025403784, 0]},
 ]
 
+#: The ring with its first contact moved off the plane and the symmetry. The exact cones'
+#: epsilon of the symmetric ring takes seconds (its cone sections are coplanar, and the expanding
+#: polytope builds a million facets), about 0.1 s for this one.
+OFF_RING = [{"point": [0.05, 0.004, 0.003], "normal": [-1, 0, 0]}, *RING[1:]]
+
 json_leaves = st.one_of(
     st.none(),
     st.booleans(),
@@ -128,11 +133,12 @@ def grasp_documents(draw: st.DrawFn) -> object:
     document: object = draw(
         st.sampled_from(
             [
-                {"mu": 0.5, "contacts": RING},
+                {"mu": 0.5, "cone": "exact", "contacts": OFF_RING},
                 {
                     "mu": 0.4,
                     "model": "soft_finger",
                     "torsion_mu": 0.001,
+                    "cone": "pyramid",
                     "grasps": [{"contacts": RING}],
                 },
                 {

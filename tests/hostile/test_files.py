@@ -17,13 +17,13 @@ from pingrasp import _files
 from pingrasp.scene.scene import models_dir
 
 from .cli import assert_error_line, digest, run
-from .strategies import RING
+from .strategies import OFF_RING
 
 
 @pytest.fixture
 def grasps(tmp_path) -> Path:
     path = tmp_path / "in.json"
-    path.write_text(json.dumps({"mu": 0.5, "grasps": [{"id": "ring", "contacts": RING}]}))
+    path.write_text(json.dumps({"mu": 0.5, "grasps": [{"id": "ring", "contacts": OFF_RING}]}))
     return path
 
 
@@ -147,7 +147,7 @@ def test_any_spelling_of_the_input_as_an_output_is_refused(tmp_path, spelling):
 @pytest.mark.parametrize("name", ["\x1b[31mred\x1b[0m", "\ud800", "tab\there"])
 def test_ids_are_printed_escaped(capsys, tmp_path, name):
     path = tmp_path / "in.json"
-    path.write_text(json.dumps({"mu": 0.5, "grasps": [{"id": name, "contacts": RING}]}))
+    path.write_text(json.dumps({"mu": 0.5, "grasps": [{"id": name, "contacts": OFF_RING}]}))
     csv = tmp_path / "scores.csv"
     status, out, _ = run(capsys, "score", path, "--csv", csv)
     assert status == 0

@@ -18,7 +18,7 @@ from pingrasp import grasp_file
 from pingrasp.cli import main
 
 from .cli import assert_one_line_error, run
-from .strategies import RING, dumps, grasp_documents
+from .strategies import OFF_RING, RING, dumps, grasp_documents
 
 
 def write(tmp_path, text: str):
@@ -103,7 +103,7 @@ def test_json_errors_are_json_on_stdout(tmp_path, capsys):
 
 
 def test_ids_and_statuses_are_carried_to_the_output(tmp_path, capsys):
-    document = {"grasps": [{"id": "ring", "contacts": RING}, {"id": 7, "contacts": RING[:2]}]}
+    document = {"grasps": [{"id": "ring", "contacts": OFF_RING}, {"id": 7, "contacts": RING[:2]}]}
     status, out, _ = run(capsys, "score", write(tmp_path, json.dumps(document)), "--json")
     assert status == 0
     rows = json.loads(out)
@@ -141,7 +141,7 @@ def test_any_document_is_scored_or_refused_in_one_line(tmp_path_factory, documen
             parsed.normals[0][None],
             mu=parsed.mu,
             model=parsed.model,
-            cone="pyramid",
+            cone=parsed.cone,
             cone_edges=parsed.cone_edges,
             torsion_mu=parsed.torsion_mu,
         )
