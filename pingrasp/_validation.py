@@ -102,14 +102,15 @@ def as_float_array(value: object, name: str) -> np.ndarray:
             else "real numbers"
         )
         raise InvalidTypeError(name, what, value)
-    if isinstance(value, list | tuple) and kind in "iu" and _holds_bool(array, value):
+    if isinstance(value, list | tuple) and _holds_bool(array, value):
         raise InvalidTypeError(name, "real numbers (not booleans)", value)
     with np.errstate(over="ignore"):
         return array.astype(np.float64, copy=False)
 
 
 def _holds_bool(array: np.ndarray, value: list | tuple) -> bool:
-    """Whether a nested list that NumPy read as integers holds a bool (``[True, 0, 0]`` is int)."""
+    """Whether a nested list that NumPy read as numbers holds a bool (``[True, 0, 0]`` is int,
+    ``[0.5, True]`` float)."""
     items = np.array(value, dtype=object).reshape(-1) if array.ndim else [value]
     return any(
         type(item) not in (int, float) and np.asarray(item).dtype.kind == "b" for item in items
