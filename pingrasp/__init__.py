@@ -46,6 +46,7 @@ from .core.contact import (
     wrench_basis,
 )
 from .core.grasp import PLANAR_ROWS, batch_grasp_map, grasp_map, planar_grasp_map
+from .core.grasp_batch import GraspBatch
 from .core.scaling import TORQUE_SCALE_RULE, grasp_radius, object_torque_scale, torque_scales
 from .core.spatial import adjoint, hat, transform_wrench, vee, wrench_transform
 from .dataset import DatasetRun, find_objects, plan_dataset, read_table
@@ -131,6 +132,7 @@ __all__ = [
     "Finger",
     "ForceResult",
     "FrameNotFoundError",
+    "GraspBatch",
     "GraspFileError",
     "GraspPlan",
     "GraspReport",

@@ -30,6 +30,7 @@ from ._processes import worker_pool
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
 from .analysis.closure import CONES
+from .core.grasp_batch import GraspBatch
 from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
 from .grasp_file import load_grasp_file
@@ -305,11 +306,8 @@ def _cmd_score(args) -> int:
 
 
 def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
-    parsed = list(zip(grasp_file.points, grasp_file.normals, strict=True))
-    results: list[dict | None] = [None] * len(parsed)
-    by_size: dict[int, list[int]] = {}
-    for i, (points, _) in enumerate(parsed):
-        by_size.setdefault(len(points), []).append(i)
+    num = len(grasp_file.points)
+    results: list[dict | None] = [None] * num
     # The file's torque scale, else the rule of pingrasp.core.scaling (1 / object_radius when the file
     # gives it, else 1 / max |p| per grasp): one array of scales per call, never a split by scale.
     rule = TORQUE_SCALE_RULE if grasp_file.torque_scale is None else grasp_file.torque_scale
@@ -317,47 +315,47 @@ def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
     # (about 2-15 ms) keep the progress bar (on stderr, also with --json) moving about once a second.
     pyramid = grasp_file.cone == "pyramid"
     done, chunk = 0, 512 if pyramid else 64 * args.workers
-    show = len(parsed) > chunk and not args.quiet
-    for indices in by_size.values():
-        for start in range(0, len(indices), chunk):
-            part = indices[start : start + chunk]
-            points = np.array([parsed[i][0] for i in part])
-            normals = np.array([parsed[i][1] for i in part])
-            scores = score_grasps(
-                points,
-                normals,
-                mu=grasp_file.mu,
-                model=grasp_file.model,
-                cone=grasp_file.cone,
-                cone_edges=grasp_file.cone_edges,
-                torsion_mu=grasp_file.torsion_mu,
-                torque_scale=rule,
-                object_radius=grasp_file.object_radius,
-                executor=executor,
-                chunk_size=max(64 if pyramid else 16, -(-len(part) // (2 * args.workers))),
+    show = num > chunk and not args.quiet
+    for start in range(0, num, chunk):
+        part = range(start, min(start + chunk, num))
+        batch = GraspBatch.from_arrays(
+            grasp_file.points[part.start : part.stop],
+            grasp_file.normals[part.start : part.stop],
+            mu=grasp_file.mu,
+            model=grasp_file.model,
+            torsion_mu=grasp_file.torsion_mu,
+        )
+        scores = score_grasps(
+            batch,
+            cone=grasp_file.cone,
+            cone_edges=grasp_file.cone_edges,
+            torque_scale=rule,
+            object_radius=grasp_file.object_radius,
+            executor=executor,
+            chunk_size=max(64 if pyramid else 16, -(-len(part) // (2 * args.workers))),
+        )
+        for k, j in enumerate(part):
+            results[j] = {
+                "index": j,
+                "id": grasp_file.ids[j],
+                "contacts": int(batch.counts[k]),
+                "force_closure": bool(scores.is_force_closure[k]),
+                "status": str(scores.status[k]),
+                "epsilon": _number(scores.epsilon[k]),
+                "torque_scale": float(scores.torque_scale[k]),
+                "margin": _number(scores.margin[k]),
+                "why": STATUS_REASONS[str(scores.status[k])],
+            }
+        done += len(part)
+        if show:
+            width = 30
+            filled = int(width * done / num)
+            print(
+                f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{num} grasps",
+                end="",
+                file=sys.stderr,
+                flush=True,
             )
-            for k, j in enumerate(part):
-                results[j] = {
-                    "index": j,
-                    "id": grasp_file.ids[j],
-                    "contacts": len(points[k]),
-                    "force_closure": bool(scores.is_force_closure[k]),
-                    "status": str(scores.status[k]),
-                    "epsilon": _number(scores.epsilon[k]),
-                    "torque_scale": float(scores.torque_scale[k]),
-                    "margin": _number(scores.margin[k]),
-                    "why": STATUS_REASONS[str(scores.status[k])],
-                }
-            done += len(part)
-            if show:
-                width = 30
-                filled = int(width * done / len(parsed))
-                print(
-                    f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{len(parsed)} grasps",
-                    end="",
-                    file=sys.stderr,
-                    flush=True,
-                )
     if show:
         print(file=sys.stderr)
     rows = [r for r in results if r is not None]

@@ -219,6 +219,7 @@ def test_chunks_and_executors_give_the_same_scores_bit_for_bit():
 def listening_addresses() -> list[tuple[str, int]]:
     """The (host, port) of every TCP socket this process and its children listen on."""
     import psutil
+
     me = psutil.Process()
     found = []
     for proc in [me, *me.children(recursive=True)]:

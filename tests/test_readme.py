@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import pingrasp as pg
 
@@ -97,6 +98,18 @@ def test_readme_simulation_example_prints_what_it_says(capsys):
     printed = capsys.readouterr().out.strip()
     claimed = re.search(r"^# (True .*? deg)", block, flags=re.M).group(1)
     assert printed == claimed
+
+
+def test_readme_grasp_batch_example_prints_what_it_says(capsys):
+    block = next(b for b in python_blocks() if "GraspBatch" in b)
+    namespace: dict = {}
+    exec(compile(block, str(README), "exec"), namespace)
+    printed = capsys.readouterr().out.strip()
+    claimed = re.search(r"# (\[.*\])$", block, flags=re.M).group(1)
+    assert printed == claimed
+    three = namespace["three"]  # the batch answers for each grasp as the one-grasp functions
+    eps = pg.ferrari_canny(three, torque_scale=float(namespace["scores"].torque_scale[1]))
+    assert namespace["scores"].epsilon[1] == pytest.approx(eps.epsilon, rel=1e-12)
 
 
 def test_readme_field_format_example_runs(tmp_path, monkeypatch):

@@ -49,6 +49,7 @@ from .._validation import (
 from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import Contact, ContactModel, friction_cone_edges
 from ..core.grasp import batch_contact_rotations, batch_grasp_map, torque_rows
+from ..core.grasp_batch import GraspBatch, refuse_given_twice, split_per_grasp
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import (
     InvalidFrictionError,
@@ -623,6 +624,9 @@ class BatchForces(Sequence[ForceResult]):
         solver_status: the deciding solver's status per grasp (B,) (``"KERNEL_OPTIMAL"``, ...).
         iterations: that solver's iterations (NNLS passive-set changes for the kernel) (B,).
         error: the solver's message where ``status="failed"``, else None (B,).
+        sizes: the force components of each grasp (B,) where the grasps differ (a
+            :class:`~pingrasp.GraspBatch` of several contact counts): grasp b's forces are then
+            ``forces[b, :sizes[b]]``, NaN beyond; None when every grasp has m.
     """
 
     feasible: np.ndarray
@@ -633,6 +637,7 @@ class BatchForces(Sequence[ForceResult]):
     solver_status: np.ndarray
     iterations: np.ndarray
     error: np.ndarray
+    sizes: np.ndarray | None = None
 
     @property
     def status(self) -> np.ndarray:
@@ -655,9 +660,10 @@ class BatchForces(Sequence[ForceResult]):
             return [self[b] for b in range(len(self))[index]]
         b = range(len(self))[index]  # IndexError past the end; negative indices count back
         certificate = self.certificate[b]
+        width = self.forces.shape[1] if self.sizes is None else int(self.sizes[b])
         return ForceResult(
             feasible=bool(self.feasible[b]),
-            forces=self.forces[b].copy(),
+            forces=self.forces[b, :width].copy(),
             norm=float(self.norm[b]),
             residual=float(self.residual[b]),
             certificate=None if np.isnan(certificate).any() else certificate.copy(),
@@ -668,9 +674,10 @@ class BatchForces(Sequence[ForceResult]):
 
     @staticmethod
     def concatenate(parts: Sequence[BatchForces]) -> BatchForces:
-        """One batch from consecutive chunks."""
+        """One batch from consecutive chunks (of one force size)."""
+        columns = [f.name for f in fields(BatchForces) if f.name != "sizes"]
         return BatchForces(
-            *[np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(BatchForces)]
+            **{name: np.concatenate([getattr(p, name) for p in parts]) for name in columns}
         )
 
 
@@ -980,16 +987,16 @@ def _split(points, inward_normals, x_axes, chunk_size):
 
 
 def score_grasps(
-    points: npt.ArrayLike,
-    inward_normals: npt.ArrayLike,
+    points: npt.ArrayLike | GraspBatch,
+    inward_normals: npt.ArrayLike | None = None,
     *,
     mu: float | npt.ArrayLike | None = None,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    model: ContactModel | str | None = None,
     cone: str = "exact",
     cone_edges: int | None = None,
     torque_scale: float | npt.ArrayLike | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
-    torsion_mu: float = 0.0,
+    torsion_mu: float | None = None,
     planar: bool = False,
     norm: str = "L1",
     margin: bool = True,
@@ -1012,10 +1019,15 @@ def score_grasps(
     a pure function of its arrays, so the scores are the same, bit for bit, however they are run.
 
     Args:
-        points: contact points in the object frame, shape (B, n, 3) [m].
+        points: contact points in the object frame, shape (B, n, 3) [m]; or a
+            :class:`~pingrasp.GraspBatch` of grasps of any contact counts, which brings its own
+            normals, mu, model, torsion_mu and x axes (those arguments are then not given), and
+            whose scores come back in its order.
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         mu: Coulomb friction coefficient [-], or one per grasp (B,) (required).
-        model, cone, cone_edges, torque_scale, object_radius, torsion_mu, planar, norm, margin,
+        model: the contact model (point contacts with friction by default).
+        torsion_mu: torsional friction of soft fingers [m] (0 by default).
+        cone, cone_edges, torque_scale, object_radius, planar, norm, margin,
             epsilon, tol, settings, x_axes, solver, rel_gap: as in :func:`_score_chunk`, which
             scores each chunk. The default ``cone="exact"`` gives the Coulomb cones' numbers of
             :func:`~pingrasp.force_closure` and :func:`~pingrasp.ferrari_canny` (about 2-15 ms
@@ -1035,13 +1047,36 @@ def score_grasps(
         A :class:`GraspScores`.
     """
     _refuse_unknown("score_grasps", unknown, score_grasps)
+    if isinstance(points, GraspBatch):
+        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
+        refuse_given_twice("score_grasps", given)
+        settings_of_all = {
+            "cone": cone,
+            "cone_edges": cone_edges,
+            "object_radius": object_radius,
+            "planar": planar,
+            "norm": norm,
+            "margin": margin,
+            "epsilon": epsilon,
+            "tol": tol,
+            "settings": settings,
+            "solver": solver,
+            "convention": convention,
+            "extent": extent,
+            "soft_finger_radius": soft_finger_radius,
+            "rel_gap": rel_gap,
+            "executor": executor,
+            "chunk_size": chunk_size,
+        }
+        return _score_batch(points, torque_scale, settings_of_all)
     options: dict[str, Any] = {
-        "model": model,
+        "model": ContactModel.POINT_FRICTION if model is None else model,
         "cone": cone,
         "cone_edges": cone_edges,
         "torque_scale": torque_scale,
         "object_radius": object_radius,
-        "torsion_mu": torsion_mu,
+        "torsion_mu": 0.0 if torsion_mu is None else torsion_mu,
         "planar": planar,
         "norm": norm,
         "margin": margin,
@@ -1102,6 +1137,44 @@ def score_grasps(
     )
 
 
+def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any]) -> GraspScores:
+    """score_grasps of a GraspBatch: each group of one contact count in one call, the scores put
+    back in the batch's order."""
+    scale_of = split_per_grasp(torque_scale, batch, "torque_scale")
+    num = len(batch)
+    out = GraspScores(
+        is_force_closure=np.zeros(num, dtype=bool),
+        margin=np.full(num, np.nan),
+        epsilon=np.full(num, np.nan),
+        status=np.full(num, "failed", dtype=_STATUS_DTYPE),
+        torque_scale=np.full(num, np.nan),
+        settled_by_rank=0,
+        settled_by_certificate=0,
+        solved=0,
+        failed=0,
+        solved_by_kernel=0,
+    )
+    counters = dict.fromkeys(
+        ("settled_by_rank", "settled_by_certificate", "solved", "failed", "solved_by_kernel"), 0
+    )
+    for group in batch.groups:
+        part = score_grasps(
+            group.points,
+            group.inward_normals,
+            mu=group.one_mu,
+            model=batch.model,
+            torsion_mu=batch.torsion_mu,
+            x_axes=group.x_axes,
+            torque_scale=scale_of(group.index),
+            **options,
+        )
+        for name in ("is_force_closure", "margin", "epsilon", "status", "torque_scale"):
+            getattr(out, name)[group.index] = getattr(part, name)
+        for name in counters:
+            counters[name] += getattr(part, name)
+    return dataclasses.replace(out, **counters)  # type: ignore[arg-type]
+
+
 def _peer_scores(
     points, normals, convention, options, peer_options, executor, chunk_size, x_axes
 ) -> GraspScores:
@@ -1159,14 +1232,14 @@ def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:
 
 
 def batch_optimal_contact_forces(
-    points: npt.ArrayLike,
-    inward_normals: npt.ArrayLike,
-    external_wrenches: npt.ArrayLike,
+    points: npt.ArrayLike | GraspBatch,
+    inward_normals: npt.ArrayLike | None = None,
+    external_wrenches: npt.ArrayLike | None = None,
     *,
     mu: float | None = None,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    model: ContactModel | str | None = None,
     cone_edges: int = 8,
-    torsion_mu: float = 0.0,
+    torsion_mu: float | None = None,
     planar: bool = False,
     feasibility_tol: float = 1e-6,
     settings: SolverSettings = DEFAULT_SETTINGS,
@@ -1179,12 +1252,17 @@ def batch_optimal_contact_forces(
     """:func:`~pingrasp.optimal_contact_forces` for many grasps, in chunks (see :func:`score_grasps`).
 
     Args:
-        points: contact points, shape (B, n, 3) [m].
+        points: contact points, shape (B, n, 3) [m]; or a :class:`~pingrasp.GraspBatch` of grasps
+            of any contact counts, with its own normals, mu, model, torsion_mu and x axes, called
+            as ``batch_optimal_contact_forces(batch, external_wrenches)`` (its grasps come back in
+            its order, and ``sizes`` says each one's force components).
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
             wrench for all, shape (6,) [N, N m].
         mu: Coulomb friction coefficient [-] (required).
-        model, cone_edges, torsion_mu, planar, feasibility_tol, settings, x_axes, solver: as in
+        model: the contact model (point contacts with friction by default).
+        torsion_mu: torsional friction of soft fingers [m] (0 by default).
+        cone_edges, planar, feasibility_tol, settings, x_axes, solver: as in
             :func:`_forces_chunk`, which solves each chunk.
         executor: None, a ``concurrent.futures.Executor`` or a Dask ``distributed.Client``.
         chunk_size: grasps per chunk.
@@ -1195,6 +1273,30 @@ def batch_optimal_contact_forces(
         :class:`~pingrasp.analysis.forces.ForceResult` per grasp).
     """
     _refuse_unknown("batch_optimal_contact_forces", unknown, batch_optimal_contact_forces)
+    if isinstance(points, GraspBatch):
+        if external_wrenches is None:  # batch_optimal_contact_forces(batch, wrenches)
+            inward_normals, external_wrenches = None, inward_normals
+        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
+        refuse_given_twice("batch_optimal_contact_forces", given)
+        if external_wrenches is None:
+            raise InvalidInputError("batch_optimal_contact_forces needs external_wrenches")
+        options_of_all = {
+            "cone_edges": cone_edges,
+            "planar": planar,
+            "feasibility_tol": feasibility_tol,
+            "settings": settings,
+            "solver": solver,
+            "executor": executor,
+            "chunk_size": chunk_size,
+        }
+        return _forces_batch(points, external_wrenches, options_of_all)
+    if external_wrenches is None or inward_normals is None:
+        raise InvalidInputError(
+            "batch_optimal_contact_forces needs points, inward_normals and external_wrenches"
+        )
+    model = ContactModel.POINT_FRICTION if model is None else model
+    torsion_mu = 0.0 if torsion_mu is None else torsion_mu
     if mu is None:
         raise InvalidInputError(
             "batch_optimal_contact_forces needs mu, the friction coefficient [-]"
@@ -1227,3 +1329,50 @@ def batch_optimal_contact_forces(
     if len(jobs) == 1 and executor is None:
         return _forces_job(*jobs[0], **options)
     return BatchForces.concatenate(_map(_forces_job, jobs, options, executor))
+
+
+def _forces_batch(
+    batch: GraspBatch, external_wrenches: object, options: dict[str, Any]
+) -> BatchForces:
+    """batch_optimal_contact_forces of a GraspBatch: one call per contact count and mu, the
+    results put back in the batch's order (forces padded with NaN to the largest size)."""
+    num = len(batch)
+    wrenches = as_float_array(external_wrenches, "external_wrenches")
+    wrenches = as_array(wrenches, (None,) * wrenches.ndim, "external_wrenches")
+    if wrenches.ndim == 2 and wrenches.shape[0] != num:
+        raise ShapeError(
+            "external_wrenches", f"({wrenches.shape[-1]},) or ({num}, d)", wrenches.shape
+        )
+    parts: list[tuple[np.ndarray, BatchForces]] = []
+    for group in batch.groups_by_mu:
+        part = batch_optimal_contact_forces(
+            group.points,
+            group.inward_normals,
+            wrenches[group.index] if wrenches.ndim == 2 else wrenches,
+            mu=float(group.mu[0]),
+            model=batch.model,
+            torsion_mu=batch.torsion_mu,
+            x_axes=group.x_axes,
+            **options,
+        )
+        parts.append((group.index, part))
+    widths = {part.forces.shape[1] for _, part in parts}
+    width = max(widths, default=0)
+    d = parts[0][1].certificate.shape[1] if parts else (3 if options["planar"] else 6)
+    out = _empty_forces(num, width, d)
+    sizes = np.zeros(num, dtype=np.int64)
+    for index, part in parts:
+        w = part.forces.shape[1]
+        out.forces[index, :w] = part.forces
+        sizes[index] = w
+        for name in (
+            "feasible",
+            "norm",
+            "residual",
+            "certificate",
+            "solver_status",
+            "iterations",
+            "error",
+        ):
+            getattr(out, name)[index] = getattr(part, name)
+    return BatchForces(**vars(out), sizes=sizes if len(widths) > 1 else None)

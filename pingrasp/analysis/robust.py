@@ -46,6 +46,7 @@ import pinocchio as pin
 from .._validation import as_array, check_int, check_nonnegative, check_seed
 from ..core.contact import ContactModel
 from ..core.grasp import batch_contact_rotations
+from ..core.grasp_batch import GraspBatch, refuse_given_twice, split_per_grasp
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import InvalidInputError, ShapeError
 from .batch import CHUNK_SIZE, Executor, score_grasps
@@ -152,19 +153,19 @@ def perturbed_grasps(
 
 
 def robust_quality(
-    points: npt.ArrayLike,
-    inward_normals: npt.ArrayLike,
+    points: npt.ArrayLike | GraspBatch,
+    inward_normals: npt.ArrayLike | None = None,
     *,
-    mu: float,
+    mu: float | None = None,
     mu_sigma: float = 0.0,
     position_sigma: float = 0.0,
     normal_sigma: float = 0.0,
     samples: int = 25,
     seed: int | None = None,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    model: ContactModel | str | None = None,
     cone: str = "exact",
     cone_edges: int | None = None,
-    torsion_mu: float = 0.0,
+    torsion_mu: float | None = None,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     epsilon: bool = True,
@@ -178,9 +179,11 @@ def robust_quality(
     closure kernel; the compiled expanding polytope for the epsilon of the force-closure samples).
 
     Args:
-        points: contact points (B, n, 3) [m], object frame.
+        points: contact points (B, n, 3) [m], object frame; or a :class:`~pingrasp.GraspBatch`
+            of grasps of any contact counts, with its own normals, mu (the nominal one of each
+            grasp), model, torsion_mu and x axes, whose qualities come back in its order.
         inward_normals: unit inward normals (B, n, 3) [-].
-        mu: nominal friction coefficient [-].
+        mu: nominal friction coefficient [-] (required with arrays).
         mu_sigma: standard deviation of mu [-] (Dex-Net: 0.1).
         position_sigma: standard deviation of each coordinate of each contact position [m]
             (Dex-Net: 0.005).
@@ -199,6 +202,31 @@ def robust_quality(
     Returns:
         A :class:`RobustQuality`.
     """
+    if isinstance(points, GraspBatch):
+        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
+        refuse_given_twice("robust_quality", given)
+        return _robust_batch(
+            points,
+            torque_scale,
+            dict(
+                mu_sigma=mu_sigma,
+                position_sigma=position_sigma,
+                normal_sigma=normal_sigma,
+                samples=samples,
+                seed=seed,
+                cone=cone,
+                cone_edges=cone_edges,
+                object_radius=object_radius,
+                epsilon=epsilon,
+                executor=executor,
+                chunk_size=chunk_size,
+            ),
+        )
+    if mu is None:
+        raise InvalidInputError("robust_quality needs mu, the nominal friction coefficient [-]")
+    model = ContactModel.POINT_FRICTION if model is None else model
+    torsion_mu = 0.0 if torsion_mu is None else torsion_mu
     points = as_array(points, (None, None, 3), "points")
     normals = as_array(inward_normals, points.shape, "inward_normals")
     sigmas = [
@@ -262,6 +290,43 @@ def robust_quality(
     return RobustQuality(p, mean, p5, scales, failed.sum(axis=1), samples, seed)
 
 
+def _robust_batch(
+    batch: GraspBatch, torque_scale: object, options: dict[str, Any]
+) -> RobustQuality:
+    """robust_quality of a GraspBatch: one call per contact count and mu, put back in order."""
+    num = len(batch)
+    scale_of = split_per_grasp(torque_scale, batch, "torque_scale")
+    columns = {name: np.full(num, np.nan) for name in ("p", "mean", "p5", "scale")}
+    failed = np.zeros(num, dtype=np.int64)
+    samples = check_int(options["samples"], "samples", 1, MAX_SAMPLES)
+    for group in batch.groups_by_mu:
+        part = robust_quality(
+            group.points,
+            group.inward_normals,
+            mu=float(group.mu[0]),
+            model=batch.model,
+            torsion_mu=batch.torsion_mu,
+            x_axes=group.x_axes,
+            torque_scale=scale_of(group.index),
+            **options,
+        )
+        columns["p"][group.index] = part.p_force_closure
+        columns["mean"][group.index] = part.epsilon_mean
+        columns["p5"][group.index] = part.epsilon_p5
+        columns["scale"][group.index] = part.torque_scale
+        failed[group.index] = part.failed
+        samples = part.samples
+    return RobustQuality(
+        columns["p"],
+        columns["mean"],
+        columns["p5"],
+        columns["scale"],
+        failed,
+        samples,
+        options["seed"],
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class ClosureTolerance:
     """Perturbations a force-closure grasp provably survives (see the module docstring).
@@ -282,10 +347,10 @@ class ClosureTolerance:
 
 
 def closure_tolerances(
-    points: npt.ArrayLike,
-    inward_normals: npt.ArrayLike,
+    points: npt.ArrayLike | GraspBatch,
+    inward_normals: npt.ArrayLike | None = None,
     *,
-    mu: float,
+    mu: float | None = None,
     cone: str = "exact",
     cone_edges: int | None = None,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
@@ -295,7 +360,34 @@ def closure_tolerances(
     r"""The position, rotation and friction errors each grasp (B, n, 3) provably tolerates, from its
     epsilon (point contacts with friction; 0 for grasps that are not force closure), for the exact
     cones (the default) or the inscribed pyramids (``cone="pyramid"``, ``cone_edges``): every
-    point of either set's section has :math:`\|f\| \le \sqrt{1 + \mu^2}`."""
+    point of either set's section has :math:`\|f\| \le \sqrt{1 + \mu^2}`.
+
+    ``points`` may be a :class:`~pingrasp.GraspBatch` of point contacts with friction (its own
+    normals, mu and x axes; the tolerances come back in its order)."""
+    if isinstance(points, GraspBatch):
+        given = {"inward_normals": inward_normals, "mu": mu, "x_axes": x_axes}
+        refuse_given_twice("closure_tolerances", given)
+        if points.model is not ContactModel.POINT_FRICTION:
+            raise InvalidInputError("closure_tolerances takes point contacts with friction")
+        scale_of = split_per_grasp(torque_scale, points, "torque_scale")
+        names = ("epsilon", "position", "rotation", "friction", "torque_scale")
+        columns = {name: np.full(len(points), np.nan) for name in names}
+        for group in points.groups_by_mu:
+            part = closure_tolerances(
+                group.points,
+                group.inward_normals,
+                mu=float(group.mu[0]),
+                cone=cone,
+                cone_edges=cone_edges,
+                torque_scale=scale_of(group.index),
+                object_radius=object_radius,
+                x_axes=group.x_axes,
+            )
+            for name in names:
+                columns[name][group.index] = getattr(part, name)
+        return ClosureTolerance(**columns)
+    if mu is None:
+        raise InvalidInputError("closure_tolerances needs mu, the friction coefficient [-]")
     points = as_array(points, (None, None, 3), "points")
     if np.ndim(mu) != 0:
         raise ShapeError("mu", "a number", np.shape(mu))

@@ -21,6 +21,8 @@ from .grasp import grasp_map as grasp_map
 from .grasp import planar_grasp_map as planar_grasp_map
 from .grasp import scale_torques as scale_torques
 from .grasp import torque_rows as torque_rows
+from .grasp_batch import GraspBatch as GraspBatch
+from .grasp_batch import GraspGroup as GraspGroup
 from .scaling import TORQUE_SCALE_RULE as TORQUE_SCALE_RULE
 from .scaling import grasp_radius as grasp_radius
 from .scaling import object_torque_scale as object_torque_scale
@@ -40,6 +42,8 @@ __all__ = [
     "TORQUE_SCALE_RULE",
     "Contact",
     "ContactModel",
+    "GraspBatch",
+    "GraspGroup",
     "adjoint",
     "basis_rows",
     "batch_contact_rotations",

@@ -42,6 +42,7 @@ from ..analysis.batch import score_grasps
 from ..analysis.closure import CONES
 from ..analysis.forces import ForceResult, optimal_contact_forces
 from ..core.contact import Contact
+from ..core.grasp_batch import GraspBatch
 from ..core.scaling import object_torque_scale
 from ..errors import InvalidInputError, PingraspError
 from ..scene.scene import HandGrasp, Scene, load_scene
@@ -363,19 +364,20 @@ class _Planner:
 
     def score(self, candidates: list[_Candidate]) -> None:
         start = time.perf_counter()
-        groups: dict[int, list[_Candidate]] = {}
+        members = []
         for c in candidates:
             if c.grasp is not None and len(c.grasp.contacts) >= 2:
-                groups.setdefault(len(c.grasp.contacts), []).append(c)
+                members.append(c)
             else:
                 c.score, c.status = -np.inf, "too few contacts"
-        for members in groups.values():
+        if members:
             grasps = [_grasp_of(c) for c in members]
-            points = np.array([[k.point for k in g.contacts] for g in grasps])
-            normals = np.array([[k.normal for k in g.contacts] for g in grasps])
-            scores = score_grasps(
-                points, normals, mu=self.mu, cone=self.cone, object_radius=self.radius
+            batch = GraspBatch.from_arrays(
+                [[k.point for k in g.contacts] for g in grasps],
+                [[k.normal for k in g.contacts] for g in grasps],
+                mu=self.mu,
             )
+            scores = score_grasps(batch, cone=self.cone, object_radius=self.radius)
             for k, c in enumerate(members):
                 c.status = str(scores.status[k])
                 c.margin, c.epsilon = float(scores.margin[k]), float(scores.epsilon[k])

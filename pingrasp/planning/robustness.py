@@ -14,6 +14,7 @@ import pinocchio as pin
 from .._validation import check_int, check_nonnegative
 from ..analysis.batch import score_grasps
 from ..analysis.robust import MAX_SAMPLES, RobustQuality, perturbed_object_poses
+from ..core.grasp_batch import GraspBatch
 from ..errors import InvalidInputError
 from ..scene.scene import HandGrasp, Scene
 
@@ -91,19 +92,14 @@ def robust_quality_in_scene(
     closure = np.zeros(count, dtype=bool)
     eps = np.zeros(count)
     failed = np.zeros(count, dtype=bool)
-    groups: dict[int, list[int]] = {}
-    for s, found in enumerate(sets):
-        if found:
-            groups.setdefault(len(found), []).append(s)
-    for index in groups.values():
-        scores = score_grasps(
-            np.array([[c.point for c in sets[s]] for s in index]),
-            np.array([[c.normal for c in sets[s]] for s in index]),
+    index = [s for s, found in enumerate(sets) if found]
+    if index:
+        batch = GraspBatch.from_arrays(
+            [[c.point for c in sets[s]] for s in index],
+            [[c.normal for c in sets[s]] for s in index],
             mu=mu,
-            object_radius=radius,
-            epsilon=epsilon,
-            margin=False,
         )
+        scores = score_grasps(batch, object_radius=radius, epsilon=epsilon, margin=False)
         closure[index] = scores.is_force_closure
         eps[index] = scores.epsilon
         failed[index] = scores.status == "failed"
