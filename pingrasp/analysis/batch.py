@@ -1047,36 +1047,10 @@ def score_grasps(
         A :class:`GraspScores`.
     """
     _refuse_unknown("score_grasps", unknown, score_grasps)
-    if isinstance(points, GraspBatch):
-        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
-        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
-        refuse_given_twice("score_grasps", given)
-        settings_of_all = {
-            "cone": cone,
-            "cone_edges": cone_edges,
-            "object_radius": object_radius,
-            "planar": planar,
-            "norm": norm,
-            "margin": margin,
-            "epsilon": epsilon,
-            "tol": tol,
-            "settings": settings,
-            "solver": solver,
-            "convention": convention,
-            "extent": extent,
-            "soft_finger_radius": soft_finger_radius,
-            "rel_gap": rel_gap,
-            "executor": executor,
-            "chunk_size": chunk_size,
-        }
-        return _score_batch(points, torque_scale, settings_of_all)
-    options: dict[str, Any] = {
-        "model": ContactModel.POINT_FRICTION if model is None else model,
+    shared: dict[str, Any] = {
         "cone": cone,
         "cone_edges": cone_edges,
-        "torque_scale": torque_scale,
         "object_radius": object_radius,
-        "torsion_mu": 0.0 if torsion_mu is None else torsion_mu,
         "planar": planar,
         "norm": norm,
         "margin": margin,
@@ -1084,11 +1058,23 @@ def score_grasps(
         "tol": tol,
         "settings": settings,
         "solver": solver,
-        "x_axes": x_axes,
         "convention": convention,
         "extent": extent,
         "soft_finger_radius": soft_finger_radius,
         "rel_gap": rel_gap,
+    }
+    if isinstance(points, GraspBatch):
+        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
+        refuse_given_twice("score_grasps", given)
+        shared.update(executor=executor, chunk_size=chunk_size)
+        return _score_batch(points, torque_scale, shared)
+    options: dict[str, Any] = {
+        **shared,
+        "model": ContactModel.POINT_FRICTION if model is None else model,
+        "torque_scale": torque_scale,
+        "torsion_mu": 0.0 if torsion_mu is None else torsion_mu,
+        "x_axes": x_axes,
     }
     if mu is not None:
         options["mu"] = mu
