@@ -768,6 +768,15 @@ def _pose_parser() -> _Parser:
     return parent
 
 
+def _grasping_parser() -> _Parser:
+    """--hand and --mu, on every subcommand that closes a hand on an object."""
+    parent = _Parser(add_help=False)
+    hands = f"a shipped hand ({', '.join(SHIPPED_HANDS)}) or a hand URDF path"
+    parent.add_argument("--hand", default="three_finger", help=hands)
+    parent.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
+    return parent
+
+
 def _cone_parser() -> _Parser:
     """--cone, on every subcommand that decides closure and measures epsilon."""
     parent = _Parser(add_help=False)
@@ -784,13 +793,13 @@ def _cone_parser() -> _Parser:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pingrasp", description="Grasp analysis on Pinocchio.")
     quiet = _quiet_parser()
-    loads = [_object_parser(), quiet]
+    grasping = _grasping_parser()
+    loads = [_object_parser(), quiet, grasping]
     cones = _cone_parser()
     placed = [*loads, _pose_parser(), cones]
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     objects = f"a shipped object ({', '.join(SHIPPED_OBJECTS)}) or a URDF/mesh path"
-    hands = f"a shipped hand ({', '.join(SHIPPED_HANDS)}) or a hand URDF path"
 
     demo = sub.add_parser(
         "demo",
@@ -799,8 +808,6 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Help,
     )
     demo.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
-    demo.add_argument("--hand", default="three_finger", help=hands)
-    demo.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     demo.add_argument("--html", default="pingrasp_demo.html", help="where to write the scene")
     demo.add_argument("--no-html", action="store_true", help="do not write the HTML file")
     demo.set_defaults(run=_cmd_demo)
@@ -812,7 +819,6 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Help,
     )
     an.add_argument("--object", required=True, help=objects)
-    an.add_argument("--hand", default="three_finger", help=hands)
     an.add_argument(
         "--torsion-mu",
         type=float,
@@ -820,7 +826,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="soft-finger torsional friction coefficient [m] (with --contact-model soft_finger)",
     )
     an.add_argument("--html", default=None, help="also write the scene as one HTML file")
-    an.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     an.add_argument(
         "--contact-model",
         default="point_friction",
@@ -862,7 +867,6 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Help,
     )
     plan.add_argument("--object", required=True, help=objects)
-    plan.add_argument("--hand", default="three_finger", help=hands)
     plan.add_argument(
         "-n",
         type=int,
@@ -872,7 +876,6 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--seed", type=int, default=0, help="random seed (same seed, same plan)")
     plan.add_argument("--top", type=int, default=10, help="how many grasps to report and write")
     plan.add_argument("--time-budget", type=_seconds, default=None, help="stop after this long [s]")
-    plan.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     plan.add_argument(
         "--metric",
         choices=METRICS,
@@ -908,7 +911,6 @@ def build_parser() -> argparse.ArgumentParser:
     plan_set.add_argument(
         "paths", nargs="+", metavar="PATH", help="folders, globs, list files (.txt) or objects"
     )
-    plan_set.add_argument("--hand", default="three_finger", help=hands)
     plan_set.add_argument(
         "--per-object", type=int, default=20, help="best distinct grasps kept per object"
     )
@@ -917,7 +919,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plan_set.add_argument("-n", type=int, default=100, help="random approach poses per object")
     plan_set.add_argument("--seed", type=int, default=0, help="random seed (same seed, same plan)")
-    plan_set.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     plan_set.add_argument(
         "--time-budget", type=_seconds, default=None, help="stop each object after this long [s]"
     )
@@ -937,8 +938,6 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Help,
     )
     view.add_argument("--object", default=DEFAULT_OBJECT, help=objects)
-    view.add_argument("--hand", default="three_finger", help=hands)
-    view.add_argument("--mu", type=float, default=0.5, help="friction coefficient [-]")
     view.add_argument(
         "--seconds", type=_seconds, default=None, help="stop after this long [s] (default: Ctrl-C)"
     )
