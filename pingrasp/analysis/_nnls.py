@@ -104,10 +104,14 @@ def _add_column(Et, j, M, R_diag, qte, count) -> bool:
 
 
 @njit(cache=True)
-def _refactor(Et, passive, count, M, R_diag, e, qte) -> bool:
+def _refactor(Et, passive, first, count, M, R_diag, e, qte) -> bool:
+    """The QR of the passive columns again from position ``first`` on (the reflectors of the
+    columns before it, which did not change, are kept), and Q^T e."""
     for i in range(M.shape[0]):
         qte[i] = e[i]
-    for c in range(count):
+    for k in range(first):
+        _apply_reflector(M, k, qte)
+    for c in range(first, count):
         if not _add_column(Et, passive[c], M, R_diag, qte, c):
             return False
     return True
@@ -171,18 +175,20 @@ def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
                 break
             # Move towards the solution until the first passive variable reaches zero; drop it.
             kept = 0
+            first = count  # the first position whose column changed
             for c in range(count):
                 j = passive[c]
                 x[j] += step * (sol[c] - x[j])
                 if j == blocking or x[j] <= 0.0:
                     x[j] = 0.0
                     is_passive[j] = False
+                    first = min(first, c)
                 else:
                     passive[kept] = j
                     kept += 1
             count = kept
             changes += 1
-            if changes > max_iter or not _refactor(Et, passive, count, M, R_diag, e, qte):
+            if changes > max_iter or not _refactor(Et, passive, first, count, M, R_diag, e, qte):
                 return -1
             if count == 0:
                 break
@@ -482,10 +488,21 @@ def _projections(Wt, F, max_iter):
     return changes, alpha
 
 
+@njit(cache=True, parallel=True)
+def _projections_parallel(Wt, F, max_iter):
+    B, k, _ = Wt.shape
+    changes = np.zeros(B, dtype=np.int64)
+    alpha = np.zeros((B, k))
+    for b in prange(B):
+        changes[b] = _projection_one(Wt[b], F[b], alpha[b], max_iter)
+    return changes, alpha
+
+
 def dual_cone_projections(W: np.ndarray, F: np.ndarray, max_iter: int = 500):
     r"""The multipliers of the projection of each F (B, d) onto the dual cone of W (B, d, k):
     (passive-set changes (B,), -1 where the NNLS did not finish; alpha (B, k)), with
     :math:`u^\star = F + W \alpha` the certificate and :math:`-W \alpha` the wrench the forces
     :math:`E \alpha` apply."""
     Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2), dtype=np.float64)
-    return _projections(Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter)
+    run = _projections_parallel if Wt.shape[0] >= PARALLEL_FROM else _projections
+    return run(Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter)
