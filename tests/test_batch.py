@@ -151,6 +151,9 @@ def test_batch_planar_forces_and_errors():
             contacts_of(points[b], normals[b], "point_friction", 0.5), [0.0, -1.0, 0.0], planar=True
         )
         assert result.feasible == single.feasible
+        if not single.feasible:  # the planar grasps' own edge matrices certify them
+            np.testing.assert_allclose(result.certificate, single.certificate, atol=1e-9)
+    assert not all(r.feasible for r in results)
     with pytest.raises(pg.ShapeError):
         pg.batch_optimal_contact_forces(points, normals, np.zeros((3, 3)), mu=0.5, planar=True)
     with pytest.raises(pg.InvalidFrictionError):

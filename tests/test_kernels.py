@@ -200,3 +200,21 @@ def test_batch_forces_is_a_sequence_of_force_results():
         batch[30]
     infeasible = np.flatnonzero(~batch.feasible)
     assert len(infeasible) > 0 and batch[int(infeasible[0])].certificate is not None
+
+
+def test_the_parallel_dual_cone_projection_is_the_serial_one_bit_for_bit():
+    from pingrasp.analysis import _nnls
+
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(_nnls.PARALLEL_FROM + 44, 6, 24))
+    F = rng.normal(size=(len(W), 6))
+    Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2))
+    serial = _nnls._projections(Wt, F, 500)
+    parallel = _nnls._projections_parallel(Wt, F, 500)
+    np.testing.assert_array_equal(parallel[0], serial[0])
+    np.testing.assert_array_equal(parallel[1], serial[1])
+    assert (serial[0] >= 0).all() and (serial[1] >= 0).all()
+    # The projection's optimality: the residual -F - W a is orthogonal to W's active columns.
+    residual = F + np.einsum("bdk,bk->bd", W, serial[1])
+    active = serial[1] > 0
+    np.testing.assert_allclose(np.einsum("bdk,bd->bk", W, residual)[active], 0.0, atol=1e-9)

@@ -276,7 +276,7 @@ def kernel_certificates(
     G_s: np.ndarray, edges: np.ndarray, F_s: np.ndarray, feasibility_tol: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Infeasibility certificates of many conditioned force problems (G_s (B, d, m), block edges
-    (B, m, k), F_s (B, d)) by the compiled projection onto the dual cone
+    (B, m, k), or (m, k) shared by all, F_s (B, d)) by the compiled projection onto the dual cone
     (:func:`pingrasp.analysis._nnls.dual_cone_projections`, the certificate QP's solution):
     ``(holds (B,), unit certificates u_s (B, d), multipliers alpha (B, k), NNLS changes (B,))``;
     where one does not hold, the caller asks the certificate QP of record."""

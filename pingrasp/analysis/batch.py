@@ -861,12 +861,17 @@ def _kernel_infeasible(
     if not len(index):
         return done
     G_s = condition(G[index], centre[index], scale[index], planar)
-    edges = np.stack([E_all[b] for b in index])
+    # Spatial grasps share one edge matrix (_batch_cones): broadcast it instead of stacking B
+    # copies (3.7 MB for 300 eight-contact grasps, a third of the certificates' time).
+    edges = E_all[0] if not planar else np.stack([E_all[b] for b in index])
     holds, unit, alpha, changes = kernel_certificates(G_s, edges, F_s[index], feasibility_tol)
     index, unit, alpha, changes = index[holds], unit[holds], alpha[holds], changes[holds]
     u = condition_dual(unit, centre[index], scale[index], planar)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    f = magnitude[index, None] * np.einsum("bmk,bk->bm", edges[holds], alpha)
+    if planar:
+        f = magnitude[index, None] * np.einsum("bmk,bk->bm", edges[holds], alpha)
+    else:
+        f = magnitude[index, None] * np.einsum("mk,bk->bm", edges, alpha)
     out.forces[index] = f
     out.norm[index] = scaled_norms(f)
     out.residual[index] = scaled_norms(np.einsum("bij,bj->bi", G[index], f) + wrenches[index])
