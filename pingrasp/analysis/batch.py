@@ -1032,9 +1032,9 @@ def score_grasps(
         mu: Coulomb friction coefficient [-], or one per grasp (B,) (required).
         model: the contact model (point contacts with friction by default).
         torsion_mu: torsional friction of soft fingers [m] (0 by default).
-        cone, cone_edges, torque_scale, object_radius, planar, norm, margin,
-            epsilon, tol, settings, x_axes, solver, rel_gap: as in :func:`_score_chunk`, which
-            scores each chunk. The default ``cone="exact"`` gives the Coulomb cones' numbers of
+        cone, cone_edges, torque_scale, object_radius: as in :func:`_score_chunk`, which
+            scores each chunk (and so are ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``,
+            ``settings``, ``x_axes``, ``solver`` and ``rel_gap``). The default ``cone="exact"`` gives the Coulomb cones' numbers of
             :func:`~pingrasp.force_closure` and :func:`~pingrasp.ferrari_canny` (about 2-15 ms
             a force-closure grasp, ``benchmarks/bench_cones.py``); ``cone="pyramid"`` runs
             everything in the compiled batch kernels (tens of microseconds a grasp), for the

@@ -208,7 +208,7 @@ def friction_cone_edges(
         outer: return the circumscribed (outer) pyramid instead of the inscribed (inner) one.
 
     Returns:
-        Array of shape (m, k'): one edge per column, k' = 1, k or 2k.
+        The edges, one per column, shape (m, k') with k' = 1, k or 2k.
     """
     model = ContactModel.parse(model)
     mu = check_friction(mu, "mu")

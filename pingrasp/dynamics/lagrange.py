@@ -240,8 +240,8 @@ class ParticleOnParabola:
 
 @dataclass(frozen=True, eq=False)
 class Trajectory:
-    """A simulated motion: times (N,) [s], q and qdot (N, n), constraint drift |h(q)| (N,) [m] and
-    energy error E(t) - E(0) (N,) [J]."""
+    """A simulated motion: times (N,) [s], q and qdot (N, n), constraint drift :math:`|h(q)|`
+    (N,) [m] and energy error E(t) - E(0) (N,) [J]."""
 
     times: np.ndarray
     q: np.ndarray

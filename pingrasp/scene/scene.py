@@ -729,7 +729,7 @@ class Scene:
 
     @property
     def object_radius(self) -> float:
-        """The radius of the object's bounding sphere about its frame origin [m]: the largest
+        """The radius of the object's bounding sphere about its frame origin [m]. It is the largest
         distance from the origin of a corner of its collision geometry's bounding box (in the
         geometry frame, mapped to the object frame). ``1 / object_radius`` is the torque scale of
         :mod:`pingrasp.core.scaling` for grasps of this object."""

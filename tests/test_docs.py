@@ -1,0 +1,26 @@
+"""The API reference (docs/api, built by .ci/run with warnings as errors) covers the public modules,
+so a new public name cannot be left out of it."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pingrasp as pg
+import pingrasp.dynamics
+
+API = Path(__file__).resolve().parents[1] / "docs" / "api"
+
+
+def test_the_api_reference_documents_every_public_module():
+    pages = {page.name: page.read_text() for page in API.glob("*.rst")}
+    index = pages["index.rst"]
+    for page in pages:
+        if page != "index.rst":
+            assert page.removesuffix(".rst") in index, page
+    assert ".. automodule:: pingrasp\n   :members:" in pages["pingrasp.rst"]
+    for module in ("pingrasp.viz.plots", "pingrasp.viz.viewer"):
+        assert f".. automodule:: {module}\n   :members:" in pages["viz.rst"]
+    # The dynamics page lists, by name, what pingrasp.dynamics exports beyond pingrasp itself.
+    listed = re.search(r":members: (.*)", pages["dynamics.rst"]).group(1).split(", ")
+    assert set(listed) == {n for n in pingrasp.dynamics.__all__ if n not in pg.__all__}
