@@ -106,6 +106,39 @@ def test_every_public_name_is_declared_and_every_helper_is_private():
     assert not undeclared, undeclared
 
 
+def test_every_public_function_annotates_its_parameters_and_its_result():
+    """mypy checks only what is annotated: every public function and method of a public module
+    (and ``__init__``) names the types of its parameters and (but ``__init__``) of its result."""
+    unannotated = []
+
+    def check(node: ast.FunctionDef, where: str) -> None:
+        arguments = node.args
+        names = [*arguments.posonlyargs, *arguments.args, *arguments.kwonlyargs]
+        names += [a for a in (arguments.vararg, arguments.kwarg) if a is not None]
+        missing = [a.arg for a in names if a.annotation is None and a.arg not in ("self", "cls")]
+        if node.returns is None and node.name != "__init__":
+            missing.append("return")
+        if missing:
+            unannotated.append(f"{where}{node.name}: {', '.join(missing)}")
+
+    for path in PACKAGE.rglob("*.py"):
+        if path.name.startswith("_") and path.name != "__init__.py":
+            continue
+        if any(part.startswith("_") for part in path.relative_to(PACKAGE).parts[:-1]):
+            continue
+        where = f"{path.relative_to(PACKAGE)}: "
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+                check(node, where)
+            elif isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+                for item in node.body:
+                    if isinstance(item, ast.FunctionDef) and (
+                        not item.name.startswith("_") or item.name == "__init__"
+                    ):
+                        check(item, f"{where}{node.name}.")
+    assert not unannotated, unannotated
+
+
 #: What ``import pingrasp`` must not load: each is imported by the function that needs it (numba
 #: compiles nothing until a kernel runs, and a user who only reads a grasp file never waits for
 #: scipy, proxsuite, MuJoCo, meshcat or Dask).

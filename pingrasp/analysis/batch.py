@@ -28,7 +28,7 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
-from typing import Any, Protocol, overload
+from typing import TYPE_CHECKING, Any, Protocol, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -89,6 +89,9 @@ from .cones import (
 from .conventions import CONVENTIONS, ObjectExtent, peer_epsilon
 from .forces import FORCE_SOLVERS, ForceResult, cone_halfspaces
 from .quality import NORMS
+
+if TYPE_CHECKING:
+    import pandas
 
 __all__ = [
     "CHUNK_SIZE",
@@ -275,7 +278,7 @@ class GraspScores:
     failed: int
     solved_by_kernel: int = 0
 
-    def to_dataframe(self, ids: Sequence[object] | None = None):
+    def to_dataframe(self, ids: Sequence[object] | None = None) -> pandas.DataFrame:
         """The per-grasp scores as a pandas DataFrame (optional: ``pip install "pingrasp[data]"``),
         one row per grasp, indexed by ``ids`` (e.g. a grasp file's) or by position."""
         try:

@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
@@ -68,6 +69,9 @@ from ._objects import (
 from ._shapes import merged_mesh, with_mass
 from ._urdf import load_urdf
 from .hands import Hand, finger_sequence, load_hand, models_dir
+
+if TYPE_CHECKING:
+    from ..analysis.conventions import ObjectExtent
 
 __all__ = [
     "CONTACT_TOL",
@@ -714,7 +718,7 @@ class Scene:
         return corners @ self.oMg.rotation.T + self.oMg.translation
 
     @property
-    def object_extent(self):
+    def object_extent(self) -> ObjectExtent:
         """The object's :class:`~pingrasp.analysis.conventions.ObjectExtent` (centre of mass, bounding box
         maximum corner, max radius about the centre of mass), for the peers' torque rules. The
         box and the radius come from the geometry's bounding box (for a mesh the radius is then an

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -31,10 +32,13 @@ from ..core.grasp import scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE
 from ..errors import InvalidInputError
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 __all__ = ["WrenchSlices", "plot_grasp", "plot_scores", "plot_wrench_space", "wrench_space_slices"]
 
 
-def _figure():
+def _figure() -> type[Figure]:
     try:
         from matplotlib.figure import Figure
     except ImportError as exc:  # pragma: no cover - the test extra installs matplotlib
@@ -147,7 +151,7 @@ def plot_wrench_space(
     torque_scale: float | str = TORQUE_SCALE_RULE,
     object_radius: float | None = None,
     title: str | None = None,
-):
+) -> Figure:
     """The force and torque slices of a grasp's L1 wrench space with its epsilon ball.
 
     The torque scale follows :mod:`pingrasp.core.scaling`: give ``object_radius`` (a scene's
@@ -213,7 +217,7 @@ def _scale_rule(torque_scale: float | str, object_radius: float | None) -> str:
     return "1 / largest contact distance: pass object_radius= for the object's"
 
 
-def plot_scores(scores: GraspScores, *, title: str | None = None):
+def plot_scores(scores: GraspScores, *, title: str | None = None) -> Figure:
     """A batch's epsilon distribution over its force-closure grasps, and its closure rate.
 
     Returns:
@@ -260,7 +264,7 @@ def plot_grasp(
     cone_edges: int = 8,
     length: float | None = None,
     title: str | None = None,
-):
+) -> Figure:
     """One grasp in the object frame: each contact's point, its friction pyramid (the edges in
     use, from the contact into the object as the forces point, ``length`` [m] long: default a
     third of the largest
