@@ -24,3 +24,30 @@ def test_the_api_reference_documents_every_public_module():
     # The dynamics page lists, by name, what pingrasp.dynamics exports beyond pingrasp itself.
     listed = re.search(r":members: (.*)", pages["dynamics.rst"]).group(1).split(", ")
     assert set(listed) == {n for n in pingrasp.dynamics.__all__ if n not in pg.__all__}
+
+
+#: Modules the changelog names as they were, where it records what became of them.
+RENAMED = {"pingrasp._kernels", "pingrasp.cases", "pingrasp.quality"}
+
+
+def test_the_changelog_names_modules_by_their_paths_today():
+    import importlib.util
+
+    text = (API.parents[1] / "CHANGELOG.md").read_text()
+    named = set(re.findall(r"`(pingrasp(?:\.[a-z_]+)+)", text)) - RENAMED
+    gone = []
+    for name in sorted(named):
+        module, _, attribute = name.rpartition(".")
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except ModuleNotFoundError:
+            found = False
+        if not found and module:  # pingrasp.module.attribute is fine too
+            try:
+                found = hasattr(importlib.import_module(module), attribute)
+            except ModuleNotFoundError:
+                found = False
+        if not found:
+            gone.append(name)
+    assert not gone, gone
+    assert named  # the pattern finds the names
