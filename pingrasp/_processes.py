@@ -23,8 +23,18 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
+from typing import Any, Protocol
 
-__all__ = ["PARENT_POLL", "check_executor", "die_with_parent", "worker_pool"]
+__all__ = [
+    "PARENT_POLL",
+    "Executor",
+    "check_executor",
+    "chunk_slices",
+    "die_with_parent",
+    "map_jobs",
+    "worker_pool",
+]
 
 #: How often the watchdog checks that the parent is alive [s].
 PARENT_POLL = 0.2
@@ -45,12 +55,42 @@ def worker_pool(max_workers: int):
     )
 
 
+class Executor(Protocol):
+    """What runs chunks elsewhere: ``submit(fn, *args, **kwargs)`` returning a future with
+    ``result()`` (a ``concurrent.futures`` executor, or a Dask ``distributed.Client``)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any: ...
+
+
+def chunk_slices(num: int, chunk_size: int) -> list[slice]:
+    """Consecutive slices of at most ``chunk_size`` covering ``range(num)`` (one empty slice for
+    num = 0, so that an empty batch still runs its one chunk)."""
+    return [slice(a, min(a + chunk_size, num)) for a in range(0, num, chunk_size)] or [slice(0, 0)]
+
+
+def map_jobs(
+    function: Callable[..., Any], jobs: list[tuple], kwargs: dict, executor: Executor | None
+) -> list:
+    """``function(*job, **kwargs)`` for every job, in order: serially, or on ``executor`` (checked
+    by :func:`check_executor`)."""
+    if executor is None:
+        return [function(*job, **kwargs) for job in jobs]
+    check_executor(executor)
+    futures = [executor.submit(function, *job, **kwargs) for job in jobs]
+    return [future.result() for future in futures]
+
+
 def check_executor(executor: object) -> None:
-    """Refuse a ``ProcessPoolExecutor`` whose workers are forked (module docstring)."""
+    """Refuse what cannot run pingrasp's chunks: an object without ``submit()``, and a
+    ``ProcessPoolExecutor`` whose workers are forked (module docstring)."""
     from concurrent.futures import ProcessPoolExecutor
 
     from .errors import InvalidInputError
 
+    if not callable(getattr(executor, "submit", None)):
+        raise InvalidInputError(
+            "executor must have submit() (a concurrent.futures executor or a distributed.Client)"
+        )
     if not isinstance(executor, ProcessPoolExecutor):
         return
     context = getattr(executor, "_mp_context", None)

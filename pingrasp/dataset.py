@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._files import write_all
-from ._processes import check_executor
+from ._processes import Executor, check_executor
 from ._validation import (
     check_bool,
     check_choice,
@@ -48,7 +48,6 @@ from ._validation import (
     check_positive,
     check_seed,
 )
-from .analysis.batch import Executor
 from .errors import InvalidInputError, InvalidTypeError
 from .scene.scene import INERTIA_SOURCES, SHIPPED_OBJECTS
 
@@ -454,10 +453,8 @@ def plan_dataset(
             "density": density,
         },
     }
-    if executor is not None and not callable(getattr(executor, "submit", None)):
-        raise InvalidInputError(
-            "executor must have submit() (a distributed.Client or a concurrent.futures executor)"
-        )
+    if executor is not None:  # submit(), and no forking pool: before the out folder is made
+        check_executor(executor)
     found = find_objects(objects)
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -504,7 +501,6 @@ def plan_dataset(
         for task in todo:
             keep(_plan_one(task))
     else:
-        check_executor(executor)
         futures = [executor.submit(_plan_one, task) for task in todo]
         for future in _completed(executor, futures):
             keep(future.result())

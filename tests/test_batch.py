@@ -177,7 +177,7 @@ def test_empty_batches_give_empty_results():
     assert len(forces) == 0 and list(forces) == [] and forces.forces.shape == (0, 9)
 
 
-def test_a_forking_process_pool_is_refused_with_the_remedy():
+def test_a_forking_process_pool_is_refused_with_the_remedy(tmp_path):
     """A ProcessPoolExecutor that forks can hang its workers (pingrasp._processes): refused before
     any work is sent, with the context to pass instead; a spawning one is taken."""
     import multiprocessing
@@ -191,10 +191,12 @@ def test_a_forking_process_pool_is_refused_with_the_remedy():
             lambda: pg.batch_optimal_contact_forces(
                 points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5, executor=executor
             ),
+            lambda: pg.plan_dataset(["sphere"], out=tmp_path / "run", executor=executor),
         ):
             with pytest.raises(pg.InvalidInputError, match="get_context\\('spawn'\\)"):
                 call()
         assert not executor._processes  # nothing was forked
+    assert not (tmp_path / "run").exists()  # refused before the out folder was made
 
 
 def test_chunks_and_executors_give_the_same_scores_bit_for_bit():

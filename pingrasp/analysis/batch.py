@@ -25,15 +25,15 @@ much faster because
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any, Protocol, overload
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 import numpy.typing as npt
 
-from .._processes import check_executor
+from .._processes import Executor, chunk_slices, map_jobs
 from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from .._validation import (
     MAX_FRICTION,
@@ -946,13 +946,6 @@ def _batch_cones(
 CHUNK_SIZE = 4096
 
 
-class Executor(Protocol):
-    """What runs chunks elsewhere: ``submit(fn, *args, **kwargs)`` returning a future with
-    ``result()`` (a ``concurrent.futures`` executor, or a Dask ``distributed.Client``)."""
-
-    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any: ...
-
-
 def _refuse_unknown(name: str, unknown: dict, function) -> None:
     """A keyword that ``function`` does not take is an error naming the nearest one it does."""
     import inspect
@@ -963,25 +956,6 @@ def _refuse_unknown(name: str, unknown: dict, function) -> None:
         raise UnknownOptionError(name, key, valid)
 
 
-def _chunks(num: int, chunk_size: int) -> list[slice]:
-    return [slice(a, min(a + chunk_size, num)) for a in range(0, num, chunk_size)] or [slice(0, 0)]
-
-
-def _map(function, jobs: list[tuple], kwargs: dict, executor) -> list:
-    """``function(*job, **kwargs)`` for every job, serially or on ``executor`` (any object with
-    ``submit(fn, *args, **kwargs)`` returning futures with ``result()``: a
-    ``concurrent.futures`` executor or a Dask ``distributed.Client``)."""
-    if executor is None:
-        return [function(*job, **kwargs) for job in jobs]
-    if not callable(getattr(executor, "submit", None)):
-        raise InvalidInputError(
-            "executor must have submit() (a concurrent.futures executor or a distributed.Client)"
-        )
-    check_executor(executor)
-    futures = [executor.submit(function, *job, **kwargs) for job in jobs]
-    return [future.result() for future in futures]
-
-
 def _split(points, inward_normals, x_axes, chunk_size):
     points = as_array(points, (None, None, 3), "points")
     normals = as_array(inward_normals, (None, None, 3), "inward_normals")
@@ -990,7 +964,7 @@ def _split(points, inward_normals, x_axes, chunk_size):
     if x_axes is not None:
         x_axes = as_array(x_axes, points.shape, "x_axes")
     chunk_size = check_int(chunk_size, "chunk_size", 1, 10_000_000)
-    parts = _chunks(points.shape[0], chunk_size)
+    parts = chunk_slices(points.shape[0], chunk_size)
     return [(points[p], normals[p], None if x_axes is None else x_axes[p]) for p in parts], parts
 
 
@@ -1116,7 +1090,7 @@ def score_grasps(
     jobs = [(*job, scales[p], m) for job, p, m in zip(jobs, parts, mus, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _score_job(*jobs[0], **options)
-    results = _map(_score_job, jobs, options, executor)
+    results = map_jobs(_score_job, jobs, options, executor)
     return GraspScores(
         is_force_closure=np.concatenate([p.is_force_closure for p in results]),
         margin=np.concatenate([p.margin for p in results]),
@@ -1322,7 +1296,7 @@ def batch_optimal_contact_forces(
     jobs = [(*job, w) for job, w in zip(jobs, per_chunk, strict=True)]
     if len(jobs) == 1 and executor is None:
         return _forces_job(*jobs[0], **options)
-    return BatchForces.concatenate(_map(_forces_job, jobs, options, executor))
+    return BatchForces.concatenate(map_jobs(_forces_job, jobs, options, executor))
 
 
 def _forces_batch(

@@ -43,13 +43,14 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._processes import Executor
 from .._validation import as_array, check_int, check_nonnegative, check_seed
 from ..core.contact import ContactModel
 from ..core.grasp import batch_contact_rotations
 from ..core.grasp_batch import GraspBatch, refuse_given_twice, split_per_grasp
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scales
 from ..errors import InvalidInputError, ShapeError
-from .batch import CHUNK_SIZE, Executor, score_grasps
+from .batch import CHUNK_SIZE, score_grasps
 
 __all__ = [
     "DEXNET_DEFAULTS",
