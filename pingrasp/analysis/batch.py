@@ -240,8 +240,14 @@ STATUS_REASONS = {
     "failed": "no solver solved the closure problem (proxsuite and HiGHS, or the exact cones')",
 }
 
-# The per-grasp status array's dtype: wide enough for every status.
-_STATUS_DTYPE = f"<U{max(map(len, STATUSES))}"
+
+def _statuses(num: int, fill: str) -> np.ndarray:
+    """A per-grasp status array (num,) holding ``fill``: an object array whose entries are the
+    status strings themselves (8 bytes a grasp, where a fixed-width unicode array took 68: 68 MB
+    of a million grasps' scores)."""
+    out = np.empty(num, dtype=object)
+    out[:] = fill
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,7 +264,8 @@ class GraspScores:
             (:mod:`pingrasp.core.scaling`).
         status: per grasp, one of :data:`STATUSES`: as :class:`~pingrasp.ClosureResult.status`, or
             ``"failed"`` when neither proxsuite nor HiGHS solved its LP (its verdict is then
-            ``False`` and means nothing; the other grasps are unaffected) (B,).
+            ``False`` and means nothing; the other grasps are unaffected) (B,), an array of
+            the status strings (dtype object: ``scores.status == "failed"`` compares them).
         settled_by_rank: grasps settled by the rank check (no solve).
         settled_by_certificate: grasps settled by a separation or interior certificate (no solve;
             with ``cone="exact"``, by the pyramid screen of :func:`_exact_chunk`).
@@ -420,7 +427,7 @@ def _score_chunk(
     closure = np.zeros(num, dtype=bool)
     margins = np.zeros(num)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = np.full(num, "not_force_closure", dtype=_STATUS_DTYPE)
+    status = _statuses(num, "not_force_closure")
 
     settled = by_kernel = 0
     if solver == "kernel":
@@ -569,7 +576,8 @@ def _exact_chunk(
     closure = code == CLOSURE
     margins = np.where(closure, np.nan, 0.0)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = np.where(closure, "force_closure", "not_force_closure").astype(_STATUS_DTYPE)
+    status = _statuses(num, "not_force_closure")
+    status[closure] = "force_closure"
     to_solve = np.flatnonzero(~separated & ~closure | (closure & margin))
     failed = 0
     built: dict[int, list[Contact]] = {}
@@ -1114,7 +1122,7 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
         is_force_closure=np.zeros(num, dtype=bool),
         margin=np.full(num, np.nan),
         epsilon=np.full(num, np.nan),
-        status=np.full(num, "failed", dtype=_STATUS_DTYPE),
+        status=_statuses(num, "failed"),
         torque_scale=np.full(num, np.nan),
         settled_by_rank=0,
         settled_by_certificate=0,
