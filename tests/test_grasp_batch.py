@@ -182,6 +182,12 @@ def test_a_batch_is_frozen_and_its_contacts_come_back():
             assert a.oMc.isApprox(b.oMc, 1e-12) and a.mu == b.mu and a.model is b.model
     with pytest.raises(IndexError):
         batch.contacts(5)
+    # The caller's arrays are neither frozen nor shared.
+    points = np.array(batch.points)
+    normals = np.array(batch.inward_normals)
+    again = pg.GraspBatch(points, normals, None, np.array(batch.offsets), np.array(batch.mu))
+    points[0, 0] += 1.0  # still writable
+    assert again.points[0, 0] == batch.points[0, 0]
 
 
 def test_a_ragged_batch_of_arrays_is_each_count_s_array_call_bit_for_bit():

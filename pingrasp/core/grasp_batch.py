@@ -136,6 +136,9 @@ class GraspBatch:
             ("ids", ids),
         ):
             if isinstance(value, np.ndarray):
+                given = getattr(self, name)
+                if isinstance(given, np.ndarray) and np.may_share_memory(value, given):
+                    value = value.copy()  # frozen, and the caller's array stays writable
                 value.setflags(write=False)
             object.__setattr__(self, name, value)
 
