@@ -156,12 +156,13 @@ def test_singular_values_match_eigenvalues_of_g_gt():
         G = pg.grasp_map(contacts)
         G[3:] *= 7.0
         eigenvalues = np.linalg.eigvalsh(G @ G.T)
-        sigma_min = np.sqrt(max(eigenvalues[0], 0.0))
-        assert pg.min_singular_value(contacts, torque_scale=7.0) == pytest.approx(
-            sigma_min, abs=1e-9
+        # eigvalsh is exact to rounding of the largest eigenvalue, so compare squares: the square
+        # root of a rounding-level eigenvalue (n = 2: G has rank 5) is 1e-8, not 0.
+        assert pg.min_singular_value(contacts, torque_scale=7.0) ** 2 == pytest.approx(
+            max(eigenvalues[0], 0.0), abs=1e-13 * eigenvalues[-1]
         )
-        assert pg.isotropy(contacts, torque_scale=7.0) == pytest.approx(
-            sigma_min / np.sqrt(eigenvalues[-1]), abs=1e-9
+        assert pg.isotropy(contacts, torque_scale=7.0) ** 2 == pytest.approx(
+            max(eigenvalues[0], 0.0) / eigenvalues[-1], abs=1e-13
         )
     # Rank deficient: fewer columns than rows.
     assert pg.min_singular_value(circle_contacts(0.05, [0.0, 1.0])) == 0.0
