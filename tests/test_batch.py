@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from pingrasp.analysis.batch import _interior_certified, _separated, batch_primitive_wrenches
+from pingrasp.analysis._ladder import interior_certified, separated
+from pingrasp.analysis.batch import batch_primitive_wrenches
 
 from .test_closure import linprog_closure, linprog_margin
 
@@ -110,8 +111,8 @@ def test_certificates_never_lie():
     """Every grasp the shortcuts settle is settled the way linprog decides it."""
     points, normals = candidates(2, 150, 4)
     _, W = batch_primitive_wrenches(points, normals, mu=0.5)
-    outside = _separated(W)
-    inside = _interior_certified(W)
+    outside = separated(W)
+    inside = interior_certified(W)
     assert outside.any() and inside.any()
     assert not (outside & inside).any()
     for b in np.flatnonzero(outside | inside):

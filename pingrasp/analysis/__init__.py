@@ -5,8 +5,8 @@ compiled kernels (proxsuite stays the solver of record, in ``pingrasp._qp``).
 
 from __future__ import annotations
 
+from ._ladder import SEPARATION_STEPS as SEPARATION_STEPS
 from .batch import CHUNK_SIZE as CHUNK_SIZE
-from .batch import SEPARATION_STEPS as SEPARATION_STEPS
 from .batch import STATUS_REASONS as STATUS_REASONS
 from .batch import STATUSES as STATUSES
 from .batch import BatchForces as BatchForces

@@ -9,19 +9,17 @@ in the docstring of :mod:`pingrasp.analysis.closure`.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from .._qp import DEFAULT_SETTINGS, DenseQP, QPSolution, SolverSettings, solve_lp_highs, solve_qp
+from .._qp import DenseQP, QPSolution
 from .._validation import check_edge_count
-from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import Contact, ContactModel, friction_cone_edges
 from ..core.grasp import grasp_map, planar_grasp_map
-from ..errors import InvalidInputError, SolverError
+from ..errors import InvalidInputError
 
 __all__ = [
     "CONES",
@@ -34,19 +32,15 @@ __all__ = [
     "certify",
     "check_cone",
     "check_solver",
-    "closure_outcome",
     "contact_edge_list",
     "contact_edges",
     "degenerate_outcomes",
-    "gauge_outcome",
     "gauge_problem",
     "interpret_gauge",
-    "kernel_outcome",
     "kernel_outcomes",
     "planar_edges",
     "planar_tangents",
     "smallest_singular_values",
-    "solve_gauge",
     "wrench_set",
 ]
 
@@ -375,86 +369,3 @@ def check_solver(solver: object) -> str:
     if solver not in SOLVERS:
         raise InvalidInputError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
     return str(solver)
-
-
-def gauge_outcome(
-    W: np.ndarray,
-    settings: SolverSettings = DEFAULT_SETTINGS,
-    tol: float = MARGIN_TOL,
-    rank_tol: float = RANK_TOL,
-    solver: str = "kernel",
-) -> GaugeOutcome:
-    """Decide whether the columns of W (d, k) positively span R^d: rank check, then the gauge LP
-    (the compiled simplex, or proxsuite; proxsuite also when the simplex does not certify)."""
-    degenerate = degenerate_outcomes(W[None], rank_tol)[0]
-    if degenerate is not None:
-        return degenerate
-    if solver == "kernel":
-        outcome = kernel_outcomes(W[None], tol)[0]
-        if outcome is not None:
-            return outcome
-    return interpret_gauge(W, solve_gauge(gauge_problem(W), settings), tol)
-
-
-def solve_gauge(problem: DenseQP, settings: SolverSettings) -> QPSolution:
-    """Solve a gauge LP with proxsuite; if proxsuite does not converge, with HiGHS's simplex.
-
-    The LP always has a solution (see the module docstring), so a proxsuite failure (seen near the
-    boundary of force closure, where the LP is degenerate) says nothing about the grasp: HiGHS, an
-    exact simplex, then solves it, and the verdict is certified afterwards exactly as for proxsuite.
-
-    Raises:
-        SolverError: neither solver solved it (the error is proxsuite's, with HiGHS's status added).
-    """
-    try:
-        return solve_qp(problem, settings)
-    except SolverError as error:
-        return solve_lp_highs(problem, error)
-
-
-def kernel_outcome(
-    W: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, tol: float
-) -> tuple[GaugeOutcome | None, bool]:
-    """One compiled pass (:func:`pingrasp.analysis._closure_kernel.closure_single`: conditioning, rank screen,
-    simplex, certificate checks) for one wrench set W (d, k) as built: its outcome, or None where
-    it does not decide, and whether the simplex ran (the rank screen passed)."""
-    from ._closure_kernel import BOUNDARY, CLOSURE, NOT_CLOSURE, RANK_DOUBTFUL, closure_single
-
-    verdict, m, certificate, alpha, y = closure_single(W, centre, float(scale), tol)
-    ran = verdict != RANK_DOUBTFUL
-    if verdict == CLOSURE:
-        return GaugeOutcome(
-            "force_closure", 1.0 - m, alpha, None, float(certificate), "KERNEL_OPTIMAL", 0
-        ), ran
-    norm = float(np.linalg.norm(y))
-    if verdict not in (NOT_CLOSURE, BOUNDARY) or norm == 0.0:
-        return None, ran
-    u = condition_dual(-y / norm, centre, scale, W.shape[0] == 3)
-    u /= np.linalg.norm(u)
-    status: ClosureStatus = "not_force_closure" if verdict == NOT_CLOSURE else "boundary"
-    return GaugeOutcome(status, 1.0 - m, None, u, float((W.T @ u).min()), "KERNEL_OPTIMAL", 0), ran
-
-
-def closure_outcome(
-    W: np.ndarray,
-    points: np.ndarray,
-    planar: bool,
-    settings: SolverSettings = DEFAULT_SETTINGS,
-    tol: float = MARGIN_TOL,
-    solver: str = "kernel",
-) -> GaugeOutcome:
-    """:func:`gauge_outcome` on the conditioned wrenches (:mod:`pingrasp.core._wrench`: torques about
-    the contacts' centroid, scaled by their spread), with the separator mapped back to W's."""
-    centre, scale = conditioning(points)
-    if solver == "kernel":
-        outcome, ran = kernel_outcome(W, centre, scale, tol)
-        if outcome is not None:
-            return outcome
-        if ran:  # the simplex ran and did not certify: running it again would not either
-            solver = "proxsuite"
-    outcome = gauge_outcome(condition(W, centre, scale, planar), settings, tol, solver=solver)
-    if outcome.separator is None:
-        return outcome
-    u = condition_dual(outcome.separator, centre, scale, planar)
-    u /= np.linalg.norm(u)
-    return dataclasses.replace(outcome, separator=u, certificate=float((W.T @ u).min()))

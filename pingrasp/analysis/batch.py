@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._processes import Executor, chunk_slices, map_jobs
-from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
+from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_qps
 from .._validation import (
     MAX_FRICTION,
     as_array,
@@ -71,12 +71,10 @@ from ._gauge import (
     DEFAULT_CONE_EDGES,
     check_cone,
     check_solver,
-    degenerate_outcomes,
-    gauge_problem,
-    interpret_gauge,
     planar_tangents,
 )
 from ._hull import batch_hull_epsilon, check_hull_size
+from ._ladder import SEPARATION_STEPS, closure_ladder, statuses
 from .closure import MARGIN_TOL, force_closure, planar_edges
 from .cones import (
     EXACT_TOL,
@@ -105,9 +103,6 @@ __all__ = [
     "batch_primitive_wrenches",
     "score_grasps",
 ]
-
-#: Gilbert steps of the separation pre-check (each is one pass over the wrenches).
-SEPARATION_STEPS = 24
 
 
 def batch_primitive_wrenches(
@@ -163,59 +158,6 @@ def batch_primitive_wrenches(
     return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
 
 
-def _separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
-    """Which wrench sets W (B, d, k) provably miss the origin: :math:`\\exists u: W^T u > 0`.
-
-    Gilbert's algorithm from the centroid; after each step the current point u is tested with
-    :math:`\\min_j w_j^T u > \\delta` (:math:`\\delta` covers rounding in the products). True is a
-    proof; False proves nothing.
-    """
-    num = W.shape[0]
-    rows = np.arange(num)
-    x = W.mean(axis=2)
-    proven = np.zeros(num, dtype=bool)
-    scale = np.abs(W).max(axis=(1, 2))
-    for _ in range(steps):
-        dots = (x[:, None, :] @ W)[:, 0]
-        j = np.argmin(dots, axis=1)
-        lowest = dots[rows, j]
-        proven |= lowest > 1e-12 * scale * np.linalg.norm(x, axis=1)
-        support = W[rows, :, j]
-        step = x - support
-        denom = np.einsum("bd,bd->b", step, step)
-        lam = np.clip(np.einsum("bd,bd->b", x, step) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
-        x = x - lam[:, None] * step
-    return proven
-
-
-def _interior_certified(
-    W: np.ndarray, steps: int = SEPARATION_STEPS, tol: float = MARGIN_TOL
-) -> np.ndarray:
-    """Which wrench sets W (B, d, k), of full rank d, provably have the origin inside their hull.
-
-    Alternating projections between the affine set :math:`\\{W\\alpha = 0, \\mathbf 1^T \\alpha = 1\\}`
-    and :math:`\\{\\alpha \\ge \\delta\\}` (:math:`\\delta = 0.2 / k`) look for a strictly positive
-    internal force. An iterate :math:`\\alpha` is a proof when
-    :math:`\\min_j \\alpha_j - \\|W\\alpha\\| / \\sigma_{\\min}(W) > \\mathrm{tol} / k`: an exact null
-    vector with all entries above tol/k then exists, so the closure margin exceeds ``tol`` and
-    :func:`~pingrasp.force_closure` says force closure too. False proves nothing.
-    """
-    num, d, k = W.shape
-    A = np.concatenate([W, np.ones((num, 1, k))], axis=1)
-    pinv = np.swapaxes(A, 1, 2) @ np.linalg.inv(A @ np.swapaxes(A, 1, 2))
-    alpha0 = pinv[:, :, d]  # the least-norm alpha with W alpha = 0, sum alpha = 1
-    projector = np.eye(k) - pinv @ A
-    sigma_min = np.linalg.svd(W, compute_uv=False)[:, -1]
-    alpha = alpha0
-    proven = np.zeros(num, dtype=bool)
-    delta = 0.2 / k
-    for _ in range(steps):
-        residual = np.linalg.norm((W @ alpha[:, :, None])[:, :, 0], axis=1)
-        proven |= alpha.min(axis=1) - residual / sigma_min > tol / k
-        alpha = alpha0 + (projector @ np.maximum(alpha, delta)[:, :, None])[:, :, 0]
-    return proven
-
-
 #: Per-grasp statuses of :class:`GraspScores`.
 STATUSES = (
     "force_closure",
@@ -239,15 +181,6 @@ STATUS_REASONS = {
     "still disagree at max_cone_edges",
     "failed": "no solver solved the closure problem (proxsuite and HiGHS, or the exact cones')",
 }
-
-
-def _statuses(num: int, fill: str) -> np.ndarray:
-    """A per-grasp status array (num,) holding ``fill``: an object array whose entries are the
-    status strings themselves (8 bytes a grasp, where a fixed-width unicode array took 68: 68 MB
-    of a million grasps' scores)."""
-    out = np.empty(num, dtype=object)
-    out[:] = fill
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -369,15 +302,6 @@ def _score_chunk(
         A :class:`GraspScores`. A grasp whose gauge LP neither proxsuite nor HiGHS solves gets
         ``status="failed"``; it never raises for the whole batch.
     """
-    from ._closure_kernel import (
-        BOUNDARY,
-        CLOSURE,
-        NOT_CLOSURE,
-        RANK_DOUBTFUL,
-        UNDECIDED,
-        batch_closure,
-    )
-
     if norm not in NORMS:
         raise InvalidInputError(f"norm must be one of {', '.join(NORMS)}, got {norm!r}")
     tol = check_tolerance(tol)
@@ -421,75 +345,24 @@ def _score_chunk(
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
     if epsilon:
         check_hull_size([raw.shape[2] // max(n, 1)] * n, norm)
-    # Closure is decided on conditioned wrenches (as the one-grasp functions do); epsilon is
-    # measured on the wrenches scaled by the caller's torque_scale.
+    # Closure is decided on conditioned wrenches by the one ladder of the one-grasp functions;
+    # epsilon is measured on the wrenches scaled by the caller's torque_scale.
     centre, scale = conditioning(points)
-    closure = np.zeros(num, dtype=bool)
-    margins = np.zeros(num)
-    eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = _statuses(num, "not_force_closure")
-
-    settled = by_kernel = 0
-    if solver == "kernel":
-        # One compiled pass (pingrasp.analysis._closure_kernel.batch_closure): the rank screen, the simplex and
-        # its certification; the exact rank test for the sets the screen doubts, proxsuite (below)
-        # for what the kernel does not certify.
-        code, kernel_margins, _, _, _ = batch_closure(raw, centre, scale, tol)
-        # The conditioned wrenches, only for the sets the kernel leaves (np.empty reserves the
-        # rest without touching it).
-        left = np.flatnonzero((code == UNDECIDED) | (code == RANK_DOUBTFUL))
-        W = np.empty(raw.shape)
-        W[left] = condition(raw[left], centre[left], scale[left], planar)
-        doubtful = np.flatnonzero(code == RANK_DOUBTFUL)
-        flat = np.zeros(num, dtype=bool)
-        flat[doubtful] = [o is not None for o in degenerate_outcomes(W[doubtful])]
-        status[flat] = "degenerate"
-        for value, name in (
-            (CLOSURE, "force_closure"),
-            (NOT_CLOSURE, "not_force_closure"),
-            (BOUNDARY, "boundary"),
-        ):
-            status[code == value] = name
-        won = code == CLOSURE
-        closure[won] = True
-        margins[won] = kernel_margins[won]
-        by_kernel = int(np.isin(code, (CLOSURE, NOT_CLOSURE, BOUNDARY)).sum())
-        candidates = np.flatnonzero((code == UNDECIDED) | ((code == RANK_DOUBTFUL) & ~flat))
-    else:
-        W = condition(raw, centre, scale, planar)
-        flat = np.array([o is not None for o in degenerate_outcomes(W)], dtype=bool)
-        status[flat] = "degenerate"
-        candidates = np.flatnonzero(~flat)
-    if len(candidates):  # what the kernel left (or everything, with proxsuite)
-        outside = _separated(W[candidates])
-        candidates = candidates[~outside]
-        settled += int(outside.sum())
-    if not margin and len(candidates):
-        inside = _interior_certified(W[candidates], tol=tol)
-        closure[candidates[inside]] = True
-        margins[candidates[inside]] = np.nan
-        status[candidates[inside]] = "force_closure"
-        candidates = candidates[~inside]
-        settled += int(inside.sum())
-    problems = [gauge_problem(W[b]) for b in candidates]
-    solutions = solve_qps(problems, settings)
-    sigma_min: np.ndarray = (
-        np.linalg.svd(W[candidates], compute_uv=False)[:, -1] if len(candidates) else np.zeros(0)
+    ladder = closure_ladder(
+        raw,
+        centre,
+        scale,
+        planar=planar,
+        tol=tol,
+        settings=settings,
+        solver=solver,
+        margin=margin,
     )
-    failed = 0
-    for b, problem, solution, sigma in zip(candidates, problems, solutions, sigma_min, strict=True):
-        if isinstance(solution, SolverError):
-            try:
-                solution = solve_lp_highs(problem, solution)
-            except SolverError:
-                status[b], margins[b], eps[b] = "failed", np.nan, np.nan
-                failed += 1
-                continue
-        outcome = interpret_gauge(W[b], solution, tol, sigma)
-        status[b] = outcome.status
-        if outcome.status == "force_closure":
-            closure[b] = True
-            margins[b] = 1.0 - outcome.gauge
+    status = ladder.status
+    closure = status == "force_closure"
+    margins = ladder.margin
+    eps = np.zeros(num) if epsilon else np.full(num, np.nan)
+    eps[status == "failed"] = np.nan
     if epsilon and closure.any():
         won = np.flatnonzero(closure)
         scaled = raw[won]  # (m, d, k), a copy
@@ -501,11 +374,11 @@ def _score_chunk(
         epsilon=eps,
         status=status,
         torque_scale=scales,
-        settled_by_rank=int(flat.sum()),
-        settled_by_certificate=settled,
-        solved=len(candidates),
-        failed=failed,
-        solved_by_kernel=by_kernel,
+        settled_by_rank=ladder.settled_by_rank,
+        settled_by_certificate=ladder.settled_by_certificate,
+        solved=ladder.solved,
+        failed=ladder.failed,
+        solved_by_kernel=ladder.solved_by_kernel,
     )
 
 
@@ -576,7 +449,7 @@ def _exact_chunk(
     closure = code == CLOSURE
     margins = np.where(closure, np.nan, 0.0)
     eps = np.zeros(num) if epsilon else np.full(num, np.nan)
-    status = _statuses(num, "not_force_closure")
+    status = statuses(num, "not_force_closure")
     status[closure] = "force_closure"
     to_solve = np.flatnonzero(~separated & ~closure | (closure & margin))
     failed = 0
@@ -1122,7 +995,7 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
         is_force_closure=np.zeros(num, dtype=bool),
         margin=np.full(num, np.nan),
         epsilon=np.full(num, np.nan),
-        status=_statuses(num, "failed"),
+        status=statuses(num, "failed"),
         torque_scale=np.full(num, np.nan),
         settled_by_rank=0,
         settled_by_certificate=0,

@@ -73,11 +73,10 @@ from ._gauge import (
     GaugeOutcome,
     check_cone,
     check_solver,
-    closure_outcome,
-    gauge_outcome,
     planar_edges,
     wrench_set,
 )
+from ._ladder import closure_outcome, gauge_outcome
 from .cones import exact_closure
 
 __all__ = [

@@ -284,7 +284,7 @@ def peer_epsilon(
     """A peer tool's epsilon of one grasp (see the module docstring and :func:`peer_wrenches`)."""
     from scipy.spatial import ConvexHull, QhullError
 
-    from ._gauge import closure_outcome
+    from ._ladder import closure_outcome
 
     W, scale = peer_wrenches(
         points,

@@ -28,7 +28,7 @@ from ..core.contact import Contact, ContactModel, check_contacts
 from ..core.grasp import grasp_map, planar_grasp_map, scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE, torque_scale_of
 from ..errors import InvalidInputError, SolverError
-from ._gauge import DEFAULT_CONE_EDGES, check_cone, closure_outcome, wrench_set
+from ._gauge import DEFAULT_CONE_EDGES, check_cone, wrench_set
 from ._hull import (
     MAX_L1_WRENCHES,
     MAX_LINF_SUMS,
@@ -37,6 +37,7 @@ from ._hull import (
     minkowski_epsilon,
     minkowski_vertices,
 )
+from ._ladder import closure_outcome
 from .closure import MARGIN_TOL, RANK_TOL
 from .cones import (
     EXACT_TOL,
