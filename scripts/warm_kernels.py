@@ -40,6 +40,7 @@ def main() -> None:
         ]
         pg.force_closure(contacts)
         pg.force_closure(contacts, cone="pyramid")
+        pg.force_closure(contacts, cone="pyramid", solver="proxsuite")  # the certifier alone
         pg.ferrari_canny(contacts)
         pg.ferrari_canny(contacts, cone="pyramid")
         pg.optimal_contact_forces(contacts, [0, 0, -9.81, 0, 0, 0])

@@ -16,16 +16,18 @@ __all__ = [
     "RANK_DOUBTFUL",
     "UNDECIDED",
     "batch_closure",
+    "certify_answer",
     "closure_single",
 ]
 
 
 # --- Closure with its certification, compiled: rank screen, simplex, certificate checks -----------
 #
-# The same tests as _gauge.degenerate_outcomes (its cheap screen) and _gauge.certify, per
-# wrench set in one pass, with the symmetric eigenvalues of the small Gram matrices by cyclic Jacobi
-# rotations (exact to rounding for these 6 x 6 and 3 x 3 matrices) instead of one LAPACK call per
-# set. The checks stay independent of the simplex: they only read its answer.
+# The rank screen is _gauge.degenerate_outcomes's cheap screen; the answer's checks are the one
+# certifier, certify_answer, which _gauge.certify calls for the answers of the other solvers. The
+# symmetric eigenvalues of the small Gram matrices come from cyclic Jacobi rotations (exact to
+# rounding for these 6 x 6 and 3 x 3 matrices) instead of one LAPACK call per set. The checks stay
+# independent of the simplex: they only read its answer.
 
 #: Codes of batch_closure.
 UNDECIDED, CLOSURE, NOT_CLOSURE, BOUNDARY, RANK_DOUBTFUL = 0, 1, 2, 3, 4
@@ -122,12 +124,39 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
     for j in range(k):
         total += beta[j]
     margin = 1.0 - total
-    # Closure: alpha = beta + margin / k polished onto {W a = 0, 1'a = 1} (least norm), then
-    # min alpha > |W alpha| / sigma_min(W).
+    if margin > tol:  # sigma_min(W) from W W^T, when it is well above rounding
+        lam_low, lam_high = _jacobi_extremes(S)
+        if not lam_low > 1e-10 * lam_high:
+            return UNDECIDED, margin, 0.0
+        sigma_min = np.sqrt(lam_low)
+        for j in range(k):  # alpha = beta + margin / k, in place
+            beta[j] += margin / k
+    else:
+        sigma_min = 1.0  # unused
+    code, certificate = certify_answer(W, margin, beta, y, tol, sigma_min)
+    if code == UNDECIDED:
+        return UNDECIDED, margin, 0.0
+    if code == BOUNDARY:
+        return BOUNDARY, margin, 0.0
+    return code, margin, certificate
+
+
+@njit(cache=True)
+def certify_answer(W, margin, alpha, y, tol, sigma_min):
+    r"""(code, certificate) of a gauge-LP answer on wrenches W (d, k), whichever solver gave it
+    (the one certifier: the compiled pass and :func:`pingrasp.analysis._gauge.certify` both call
+    it).
+
+    Closure (``margin > tol``): ``alpha`` (k,) is polished in place onto
+    :math:`\{W\alpha = 0, \mathbf 1^T\alpha = 1\}` (the least-norm correction, by a Cholesky
+    solve) and certified by :math:`\min_j \alpha_j > \|W\alpha\| / \sigma_{\min}(W)`
+    (``sigma_min`` given): :data:`CLOSURE`, else :data:`UNDECIDED`. Otherwise the separator
+    :math:`u = -y / \|y\|` is certified by :math:`\min_j w_j^T u > 0` (the certificate, -inf
+    for y = 0): :data:`NOT_CLOSURE` when also ``margin < -tol``, :data:`UNDECIDED` when not,
+    :data:`BOUNDARY` for ``|margin| <= tol``.
+    """
+    d, k = W.shape
     if margin > tol:
-        alpha = np.empty(k)
-        for j in range(k):
-            alpha[j] = beta[j] + margin / k
         e = d + 1
         A = np.empty((e, k))
         for i in range(d):
@@ -158,7 +187,7 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
                     acc -= L[i, t] * L[j, t]
                 if i == j:
                     if acc <= 0.0:
-                        return UNDECIDED, margin, 0.0
+                        return UNDECIDED, 0.0
                     L[i, i] = np.sqrt(acc)
                 else:
                     L[i, j] = acc / L[j, j]
@@ -186,32 +215,23 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
             for j in range(k):
                 acc += W[i, j] * alpha[j]
             residual += acc * acc
-        lam_low, lam_high = _jacobi_extremes(S)
-        if not lam_low > 1e-10 * lam_high:
-            return UNDECIDED, margin, 0.0
-        certificate = smallest - np.sqrt(residual) / np.sqrt(lam_low)
-        if certificate > 0.0:
-            for j in range(k):
-                beta[j] = alpha[j]
-            return CLOSURE, margin, certificate
-        return UNDECIDED, margin, 0.0
-    if margin < -tol:
-        norm = 0.0
-        for i in range(d):
-            norm += y[i] * y[i]
-        norm = np.sqrt(norm)
-        if norm == 0.0:
-            return UNDECIDED, margin, 0.0
+        certificate = smallest - np.sqrt(residual) / sigma_min
+        return (CLOSURE if certificate > 0.0 else UNDECIDED), certificate
+    norm = 0.0
+    for i in range(d):
+        norm += y[i] * y[i]
+    norm = np.sqrt(norm)
+    smallest = -np.inf
+    if norm > 0.0:
         smallest = np.inf
         for j in range(k):
             acc = 0.0
             for i in range(d):
                 acc -= W[i, j] * y[i] / norm
             smallest = min(smallest, acc)
-        if smallest > 0.0:
-            return NOT_CLOSURE, margin, smallest
-        return UNDECIDED, margin, 0.0
-    return BOUNDARY, margin, 0.0
+    if margin < -tol:
+        return (NOT_CLOSURE if smallest > 0.0 else UNDECIDED), smallest
+    return BOUNDARY, smallest
 
 
 @njit(cache=True, parallel=True)
@@ -276,8 +296,8 @@ def batch_closure(
     y (B, d)), the last three the witnesses in the conditioned coordinates (the polished internal
     force for closure; the dual, whose separator is -y/|y|, for the rest).
 
-    Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified exactly as
-    :func:`pingrasp.analysis._gauge.certify` does), :data:`RANK_DOUBTFUL` (the caller's exact rank
+    Codes: :data:`CLOSURE`, :data:`NOT_CLOSURE` and :data:`BOUNDARY` (certified by
+    :func:`certify_answer`), :data:`RANK_DOUBTFUL` (the caller's exact rank
     test decides: possibly degenerate), :data:`UNDECIDED` (proxsuite decides).
     """
     args = (

@@ -289,39 +289,37 @@ def certify(
     solver_status: str,
     iterations: int,
 ) -> GaugeOutcome:
-    """Certify a gauge-LP answer, whichever solver gave it (see the module docstring).
+    r"""Certify a gauge-LP answer, whichever solver gave it (see the module docstring), by the one
+    certifier, :func:`pingrasp.analysis._closure_kernel.certify_answer`, which the compiled pass
+    runs too.
 
     Closure (``margin > tol``): the internal force ``alpha`` is polished onto
-    :math:`\\{W\alpha = 0, \\mathbf 1^T\alpha = 1\\}` and certified by
-    :math:`\\min_j \alpha_j > \\|W\alpha\\| / \\sigma_{\\min}(W)`. Otherwise the separator
-    :math:`u = -y / \\|y\\|` (y: the compact dual's solution, any positive multiple) is certified by
-    :math:`\\min_j w_j^T u > 0`. What neither certifies is ``"boundary"``.
+    :math:`\{W\alpha = 0, \mathbf 1^T\alpha = 1\}` and certified by
+    :math:`\min_j \alpha_j > \|W\alpha\| / \sigma_{\min}(W)`. Otherwise the separator
+    :math:`u = -y / \|y\|` (y: the compact dual's solution, any positive multiple) is certified by
+    :math:`\min_j w_j^T u > 0`. What neither certifies is ``"boundary"``.
     """
+    from ._closure_kernel import CLOSURE, NOT_CLOSURE, certify_answer
+
     _d, k = W.shape
-    if margin > tol and alpha is not None:
-        # Polish onto {W a = 0, 1^T a = 1} (a least-norm correction of the size of the solver's
-        # residuals), so that the witness balances to rounding; the certificate below still holds.
-        A = np.vstack([W, np.ones((1, k))])
-        defect = A @ alpha
-        defect[-1] -= 1.0
-        try:  # the least-norm correction A^T (A A^T)^-1 defect (A has full row rank here)
-            alpha = alpha - A.T @ np.linalg.solve(A @ A.T, defect)
-        except np.linalg.LinAlgError:  # pragma: no cover - a rank-deficient A is degenerate first
-            alpha = alpha - np.linalg.lstsq(A, defect, rcond=None)[0]
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    if margin > tol:
+        alpha = np.array(np.zeros(k) if alpha is None else alpha, dtype=np.float64)  # polished
         if sigma_min is None:
             sigma_min = float(smallest_singular_values(W[None])[0])
-        certificate = float(alpha.min() - np.linalg.norm(W @ alpha) / sigma_min)
-        status: ClosureStatus = "force_closure" if certificate > 0.0 else "boundary"
+        code, certificate = certify_answer(W, margin, alpha, y, tol, sigma_min)
+        status: ClosureStatus = "force_closure" if code == CLOSURE else "boundary"
         return GaugeOutcome(
-            status, 1.0 - margin, alpha, None, certificate, solver_status, iterations
+            status, 1.0 - margin, alpha, None, float(certificate), solver_status, iterations
         )
+    code, certificate = certify_answer(W, margin, np.zeros(k), y, tol, 1.0)
     norm = float(np.linalg.norm(y))
     u = -y / norm if norm > 0 else np.zeros_like(y)
-    certificate = float((W.T @ u).min()) if norm > 0 else -np.inf
-    verdict: ClosureStatus = (
-        "not_force_closure" if margin < -tol and certificate > 0.0 else "boundary"
+    verdict: ClosureStatus = "not_force_closure" if code == NOT_CLOSURE else "boundary"
+    return GaugeOutcome(
+        verdict, 1.0 - margin, None, u, float(certificate), solver_status, iterations
     )
-    return GaugeOutcome(verdict, 1.0 - margin, None, u, certificate, solver_status, iterations)
 
 
 def smallest_singular_values(W: np.ndarray) -> np.ndarray:
