@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..core._compiled import condition_into
 from ._simplex import PARALLEL_FROM, SOLVED, _gauge_one
 
 __all__ = [
@@ -71,31 +72,12 @@ def _jacobi_extremes(A: np.ndarray) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _condition_set(raw, centre, scale):
-    """The conditioned copy T w of a wrench set (d, k) (pingrasp.core._wrench: torques about the
-    centre, times the scale), spatial (d = 6) or planar (d = 3)."""
-    d, k = raw.shape
-    W = np.empty((d, k))
-    cx, cy, cz = centre[0], centre[1], centre[2]
-    for j in range(k):
-        if d == 6:
-            fx, fy, fz = raw[0, j], raw[1, j], raw[2, j]
-            W[0, j], W[1, j], W[2, j] = fx, fy, fz
-            W[3, j] = scale * (raw[3, j] - (cy * fz - cz * fy))
-            W[4, j] = scale * (raw[4, j] - (cz * fx - cx * fz))
-            W[5, j] = scale * (raw[5, j] - (cx * fy - cy * fx))
-        else:
-            W[0, j], W[1, j] = raw[0, j], raw[1, j]
-            W[2, j] = scale * (raw[2, j] - (cx * raw[1, j] - cy * raw[0, j]))
-    return W
-
-
-@njit(cache=True)
 def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
     """(code, margin, certificate) of one wrench set (d, k), conditioned here first; beta then
     holds the polished internal force alpha (closure) and y the dual (its separator is -y/|y|)."""
-    W = _condition_set(raw, centre, scale)
-    d, k = W.shape
+    d, k = raw.shape
+    W = np.empty((d, k))
+    condition_into(raw, centre, scale, W)
     # Rank screen on the centred wrenches: lambda_min > 1e-12 lambda_max of their Gram matrix
     # settles full rank; anything else goes to the exact SVD test of the caller.
     mean = np.empty(d)

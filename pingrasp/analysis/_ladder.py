@@ -164,7 +164,7 @@ def closure_ladder(
         ran = code != kernel.RANK_DOUBTFUL
         doubtful = ~ran
         names = _kernel_names()[code]  # the verdict of each code, None where it did not decide
-        chosen = names != None  # noqa: E711 - elementwise on an object array
+        chosen = names.astype(bool)  # None is False, a name True
         if witnesses:  # a verdict without a separator (a zero dual) is left to proxsuite
             chosen &= (code == CLOSURE) | (np.einsum("bd,bd->b", y, y) > 0.0)
         status[chosen] = names[chosen]
@@ -175,9 +175,16 @@ def closure_ladder(
         if witnesses:
             for b in np.flatnonzero(chosen).tolist():
                 outcomes[b] = _kernel_witness(
-                    W[b], code[b], kernel_margin[b], certificate[b], alpha[b], y[b], centre[b],
-                    scale[b], planar
-                )  # fmt: skip
+                    W[b],
+                    code[b],
+                    kernel_margin[b],
+                    certificate[b],
+                    alpha[b],
+                    y[b],
+                    centre[b],
+                    scale[b],
+                    planar,
+                )
         if not left.any():  # the common case: nothing left for the rungs above
             return Ladder(
                 status, margins, outcomes if witnesses else [], solved_by_kernel=by_kernel

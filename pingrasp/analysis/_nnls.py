@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..core._compiled import condition_into
 from ._simplex import PARALLEL_FROM
 
 __all__ = [
@@ -211,18 +212,12 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
     if q < 0:
         return RANK_DEFICIENT
     # Householder QR of G_s^T (m x d), G_s = T G.
+    G_s = np.empty((d, m))
+    condition_into(G, centre, scale, G_s)
     M = np.empty((m, d))
-    cx, cy, cz = centre[0], centre[1], centre[2]
     for i in range(m):
-        if d == 6:
-            fx, fy, fz = G[0, i], G[1, i], G[2, i]
-            M[i, 0], M[i, 1], M[i, 2] = fx, fy, fz
-            M[i, 3] = scale * (G[3, i] - (cy * fz - cz * fy))
-            M[i, 4] = scale * (G[4, i] - (cz * fx - cx * fz))
-            M[i, 5] = scale * (G[5, i] - (cx * fy - cy * fx))
-        else:  # planar (f_x, f_y, tau_z)
-            M[i, 0], M[i, 1] = G[0, i], G[1, i]
-            M[i, 2] = scale * (G[2, i] - (cx * G[1, i] - cy * G[0, i]))
+        for j in range(d):
+            M[i, j] = G_s[j, i]
     R_diag = np.empty(d)
     largest = 0.0
     for j in range(d):

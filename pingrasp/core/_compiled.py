@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["tangent_grasp_maps"]
+__all__ = ["condition_into", "condition_sets", "tangent_grasp_maps"]
 
 
 @njit(cache=True)
@@ -65,3 +65,34 @@ def tangent_grasp_maps(
     G = np.empty((B, 6, n * len(columns)))
     _fill(points, normals, np.array(columns, dtype=np.int64), G)
     return G
+
+
+@njit(cache=True)
+def condition_into(raw, centre, scale, out):
+    """The conditioning map T of :mod:`pingrasp.core._wrench`, the one routine that evaluates it:
+    ``out = T raw`` for one wrench set raw (d, k), spatial (d = 6: torques about ``centre`` (3,)
+    times ``scale``) or planar (d = 3: :math:`\tau_z' = s (\tau_z - c_x f_y + c_y f_x)`).
+    ``out`` may be ``raw`` itself."""
+    d, k = raw.shape
+    cx, cy, cz = centre[0], centre[1], centre[2]
+    for j in range(k):
+        if d == 6:
+            fx, fy, fz = raw[0, j], raw[1, j], raw[2, j]
+            tx, ty, tz = raw[3, j], raw[4, j], raw[5, j]
+            out[0, j], out[1, j], out[2, j] = fx, fy, fz
+            out[3, j] = scale * (tx - (cy * fz - cz * fy))
+            out[4, j] = scale * (ty - (cz * fx - cx * fz))
+            out[5, j] = scale * (tz - (cx * fy - cy * fx))
+        else:
+            fx, fy, tz = raw[0, j], raw[1, j], raw[2, j]
+            out[0, j], out[1, j] = fx, fy
+            out[2, j] = scale * (tz - (cx * fy - cy * fx))
+
+
+@njit(cache=True)
+def condition_sets(raw, centre, scale):
+    """:func:`condition_into` of wrench sets raw (B, d, k) with centres (B, 3) and scales (B,)."""
+    out = np.empty_like(raw)
+    for b in range(raw.shape[0]):
+        condition_into(raw[b], centre[b], scale[b], out[b])
+    return out

@@ -1,4 +1,6 @@
-"""Conditioning of wrench-space problems: one invertible linear map, owned here.
+"""Conditioning of wrench-space problems: one invertible linear map, owned here and evaluated by
+one routine, :func:`pingrasp.core._compiled.condition_into` (the compiled kernels call it inside
+their loops; :func:`condition` gives it NumPy arrays).
 
 Before any solve, the wrenches of a grasp are mapped by
 
@@ -22,7 +24,9 @@ Planar wrenches :math:`(f_x, f_y, \\tau_z)` use the planar version,
 
 from __future__ import annotations
 
+import functools
 import math
+from types import ModuleType
 
 import numpy as np
 
@@ -54,49 +58,39 @@ def conditioning(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, np.where(np.isfinite(scale), scale, 1.0)
 
 
-def _shift(centre: np.ndarray, planar: bool, forces: np.ndarray) -> np.ndarray:
-    """:math:`c \\times f` (spatial) or its z component (planar), for forces (..., 3|2, k)."""
-    if planar:
-        cx, cy = centre[..., 0, None], centre[..., 1, None]
-        return cx * forces[..., 1, :] - cy * forces[..., 0, :]
-    cx, cy, cz = centre[..., 0, None], centre[..., 1, None], centre[..., 2, None]
-    fx, fy, fz = forces[..., 0, :], forces[..., 1, :], forces[..., 2, :]
-    return np.stack([cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx], axis=-2)
+@functools.cache
+def _compiled() -> ModuleType:
+    """pingrasp.core._compiled, imported when first used (numba loads with it)."""
+    from . import _compiled as module
+
+    return module
 
 
 def condition(
     wrenches: np.ndarray, centre: np.ndarray, scale: np.ndarray | float, planar: bool
 ) -> np.ndarray:
-    """:math:`T w` for wrenches (..., d, k) (or (..., d)), with c (..., 3) and s (...)."""
-    if wrenches.ndim == 1 and np.ndim(centre) == 1:  # one wrench: plain floats, 5x faster
-        return _condition_one(wrenches, centre, float(scale), planar)
-    vector = wrenches.ndim == np.ndim(centre)
-    W = np.array(wrenches[..., None] if vector else wrenches, dtype=np.float64)
-    scale = np.asarray(scale, dtype=np.float64)[..., None]
-    if planar:
-        W[..., 2, :] = scale * (W[..., 2, :] - _shift(centre, True, W[..., :2, :]))
-    else:
-        W[..., 3:, :] = scale[..., None] * (W[..., 3:, :] - _shift(centre, False, W[..., :3, :]))
-    return W[..., 0] if vector else W
-
-
-def _condition_one(w: np.ndarray, centre: np.ndarray, scale: float, planar: bool) -> np.ndarray:
-    """:func:`condition` of one wrench (d,), the same formulas on floats."""
-    cx, cy, cz = centre.tolist()
-    if planar:
-        fx, fy, tz = w.tolist()
-        return np.array([fx, fy, scale * (tz - (cx * fy - cy * fx))])
-    fx, fy, fz, tx, ty, tz = w.tolist()
-    return np.array(
-        [
-            fx,
-            fy,
-            fz,
-            scale * (tx - (cy * fz - cz * fy)),
-            scale * (ty - (cz * fx - cx * fz)),
-            scale * (tz - (cx * fy - cy * fx)),
-        ]
-    )
+    """:math:`T w` for wrenches (..., d, k) (or (..., d)), with c (..., 3) and s (...), by the one
+    routine that evaluates T, :func:`pingrasp.core._compiled.condition_into` (a new array)."""
+    W = np.asarray(wrenches, dtype=np.float64)
+    kernel = _compiled()
+    if W.ndim == 1 and np.ndim(centre) == 1:  # one wrench (a single call's microseconds)
+        out = np.empty((W.shape[0], 1))
+        kernel.condition_into(W[:, None], np.asarray(centre, dtype=np.float64), float(scale), out)
+        return out[:, 0]
+    vector = W.ndim == np.ndim(centre)
+    if vector:
+        W = W[..., None]
+    lead, (d, k) = W.shape[:-2], W.shape[-2:]
+    if d != (3 if planar else 6):
+        raise ValueError(f"{'planar' if planar else 'spatial'} wrenches have 3 or 6 rows, not {d}")
+    centres = np.broadcast_to(np.asarray(centre, dtype=np.float64), (*lead, 3)).reshape(-1, 3)
+    scales = np.broadcast_to(np.asarray(scale, dtype=np.float64), lead).reshape(-1)
+    out = kernel.condition_sets(
+        np.ascontiguousarray(W.reshape(-1, d, k)),
+        np.ascontiguousarray(centres),
+        np.ascontiguousarray(scales),
+    ).reshape(W.shape)
+    return out[..., 0] if vector else out
 
 
 def condition_dual(
