@@ -218,3 +218,24 @@ def test_the_parallel_dual_cone_projection_is_the_serial_one_bit_for_bit():
     residual = F + np.einsum("bdk,bk->bd", W, serial[1])
     active = serial[1] > 0
     np.testing.assert_allclose(np.einsum("bdk,bd->bk", W, residual)[active], 0.0, atol=1e-9)
+
+
+def test_every_kernel_family_has_codes_of_its_own():
+    """A status code read by the wrong kernel family never passes for one of its own (they used to
+    share 0: the simplex's SOLVED was the closure pass's UNDECIDED)."""
+    from pingrasp.analysis import _closure_kernel, _cone_gauge, _epa, _nnls, _simplex
+
+    families = {
+        _simplex: ("SOLVED", "PIVOT_LIMIT", "INFEASIBLE", "REDUNDANT"),
+        _closure_kernel: ("UNDECIDED", "CLOSURE", "NOT_CLOSURE", "BOUNDARY", "RANK_DOUBTFUL"),
+        _nnls: ("SOLVED", "PIVOT_LIMIT", "INFEASIBLE", "RANK_DEFICIENT"),
+        _cone_gauge: ("OK", "NOT_CONVERGED", "SINGULAR"),
+        _epa: ("OK", "NOT_INSIDE", "DEGENERATE", "LIMIT"),
+    }
+    seen: dict[int, str] = {}
+    for module, names in families.items():
+        codes = [getattr(module, name) for name in names]
+        assert len(set(codes)) == len(codes), module.__name__
+        for name, code in zip(names, codes, strict=True):
+            assert code not in seen, (module.__name__, name, seen.get(code))
+            seen[code] = f"{module.__name__}.{name}"

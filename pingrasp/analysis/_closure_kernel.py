@@ -30,8 +30,8 @@ __all__ = [
 # rounding for these 6 x 6 and 3 x 3 matrices) instead of one LAPACK call per set. The checks stay
 # independent of the simplex: they only read its answer.
 
-#: Codes of batch_closure.
-UNDECIDED, CLOSURE, NOT_CLOSURE, BOUNDARY, RANK_DOUBTFUL = 0, 1, 2, 3, 4
+#: Codes of batch_closure (their own decade, as every kernel family's: see pingrasp.analysis._simplex).
+UNDECIDED, CLOSURE, NOT_CLOSURE, BOUNDARY, RANK_DOUBTFUL = 20, 21, 22, 23, 24
 
 
 @njit(cache=True)

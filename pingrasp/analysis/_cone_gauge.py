@@ -34,8 +34,9 @@ from numba import njit
 
 __all__ = ["INSIDE_RATIO", "cone_rows", "gauge_barrier", "polish", "tangents"]
 
-#: Status codes of :func:`gauge_barrier` and :func:`polish`.
-OK, NOT_CONVERGED, SINGULAR = 0, 1, 2
+#: Status codes of :func:`gauge_barrier` and :func:`polish` (their own decade, as every kernel
+#: family's: see :mod:`pingrasp.analysis._simplex`).
+OK, NOT_CONVERGED, SINGULAR = 40, 41, 42
 
 
 def cone_rows(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

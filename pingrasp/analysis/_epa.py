@@ -67,8 +67,9 @@ __all__ = [
     "set_size",
 ]
 
-#: Statuses of :func:`expand` and :func:`epa_epsilon`.
-OK, NOT_INSIDE, DEGENERATE, LIMIT = 0, 1, 2, 3
+#: Statuses of :func:`expand` and :func:`epa_epsilon` (their own decade, as every kernel family's:
+#: see :mod:`pingrasp.analysis._simplex`).
+OK, NOT_INSIDE, DEGENERATE, LIMIT = 50, 51, 52, 53
 
 #: Sets :func:`expand` grows into: the hull of points, the Minkowski sum of groups of points (each
 #: with the origin), the hull of exact friction-cone sections, the Minkowski sum of the sections.

@@ -24,8 +24,9 @@ __all__ = [
     "min_norm_forces_single",
 ]
 
-#: Statuses of the force kernel (:func:`batch_min_norm_forces`): solved, or why not.
-SOLVED, PIVOT_LIMIT, INFEASIBLE, RANK_DEFICIENT = 0, 1, 2, 4
+#: Statuses of the force kernel (:func:`batch_min_norm_forces`): solved, or why not (their own
+#: decade, as every kernel family's: see :mod:`pingrasp.analysis._simplex`).
+SOLVED, PIVOT_LIMIT, INFEASIBLE, RANK_DEFICIENT = 30, 31, 32, 34
 
 
 # --- Minimum-norm contact forces: a least-distance program solved by NNLS -----------------------

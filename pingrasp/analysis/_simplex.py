@@ -38,8 +38,10 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
 
 __all__ = ["INFEASIBLE", "PARALLEL_FROM", "PIVOT_LIMIT", "REDUNDANT", "SOLVED", "batch_gauge"]
 
-#: Statuses of the simplex (:func:`batch_gauge`): solved, or why not.
-SOLVED, PIVOT_LIMIT, INFEASIBLE, REDUNDANT = 0, 1, 2, 3
+#: Statuses of the simplex (:func:`batch_gauge`): solved, or why not. Each kernel family has its
+#: own decade of codes (simplex 1x, closure 2x, NNLS 3x, cone gauge 4x, expanding polytope 5x), so
+#: a code read by the wrong family never passes for one of its own.
+SOLVED, PIVOT_LIMIT, INFEASIBLE, REDUNDANT = 10, 11, 12, 13
 
 _EPS = 1e-11
 
