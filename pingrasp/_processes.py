@@ -85,11 +85,13 @@ def check_executor(executor: object) -> None:
     ``ProcessPoolExecutor`` whose workers are forked (module docstring)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .errors import InvalidInputError
+    from .errors import InvalidInputError, InvalidTypeError
 
     if not callable(getattr(executor, "submit", None)):
-        raise InvalidInputError(
-            "executor must have submit() (a concurrent.futures executor or a distributed.Client)"
+        raise InvalidTypeError(
+            "executor",
+            "an object with submit() (a concurrent.futures executor or a distributed.Client)",
+            executor,
         )
     if not isinstance(executor, ProcessPoolExecutor):
         return

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidInputError, SolverError
+from .errors import InvalidInputError, InvalidTypeError, SolverError
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -53,13 +53,17 @@ class SolverSettings:
     def __post_init__(self) -> None:
         for name in ("eps_abs", "eps_rel"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InvalidTypeError(f"SolverSettings.{name}", "a number", value)
+            if not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(f"SolverSettings.{name} must be a finite number >= 0")
         if self.eps_abs == 0 and self.eps_rel == 0:
             raise InvalidInputError("SolverSettings needs eps_abs > 0 or eps_rel > 0")
         for name in ("max_iter", "num_threads"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InvalidTypeError(f"SolverSettings.{name}", "an integer", value)
+            if value < 1:
                 raise InvalidInputError(f"SolverSettings.{name} must be an integer >= 1")
 
 

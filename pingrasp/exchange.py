@@ -149,7 +149,9 @@ def save_grasps(
     """
     if format not in FORMATS:
         raise InvalidInputError(f"format must be one of {FORMATS}, got {format!r}")
-    if not isinstance(scene, Scene) or not scene.free_object:
+    if not isinstance(scene, Scene):
+        raise InvalidTypeError("scene", "the grasps' Scene", scene)
+    if not scene.free_object:
         raise InvalidInputError("save_grasps needs the grasps' Scene, with a free object")
     items = list(grasps.grasps if isinstance(grasps, GraspPlan) else grasps)
     if not items:
@@ -355,7 +357,9 @@ def load_grasps(
     """
     if format not in FORMATS:
         raise InvalidInputError(f"format must be one of {FORMATS}, got {format!r}")
-    if not isinstance(scene, Scene) or not scene.free_object:
+    if not isinstance(scene, Scene):
+        raise InvalidTypeError("scene", "a Scene", scene)
+    if not scene.free_object:
         raise InvalidInputError("load_grasps needs a Scene with a free object")
     root = Path(path)
     files = sorted(root.rglob("*.npy")) if root.is_dir() else [root]

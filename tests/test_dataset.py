@@ -118,7 +118,7 @@ def test_plan_dataset_records_every_object_and_resumes(tmp_path):
     assert plain(pg.read_table(third.table)) == plain(rows)
     with pytest.raises(pg.InvalidInputError, match=r"other settings.*n_samples"):
         pg.plan_dataset(folder, out=out, inertia="geometry", **{**QUICK, "n_samples": 9})
-    with pytest.raises(pg.InvalidInputError, match="submit"):
+    with pytest.raises(pg.InvalidTypeError, match="submit"):
         pg.plan_dataset(folder, out=tmp_path / "x", executor=object(), **QUICK)
     # Bad settings are refused before any object is planned, not recorded as every object failing.
     bad_settings = [{"time_budget": -1.0}, {"scale": 0.0}, {"mass": 1.0, "density": 2.0}]

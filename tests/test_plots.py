@@ -104,7 +104,7 @@ def test_wrench_space_slices_contain_the_epsilon_ball_and_lie_in_the_hull(cone):
     # Not force closure: projections, said so.
     flat = plots.wrench_space_slices(contacts[:2])
     assert flat.sliced is False and flat.epsilon == 0.0
-    with pytest.raises(pg.InvalidInputError):
+    with pytest.raises(pg.InvalidTypeError):
         plots.plot_scores("not scores")
 
 

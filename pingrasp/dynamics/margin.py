@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from .._validation import as_array, check_choice, check_edge_count, check_positive
 from ..core.grasp import grasp_map
-from ..errors import InvalidInputError, SolverError
+from ..errors import InvalidInputError, InvalidTypeError, SolverError
 from ..planning.planner import PlannedGrasp
 from ..scene.scene import HandGrasp, Scene
 from ._engine import hand_gains, object_model
@@ -105,7 +105,7 @@ def hold_margin(
 
     settings = HoldSettings() if settings is None else settings
     if not isinstance(settings, HoldSettings):
-        raise InvalidInputError(f"settings must be a HoldSettings, got {type(settings).__name__}")
+        raise InvalidTypeError("settings", "a HoldSettings", settings)
     if not scene.free_object:
         raise InvalidInputError("hold_margin needs a free object: load_scene(free_object=True)")
     edges = check_edge_count(cone_edges)

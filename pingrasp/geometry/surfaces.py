@@ -50,7 +50,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_array, check_positive
-from ..errors import InvalidInputError, NotOnSurfaceError, SingularChartError
+from ..errors import InvalidInputError, InvalidTypeError, NotOnSurfaceError, SingularChartError
 
 __all__ = [
     "SINGULAR_TOL",
@@ -408,7 +408,7 @@ class ChartSurface(Surface):
         name: str = "chart surface",
     ) -> None:
         if not callable(chart):
-            raise InvalidInputError("chart must be a callable (u, v) -> (3,) point")
+            raise InvalidTypeError("chart", "a callable (u, v) -> (3,) point", chart)
         if orientation not in (-1, 1):
             raise InvalidInputError(f"orientation must be +1 or -1, got {orientation!r}")
         self._chart = chart

@@ -44,7 +44,7 @@ from ..analysis.forces import ForceResult, optimal_contact_forces
 from ..core.contact import Contact
 from ..core.grasp_batch import GraspBatch
 from ..core.scaling import object_torque_scale
-from ..errors import InvalidInputError, PingraspError
+from ..errors import InvalidInputError, InvalidTypeError, PingraspError
 from ..scene.scene import HandGrasp, Scene, load_scene
 
 if TYPE_CHECKING:
@@ -682,7 +682,9 @@ def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> li
     Returns:
         The :class:`~pingrasp.scene.scene.HandGrasp` of each pose that could be closed, object pose in q.
     """
-    if not isinstance(scene, Scene) or not scene.free_object:
+    if not isinstance(scene, Scene):
+        raise InvalidTypeError("scene", "a Scene", scene)
+    if not scene.free_object:
         raise InvalidInputError("random_grasps needs a Scene with a free object (free_object=True)")
     n = check_int(n, "n", 1, 10_000_000)
     mu = check_friction(mu, "mu")

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import check_friction, check_int, check_seed
-from ..errors import InvalidInputError, ModelError
+from ..errors import InvalidTypeError, ModelError
 
 __all__ = ["antipodal", "sample_contacts", "surface_samples"]
 
@@ -111,9 +111,7 @@ def _shape_of(obj: object) -> tuple[coal.CollisionGeometry, pin.SE3]:
     if isinstance(obj, str | os.PathLike):
         scene = load_scene(obj)
         return scene.object_shape, scene.oMg
-    raise InvalidInputError(
-        f"obj must be a Scene, a shipped object's name or a path, got {type(obj).__name__}"
-    )
+    raise InvalidTypeError("obj", "a Scene, a shipped object's name or a path", obj)
 
 
 def surface_samples(

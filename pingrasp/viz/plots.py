@@ -30,7 +30,7 @@ from ..analysis.quality import ferrari_canny
 from ..core.contact import Contact, check_contacts
 from ..core.grasp import scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, InvalidTypeError
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -224,7 +224,7 @@ def plot_scores(scores: GraspScores, *, title: str | None = None) -> Figure:
         A ``matplotlib.figure.Figure``.
     """
     if not isinstance(scores, GraspScores):
-        raise InvalidInputError("plot_scores takes the GraspScores of score_grasps")
+        raise InvalidTypeError("scores", "the GraspScores of score_grasps", scores)
     figure = _figure()(figsize=(8, 4), dpi=100)
     ax = figure.add_subplot(1, 2, 1)
     closure = scores.is_force_closure

@@ -439,3 +439,27 @@ def test_a_mesh_whose_parts_overlap_is_refused(tmp_path):
         pg.load_scene(path)
     single = obj_file(tmp_path / "one.obj", TET_VERTICES, TET_FACES)
     assert pg.load_scene(single).object_inertia.mass > 0
+
+
+def test_an_argument_of_the_wrong_kind_is_a_type_error_everywhere(tmp_path):
+    """A type error is an InvalidTypeError (a TypeError and a PingraspError) that names the
+    argument and the type it got, not an InvalidInputError (#29 item 6)."""
+    scene = pg.load_scene("box", free_object=True)
+    grasp = scene.close_hand()
+    calls = {
+        "executor": lambda: pg.plan_dataset("box", out=tmp_path / "x", executor=object()),
+        "SolverSettings.eps_abs": lambda: pg.SolverSettings(eps_abs="1e-9"),
+        "SolverSettings.max_iter": lambda: pg.SolverSettings(max_iter=10.0),
+        "scene": lambda: pg.planning.planner.random_grasps("box", 3),
+        "settings": lambda: pg.hold_margin(scene, grasp, settings={"push": 1.0}),
+        "chart": lambda: pg.geometry.surfaces.ChartSurface("u, v"),
+        "obj": lambda: pg.surface_samples(3.0, 10),
+    }
+    for name, call in calls.items():
+        with pytest.raises(pg.InvalidTypeError, match=f"^{name} must be") as error:
+            call()
+        assert isinstance(error.value, TypeError) and error.value.name == name
+    with pytest.raises(pg.InvalidTypeError, match="^scene must be"):
+        pg.save_grasps(tmp_path / "out", "box", [grasp])
+    with pytest.raises(pg.InvalidTypeError, match="^scene must be"):
+        pg.load_grasps(tmp_path, "box")
