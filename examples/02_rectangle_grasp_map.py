@@ -1,6 +1,6 @@
 """Seed problem 2: the grasp map of a rectangle of sides l and 2l held by three fingers.
 
-Layout (the seed's figure is missing; see pingrasp.seed_grasps): the long side 2l runs along x_o, the short
+Layout (the seed's figure is missing; see pingrasp.textbook.grasps): the long side 2l runs along x_o, the short
 side l along y_o, z_o out of the page, o at the centre. Fingers touch the side centres: c1 left
 (-l, 0), c2 top (0, l/2), c3 right (l, 0); the fourth contact of part 3 is the bottom (0, -l/2).
 Each contact frame has z along the inward normal and x out of the page.
@@ -18,7 +18,7 @@ import argparse
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.seed_grasps import rectangle_contacts
+from pingrasp.textbook.grasps import rectangle_contacts
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,6 +1,6 @@
 """Seed problem 3: the grasp map of a circle of radius r held by n frictionless fingers.
 
-Layout (pingrasp.seed_grasps): the circle lies in the y_o-z_o plane with x_o out of the page; contact i is
+Layout (pingrasp.textbook.grasps): the circle lies in the y_o-z_o plane with x_o out of the page; contact i is
 at the angle theta_i counter-clockwise from y_o, p_i = r (0, cos theta_i, sin theta_i), and every
 contact frame has z along the inward normal and x = x_o. In closed form
 
@@ -20,7 +20,7 @@ import argparse
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.seed_grasps import circle_contacts
+from pingrasp.textbook.grasps import circle_contacts
 
 
 def closed_form(r: float, theta: float) -> np.ndarray:

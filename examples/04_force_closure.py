@@ -3,11 +3,11 @@
 Prints, in order:
 
 - 4.1: a gallery of planar frictionless grasps (the seed's figure is missing; the layouts are in
-  pingrasp.seed_grasps.planar_gallery), each with its verdict and, when it is not force closure, a wrench
+  pingrasp.textbook.grasps.planar_gallery), each with its verdict and, when it is not force closure, a wrench
   (f_x, f_y, tau_z) it cannot resist;
 - 4.2: the shape of G for n frictionless contacts (6 x n);
 - 4.3-4.4: positive span, and why a 3-D body needs 7 frictionless fingers: 6 random ones never
-  give force closure, the 7 of pingrasp.seed_grasps.box_seven_contacts do;
+  give force closure, the 7 of pingrasp.textbook.grasps.box_seven_contacts do;
 - the exact Coulomb cones deciding where 8-edge pyramids cannot;
 - the quality of a three-finger grasp: margin, Ferrari-Canny epsilon, singular values of G, and the
   smallest contact forces that hold 1 kg against gravity.
@@ -22,7 +22,12 @@ import argparse
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.seed_grasps import box_seven_contacts, circle_contacts, planar_gallery, tilted_tripod
+from pingrasp.textbook.grasps import (
+    box_seven_contacts,
+    circle_contacts,
+    planar_gallery,
+    tilted_tripod,
+)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.geometry.surfaces import Sphere, roll
+from pingrasp.textbook.surfaces import Sphere, roll
 
 
 def main(argv: list[str] | None = None) -> None:

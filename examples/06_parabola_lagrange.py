@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 import pingrasp as pg
-from pingrasp.dynamics import ParticleOnParabola
+from pingrasp.textbook.lagrange import ParticleOnParabola
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -13,7 +13,7 @@ The viewer (``pingrasp.viz.viewer``) is optional and not imported here.
 """
 
 from . import dynamics as dynamics
-from . import seed_grasps as seed_grasps
+from . import textbook as textbook
 from ._qp import SolverSettings
 from ._version import __version__
 from .analysis.batch import BatchForces, GraspScores, batch_optimal_contact_forces, score_grasps
@@ -88,7 +88,6 @@ from .errors import (
     ViewerError,
 )
 from .exchange import grasp_from_qpos, load_grasps, save_grasps
-from .geometry import surfaces as surfaces
 from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
 from .planning.robustness import robust_quality_in_scene
 from .planning.sampling import sample_contacts, surface_samples

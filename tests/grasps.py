@@ -26,9 +26,9 @@ def planar(points, normals, model="frictionless", mu=0.0):
 
 
 def tilted_tripod(beta: float, mu: float) -> list[pg.Contact]:
-    """The seed's tilted tripod (pingrasp.seed_grasps.tilted_tripod), turned by 0.3 rad so that no
+    """The seed's tilted tripod (pingrasp.textbook.grasps.tilted_tripod), turned by 0.3 rad so that no
     contact lies on an axis."""
-    return pg.seed_grasps.tilted_tripod(beta, mu, phase=0.3)
+    return pg.textbook.grasps.tilted_tripod(beta, mu, phase=0.3)
 
 
 def random_batch(num: int, n: int, seed: int, noise: float = 0.3) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 import pingrasp as pg
-from pingrasp.seed_grasps import box_seven_contacts, circle_contacts, rectangle_contacts
+from pingrasp.textbook.grasps import box_seven_contacts, circle_contacts, rectangle_contacts
 
 from .grasps import planar, random_grasp, tilted_tripod
 from .strategies import poses

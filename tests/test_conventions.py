@@ -20,12 +20,12 @@ def grasps():
     """(name, points, normals, mu): the seed's rectangle and circle grasps in space, and random ones."""
     out = []
     for sides in (("left", "top", "right"), ("left", "top", "right", "bottom")):
-        cs = pg.seed_grasps.rectangle_contacts(0.05, sides, mu=0.6)
+        cs = pg.textbook.grasps.rectangle_contacts(0.05, sides, mu=0.6)
         out.append(
             ("rectangle " + "-".join(sides), [c.point for c in cs], [c.normal for c in cs], 0.6)
         )
     for thetas in ((0.0, 2.1, 4.2), (0.3, 1.9, 3.5, 5.0)):
-        cs = pg.seed_grasps.circle_contacts(0.04, thetas, model="point_friction", mu=0.5)
+        cs = pg.textbook.grasps.circle_contacts(0.04, thetas, model="point_friction", mu=0.5)
         out.append((f"circle {thetas}", [c.point for c in cs], [c.normal for c in cs], 0.5))
     rng = np.random.default_rng(21)
     for i in range(8):
@@ -124,7 +124,9 @@ def test_dexgraspbench_q1_with_the_origin_in_the_hull(name, points, normals, mu)
 
 
 def test_conventions_through_ferrari_canny_and_their_differences():
-    cs = pg.seed_grasps.circle_contacts(0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5)
+    cs = pg.textbook.grasps.circle_contacts(
+        0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
+    )
     ours = pg.ferrari_canny(cs)
     assert ours.convention == "pingrasp" and ours.epsilon > 0
     for convention in ("dexnet", "graspit"):
@@ -170,7 +172,9 @@ def test_scene_extent_feeds_the_peers_rules():
 
 
 def test_graspit_volume_is_qhulls_volume_of_its_wrenches():
-    cs = pg.seed_grasps.circle_contacts(0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5)
+    cs = pg.textbook.grasps.circle_contacts(
+        0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
+    )
     W = np.array(
         [
             np.r_[f, np.cross(c.point - EXTENT.centre_of_mass, f) / EXTENT.max_radius]

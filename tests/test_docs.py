@@ -21,13 +21,22 @@ def test_the_api_reference_documents_every_public_module():
     assert ".. automodule:: pingrasp\n   :members:" in pages["pingrasp.rst"]
     for module in ("pingrasp.viz.plots", "pingrasp.viz.viewer"):
         assert f".. automodule:: {module}\n   :members:" in pages["viz.rst"]
+    for module in pg.textbook.__all__:
+        assert f".. automodule:: pingrasp.textbook.{module}\n   :members:" in pages["textbook.rst"]
     # The dynamics page lists, by name, what pingrasp.dynamics exports beyond pingrasp itself.
     listed = re.search(r":members: (.*)", pages["dynamics.rst"]).group(1).split(", ")
     assert set(listed) == {n for n in pingrasp.dynamics.__all__ if n not in pg.__all__}
 
 
 #: Modules the changelog names as they were, where it records what became of them.
-RENAMED = {"pingrasp._kernels", "pingrasp.cases", "pingrasp.quality"}
+RENAMED = {
+    "pingrasp._kernels",
+    "pingrasp.cases",
+    "pingrasp.quality",
+    "pingrasp.seed_grasps",
+    "pingrasp.geometry.surfaces",
+    "pingrasp.surfaces",
+}
 
 
 def test_the_changelog_names_modules_by_their_paths_today():

@@ -8,15 +8,13 @@ import pytest
 
 import pingrasp as pg
 from pingrasp.dynamics import (
-    HolonomicConstraint,
-    ParticleOnParabola,
-    constrained_dynamics,
     grasp_dynamics,
     holding_torques,
     pinocchio_constraint_dynamics,
     pinocchio_contact_dynamics,
 )
 from pingrasp.errors import DynamicsError
+from pingrasp.textbook.lagrange import HolonomicConstraint, ParticleOnParabola, constrained_dynamics
 
 
 def finite_jacobian(h, q, step=1e-7):

@@ -18,7 +18,7 @@ from pingrasp.analysis._hull import (
     minkowski_epsilon,
     minkowski_vertices,
 )
-from pingrasp.seed_grasps import (
+from pingrasp.textbook.grasps import (
     box_seven_contacts,
     circle_contacts,
     planar_gallery,

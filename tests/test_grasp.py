@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import pingrasp as pg
 from pingrasp import ContactModel
-from pingrasp.seed_grasps import circle_contacts, rectangle_contacts
+from pingrasp.textbook.grasps import circle_contacts, rectangle_contacts
 
 from .strategies import poses, unit_vectors, vectors3
 

@@ -183,7 +183,7 @@ def conditioned(item):
 
 def test_the_force_closure_verdict_is_the_ladder_s_for_every_cone_model():
     """The public function over the seed's 4-contact circle grasp: force closure by the ladder."""
-    contacts = pg.seed_grasps.circle_contacts(
+    contacts = pg.textbook.grasps.circle_contacts(
         0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
     )
     result = pg.force_closure(contacts, cone="pyramid")

@@ -18,7 +18,7 @@ STAGES = {
     "_version": 0,
     "core": 1,
     "analysis": 2,
-    "geometry": 3,
+    "_kkt": 0,
     "scene": 4,
     "planning": 5,
     "dynamics": 6,
@@ -27,7 +27,7 @@ STAGES = {
     "exchange": 8,
     "dataset": 8,
     "report": 8,
-    "seed_grasps": 8,
+    "textbook": 8,
     "cli": 9,
     "__init__": 10,
 }
@@ -177,3 +177,17 @@ def test_import_pingrasp_defers_the_heavy_libraries():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
     )
     assert set(out.stdout.split()) >= {"proxsuite", "scipy"}
+
+
+def test_every_subpackage_is_installed():
+    """pyproject.toml lists the packages by name: a subpackage missing there is left out of a
+    wheel (the editable install of a checkout would not notice)."""
+    import tomllib
+
+    config = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
+    listed = set(config["tool"]["setuptools"]["packages"])
+    found = {
+        ".".join(path.parent.relative_to(PACKAGE.parent).parts)
+        for path in PACKAGE.rglob("__init__.py")
+    }
+    assert found <= listed, sorted(found - listed)

@@ -12,7 +12,7 @@ from hypothesis import given
 from scipy.optimize import linprog, lsq_linear, minimize
 
 import pingrasp as pg
-from pingrasp.seed_grasps import box_seven_contacts, circle_contacts, rectangle_contacts
+from pingrasp.textbook.grasps import box_seven_contacts, circle_contacts, rectangle_contacts
 
 from .grasps import planar, random_grasp, tilted_tripod
 from .strategies import poses
@@ -272,7 +272,7 @@ def test_hull_epsilon_fast_path_equals_qhull_with_merging():
         contacts = (
             random_grasp(rng, 4, "point_friction")
             if trial % 3
-            else pg.seed_grasps.box_seven_contacts()
+            else pg.textbook.grasps.box_seven_contacts()
             + random_grasp(rng, 1, "point_friction", mu=0.3)
         )
         if not pg.force_closure(contacts).is_force_closure:

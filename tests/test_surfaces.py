@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import pingrasp as pg
-from pingrasp.geometry.surfaces import (
+from pingrasp.textbook.surfaces import (
     ChartSurface,
     Cylinder,
     Ellipsoid,
@@ -189,7 +189,7 @@ def test_gauss_frame_is_a_contact_frame():
     contact = pg.Contact(g.frame, "point_friction", 0.5)
     np.testing.assert_allclose(contact.normal, -g.normal)  # z inward
     # The same frame as the seed's circle of problem 3 (x out of the page, angle from y_o).
-    seed = pg.seed_grasps.circle_contacts(0.035, [1.2])[0]
+    seed = pg.textbook.grasps.circle_contacts(0.035, [1.2])[0]
     np.testing.assert_allclose(contact.normal, seed.normal, atol=1e-15)
 
 

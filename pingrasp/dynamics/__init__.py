@@ -1,5 +1,6 @@
-"""Dynamics: Lagrange multipliers (seed problem 6), hand-object grasp dynamics against Pinocchio,
-and the frictional hold simulation on Pinocchio 4's constraint solvers.
+"""Dynamics: hand-object grasp dynamics against Pinocchio, and the frictional hold simulation on
+Pinocchio 4's constraint solvers (the seed's particle with Lagrange multipliers, problem 6, is in
+:mod:`pingrasp.textbook.lagrange`).
 """
 
 from __future__ import annotations
@@ -19,10 +20,6 @@ from .hold import HoldResult as HoldResult
 from .hold import HoldSettings as HoldSettings
 from .hold import grasp_configurations as grasp_configurations
 from .hold import simulate_hold as simulate_hold
-from .lagrange import HolonomicConstraint as HolonomicConstraint
-from .lagrange import ParticleOnParabola as ParticleOnParabola
-from .lagrange import Trajectory as Trajectory
-from .lagrange import constrained_dynamics as constrained_dynamics
 from .margin import HoldMargin as HoldMargin
 from .margin import hold_margin as hold_margin
 from .simulation import ContactSimulator as ContactSimulator
@@ -39,12 +36,8 @@ __all__ = [
     "HoldPhase",
     "HoldResult",
     "HoldSettings",
-    "HolonomicConstraint",
-    "ParticleOnParabola",
     "SimContacts",
     "SimStep",
-    "Trajectory",
-    "constrained_dynamics",
     "grasp_configurations",
     "grasp_dynamics",
     "hold_margin",

@@ -15,12 +15,13 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._kkt import solve_kkt
 from .._validation import as_array, check_positive
 from ..core.contact import basis_rows
 from ..core.grasp import grasp_map
 from ..errors import DynamicsError, InvalidInputError
 from ..scene.scene import HandGrasp, Scene, SceneContacts
-from ._kkt import solve_kkt, solver_settings
+from ._settings import solver_settings
 
 __all__ = [
     "GraspDynamics",

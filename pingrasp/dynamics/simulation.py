@@ -45,7 +45,7 @@ import pinocchio as pin
 
 from .._validation import as_array, check_friction, check_int, check_nonnegative, check_positive
 from ..errors import InvalidInputError, InvalidTypeError, SimulationError
-from ._kkt import solver_settings
+from ._settings import solver_settings
 
 __all__ = ["ContactSimulator", "SimContacts", "SimStep"]
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 
 import numpy as np
 import pytest
@@ -452,14 +453,14 @@ def test_an_argument_of_the_wrong_kind_is_a_type_error_everywhere(tmp_path):
         "SolverSettings.max_iter": lambda: pg.SolverSettings(max_iter=10.0),
         "scene": lambda: pg.planning.planner.random_grasps("box", 3),
         "settings": lambda: pg.hold_margin(scene, grasp, settings={"push": 1.0}),
-        "chart": lambda: pg.geometry.surfaces.ChartSurface("u, v"),
+        "chart": lambda: pg.textbook.surfaces.ChartSurface("u, v"),
         "obj": lambda: pg.surface_samples(3.0, 10),
     }
     for name, call in calls.items():
-        with pytest.raises(pg.InvalidTypeError, match=f"^{name} must be") as error:
+        with pytest.raises(pg.InvalidTypeError, match=rf"^{re.escape(name)} must be") as error:
             call()
         assert isinstance(error.value, TypeError) and error.value.name == name
-    with pytest.raises(pg.InvalidTypeError, match="^scene must be"):
+    with pytest.raises(pg.InvalidTypeError, match=r"^scene must be"):
         pg.save_grasps(tmp_path / "out", "box", [grasp])
-    with pytest.raises(pg.InvalidTypeError, match="^scene must be"):
+    with pytest.raises(pg.InvalidTypeError, match=r"^scene must be"):
         pg.load_grasps(tmp_path, "box")

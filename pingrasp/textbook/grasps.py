@@ -6,14 +6,14 @@ The seed's figures are missing, so the layouts are fixed here and used by the ex
 :math:`y_o`), object frame o at its centre, :math:`z_o` out of the page. A finger touches the centre of a
 side; the sides are named
 
-========  ==================  =====================
-side      point [m]           inward normal
-========  ==================  =====================
+========  ====================  =============
+side      point [m]             inward normal
+========  ====================  =============
 left      :math:`(-l, 0, 0)`    :math:`+x_o`
 top       :math:`(0, l/2, 0)`   :math:`-y_o`
 right     :math:`(l, 0, 0)`     :math:`-x_o`
 bottom    :math:`(0, -l/2, 0)`  :math:`+y_o`
-========  ==================  =====================
+========  ====================  =============
 
 The three fingers of problem 2.1 are ``("left", "top", "right")`` (c1, c2, c3); the fourth contact of
 problem 2.3 is ``"bottom"``. Every contact frame has :math:`z_c` along the inward normal and
@@ -43,9 +43,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._validation import as_array, check_friction, check_positive
-from .core.contact import Contact, ContactModel
-from .errors import InvalidInputError
+from .._validation import as_array, check_friction, check_positive
+from ..core.contact import Contact, ContactModel
+from ..errors import InvalidInputError
 
 __all__ = [
     "BOX_SEVEN_CONTACTS",

@@ -31,9 +31,9 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._kkt import solve_kkt
 from .._validation import as_array, check_positive
 from ..errors import InvalidInputError
-from ._kkt import solve_kkt
 
 __all__ = [
     "HolonomicConstraint",
