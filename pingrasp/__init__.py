@@ -92,17 +92,10 @@ from .planning.planner import GraspPlan, PlannedGrasp, plan_grasps
 from .planning.robustness import robust_quality_in_scene
 from .planning.sampling import sample_contacts, surface_samples
 from .report import DynamicsCheck, GraspReport, analyze_grasp
+from .scene.closing import PREGRASP_DISTANCE, SQUEEZE_DEPTH
 from .scene.hands import SHIPPED_HANDS, Finger, Hand, load_hand
-from .scene.scene import (
-    CONTACT_TOL,
-    PREGRASP_DISTANCE,
-    SQUEEZE_DEPTH,
-    HandGrasp,
-    Scene,
-    SceneContacts,
-    SceneState,
-    load_scene,
-)
+from .scene.scene import Scene, load_scene
+from .scene.state import CONTACT_TOL, HandGrasp, SceneContacts, SceneState
 
 __all__ = [
     "CONTACT_TOL",

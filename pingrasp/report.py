@@ -26,7 +26,8 @@ from .analysis.quality import EpsilonResult, ferrari_canny
 from .core.contact import ContactModel
 from .core.grasp import grasp_map
 from .errors import InvalidTypeError
-from .scene.scene import HandGrasp, Scene
+from .scene.scene import Scene
+from .scene.state import HandGrasp
 
 __all__ = ["CONE_WORDS", "DynamicsCheck", "GraspReport", "analyze_grasp"]
 

@@ -12,8 +12,9 @@ import pinocchio as pin
 import pytest
 
 import pingrasp as pg
+from pingrasp.scene.closing import PLACEMENT_CLEARANCE, clearing_offset
 from pingrasp.scene.hands import SHIPPED_HANDS
-from pingrasp.scene.scene import PLACEMENT_CLEARANCE, SHIPPED_OBJECTS, backed_off
+from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 from .hostile.test_models import cube, stl
 
@@ -197,12 +198,12 @@ def test_the_default_placement_never_starts_in_collision(tmp_path):
         pg.load_scene("sphere", hand="panda_gripper", object_pose=pin.SE3(np.eye(3), default))
 
 
-def test_backed_off_is_the_least_clear_offset():
-    assert backed_off(lambda t: 1.0, 0.5, reach=1.0) == 0.0
-    t = backed_off(lambda t: t - 0.0123, 0.002, reach=1.0, tol=1e-6)
+def test_the_clearing_offset_is_the_least_clear_offset():
+    assert clearing_offset(lambda t: 1.0, 0.5, reach=1.0) == 0.0
+    t = clearing_offset(lambda t: t - 0.0123, 0.002, reach=1.0, tol=1e-6)
     assert 0.0143 <= t <= 0.0143 + 1e-6
     with pytest.raises(pg.ModelError, match="still touches"):
-        backed_off(lambda t: -1.0, 0.002, reach=0.1)
+        clearing_offset(lambda t: -1.0, 0.002, reach=0.1)
 
 
 def test_a_coacd_urdf_of_fixed_links_without_masses_loads_as_one_object(tmp_path):

@@ -195,12 +195,12 @@ def test_no_approach_pose_is_wasted_and_each_is_backed_off_only_as_far_as_needed
     assert scene.open_gap(q) < 0.0
     cleared = scene.backed_off(q)
     gap = scene.open_gap(cleared)
-    assert gap >= pg.scene.scene.PLACEMENT_CLEARANCE - 1e-9
+    assert gap >= pg.scene.PLACEMENT_CLEARANCE - 1e-9
     moved = float(np.dot(cleared[-7:-4] - q[-7:-4], axis))
     np.testing.assert_allclose(cleared[-7:-4] - q[-7:-4], moved * axis, atol=1e-12)  # along it
     nearer = cleared.copy()
     nearer[-7:-4] -= 2e-4 * axis
-    assert scene.open_gap(nearer) < pg.scene.scene.PLACEMENT_CLEARANCE
+    assert scene.open_gap(nearer) < pg.scene.PLACEMENT_CLEARANCE
     np.testing.assert_array_equal(scene.backed_off(cleared), cleared)  # clear: unchanged
     with pytest.raises(pg.InvalidInputError, match="non-zero"):
         scene.backed_off(q, axis=[0.0, 0.0, 0.0])

@@ -45,7 +45,8 @@ from .._validation import (
 )
 from ..errors import InvalidInputError, InvalidTypeError, UnknownOptionError
 from ..planning.planner import PlannedGrasp
-from ..scene.scene import HandGrasp, Scene
+from ..scene.scene import Scene
+from ..scene.state import HandGrasp
 from ._engine import Engine, PinocchioEngine, Trace
 
 __all__ = [

@@ -9,7 +9,7 @@ hand's preshape and the object's placement in the hand's root frame, never a new
    spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere.
 2. **Close** the hand at each candidate (:meth:`~pingrasp.Scene.close_hand`: whole-hand closing);
    where the open hand touches the object, the object is first backed off along the approach axis
-   until it clears it by :data:`~pingrasp.scene.scene.PLACEMENT_CLEARANCE` (bisection on coal
+   until it clears it by :data:`~pingrasp.scene.closing.PLACEMENT_CLEARANCE` (bisection on coal
    distances), so no candidate is wasted; those that still cannot be closed are counted by reason.
 3. **Score** every closed grasp: closure verdict, margin and epsilon in one batch per contact count
    (:func:`~pingrasp.score_grasps`), epsilon with the torque scale of the object
@@ -45,7 +45,8 @@ from ..core.contact import Contact
 from ..core.grasp_batch import GraspBatch
 from ..core.scaling import object_torque_scale
 from ..errors import InvalidInputError, InvalidTypeError, PingraspError
-from ..scene.scene import HandGrasp, Scene, load_scene
+from ..scene.scene import Scene, load_scene
+from ..scene.state import HandGrasp
 
 if TYPE_CHECKING:
     from ..dynamics.hold import HoldResult
@@ -680,7 +681,7 @@ def random_grasps(scene: Scene, n: int, *, seed: int = 0, mu: float = 0.5) -> li
         mu: friction coefficient of the contacts made [-].
 
     Returns:
-        The :class:`~pingrasp.scene.scene.HandGrasp` of each pose that could be closed, object pose in q.
+        The :class:`~pingrasp.scene.state.HandGrasp` of each pose that could be closed, object pose in q.
     """
     if not isinstance(scene, Scene):
         raise InvalidTypeError("scene", "a Scene", scene)

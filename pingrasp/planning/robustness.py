@@ -16,7 +16,8 @@ from ..analysis.batch import score_grasps
 from ..analysis.robust import MAX_SAMPLES, RobustQuality, perturbed_object_poses
 from ..core.grasp_batch import GraspBatch
 from ..errors import InvalidInputError
-from ..scene.scene import HandGrasp, Scene
+from ..scene.scene import Scene
+from ..scene.state import HandGrasp
 
 __all__ = ["robust_quality_in_scene"]
 

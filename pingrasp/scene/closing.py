@@ -1,0 +1,489 @@
+"""Closing the hand (GraspIt!'s autoGrasp), the configurations around a grasp, and clearing the
+open hand off the object.
+
+:func:`close_hand` moves every finger along its synergy until its links touch (each contact by
+bisection of the step, so that nothing penetrates); :func:`grasp_stages` gives the pregrasp and
+the squeeze of a grasp (DexGraspBench's three configurations); :func:`backed_off` moves a free
+object back along the approach axis until the open hand clears it, and :func:`load_scene
+<pingrasp.load_scene>` places the object so by default. They are the methods
+:meth:`Scene.close_hand <pingrasp.Scene.close_hand>`, :meth:`Scene.grasp_stages
+<pingrasp.Scene.grasp_stages>` and :meth:`Scene.backed_off <pingrasp.Scene.backed_off>`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import coal
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .._validation import as_array, check_int, check_nonnegative, check_positive
+from ..core.contact import ContactModel
+from ..errors import InvalidInputError, ModelError
+from .hands import Hand, finger_sequence
+from .state import CONTACT_TOL, HandGrasp, SceneContacts, _Link
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+__all__ = [
+    "MAX_CONTACT_TOL",
+    "MIN_CONTACT_TOL",
+    "PLACEMENT_CLEARANCE",
+    "PREGRASP_DISTANCE",
+    "SQUEEZE_DEPTH",
+    "backed_off",
+    "clearing_offset",
+    "close_hand",
+    "grasp_stages",
+]
+
+
+#: pingrasp's rule for the configurations before and after a grasp (DexGraspBench's pregrasp and
+#: squeeze): at the pregrasp each touching finger is opened back along its synergy until every
+#: contact point of its links has retracted at least this far from the object, to first order [m].
+PREGRASP_DISTANCE = 0.01
+#: ... and at the squeeze each touching link is driven this far into the object, to first order,
+#: by the least-norm motion of its finger's closing joints: the controller then presses [m].
+SQUEEZE_DEPTH = 0.005
+
+#: The range of ``close_hand``'s contact tolerance [m].
+MIN_CONTACT_TOL, MAX_CONTACT_TOL = 1e-7, 1e-2
+
+
+#: The default placement leaves at least this gap between the open hand and the object [m].
+PLACEMENT_CLEARANCE = 2e-3
+
+
+#: Where a hand holds a shipped object (in the hand's root frame), when it differs from the hand's
+#: default: the three-finger hand holds the bottle 2 cm along x, so that the fingers meet its body;
+#: the Allegro holds the sphere a little farther out and higher.
+_OBJECT_OFFSETS = {
+    ("three_finger", "bottle"): np.array([0.02, 0.0, 0.0]),
+    ("allegro", "sphere"): np.array([0.015, 0.0, 0.015]),
+    ("allegro", "box"): np.array([-0.005, 0.0, -0.005]),
+}
+
+
+@dataclass(frozen=True)
+class _Probed:
+    """What closing the hand reads at one configuration: the moving links' and watched finger
+    pairs' distances, each exact at or below the probe's threshold (else a lower bound above it)."""
+
+    q: np.ndarray
+    links: dict[str, float]
+    pairs: dict[int, float]
+
+
+class _Probe:
+    """Distances for :meth:`Scene.close_hand` without a full :class:`SceneState`: one Pinocchio
+    data reused, only the pairs asked for, and the object's convex hull as a cheap lower bound
+    (a point outside the hull is at least as far from the object), so that the exact mesh query
+    runs only for links within ``threshold`` of the hull. Every comparison the closing makes with
+    a value at most ``threshold`` sees the exact distance: the closing is the same, only faster."""
+
+    def __init__(self, scene: Scene, threshold: float) -> None:
+        self.scene, self.threshold = scene, threshold
+        self.data = scene.model.createData()
+        self.geometry_data = pin.GeometryData(scene.collision_model)
+        self.request = coal.DistanceRequest()
+        self.hull = scene._object_hull
+
+    def __call__(self, q: np.ndarray, links: list[_Link], pairs: list[int]) -> _Probed:
+        scene, data, gdata = self.scene, self.data, self.geometry_data
+        cm = scene.collision_model
+        pin.framesForwardKinematics(scene.model, data, q)
+        pin.updateGeometryPlacements(scene.model, data, cm, gdata)
+        found: dict[str, float] = {}
+        if self.hull is not None:
+            wMo = gdata.oMg[scene._object_geom]
+            target = coal.Transform3s(wMo.rotation, wMo.translation)
+        for link in links:
+            if self.hull is not None:
+                wMl = gdata.oMg[link.geometry]
+                bound = coal.distance(
+                    cm.geometryObjects[link.geometry].geometry,
+                    coal.Transform3s(wMl.rotation, wMl.translation),
+                    self.hull,
+                    target,
+                    self.request,
+                    coal.DistanceResult(),
+                )
+                if bound > self.threshold:
+                    found[link.name] = float(bound)
+                    continue
+            index = scene._object_pair[link.geometry]
+            pin.computeDistance(cm, gdata, index)
+            found[link.name] = float(gdata.distanceResults[index].min_distance)
+        between = {}
+        for index in pairs:
+            pin.computeDistance(cm, gdata, index)
+            between[index] = float(gdata.distanceResults[index].min_distance)
+        return _Probed(q, found, between)
+
+
+def close_hand(
+    scene: Scene,
+    q_open: npt.ArrayLike | None = None,
+    *,
+    fingers: Sequence[str] | None = None,
+    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    mu: float = 0.5,
+    torsion_mu: float = 0.0,
+    tol: float = CONTACT_TOL,
+    steps: int = 64,
+) -> HandGrasp:
+    """Close the fingers along their synergies until they touch (GraspIt!'s autoGrasp).
+
+    All fingers move together, each joint as :math:`q_j \\leftarrow q_j + h\\,\\sigma_j`, with
+    h = 1/``steps`` of the finger's range. When a link comes within ``tol / 2`` of the object
+    (found by bisection of the step, so that nothing penetrates), the joints that move that link
+    (its own and those before it on the finger) stop; the joints beyond it keep closing, so the
+    proximal phalanx and the fingertip can both hold (a power grasp). A joint at its limit
+    stops; two fingers that meet stop the joints that move the meeting links. A finger ends
+    ``touched``, ``missed`` (its joints at their limits, nothing touched) or ``blocked`` (by
+    another finger), never in mid-air unreported.
+
+    Args:
+        q_open: the starting configuration (default :meth:`neutral`).
+        fingers: the fingers to close (default all); the others stay at ``q_open``.
+        model, mu, torsion_mu: the contact model of the contacts made.
+        tol: contact tolerance [m].
+        steps: steps over each finger's range (the bisection refines within a step).
+
+    Raises:
+        InvalidInputError: a finger already touches the object in ``q_open``.
+    """
+    q = scene.check_q(scene.neutral() if q_open is None else q_open).copy()
+    tol = check_positive(tol, "tol", "[m]")
+    if not MIN_CONTACT_TOL <= tol <= MAX_CONTACT_TOL:
+        raise InvalidInputError(
+            f"tol must be from {MIN_CONTACT_TOL:g} to {MAX_CONTACT_TOL:g} m, got {tol!r}: "
+            "below, coal's distances (about 1e-9 m on meshes) never come that close and no "
+            "finger would touch; above, fingers count as touching a centimetre away"
+        )
+    steps = check_int(steps, "steps", 2, 100_000)
+    chosen = finger_sequence(scene.hand, fingers)
+    start = scene._state(q)
+    for link in scene._links:
+        d = start.link_distances[link.name]
+        if link.finger in {f.name for f in chosen} and d <= tol:
+            raise InvalidInputError(
+                f"finger {link.finger} ({link.link}) already touches the object in q_open "
+                f"(distance {d:.3g} m); open the hand further or move the object"
+            )
+    low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
+    velocity = np.zeros(scene.model.nq)
+    for finger in chosen:
+        velocity[list(finger.q_indices)] = finger.synergy
+        # A common step for the finger: its slowest joint crosses its range in `steps` steps.
+        ranges = [
+            ((high[i] - low[i]) / abs(finger.synergy[k]))
+            for k, i in enumerate(finger.q_indices)
+            if finger.synergy[k] != 0 and np.isfinite(high[i] - low[i])
+        ]
+        span = min(ranges) if ranges else 1.0
+        velocity[list(finger.q_indices)] *= span / steps
+    active = velocity != 0.0
+    # Fingers already touching each other in q_open (adjacent phalanges) do not stop each other.
+    results = start.geometry_data.distanceResults
+    pairs = [
+        (pair, index)
+        for pair, index in zip(scene._finger_pairs, scene._finger_pair_index, strict=True)
+        if results[index].min_distance > tol / 2
+    ]
+    touched: set[str] = set()
+    blocked_by: dict[str, str] = {}
+    probe = _Probe(scene, tol)
+
+    def event(probed: _Probed, tol: float) -> bool:
+        """Whether a moving link is within tol/2 of the object, or two fingers of each other."""
+        return any(d <= tol / 2 for d in probed.links.values()) or any(
+            d <= tol / 2 for d in probed.pairs.values()
+        )
+
+    for _ in range(20 * steps):
+        if not active.any():
+            break
+        step = np.where(active, velocity, 0.0)
+        # Only links that still move can start a new touch.
+        closing = active.tolist()
+        moving = [
+            link for link in scene._links if any(closing[i] for i in scene._drives[link.name])
+        ]
+        names = {link.name for link in moving}
+        watched = [(p, i) for p, i in pairs if p[0].name in names or p[1].name in names]
+        indices = [i for _, i in watched]
+        state = probe(np.clip(q + step, low, high), moving, indices)
+        if event(state, tol):
+            t_low, t_high = 0.0, 1.0
+            for _ in range(50):
+                mid = 0.5 * (t_low + t_high)
+                trial = probe(np.clip(q + mid * step, low, high), moving, indices)
+                if event(trial, 0.0):  # something penetrates: back off
+                    t_high = mid
+                elif event(trial, tol):  # within tol/2, not penetrating
+                    state = trial
+                    break
+                else:
+                    t_low = mid
+            else:
+                state = probe(np.clip(q + t_low * step, low, high), moving, indices)
+        q = np.array(state.q)
+        # Joints at their limits stop.
+        at_limit = ((velocity > 0) & (q >= high - 1e-12)) | ((velocity < 0) & (q <= low + 1e-12))
+        active &= ~at_limit
+        # A link that touches the object stops the joints that move it (a link that does not
+        # move is where it was, already stopped or clear).
+        for link in moving:
+            if state.links[link.name] <= tol / 2 + 1e-12:
+                touched.add(link.finger)
+                _stop(scene, active, link)
+        for (a, b), index in watched:
+            if state.pairs[index] <= tol / 2 + 1e-12:
+                for x, y in ((a, b), (b, a)):
+                    _stop(scene, active, x)
+                    if x.finger not in touched:
+                        blocked_by.setdefault(x.finger, f"finger {y.finger}")
+    scene_contacts = scene.contacts(q, model=model, mu=mu, torsion_mu=torsion_mu, tol=tol)
+    pregrasp_q, squeeze_q = _stages(scene, start.q, q, scene_contacts)
+    status: dict[str, str] = {}
+    for finger in scene.hand.fingers:
+        if finger.name in set(scene_contacts.fingers):
+            status[finger.name] = "touched"
+        elif finger.name in blocked_by:
+            status[finger.name] = "blocked"
+        elif finger in chosen:
+            status[finger.name] = "missed"
+        else:
+            status[finger.name] = "not closed"
+    return HandGrasp(
+        q.copy(),
+        scene_contacts.contacts,
+        scene_contacts.fingers,
+        status,
+        {f: why for f, why in blocked_by.items() if status[f] == "blocked"},
+        tuple(f for f, s in status.items() if s == "missed"),
+        tuple(f for f, s in status.items() if s == "blocked"),
+        scene_contacts,
+        scene,
+        pregrasp_q,
+        squeeze_q,
+    )
+
+
+def grasp_stages(
+    scene: Scene,
+    q: npt.ArrayLike,
+    q_open: npt.ArrayLike | None = None,
+    *,
+    pregrasp_distance: float = PREGRASP_DISTANCE,
+    squeeze_depth: float = SQUEEZE_DEPTH,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The pregrasp and the squeeze around a grasp q (DexGraspBench's three configurations).
+
+    For each finger f with contacts c at q (inward normals :math:`n_c`, link Jacobians
+    :math:`J_c` at q, columns of f's joints), :math:`a_c = n_c^T J_c` is how fast contact c
+    moves into the object per unit joint motion:
+
+    - **pregrasp**: f's joints go back along its synergy :math:`\\sigma_f`,
+      :math:`q_f - s\\,\\sigma_f` with :math:`s = d_{pre} / \\min_c a_c \\sigma_f` (over the
+      contacts that closing moves inwards), so that every such contact retracts at least
+      ``pregrasp_distance`` (to first order); each joint stays between its value at
+      ``q_open`` and at q;
+    - **squeeze**: f's closing joints (:math:`\\sigma \\ne 0`) move by the least-norm
+      :math:`\\Delta q` with :math:`a_c \\Delta q = d_{sq}` for every contact of f (least
+      squares when they conflict), clipped to the joint limits: each touching link is driven
+      ``squeeze_depth`` into the object, which the fingers' position controller turns into a
+      grip (about stiffness times depth over the lever squared).
+
+    Fingers without contact, the joints that do not close and the object stay as at q.
+
+    Args:
+        q: the grasp (nq,) [rad, m].
+        q_open: the open hand (default :meth:`neutral`), the bound of the pregrasp's opening.
+        pregrasp_distance: [m]; squeeze_depth: [m] (defaults :data:`PREGRASP_DISTANCE`,
+            :data:`SQUEEZE_DEPTH`).
+
+    Returns:
+        ``(pregrasp_q, squeeze_q)``, each (nq,).
+    """
+    q = scene.check_q(q)
+    q_open = scene.check_q(scene.neutral() if q_open is None else q_open)
+    pregrasp_distance = check_nonnegative(pregrasp_distance, "pregrasp_distance", "[m]")
+    squeeze_depth = check_nonnegative(squeeze_depth, "squeeze_depth", "[m]")
+    contacts = scene.contacts(q, on_penetration="report")
+    return _stages(scene, q_open, q, contacts, pregrasp_distance, squeeze_depth)
+
+
+def _stages(
+    scene: Scene,
+    q_open: np.ndarray,
+    q: np.ndarray,
+    contacts: SceneContacts,
+    pregrasp_distance: float = PREGRASP_DISTANCE,
+    squeeze_depth: float = SQUEEZE_DEPTH,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`grasp_stages` on checked input, from the contacts at q."""
+    pregrasp, squeeze = np.array(q, dtype=float), np.array(q, dtype=float)
+    if not contacts.contacts:
+        return pregrasp, squeeze
+    state = scene._state(np.asarray(q, dtype=float))
+    low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
+    rows: dict[str, list[np.ndarray]] = {}
+    for name, joint, contact in zip(
+        contacts.fingers, contacts.joints, contacts.contacts, strict=True
+    ):
+        wMc = state.wMo * contact.oMc
+        J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
+        rows.setdefault(name, []).append(J_c[2])  # the link point's velocity along z = n
+    for finger in scene.hand.fingers:
+        if finger.name not in rows:
+            continue
+        qi = np.array(finger.q_indices)
+        vi = [scene.model.joints[j].idx_v for j in finger.joint_ids]
+        A = np.array(rows[finger.name])[:, vi]
+        rates = A @ finger.synergy
+        if (rates > 1e-9).any():
+            rate = float(rates[rates > 1e-9].min())
+            opened = q[qi] - (pregrasp_distance / rate) * finger.synergy
+            lo, hi = np.minimum(q_open[qi], q[qi]), np.maximum(q_open[qi], q[qi])
+            pregrasp[qi] = np.clip(opened, lo, hi)
+        closing = finger.synergy != 0.0
+        if closing.any():
+            dq = np.linalg.lstsq(A[:, closing], np.full(len(A), squeeze_depth), rcond=1e-6)[0]
+            moved = qi[closing]
+            squeeze[moved] = np.clip(q[moved] + dq, low[moved], high[moved])
+    return pregrasp, squeeze
+
+
+def _stop(scene: Scene, active: np.ndarray, link: _Link) -> None:
+    """Stop the joints of the link's finger up to and including the link's own joint."""
+    for index in scene._drives[link.name]:
+        active[index] = False
+
+
+def backed_off(
+    scene: Scene,
+    q: npt.ArrayLike,
+    *,
+    clearance: float = PLACEMENT_CLEARANCE,
+    axis: npt.ArrayLike | None = None,
+) -> np.ndarray:
+    """q with the free object moved back along ``axis`` (in the hand's root frame; default the
+    hand's approach axis, from the palm to its default object centre) until the hand at q clears
+    it by ``clearance``, the least such move to 0.1 mm (:func:`clearing_offset`: bisection on coal
+    distances); q itself when it already does.
+
+    Raises:
+        InvalidInputError: a fixed object, or a zero or non-finite axis.
+        ModelError: still touching 2 object diameters + 1 m away.
+    """
+    if not scene.free_object:
+        raise InvalidInputError("backed_off moves a free object: load_scene(free_object=True)")
+    clearance = check_nonnegative(clearance, "clearance", "[m]")
+    if axis is None:
+        axis = scene.hand.object_pose.translation
+    direction = as_array(axis, (3,), "axis")
+    norm = float(np.linalg.norm(direction))
+    if norm == 0.0:
+        raise InvalidInputError(f"axis must be a non-zero 3-vector, got {direction.tolist()}")
+    direction = direction / norm
+    state = scene.at(q)
+    placements = state.geometry_data.oMg
+    hand = [link.geometry for link in scene._links] + list(scene._palm)
+    wMs = pin.SE3(placements[scene._object_geom])
+    geometries = [scene.collision_model.geometryObjects[i].geometry for i in hand]
+    hand_shapes = _placed(geometries, [placements[i] for i in hand])
+
+    def gap(t: float) -> float:
+        moved = pin.SE3(wMs.rotation, wMs.translation + t * direction)
+        return _least_distance(hand_shapes, scene.object_shape, moved)
+
+    t = clearing_offset(gap, clearance, reach=4.0 * scene.object_radius + 1.0)
+    result = np.array(state.q)
+    result[-7:-4] += t * direction
+    return result
+
+
+def _default_pose(hand: Hand, name: str) -> pin.SE3:
+    offset = _OBJECT_OFFSETS.get((hand.name, name))
+    pose = pin.SE3(hand.object_pose)
+    if offset is not None:
+        pose.translation = pose.translation + offset
+    return pose
+
+
+def _placed(geometries: list[coal.CollisionGeometry], placements: list[pin.SE3]) -> list:
+    """Shapes with their coal transforms, for :func:`_least_distance`."""
+    return [
+        (g, coal.Transform3s(M.rotation, M.translation))
+        for g, M in zip(geometries, placements, strict=True)
+    ]
+
+
+def _least_distance(hand_shapes: list, shape: coal.CollisionGeometry, wMs: pin.SE3) -> float:
+    """The least signed distance from placed shapes (:func:`_placed`) to a shape at ``wMs``, by
+    coal [m]."""
+    target, request = coal.Transform3s(wMs.rotation, wMs.translation), coal.DistanceRequest()
+    return min(
+        float(coal.distance(g, T, shape, target, request, coal.DistanceResult()))
+        for g, T in hand_shapes
+    )
+
+
+def clearing_offset(
+    gap: Callable[[float], float], clearance: float, reach: float, tol: float = 1e-4
+) -> float:
+    """The least backing-off t >= 0 [m] (to ``tol``) at which ``gap(t) >= clearance``: 0 if it
+    already is, else doubling steps from 1 mm to a clear t, then bisection between the last
+    blocked and the first clear one (so ``gap`` is always clear at the t returned).
+
+    Raises:
+        ModelError: still blocked at ``reach`` [m].
+    """
+    if gap(0.0) >= clearance:
+        return 0.0
+    low, high = 0.0, 1e-3
+    while gap(high) < clearance:
+        low, high = high, 2.0 * high
+        if low > reach:
+            raise ModelError(
+                f"the object still touches the open hand {reach:.3g} m back along its approach "
+                "axis: is it larger than the hand, or the hand's open configuration closed?"
+            )
+    while high - low > tol:
+        middle = 0.5 * (low + high)
+        if gap(middle) >= clearance:
+            high = middle
+        else:
+            low = middle
+    return high
+
+
+def _default_placement(
+    hand: Hand, obj: str, shape: coal.CollisionGeometry, oMg: pin.SE3
+) -> pin.SE3:
+    """The hand's default object placement, backed off along its approach axis until the open
+    hand clears the object by :data:`PLACEMENT_CLEARANCE` (unchanged when it already does)."""
+    pose = _default_pose(hand, obj)
+    axis = hand.object_pose.translation / np.linalg.norm(hand.object_pose.translation)
+    data = hand.model.createData()
+    geometry_data = pin.GeometryData(hand.collision_model)
+    pin.framesForwardKinematics(hand.model, data, hand.q_open)
+    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, geometry_data)
+    geometries = [g.geometry for g in hand.collision_model.geometryObjects]
+    hand_shapes = _placed(geometries, list(geometry_data.oMg))  # the open hand, placed once
+
+    def gap(t: float) -> float:
+        moved = pin.SE3(pose.rotation, pose.translation + t * axis)
+        return _least_distance(hand_shapes, shape, moved * oMg)
+
+    shape.computeLocalAABB()
+    size = float(np.linalg.norm(np.asarray(shape.aabb_local.max_) - shape.aabb_local.min_))
+    t = clearing_offset(gap, PLACEMENT_CLEARANCE, reach=2.0 * size + 1.0)
+    return pin.SE3(pose.rotation, pose.translation + t * axis)
