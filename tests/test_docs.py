@@ -36,6 +36,7 @@ RENAMED = {
     "pingrasp.seed_grasps",
     "pingrasp.geometry.surfaces",
     "pingrasp.surfaces",
+    "pingrasp.scene.scene.backed_off",
 }
 
 
