@@ -64,7 +64,7 @@ def critical_friction(contacts: list[pg.Contact]) -> float | None:
     """The friction coefficient at which the grasp's exact gauge is 1 (bisection), or None."""
 
     def gauge(mu: float) -> float:
-        tilted = [pg.Contact(c.oMc, c.model, mu) for c in contacts]
+        tilted = [pg.Contact(c.oMc, c.contact_model, mu) for c in contacts]
         return pg.force_closure(tilted, cone="exact", tol=1e-14).gauge
 
     low, high = 1e-3, 20.0
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> dict:
             mu = critical_friction(contacts)
             if mu is None:
                 continue
-            tilted = [pg.Contact(c.oMc, c.model, mu) for c in contacts]
+            tilted = [pg.Contact(c.oMc, c.contact_model, mu) for c in contacts]
             result, ms = timed(pg.force_closure, tilted, cone="exact")
             boundary_ms.append(ms)
             boundary_statuses.append(result.status)

@@ -28,7 +28,9 @@ def main(argv: list[str] | None = None) -> None:
     np.set_printoptions(precision=4, suppress=True, linewidth=120)
 
     try:
-        contacts = rectangle_contacts(args.l, ("left", "top", "right"), model="point_friction")
+        contacts = rectangle_contacts(
+            args.l, ("left", "top", "right"), contact_model="point_friction"
+        )
     except pg.PingraspError as exc:
         parser.error(str(exc))
     for i, contact in enumerate(contacts, start=1):
@@ -39,7 +41,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"G (point contacts with friction), shape {G.shape[0]} x {G.shape[1]}:\n{G + 0.0}\n")
     print(f"rank G = {np.linalg.matrix_rank(G)}")
 
-    four = rectangle_contacts(args.l, ("left", "top", "right", "bottom"), model="point_friction")
+    four = rectangle_contacts(
+        args.l, ("left", "top", "right", "bottom"), contact_model="point_friction"
+    )
     G4 = pg.grasp_map(four)
     print(f"With a fourth contact (bottom): G has shape {G4.shape[0]} x {G4.shape[1]}")
 

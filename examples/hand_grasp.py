@@ -35,7 +35,9 @@ def main(argv: list[str] | None = None) -> None:
     for name in args.objects:
         try:
             scene = pg.load_scene(name)
-            grasp = scene.close_hand(model=args.model, mu=args.mu, torsion_mu=args.torsion_mu)
+            grasp = scene.close_hand(
+                contact_model=args.model, mu=args.mu, torsion_mu=args.torsion_mu
+            )
         except pg.PingraspError as exc:
             parser.error(str(exc))
         print(

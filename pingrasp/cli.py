@@ -150,7 +150,7 @@ def analyze(
     *,
     pose: pin.SE3 | None = None,
     mu: float = 0.5,
-    model: str = "point_friction",
+    contact_model: str = "point_friction",
     progress: bool = False,
     total: int = 5,
     hand: str = "three_finger",
@@ -177,13 +177,13 @@ def analyze(
         density=density,
     )
     _progress(progress, 2, total, "closing the hand (coal distance queries)")
-    grasp = scene.close_hand(mu=mu, model=model, torsion_mu=torsion_mu)
+    grasp = scene.close_hand(mu=mu, contact_model=contact_model, torsion_mu=torsion_mu)
     stages = iter(range(3, total + 1))
     return analyze_grasp(
         scene,
         grasp,
         mu=mu,
-        model=model,
+        contact_model=contact_model,
         torsion_mu=torsion_mu,
         cone=cone,
         progress=lambda what: _progress(progress, next(stages), total, what),
@@ -273,7 +273,7 @@ def _cmd_analyze(args) -> int:
         args.object,
         pose=_pose(args.pose),
         mu=args.mu,
-        model=args.contact_model,
+        contact_model=args.contact_model,
         progress=not (args.json or args.quiet),
         hand=args.hand,
         torsion_mu=args.torsion_mu,
@@ -322,7 +322,7 @@ def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
             grasp_file.points[part.start : part.stop],
             grasp_file.normals[part.start : part.stop],
             mu=grasp_file.mu,
-            model=grasp_file.model,
+            contact_model=grasp_file.contact_model,
             torsion_mu=grasp_file.torsion_mu,
         )
         scores = score_grasps(

@@ -73,7 +73,7 @@ class GraspFile:
 
     Attributes:
         mu: friction coefficient [-].
-        model: the contact model of every contact.
+        contact_model: the contact model of every contact.
         torsion_mu: torsional friction coefficient [m].
         cone: ``"exact"`` (the Coulomb cones) or ``"pyramid"``; a file that gives ``cone_edges``
             and no ``cone`` means pyramids (what it was scored with before the exact cones
@@ -88,7 +88,7 @@ class GraspFile:
     """
 
     mu: float
-    model: ContactModel
+    contact_model: ContactModel
     torsion_mu: float
     cone: str
     cone_edges: int | None
@@ -385,7 +385,7 @@ def parse_grasp_document(document: object, where: str = "grasp file") -> GraspFi
     splits = np.cumsum(counts)[:-1]
     return GraspFile(
         mu=mu,
-        model=ContactModel.parse(document.get("model", "point_friction")),
+        contact_model=ContactModel.parse(document.get("model", "point_friction")),
         torsion_mu=torsion_mu,
         cone=cone,
         cone_edges=int(document.get("cone_edges", 8)) if cone == "pyramid" else None,
@@ -402,7 +402,7 @@ def grasp_document(
     normals: list[np.ndarray],
     *,
     mu: float,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone: str = "exact",
     cone_edges: int | None = None,
     torque_scale: float | None = None,
@@ -426,7 +426,7 @@ def grasp_document(
         grasps.append(grasp)
     document: dict = {
         "mu": float(mu),
-        "model": ContactModel.parse(model).value,
+        "model": ContactModel.parse(contact_model).value,
         "cone": cone,
     }
     if cone_edges is not None:

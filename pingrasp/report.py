@@ -62,7 +62,7 @@ class GraspReport:
         scene: the scene (hand and object).
         grasp: the closed grasp (configuration, contacts, which finger touches what).
         mu: the Coulomb friction coefficient the grasp was closed with [-].
-        model: its contact model.
+        contact_model: its contact model.
         torsion_mu: its torsional friction coefficient [m].
         cone: the friction cones of closure and epsilon, ``"exact"`` (the Coulomb cones) or
             ``"pyramid"`` (the inscribed 8-edge pyramids).
@@ -79,7 +79,7 @@ class GraspReport:
     scene: Scene
     grasp: HandGrasp
     mu: float
-    model: ContactModel
+    contact_model: ContactModel
     torsion_mu: float
     cone: str
     closure: ClosureResult | None
@@ -152,7 +152,7 @@ class GraspReport:
             "blocked": list(grasp.blocked),
             "mu": self.mu,
             "torsion_mu": self.torsion_mu,
-            "model": self.model.value,
+            "model": self.contact_model.value,
             "cone": self.cone,
         }
         if self.closure is None or self.epsilon is None or self.holding is None:
@@ -204,7 +204,7 @@ def analyze_grasp(
     grasp: HandGrasp,
     *,
     mu: float | None = None,
-    model: ContactModel | str | None = None,
+    contact_model: ContactModel | str | None = None,
     torsion_mu: float | None = None,
     cone: str = "exact",
     progress: Callable[[str], None] | None = None,
@@ -233,7 +233,9 @@ def analyze_grasp(
     settings = (
         check_friction(first.mu if mu is None and first else 0.5 if mu is None else mu, "mu"),
         ContactModel.parse(
-            (first.model if first else ContactModel.POINT_FRICTION) if model is None else model
+            (first.contact_model if first else ContactModel.POINT_FRICTION)
+            if contact_model is None
+            else contact_model
         ),
         check_nonnegative(
             (first.torsion_mu if first else 0.0) if torsion_mu is None else torsion_mu,
@@ -271,7 +273,7 @@ def _dynamics_check(
         # More contact constraints than the hand and object can move against: the contact forces
         # are statically indeterminate, and rigid contact dynamics has no unique solution.
         return DynamicsCheck(np.nan, np.nan, "statically indeterminate contacts")
-    if not all(c.model is ContactModel.POINT_FRICTION for c in grasp.contacts):
+    if not all(c.contact_model is ContactModel.POINT_FRICTION for c in grasp.contacts):
         return None
     tau = holding_torques(scene, grasp.q, grasp, holding.forces)
     still = pinocchio_contact_dynamics(scene, grasp.q, np.zeros(scene.model.nv), tau, grasp)

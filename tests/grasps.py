@@ -7,20 +7,22 @@ import numpy as np
 import pingrasp as pg
 
 
-def random_grasp(rng: np.random.Generator, n: int, model: str, mu: float = 0.5) -> list[pg.Contact]:
+def random_grasp(
+    rng: np.random.Generator, n: int, contact_model: str, mu: float = 0.5
+) -> list[pg.Contact]:
     points = rng.normal(size=(n, 3))
     points *= 0.05 / np.linalg.norm(points, axis=1, keepdims=True)
     normals = -points / 0.05 + 0.4 * rng.normal(size=(n, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     return [
-        pg.Contact.from_point_normal(p, m, model, mu, 0.002)
+        pg.Contact.from_point_normal(p, m, contact_model, mu, 0.002)
         for p, m in zip(points, normals, strict=True)
     ]
 
 
-def planar(points, normals, model="frictionless", mu=0.0):
+def planar(points, normals, contact_model="frictionless", mu=0.0):
     return [
-        pg.Contact.from_point_normal([*p, 0.0], [*n, 0.0], model, mu)
+        pg.Contact.from_point_normal([*p, 0.0], [*n, 0.0], contact_model, mu)
         for p, n in zip(points, normals, strict=True)
     ]
 

@@ -25,15 +25,15 @@ def candidates(seed: int, num: int, n: int, planar: bool = False):
     return points, normals
 
 
-def contacts_of(points, normals, model, mu, torsion_mu=0.0):
+def contacts_of(points, normals, contact_model, mu, torsion_mu=0.0):
     return [
-        pg.Contact.from_point_normal(p, n, model, mu, torsion_mu)
+        pg.Contact.from_point_normal(p, n, contact_model, mu, torsion_mu)
         for p, n in zip(points, normals, strict=True)
     ]
 
 
 @pytest.mark.parametrize(
-    ("model", "n", "planar"),
+    ("contact_model", "n", "planar"),
     [
         ("point_friction", 3, False),
         ("point_friction", 4, False),
@@ -45,13 +45,13 @@ def contacts_of(points, normals, model, mu, torsion_mu=0.0):
 )
 @pytest.mark.parametrize("solver", ["kernel", "proxsuite"])
 @pytest.mark.parametrize("cone", ["exact", "pyramid"])
-def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver, cone):
+def test_score_grasps_equals_single_grasp_functions(contact_model, n, planar, solver, cone):
     points, normals = candidates(n, 80, n, planar)
     scores = pg.score_grasps(
         points,
         normals,
         mu=0.5,
-        model=model,
+        contact_model=contact_model,
         cone=cone,
         torque_scale=20.0,
         torsion_mu=0.003,
@@ -61,7 +61,7 @@ def test_score_grasps_equals_single_grasp_functions(model, n, planar, solver, co
     settled = scores.settled_by_rank + scores.settled_by_certificate
     assert settled + scores.solved + scores.solved_by_kernel == 80
     for b in range(80):
-        contacts = contacts_of(points[b], normals[b], model, 0.5, 0.003)
+        contacts = contacts_of(points[b], normals[b], contact_model, 0.5, 0.003)
         # The single function with the other solver: kernel and proxsuite checked one by the other.
         other = "proxsuite" if solver == "kernel" else "kernel"
         single = pg.force_closure(contacts, cone=cone, planar=planar, solver=other)

@@ -60,20 +60,20 @@ def assert_strictly_inside(contacts: list[pg.Contact], forces: np.ndarray) -> No
     for c in contacts:
         f = forces[start : start + c.m]
         start += c.m
-        normal = f[0] if c.model is pg.ContactModel.FRICTIONLESS else f[2]
+        normal = f[0] if c.contact_model is pg.ContactModel.FRICTIONLESS else f[2]
         assert normal > 0
-        if c.model is not pg.ContactModel.FRICTIONLESS:
+        if c.contact_model is not pg.ContactModel.FRICTIONLESS:
             assert np.hypot(f[0], f[1]) < c.mu * normal
-        if c.model is pg.ContactModel.SOFT_FINGER:
+        if c.contact_model is pg.ContactModel.SOFT_FINGER:
             assert abs(f[3]) < c.torsion_mu * normal
 
 
-@pytest.mark.parametrize("model", ["frictionless", "point_friction", "soft_finger"])
-def test_verdicts_and_margins_match_linprog(model):
+@pytest.mark.parametrize("contact_model", ["frictionless", "point_friction", "soft_finger"])
+def test_verdicts_and_margins_match_linprog(contact_model):
     rng = np.random.default_rng(42)
     verdicts = []
     for _ in range(60):
-        contacts = random_grasp(rng, int(rng.integers(2, 9)), model)
+        contacts = random_grasp(rng, int(rng.integers(2, 9)), contact_model)
         result = pg.force_closure(contacts, cone="pyramid")
         W = pg.primitive_wrenches(contacts)
         verdicts.append(result.is_force_closure)
@@ -94,7 +94,7 @@ def test_verdicts_and_margins_match_linprog(model):
             assert (W.T @ u).min() >= -1e-7
             if result.status in ("not_force_closure", "degenerate"):
                 assert not balanceable(W, u)
-    assert any(verdicts) or model == "frictionless"
+    assert any(verdicts) or contact_model == "frictionless"
     assert not all(verdicts)
 
 
@@ -142,7 +142,9 @@ def test_gallery_rectangle_side_centres_cannot_resist_a_torque():
     # Every normal passes through the centre: no contact force has a moment about z, so a pure
     # torque tau_z is unresisted (the planar wrenches span only the force plane).
     result = pg.force_closure(
-        rectangle_contacts(L, ("left", "top", "right", "bottom"), model="frictionless", mu=0.0),
+        rectangle_contacts(
+            L, ("left", "top", "right", "bottom"), contact_model="frictionless", mu=0.0
+        ),
         planar=True,
     )
     assert not result.is_force_closure and result.status == "degenerate"
@@ -152,12 +154,12 @@ def test_gallery_rectangle_side_centres_cannot_resist_a_torque():
 def test_gallery_rectangle_two_opposite_fingers_cannot_resist_sideways_pull():
     # Left and right fingers push along x only: a force along y (and any torque) is unresisted.
     result = pg.force_closure(
-        rectangle_contacts(L, ("left", "right"), model="frictionless"), planar=True
+        rectangle_contacts(L, ("left", "right"), contact_model="frictionless"), planar=True
     )
     assert not result.is_force_closure
     u = result.unresisted_wrench
     W = pg.primitive_wrenches(
-        rectangle_contacts(L, ("left", "right"), model="frictionless"), planar=True
+        rectangle_contacts(L, ("left", "right"), contact_model="frictionless"), planar=True
     )
     assert abs(u[0]) < 1e-12 and not balanceable(W, u)
 
@@ -165,7 +167,7 @@ def test_gallery_rectangle_two_opposite_fingers_cannot_resist_sideways_pull():
 def test_gallery_rectangle_three_fingers_are_too_few_in_the_plane():
     # The planar wrench space is R^3, so frictionless closure needs 4 fingers (problem 4.4, n = 3).
     for sides in (("left", "top", "right"), ("left", "bottom", "top")):
-        contacts = rectangle_contacts(L, sides, model="frictionless")
+        contacts = rectangle_contacts(L, sides, contact_model="frictionless")
         assert not pg.force_closure(contacts, planar=True).is_force_closure
 
 
@@ -267,7 +269,7 @@ def test_exact_agrees_with_pyramid_away_from_the_boundary():
 @given(poses)
 def test_margin_is_invariant_under_change_of_object_frame(aMo):
     contacts = random_grasp(np.random.default_rng(3), 4, "point_friction")
-    moved = [pg.Contact(aMo * c.oMc, c.model, c.mu, c.torsion_mu) for c in contacts]
+    moved = [pg.Contact(aMo * c.oMc, c.contact_model, c.mu, c.torsion_mu) for c in contacts]
     a, b = pg.force_closure(contacts), pg.force_closure(moved)
     assert a.is_force_closure == b.is_force_closure
     assert a.margin == pytest.approx(b.margin, abs=1e-6)
@@ -277,7 +279,7 @@ def test_margin_is_invariant_under_change_of_object_frame(aMo):
 def test_margin_is_invariant_under_scaling_the_object(scale):
     contacts = random_grasp(np.random.default_rng(5), 4, "point_friction")
     scaled = [
-        pg.Contact(pin.SE3(c.oMc.rotation, scale * c.oMc.translation), c.model, c.mu)
+        pg.Contact(pin.SE3(c.oMc.rotation, scale * c.oMc.translation), c.contact_model, c.mu)
         for c in contacts
     ]
     assert pg.force_closure(scaled).margin == pytest.approx(

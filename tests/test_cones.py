@@ -27,7 +27,7 @@ def _cone_rows(contacts):
     rows, cones, start = [], [], 0
     size = sum(c.m for c in contacts)
     for c in contacts:
-        if c.model is pg.ContactModel.FRICTIONLESS:
+        if c.contact_model is pg.ContactModel.FRICTIONLESS:
             row = np.zeros((1, size))
             row[0, start] = -1.0
             rows.append(row)
@@ -39,7 +39,7 @@ def _cone_rows(contacts):
             row[2, start + 1] = -1.0
             rows.append(row)
             cones.append(clarabel.SecondOrderConeT(3))
-            if c.model is pg.ContactModel.SOFT_FINGER:
+            if c.contact_model is pg.ContactModel.SOFT_FINGER:
                 row = np.zeros((2, size))
                 row[:, start + 2] = -c.torsion_mu
                 row[0, start + 3], row[1, start + 3] = 1.0, -1.0
@@ -54,7 +54,7 @@ def _normal_rows(contacts):
     rows, start = [], 0
     for c in contacts:
         row = np.zeros(size)
-        row[start + (0 if c.model is pg.ContactModel.FRICTIONLESS else 2)] = 1.0
+        row[start + (0 if c.contact_model is pg.ContactModel.FRICTIONLESS else 2)] = 1.0
         rows.append(row)
         start += c.m
     return np.array(rows)
@@ -180,7 +180,7 @@ def test_internal_forces_balance_strictly_inside_the_exact_cones():
             start += c.m
             normal_total += block[2]
             assert np.hypot(block[0], block[1]) < c.mu * block[2]
-            if c.model is pg.ContactModel.SOFT_FINGER:
+            if c.contact_model is pg.ContactModel.SOFT_FINGER:
                 assert abs(block[3]) < c.torsion_mu * block[2]
         assert normal_total == pytest.approx(1.0, abs=1e-9)
     assert seen >= 5
@@ -292,7 +292,10 @@ def test_turning_contact_frames_about_their_normals_changes_nothing(angles, seed
     contacts = random_grasp(np.random.default_rng(seed), 4, "point_friction")
     turned = [
         pg.Contact(
-            c.oMc * pin.SE3(pin.utils.rotate("z", a), np.zeros(3)), c.model, c.mu, c.torsion_mu
+            c.oMc * pin.SE3(pin.utils.rotate("z", a), np.zeros(3)),
+            c.contact_model,
+            c.mu,
+            c.torsion_mu,
         )
         for c, a in zip(contacts, angles, strict=True)
     ]
@@ -394,7 +397,9 @@ def critical_friction(contacts, low=0.01, high=3.0):
     independent conic solver, to 1e-10), or None when they are force closure at no friction."""
 
     def gauge(mu):
-        return clarabel_gauge([pg.Contact(c.oMc, c.model, mu) for c in contacts], almost=True)
+        return clarabel_gauge(
+            [pg.Contact(c.oMc, c.contact_model, mu) for c in contacts], almost=True
+        )
 
     if not gauge(high) < 1.0 or gauge(low) < 1.0:
         return None
@@ -430,7 +435,7 @@ def test_ridges_of_the_boundary_are_decided_without_the_polytope(monkeypatch):
         if mu is None:
             continue
         for factor, expected in ((1.0, "boundary"), (0.999, "not_force_closure")):
-            on = [pg.Contact(c.oMc, c.model, mu * factor) for c in contacts]
+            on = [pg.Contact(c.oMc, c.contact_model, mu * factor) for c in contacts]
             ridges.clear()
             expanded.clear()
             result = pg.force_closure(on, cone="exact")
@@ -460,7 +465,9 @@ def test_a_looser_gap_keeps_epsilon_certified_and_the_verdicts_unchanged():
     rng2 = np.random.default_rng(10)
     measured = 0
     for contacts in grasps:
-        contacts = [pg.Contact(c.oMc, c.model, float(rng2.uniform(0.2, 1.0))) for c in contacts]
+        contacts = [
+            pg.Contact(c.oMc, c.contact_model, float(rng2.uniform(0.2, 1.0))) for c in contacts
+        ]
         loose = pg.ferrari_canny(contacts, cone="exact", rel_gap=1e-4)
         closure = pg.force_closure(contacts, cone="exact")
         assert (loose.epsilon > 0.0) == closure.is_force_closure

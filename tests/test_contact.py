@@ -36,7 +36,7 @@ def test_wrench_bases_are_the_seed_matrices():
 
 
 @pytest.mark.parametrize(
-    ("name", "model"),
+    ("name", "contact_model"),
     [
         ("frictionless", FRICTIONLESS),
         ("POINT_FRICTION", POINT),
@@ -45,8 +45,8 @@ def test_wrench_bases_are_the_seed_matrices():
         (SOFT, SOFT),
     ],
 )
-def test_contact_model_parse(name, model):
-    assert ContactModel.parse(name) is model
+def test_contact_model_parse(name, contact_model):
+    assert ContactModel.parse(name) is contact_model
 
 
 @pytest.mark.parametrize("bad", ["sticky", "", 3, None])
@@ -172,7 +172,7 @@ def test_contact_is_frozen_copies_its_pose_and_compares_by_value():
     same = pg.Contact.from_point_normal([1.0, 2.0, 3.0], [0, 0, 1.0], POINT, 0.5)
     assert c == same and hash(c) == hash(same)
     assert c != pg.Contact.from_point_normal([1.0, 2.0, 3.0], [0, 0, 1.0], POINT, 0.6)
-    assert c.model is POINT and c.m == 3
+    assert c.contact_model is POINT and c.m == 3
     np.testing.assert_array_equal(c.normal, [0, 0, 1.0])
     assert c.contains([0.1, 0.1, 1.0]) and not c.contains([1.0, 0.0, 1.0])
 
@@ -186,13 +186,13 @@ def test_contact_is_frozen_copies_its_pose_and_compares_by_value():
         ({"mu": "0.5"}, pg.InvalidFrictionError),
         ({"mu": True}, pg.InvalidFrictionError),
         ({"torsion_mu": -1e-3}, pg.InvalidFrictionError),
-        ({"model": "velcro"}, pg.UnknownContactModelError),
+        ({"contact_model": "velcro"}, pg.UnknownContactModelError),
         ({"oMc": np.eye(4)}, pg.InvalidTypeError),
         ({"oMc": pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3))}, pg.InvalidPoseError),
     ],
 )
 def test_contact_rejects_bad_input(kwargs, error):
-    args = {"oMc": pin.SE3.Identity(), "model": POINT, "mu": 0.5} | kwargs
+    args = {"oMc": pin.SE3.Identity(), "contact_model": POINT, "mu": 0.5} | kwargs
     with pytest.raises(error) as info:
         pg.Contact(**args)
     assert isinstance(info.value, pg.PingraspError)

@@ -25,7 +25,9 @@ def grasps():
             ("rectangle " + "-".join(sides), [c.point for c in cs], [c.normal for c in cs], 0.6)
         )
     for thetas in ((0.0, 2.1, 4.2), (0.3, 1.9, 3.5, 5.0)):
-        cs = pg.textbook.grasps.circle_contacts(0.04, thetas, model="point_friction", mu=0.5)
+        cs = pg.textbook.grasps.circle_contacts(
+            0.04, thetas, contact_model="point_friction", mu=0.5
+        )
         out.append((f"circle {thetas}", [c.point for c in cs], [c.normal for c in cs], 0.5))
     rng = np.random.default_rng(21)
     for i in range(8):
@@ -125,7 +127,7 @@ def test_dexgraspbench_q1_with_the_origin_in_the_hull(name, points, normals, mu)
 
 def test_conventions_through_ferrari_canny_and_their_differences():
     cs = pg.textbook.grasps.circle_contacts(
-        0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
+        0.04, (0.3, 1.9, 3.5, 5.0), contact_model="point_friction", mu=0.5
     )
     ours = pg.ferrari_canny(cs)
     assert ours.convention == "pingrasp" and ours.epsilon > 0
@@ -158,7 +160,7 @@ def test_score_grasps_with_a_convention_equals_single_calls():
             assert scores.epsilon[b] == single.epsilon
             assert scores.torque_scale[b] == single.torque_scale
     with pytest.raises(pg.InvalidInputError):
-        pg.score_grasps(points, normals, mu=0.5, convention="dexnet", model="soft_finger")
+        pg.score_grasps(points, normals, mu=0.5, convention="dexnet", contact_model="soft_finger")
 
 
 def test_scene_extent_feeds_the_peers_rules():
@@ -173,7 +175,7 @@ def test_scene_extent_feeds_the_peers_rules():
 
 def test_graspit_volume_is_qhulls_volume_of_its_wrenches():
     cs = pg.textbook.grasps.circle_contacts(
-        0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
+        0.04, (0.3, 1.9, 3.5, 5.0), contact_model="point_friction", mu=0.5
     )
     W = np.array(
         [

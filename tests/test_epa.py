@@ -39,10 +39,10 @@ def wrenches(contacts, edges=8, scale=20.0, planar=False):
     return W
 
 
-def closure_grasps(rng, n, count, model="point_friction", mu=0.5, edges=8):
+def closure_grasps(rng, n, count, contact_model="point_friction", mu=0.5, edges=8):
     found = []
     while len(found) < count:
-        contacts = random_grasp(rng, n, model, mu)
+        contacts = random_grasp(rng, n, contact_model, mu)
         if pg.force_closure(contacts, cone="pyramid", cone_edges=edges).is_force_closure:
             found.append(contacts)
     return found
@@ -56,10 +56,10 @@ def epa(points, groups=0, certify=True):
 
 
 @pytest.mark.parametrize("n", [3, 4, 5])
-@pytest.mark.parametrize("model", ["point_friction", "soft_finger"])
-def test_l1_equals_default_qhull(n, model):
+@pytest.mark.parametrize("contact_model", ["point_friction", "soft_finger"])
+def test_l1_equals_default_qhull(n, contact_model):
     rng = np.random.default_rng(n)
-    for contacts in closure_grasps(rng, n, 12, model):
+    for contacts in closure_grasps(rng, n, 12, contact_model):
         W = wrenches(contacts)
         eps, normal, facets, status = epa(W.T)
         assert status == _epa.OK
@@ -73,7 +73,7 @@ def test_l1_equals_default_qhull(n, model):
 def test_seed_grasps_and_planar_hulls_equal_qhull():
     cases = [(contacts, True) for _, contacts, _ in planar_gallery()] + [
         (rectangle_contacts(0.1, ("left", "top", "right", "bottom"), mu=0.3), False),
-        (circle_contacts(0.05, [0.0, 2.1, 4.2], model="point_friction", mu=0.5), False),
+        (circle_contacts(0.05, [0.0, 2.1, 4.2], contact_model="point_friction", mu=0.5), False),
         (box_seven_contacts(), False),
         (box_seven_contacts() + random_grasp(np.random.default_rng(1), 1, "point_friction"), False),
     ]

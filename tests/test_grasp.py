@@ -62,14 +62,14 @@ LENGTHS = [0.05, 0.1, 1.0, 3.7]
 
 @pytest.mark.parametrize("l", LENGTHS)
 def test_rectangle_adjoints(l):  # noqa: E741
-    contacts = rectangle_contacts(l, model="point_friction", mu=0.5)
+    contacts = rectangle_contacts(l, contact_model="point_friction", mu=0.5)
     for contact, by_hand in zip(contacts, rectangle_adjoints_by_hand(l), strict=True):
         np.testing.assert_allclose(pg.wrench_transform(contact.oMc), by_hand, atol=1e-15)
 
 
 @pytest.mark.parametrize("l", LENGTHS)
 def test_rectangle_grasp_map_point_friction(l):  # noqa: E741
-    G = pg.grasp_map(rectangle_contacts(l, model="point_friction", mu=0.5))
+    G = pg.grasp_map(rectangle_contacts(l, contact_model="point_friction", mu=0.5))
     expected = np.hstack([ad[:, :3] for ad in rectangle_adjoints_by_hand(l)])
     assert G.shape == (6, 9)
     np.testing.assert_allclose(G, expected, atol=1e-15)
@@ -153,7 +153,7 @@ def test_grasp_map_equals_pinocchio_force_action_column_by_column(contacts):
 @given(grasps(), poses)
 def test_grasp_map_under_change_of_object_frame(contacts, aMo):
     """Re-expressing the contacts in frame a maps G to Ad^T_{g_ao^-1} G: the same wrenches."""
-    moved = [pg.Contact(aMo * c.oMc, c.model, c.mu, c.torsion_mu) for c in contacts]
+    moved = [pg.Contact(aMo * c.oMc, c.contact_model, c.mu, c.torsion_mu) for c in contacts]
     np.testing.assert_allclose(
         pg.grasp_map(moved), pg.wrench_transform(aMo) @ pg.grasp_map(contacts), atol=1e-9
     )

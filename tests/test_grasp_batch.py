@@ -12,7 +12,7 @@ from pingrasp.planning.sampling import surface_samples
 GRAVITY = [0.0, 0.0, -9.81, 0.0, 0.0, 0.0]
 
 
-def ragged_sets(count: int = 24, model: str = "point_friction", seed: int = 0):
+def ragged_sets(count: int = 24, contact_model: str = "point_friction", seed: int = 0):
     """Contact sets of 3, 4 and 5 contacts on the sphere, two mu values, and x axes that are not
     tangent_basis's (so a pyramid's orientation comes from the contact, not from a default)."""
     rng = np.random.default_rng(seed)
@@ -28,9 +28,9 @@ def ragged_sets(count: int = 24, model: str = "point_friction", seed: int = 0):
                 pg.Contact.from_point_normal(
                     points[i],
                     normals[i],
-                    model,
+                    contact_model,
                     mu,
-                    0.002 if model == "soft_finger" else 0.0,
+                    0.002 if contact_model == "soft_finger" else 0.0,
                     x_axis=hint,
                 )
             )
@@ -129,7 +129,7 @@ def test_what_a_batch_holds_cannot_be_given_twice_or_wrong():
     with pytest.raises(pg.InvalidInputError, match="GraspBatch and mu"):
         pg.score_grasps(batch, mu=0.5)
     with pytest.raises(pg.InvalidInputError, match="model, x_axes"):
-        pg.score_grasps(batch, model="soft_finger", x_axes=np.zeros((4, 3, 3)))
+        pg.score_grasps(batch, contact_model="soft_finger", x_axes=np.zeros((4, 3, 3)))
     with pytest.raises(pg.InvalidInputError, match="GraspBatch and mu"):
         pg.batch_optimal_contact_forces(batch, GRAVITY, mu=0.5)
     with pytest.raises(pg.InvalidInputError, match="needs external_wrenches"):
@@ -179,7 +179,9 @@ def test_a_batch_is_frozen_and_its_contacts_come_back():
     for k, contacts in enumerate(sets):
         again = batch.contacts(k)
         for a, b in zip(again, contacts, strict=True):
-            assert a.oMc.isApprox(b.oMc, 1e-12) and a.mu == b.mu and a.model is b.model
+            assert (
+                a.oMc.isApprox(b.oMc, 1e-12) and a.mu == b.mu and a.contact_model is b.contact_model
+            )
     with pytest.raises(IndexError):
         batch.contacts(5)
     # The caller's arrays are neither frozen nor shared.

@@ -110,7 +110,7 @@ def _kkt_holds(G: np.ndarray, C: np.ndarray, F: np.ndarray, f: np.ndarray) -> bo
 
 
 @pytest.mark.parametrize(
-    ("model", "n", "planar"),
+    ("contact_model", "n", "planar"),
     [
         ("point_friction", 3, False),
         ("point_friction", 4, False),
@@ -120,14 +120,14 @@ def _kkt_holds(G: np.ndarray, C: np.ndarray, F: np.ndarray, f: np.ndarray) -> bo
         ("point_friction", 3, True),
     ],
 )
-def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar):
+def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(contact_model, n, planar):
     points, normals = random_batch(n, 120, 30 + n)
     if planar:
         points[..., 2] = 0.0
         normals[..., 2] = 0.0
         normals /= np.linalg.norm(normals, axis=2, keepdims=True)
     wrench = np.array([0.3, -0.2, -1.0] if planar else [0.3, -0.2, -1.0, 0.01, 0.02, -0.01])
-    options = dict(mu=0.5, model=model, torsion_mu=0.01, planar=planar)
+    options = dict(mu=0.5, contact_model=contact_model, torsion_mu=0.01, planar=planar)
     kernel = pg.batch_optimal_contact_forces(points, normals, wrench, **options)
     record = pg.batch_optimal_contact_forces(points, normals, wrench, solver="proxsuite", **options)
     active_set = pg.batch_optimal_contact_forces(points, normals, wrench, solver="daqp", **options)
@@ -137,10 +137,10 @@ def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar
     assert len(feasible) > 10 and (kernel.solver_status[feasible] == "KERNEL_OPTIMAL").all()
     np.testing.assert_allclose(kernel.norm[feasible], active_set.norm[feasible], rtol=1e-7)
     np.testing.assert_allclose(kernel.norm[feasible], record.norm[feasible], rtol=1e-5)
-    G = batch_grasp_map(points, normals, model, planar=planar)
+    G = batch_grasp_map(points, normals, contact_model, planar=planar)
     for b in feasible[:40]:
         contacts = [
-            pg.Contact.from_point_normal(p, v, model, 0.5, 0.01)
+            pg.Contact.from_point_normal(p, v, contact_model, 0.5, 0.01)
             for p, v in zip(points[b], normals[b], strict=True)
         ]
         C = pg.analysis._force_qp.block_halfspaces(contacts, 8, planar)
@@ -152,7 +152,7 @@ def test_kernel_forces_equal_proxsuite_and_daqp_and_satisfy_kkt(model, n, planar
     # solver of record, to its accuracy (about 1e-6 on these degenerate active sets).
     assert (kernel.solver_status[infeasible] == "KERNEL_CERTIFICATE").mean() >= 0.9
     _, W = batch_primitive_wrenches(
-        points, normals, mu=0.5, model=model, torsion_mu=0.01, planar=planar
+        points, normals, mu=0.5, contact_model=contact_model, torsion_mu=0.01, planar=planar
     )
     for b in infeasible:
         centre, scale = conditioning(points[b])

@@ -184,7 +184,7 @@ def conditioned(item):
 def test_the_force_closure_verdict_is_the_ladder_s_for_every_cone_model():
     """The public function over the seed's 4-contact circle grasp: force closure by the ladder."""
     contacts = pg.textbook.grasps.circle_contacts(
-        0.04, (0.3, 1.9, 3.5, 5.0), model="point_friction", mu=0.5
+        0.04, (0.3, 1.9, 3.5, 5.0), contact_model="point_friction", mu=0.5
     )
     result = pg.force_closure(contacts, cone="pyramid")
     W, _ = wrench_set(contacts, 8, False, False)

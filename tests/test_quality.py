@@ -116,7 +116,7 @@ def test_epsilon_l1_random_grasps_against_radial_lps():
 def test_epsilon_is_invariant_under_rotating_the_object_frame(aMo):
     contacts = tilted_tripod(0.05, 0.5)
     rotation = pin.SE3(aMo.rotation, np.zeros(3))
-    rotated = [pg.Contact(rotation * c.oMc, c.model, c.mu) for c in contacts]
+    rotated = [pg.Contact(rotation * c.oMc, c.contact_model, c.mu) for c in contacts]
     a = pg.ferrari_canny(contacts, cone="pyramid", torque_scale=20.0).epsilon
     b = pg.ferrari_canny(rotated, cone="pyramid", torque_scale=20.0).epsilon
     assert a == pytest.approx(b, rel=1e-7)
@@ -126,7 +126,7 @@ def test_epsilon_is_invariant_under_rotating_the_object_frame(aMo):
     "contacts",
     [
         circle_contacts(0.05, [0.0]),  # one contact
-        rectangle_contacts(0.1, ("left", "right"), model="frictionless"),  # rank deficient
+        rectangle_contacts(0.1, ("left", "right"), contact_model="frictionless"),  # rank deficient
         circle_contacts(0.05, [0.0, 2.0, 4.0]),  # frictionless disc: coplanar wrenches
         tilted_tripod(0.0, 0.0),  # no friction: the tripod cannot hold a torque
     ],
@@ -205,9 +205,9 @@ def gravity(mass: float) -> np.ndarray:
     return np.array([0.0, 0.0, -9.81 * mass, 0.0, 0.0, 0.0])
 
 
-@pytest.mark.parametrize("model", ["point_friction", "soft_finger"])
-def test_optimal_forces_hold_the_object_and_match_slsqp(model):
-    contacts = [pg.Contact(c.oMc, model, c.mu, 0.005) for c in tilted_tripod(0.0, 0.8)]
+@pytest.mark.parametrize("contact_model", ["point_friction", "soft_finger"])
+def test_optimal_forces_hold_the_object_and_match_slsqp(contact_model):
+    contacts = [pg.Contact(c.oMc, contact_model, c.mu, 0.005) for c in tilted_tripod(0.0, 0.8)]
     F = gravity(0.3)
     result = pg.optimal_contact_forces(contacts, F)
     assert result.feasible and result.certificate is None

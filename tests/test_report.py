@@ -24,7 +24,7 @@ def test_the_report_is_the_pipeline_run_step_by_step():
     assert report.epsilon.epsilon == pytest.approx(epsilon.epsilon, rel=1e-12)
     np.testing.assert_allclose(report.holding_forces, holding.forces, atol=1e-12)
     assert report.grasp_map_rank == np.linalg.matrix_rank(pg.grasp_map(grasp.contacts))
-    assert report.mu == 0.4 and report.model is pg.ContactModel.POINT_FRICTION
+    assert report.mu == 0.4 and report.contact_model is pg.ContactModel.POINT_FRICTION
     # The forces hold the object still in Pinocchio's contact dynamics.
     assert report.dynamics is not None and report.dynamics.skipped is None
     assert report.dynamics.max_acceleration < 1e-8

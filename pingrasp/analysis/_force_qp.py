@@ -39,7 +39,7 @@ __all__ = [
 
 
 def cone_halfspaces(
-    model: ContactModel,
+    contact_model: ContactModel,
     mu: float,
     num_edges: int,
     torsion_mu: float = 0.0,
@@ -61,7 +61,7 @@ def cone_halfspaces(
     - soft finger: those rows and :math:`\\gamma f_3 \\mp f_4 \\ge 0`; frictionless: :math:`f \\ge 0`.
 
     Args:
-        model: the contact model.
+        contact_model: the contact model.
         mu: Coulomb friction coefficient [-].
         num_edges: edges k of the pyramid (unused for the planar cone).
         torsion_mu: torsional friction coefficient [m] (soft finger).
@@ -71,21 +71,25 @@ def cone_halfspaces(
         Shape (r, m).
     """
     if tangent is None:
-        return _spatial_halfspaces(model, float(mu), int(num_edges), float(torsion_mu))
-    return _halfspaces(model, mu, num_edges, torsion_mu, tangent)
+        return _spatial_halfspaces(contact_model, float(mu), int(num_edges), float(torsion_mu))
+    return _halfspaces(contact_model, mu, num_edges, torsion_mu, tangent)
 
 
 @functools.lru_cache(maxsize=256)
-def _spatial_halfspaces(model: ContactModel, mu: float, num_edges: int, torsion_mu: float):
-    rows = _halfspaces(model, mu, num_edges, torsion_mu, None)
+def _spatial_halfspaces(contact_model: ContactModel, mu: float, num_edges: int, torsion_mu: float):
+    rows = _halfspaces(contact_model, mu, num_edges, torsion_mu, None)
     rows.flags.writeable = False  # shared by every caller
     return rows
 
 
 def _halfspaces(
-    model: ContactModel, mu: float, num_edges: int, torsion_mu: float, tangent: np.ndarray | None
+    contact_model: ContactModel,
+    mu: float,
+    num_edges: int,
+    torsion_mu: float,
+    tangent: np.ndarray | None,
 ) -> np.ndarray:
-    if model is ContactModel.FRICTIONLESS:
+    if contact_model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
     e3 = np.array([0.0, 0.0, 1.0])
     if tangent is None:
@@ -103,7 +107,7 @@ def _halfspaces(
     if mu == 0.0:
         rows = np.vstack([rows, e3])
     rows /= np.linalg.norm(rows, axis=1, keepdims=True)
-    if model is ContactModel.POINT_FRICTION:
+    if contact_model is ContactModel.POINT_FRICTION:
         return rows
     rows = np.hstack([rows, np.zeros((rows.shape[0], 1))])
     torsion = np.array([[0.0, 0.0, torsion_mu, -1.0], [0.0, 0.0, torsion_mu, 1.0]])
@@ -312,7 +316,7 @@ def block_halfspaces(contacts: Sequence[Contact], cone_edges: int, planar: bool)
     return block_diag(
         [
             cone_halfspaces(
-                c.model,
+                c.contact_model,
                 c.mu,
                 cone_edges,
                 c.torsion_mu,

@@ -80,7 +80,7 @@ def check_cone(cone: object, cone_edges: object, planar: bool) -> tuple[str, int
     return str(cone), edges
 
 
-def planar_edges(rotations: np.ndarray, model: ContactModel, mu: float) -> np.ndarray:
+def planar_edges(rotations: np.ndarray, contact_model: ContactModel, mu: float) -> np.ndarray:
     """Edges of the exact planar friction cone, in contact-frame coordinates, for unit normal force.
 
     In a planar grasp the in-plane tangent of a contact with inward normal n is
@@ -91,18 +91,18 @@ def planar_edges(rotations: np.ndarray, model: ContactModel, mu: float) -> np.nd
 
     Args:
         rotations: contact-frame rotations, shape (..., 3, 3).
-        model: the contact model (all contacts alike).
+        contact_model: the contact model (all contacts alike).
         mu: Coulomb friction coefficient [-].
 
     Returns:
         Shape (..., m, 2), the edges as columns (FRICTIONLESS: (..., 1, 1), the normal force).
     """
     shape = rotations.shape[:-2]
-    if model is ContactModel.FRICTIONLESS:
+    if contact_model is ContactModel.FRICTIONLESS:
         return np.ones((*shape, 1, 1))
-    tangent = np.zeros((*shape, model.m))
+    tangent = np.zeros((*shape, contact_model.m))
     tangent[..., :3] = planar_tangents(rotations)
-    base = np.zeros((*shape, model.m))
+    base = np.zeros((*shape, contact_model.m))
     base[..., 2] = 1.0
     return np.stack([base + mu * tangent, base - mu * tangent], axis=-1)
 
@@ -121,9 +121,9 @@ def contact_edges(
     """Edges of the contact's (polyhedral or planar) friction cone in contact coordinates, (m, k_i)."""
     if not planar:
         return friction_cone_edges(
-            contact.model, contact.mu, cone_edges, contact.torsion_mu, outer=outer
+            contact.contact_model, contact.mu, cone_edges, contact.torsion_mu, outer=outer
         )
-    return planar_edges(contact.oMc.rotation, contact.model, contact.mu)
+    return planar_edges(contact.oMc.rotation, contact.contact_model, contact.mu)
 
 
 def contact_edge_list(
@@ -136,7 +136,7 @@ def contact_edge_list(
     built: dict[tuple, np.ndarray] = {}
     edges = []
     for c in contacts:
-        key = (c.model._value_, c.mu, c.torsion_mu)  # (a str hashes faster than an Enum)
+        key = (c.contact_model._value_, c.mu, c.torsion_mu)  # (a str hashes faster than an Enum)
         if key not in built:
             built[key] = contact_edges(c, cone_edges, outer=outer)
         edges.append(built[key])

@@ -110,7 +110,7 @@ def batch_primitive_wrenches(
     inward_normals: npt.ArrayLike,
     *,
     mu: float | np.ndarray,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
@@ -124,13 +124,13 @@ def batch_primitive_wrenches(
     ``Contact.from_point_normal(points[b, i], inward_normals[b, i], model, mu, torsion_mu,
     x_axis=x_axes[b, i])``.
     """
-    model = ContactModel.parse(model)
+    contact_model = ContactModel.parse(contact_model)
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
-    G = batch_grasp_map(points, inward_normals, model, planar=planar, x_axes=x_axes)
+    G = batch_grasp_map(points, inward_normals, contact_model, planar=planar, x_axes=x_axes)
     num, d, _ = G.shape
-    n, m = np.asarray(points).shape[1], model.m
+    n, m = np.asarray(points).shape[1], contact_model.m
     per_grasp = np.ndim(mu) != 0
     if per_grasp:  # one mu per grasp (robust quality): the edges are affine in mu
         mus = as_float_array(mu, "mu")
@@ -143,18 +143,18 @@ def batch_primitive_wrenches(
     blocks = G.reshape(num, d, n, m)
     if not planar:
         if not per_grasp:
-            E = friction_cone_edges(model, value, cone_edges, torsion_mu)
+            E = friction_cone_edges(contact_model, value, cone_edges, torsion_mu)
             return G, (blocks @ E).reshape(num, d, n * E.shape[1])
-        E0 = friction_cone_edges(model, 0.0, cone_edges, torsion_mu)
-        E1 = friction_cone_edges(model, 1.0, cone_edges, torsion_mu) - E0
+        E0 = friction_cone_edges(contact_model, 0.0, cone_edges, torsion_mu)
+        E1 = friction_cone_edges(contact_model, 1.0, cone_edges, torsion_mu) - E0
         W = blocks @ E0 + mus[:, None, None, None] * (blocks @ E1)
         return G, W.reshape(num, d, n * E0.shape[1])
     rotations = batch_contact_rotations(np.asarray(inward_normals, dtype=np.float64), x_axes)
     if per_grasp:
-        E0 = planar_edges(rotations, model, 0.0)
-        E = E0 + mus[:, None, None, None] * (planar_edges(rotations, model, 1.0) - E0)
+        E0 = planar_edges(rotations, contact_model, 0.0)
+        E = E0 + mus[:, None, None, None] * (planar_edges(rotations, contact_model, 1.0) - E0)
     else:
-        E = planar_edges(rotations, model, value)
+        E = planar_edges(rotations, contact_model, value)
     return G, np.einsum("bdnm,bnmk->bdnk", blocks, E).reshape(num, d, n * E.shape[-1])
 
 
@@ -247,7 +247,7 @@ def _score_chunk(
     inward_normals: np.ndarray,
     *,
     mu: float | np.ndarray,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone: str = "exact",
     cone_edges: int | None = None,
     torque_scale: float | np.ndarray | str = TORQUE_SCALE_RULE,
@@ -269,7 +269,7 @@ def _score_chunk(
         points: contact points in the object frame, shape (B, n, 3) [m].
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         mu: Coulomb friction coefficient [-], or one per grasp (B,).
-        model: the contact model of every contact.
+        contact_model: the contact model of every contact.
         cone: ``"exact"`` (the default): closure, margin and epsilon for the Coulomb (and
             soft-finger) cones themselves, as :func:`~pingrasp.force_closure` and
             :func:`~pingrasp.ferrari_canny` give them (:func:`_exact_chunk`); ``"pyramid"``: for
@@ -312,13 +312,13 @@ def _score_chunk(
     planar = check_bool(planar, "planar")
     cone, cone_edges = check_cone(cone, cone_edges, planar)
     rel_gap = check_rel_gap(rel_gap)
-    model = ContactModel.parse(model)
-    if cone == "exact" and not planar and model is not ContactModel.FRICTIONLESS:
+    contact_model = ContactModel.parse(contact_model)
+    if cone == "exact" and not planar and contact_model is not ContactModel.FRICTIONLESS:
         return _exact_chunk(
             points,
             inward_normals,
             mu=mu,
-            model=model,
+            contact_model=contact_model,
             torque_scale=torque_scale,
             object_radius=object_radius,
             torsion_mu=torsion_mu,
@@ -334,7 +334,7 @@ def _score_chunk(
         points,
         inward_normals,
         mu=mu,
-        model=model,
+        contact_model=contact_model,
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,
         planar=planar,
@@ -387,7 +387,7 @@ def _exact_chunk(
     inward_normals: npt.ArrayLike,
     *,
     mu: float | np.ndarray,
-    model: ContactModel,
+    contact_model: ContactModel,
     torque_scale: float | np.ndarray | str,
     object_radius: float | None,
     torsion_mu: float,
@@ -424,7 +424,7 @@ def _exact_chunk(
         points,
         inward_normals,
         mu=mu,
-        model=model,
+        contact_model=contact_model,
         cone_edges=DEFAULT_CONE_EDGES,
         torsion_mu=torsion_mu,
     )
@@ -439,7 +439,7 @@ def _exact_chunk(
 
     # The closed-form bound of the pyramid separators, in the kernel's conditioned coordinates:
     # the exact ridge bracket's (pingrasp.analysis.cones.ray_bound) on every grasp at once.
-    tables = cone_tables(points, unit, mus, model, torsion_mu, centre, scale)
+    tables = cone_tables(points, unit, mus, contact_model, torsion_mu, centre, scale)
     middle = section_centres(tables).sum(axis=1) / n
     u = y / np.maximum(np.linalg.norm(y, axis=1, keepdims=True), np.finfo(float).tiny)
     t_high = ray_bound(tables, middle, u)
@@ -459,7 +459,9 @@ def _exact_chunk(
         """Grasp b's contacts, built once for its closure and its epsilon."""
         if b not in built:
             built[b] = [
-                Contact.from_point_normal(points[b, i], normals[b, i], model, mus[b], torsion_mu)
+                Contact.from_point_normal(
+                    points[b, i], normals[b, i], contact_model, mus[b], torsion_mu
+                )
                 for i in range(n)
             ]
         return built[b]
@@ -586,7 +588,7 @@ def _forces_chunk(
     external_wrenches: np.ndarray,
     *,
     mu: float,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
@@ -616,7 +618,7 @@ def _forces_chunk(
     """
     from ._nnls import INFEASIBLE, SOLVED, batch_min_norm_forces
 
-    model = ContactModel.parse(model)
+    contact_model = ContactModel.parse(contact_model)
     feasibility_tol = check_tolerance(feasibility_tol, "feasibility_tol")
     settings = check_settings(settings)
     if solver not in FORCE_SOLVERS:
@@ -625,7 +627,7 @@ def _forces_chunk(
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     cone_edges = check_edge_count(cone_edges)
     planar = check_bool(planar, "planar")
-    G = batch_grasp_map(points, inward_normals, model, planar=planar, x_axes=x_axes)
+    G = batch_grasp_map(points, inward_normals, contact_model, planar=planar, x_axes=x_axes)
     num, d, m = G.shape
     wrenches = as_array(
         external_wrenches, (None,) * np.ndim(external_wrenches), "external_wrenches"
@@ -637,7 +639,7 @@ def _forces_chunk(
     points = np.asarray(points, dtype=np.float64)
     n = points.shape[1]
     C_all, E_all = _batch_cones(
-        inward_normals, x_axes, model, mu, cone_edges, torsion_mu, planar, n
+        inward_normals, x_axes, contact_model, mu, cone_edges, torsion_mu, planar, n
     )
     centre, scale = conditioning(points)
     # Normalised as in the one-grasp function: in the original, then the conditioned coordinates.
@@ -791,7 +793,7 @@ def _solve_sym(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 def _batch_cones(
     inward_normals: np.ndarray,
     x_axes: np.ndarray | None,
-    model: ContactModel,
+    contact_model: ContactModel,
     mu: float,
     cone_edges: int,
     torsion_mu: float,
@@ -801,11 +803,11 @@ def _batch_cones(
     """Block-diagonal cone halfspaces C and edges E of each grasp (frames of batch_grasp_map)."""
     num = np.asarray(inward_normals).shape[0]
     if not planar:
-        pyramid = friction_cone_edges(model, mu, cone_edges, torsion_mu)
-        C = block_diag([cone_halfspaces(model, mu, cone_edges, torsion_mu)] * n)
+        pyramid = friction_cone_edges(contact_model, mu, cone_edges, torsion_mu)
+        C = block_diag([cone_halfspaces(contact_model, mu, cone_edges, torsion_mu)] * n)
         return [C] * num, [block_diag([pyramid] * n)] * num
     rotations = batch_contact_rotations(inward_normals, x_axes)
-    E = planar_edges(rotations, model, mu)
+    E = planar_edges(rotations, contact_model, mu)
     tangents = planar_tangents(rotations)
     halfspaces: list[np.ndarray] = []
     edges: list[np.ndarray] = []
@@ -813,7 +815,9 @@ def _batch_cones(
         halfspaces.append(
             block_diag(
                 [
-                    cone_halfspaces(model, mu, cone_edges, torsion_mu, tangent=tangents[b, i])
+                    cone_halfspaces(
+                        contact_model, mu, cone_edges, torsion_mu, tangent=tangents[b, i]
+                    )
                     for i in range(n)
                 ]
             )
@@ -854,7 +858,7 @@ def score_grasps(
     inward_normals: npt.ArrayLike | None = None,
     *,
     mu: float | npt.ArrayLike | None = None,
-    model: ContactModel | str | None = None,
+    contact_model: ContactModel | str | None = None,
     cone: str = "exact",
     cone_edges: int | None = None,
     torque_scale: float | npt.ArrayLike | str = TORQUE_SCALE_RULE,
@@ -888,7 +892,7 @@ def score_grasps(
             whose scores come back in its order.
         inward_normals: unit inward normals, shape (B, n, 3) [-].
         mu: Coulomb friction coefficient [-], or one per grasp (B,) (required).
-        model: the contact model (point contacts with friction by default).
+        contact_model: the contact model (point contacts with friction by default).
         torsion_mu: torsional friction of soft fingers [m] (0 by default).
         cone, cone_edges, torque_scale, object_radius: as in :func:`_score_chunk`, which
             scores each chunk (and so are ``planar``, ``norm``, ``margin``, ``epsilon``, ``tol``,
@@ -927,14 +931,18 @@ def score_grasps(
         "rel_gap": rel_gap,
     }
     if isinstance(points, GraspBatch):
-        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given: dict[str, object] = {
+            "inward_normals": inward_normals,
+            "mu": mu,
+            "contact_model": contact_model,
+        }
         given.update(torsion_mu=torsion_mu, x_axes=x_axes)
         refuse_given_twice("score_grasps", given)
         shared.update(executor=executor, chunk_size=chunk_size)
         return _score_batch(points, torque_scale, shared)
     options: dict[str, Any] = {
         **shared,
-        "model": ContactModel.POINT_FRICTION if model is None else model,
+        "contact_model": ContactModel.POINT_FRICTION if contact_model is None else contact_model,
         "torque_scale": torque_scale,
         "torsion_mu": 0.0 if torsion_mu is None else torsion_mu,
         "x_axes": x_axes,
@@ -1011,7 +1019,7 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
             group.points,
             group.inward_normals,
             mu=group.one_mu,
-            model=batch.model,
+            contact_model=batch.contact_model,
             torsion_mu=batch.torsion_mu,
             x_axes=group.x_axes,
             torque_scale=scale_of(group.index),
@@ -1036,7 +1044,7 @@ def _peer_scores(
     mu = options.get("mu")
     if np.ndim(mu) != 0 or options.get("planar") or options.get("norm", "L1") != "L1":
         raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon, one mu")
-    if ContactModel.parse(options.get("model", ContactModel.POINT_FRICTION)) is not (
+    if ContactModel.parse(options.get("contact_model", ContactModel.POINT_FRICTION)) is not (
         ContactModel.POINT_FRICTION
     ):
         raise InvalidInputError(f"the {convention} convention takes point contacts with friction")
@@ -1086,7 +1094,7 @@ def batch_optimal_contact_forces(
     external_wrenches: npt.ArrayLike | None = None,
     *,
     mu: float | None = None,
-    model: ContactModel | str | None = None,
+    contact_model: ContactModel | str | None = None,
     cone_edges: int = 8,
     torsion_mu: float | None = None,
     planar: bool = False,
@@ -1109,7 +1117,7 @@ def batch_optimal_contact_forces(
         external_wrenches: one external wrench per grasp, shape (B, 6) (or (B, 3) planar), or one
             wrench for all, shape (6,) [N, N m].
         mu: Coulomb friction coefficient [-] (required).
-        model: the contact model (point contacts with friction by default).
+        contact_model: the contact model (point contacts with friction by default).
         torsion_mu: torsional friction of soft fingers [m] (0 by default).
         cone_edges, planar, feasibility_tol, settings, x_axes, solver: as in
             :func:`_forces_chunk`, which solves each chunk.
@@ -1125,7 +1133,11 @@ def batch_optimal_contact_forces(
     if isinstance(points, GraspBatch):
         if external_wrenches is None:  # batch_optimal_contact_forces(batch, wrenches)
             inward_normals, external_wrenches = None, inward_normals
-        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given: dict[str, object] = {
+            "inward_normals": inward_normals,
+            "mu": mu,
+            "contact_model": contact_model,
+        }
         given.update(torsion_mu=torsion_mu, x_axes=x_axes)
         refuse_given_twice("batch_optimal_contact_forces", given)
         if external_wrenches is None:
@@ -1144,7 +1156,7 @@ def batch_optimal_contact_forces(
         raise InvalidInputError(
             "batch_optimal_contact_forces needs points, inward_normals and external_wrenches"
         )
-    model = ContactModel.POINT_FRICTION if model is None else model
+    contact_model = ContactModel.POINT_FRICTION if contact_model is None else contact_model
     torsion_mu = 0.0 if torsion_mu is None else torsion_mu
     if mu is None:
         raise InvalidInputError(
@@ -1152,7 +1164,7 @@ def batch_optimal_contact_forces(
         )
     options: dict[str, Any] = {
         "mu": mu,
-        "model": model,
+        "contact_model": contact_model,
         "cone_edges": cone_edges,
         "torsion_mu": torsion_mu,
         "planar": planar,
@@ -1199,7 +1211,7 @@ def _forces_batch(
             group.inward_normals,
             wrenches[group.index] if wrenches.ndim == 2 else wrenches,
             mu=float(group.mu[0]),
-            model=batch.model,
+            contact_model=batch.contact_model,
             torsion_mu=batch.torsion_mu,
             x_axes=group.x_axes,
             **options,

@@ -261,7 +261,7 @@ def force_closure(
     settings = check_settings(settings)
     solver = check_solver(solver)
     wrench_dim = 3 if planar else 6
-    frictional = any(c.model is not ContactModel.FRICTIONLESS for c in contacts)
+    frictional = any(c.contact_model is not ContactModel.FRICTIONLESS for c in contacts)
     if planar or cone == "pyramid" or not frictional:
         outcome, edges = _closure_with(contacts, cone_edges, planar, False, settings, tol, solver)
         label = "planar" if planar else ("exact" if cone == "exact" else "pyramid")

@@ -112,9 +112,9 @@ def cone_table(
         table[i, :3] = scale * (c.oMc.translation - centre)
         table[i, 3:6] = c.oMc.rotation[:, 2]
         table[i, 6] = 1.0
-        if c.model is not ContactModel.FRICTIONLESS:
+        if c.contact_model is not ContactModel.FRICTIONLESS:
             table[i, 7] = c.mu
-        if c.model is ContactModel.SOFT_FINGER:
+        if c.contact_model is ContactModel.SOFT_FINGER:
             table[i, 8] = scale * c.torsion_mu
     return table
 
@@ -123,7 +123,7 @@ def cone_tables(
     points: np.ndarray,
     normals: np.ndarray,
     mu: np.ndarray,
-    model: ContactModel,
+    contact_model: ContactModel,
     torsion_mu: float,
     centre: np.ndarray,
     scale: np.ndarray,
@@ -134,9 +134,9 @@ def cone_tables(
     tables[..., :3] = scale[:, None, None] * (points - centre[:, None, :])
     tables[..., 3:6] = normals
     tables[..., 6] = 1.0
-    if model is not ContactModel.FRICTIONLESS:
+    if contact_model is not ContactModel.FRICTIONLESS:
         tables[..., 7] = mu[:, None]
-    if model is ContactModel.SOFT_FINGER:
+    if contact_model is ContactModel.SOFT_FINGER:
         tables[..., 8] = (scale * torsion_mu)[:, None]
     return tables
 
@@ -553,8 +553,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _local(contact: Contact, force: np.ndarray, torsion: float) -> np.ndarray:
     """An object-frame contact force (and torsion [N m]) in the contact's coordinates (m,)."""
     local = contact.oMc.rotation.T @ force
-    if contact.model is ContactModel.FRICTIONLESS:
+    if contact.contact_model is ContactModel.FRICTIONLESS:
         return local[2:3]
-    if contact.model is ContactModel.POINT_FRICTION:
+    if contact.contact_model is ContactModel.POINT_FRICTION:
         return local
     return np.concatenate([local, [torsion]])

@@ -85,7 +85,7 @@ def _normal_rows(contacts: Sequence[Contact]) -> np.ndarray:
     rows = []
     for c in contacts:
         row = np.zeros(c.m)
-        row[0 if c.model is ContactModel.FRICTIONLESS else 2] = 1.0
+        row[0 if c.contact_model is ContactModel.FRICTIONLESS else 2] = 1.0
         rows.append(row)
     return np.concatenate(rows)
 

@@ -275,7 +275,7 @@ def _peer_ferrari_canny(
     if norm != "L1" or planar:
         raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon only")
     if len({c.mu for c in contacts}) != 1 or any(
-        c.model is not ContactModel.POINT_FRICTION for c in contacts
+        c.contact_model is not ContactModel.POINT_FRICTION for c in contacts
     ):
         raise InvalidInputError(
             f"the {convention} convention takes point contacts with friction, one mu for all "

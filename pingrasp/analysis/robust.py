@@ -163,7 +163,7 @@ def robust_quality(
     normal_sigma: float = 0.0,
     samples: int = 25,
     seed: int | None = None,
-    model: ContactModel | str | None = None,
+    contact_model: ContactModel | str | None = None,
     cone: str = "exact",
     cone_edges: int | None = None,
     torsion_mu: float | None = None,
@@ -192,7 +192,7 @@ def robust_quality(
             rotation [rad] (Dex-Net: 0.001).
         samples: perturbations per grasp, 1 to 10,000.
         seed: seed of the perturbations (``numpy.random.default_rng``); None for fresh entropy.
-        model, cone, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps` (the
+        contact_model, cone, cone_edges, torsion_mu, x_axes: as in :func:`~pingrasp.score_grasps` (the
             exact cones by default; ``cone="pyramid"`` is the fastest).
         torque_scale, object_radius: the torque-scale rule (:mod:`pingrasp.core.scaling`), applied to
             the unperturbed grasps.
@@ -204,7 +204,11 @@ def robust_quality(
         A :class:`RobustQuality`.
     """
     if isinstance(points, GraspBatch):
-        given: dict[str, object] = {"inward_normals": inward_normals, "mu": mu, "model": model}
+        given: dict[str, object] = {
+            "inward_normals": inward_normals,
+            "mu": mu,
+            "contact_model": contact_model,
+        }
         given.update(torsion_mu=torsion_mu, x_axes=x_axes)
         refuse_given_twice("robust_quality", given)
         return _robust_batch(
@@ -226,7 +230,7 @@ def robust_quality(
         )
     if mu is None:
         raise InvalidInputError("robust_quality needs mu, the nominal friction coefficient [-]")
-    model = ContactModel.POINT_FRICTION if model is None else model
+    contact_model = ContactModel.POINT_FRICTION if contact_model is None else contact_model
     torsion_mu = 0.0 if torsion_mu is None else torsion_mu
     points = as_array(points, (None, None, 3), "points")
     normals = as_array(inward_normals, points.shape, "inward_normals")
@@ -238,7 +242,7 @@ def robust_quality(
     samples = check_int(samples, "samples", 1, MAX_SAMPLES)
     scales = torque_scales(torque_scale, points, object_radius=object_radius)
     options: dict[str, Any] = dict(
-        model=model,
+        contact_model=contact_model,
         cone=cone,
         cone_edges=cone_edges,
         torsion_mu=torsion_mu,
@@ -305,7 +309,7 @@ def _robust_batch(
             group.points,
             group.inward_normals,
             mu=float(group.mu[0]),
-            model=batch.model,
+            contact_model=batch.contact_model,
             torsion_mu=batch.torsion_mu,
             x_axes=group.x_axes,
             torque_scale=scale_of(group.index),
@@ -368,7 +372,7 @@ def closure_tolerances(
     if isinstance(points, GraspBatch):
         given = {"inward_normals": inward_normals, "mu": mu, "x_axes": x_axes}
         refuse_given_twice("closure_tolerances", given)
-        if points.model is not ContactModel.POINT_FRICTION:
+        if points.contact_model is not ContactModel.POINT_FRICTION:
             raise InvalidInputError("closure_tolerances takes point contacts with friction")
         scale_of = split_per_grasp(torque_scale, points, "torque_scale")
         names = ("epsilon", "position", "rotation", "friction", "torque_scale")

@@ -109,12 +109,12 @@ _BASIS_ROWS = {
 }
 
 
-def basis_rows(model: ContactModel | str) -> tuple[int, ...]:
+def basis_rows(contact_model: ContactModel | str) -> tuple[int, ...]:
     """Rows of the wrench that the contact forces drive: ``B_c = I_6[:, basis_rows(model)]``."""
-    return _BASIS_ROWS[ContactModel.parse(model)]
+    return _BASIS_ROWS[ContactModel.parse(contact_model)]
 
 
-def wrench_basis(model: ContactModel | str) -> np.ndarray:
+def wrench_basis(contact_model: ContactModel | str) -> np.ndarray:
     """The wrench basis :math:`B_c` of a contact model, in the contact frame.
 
     .. math::
@@ -126,17 +126,17 @@ def wrench_basis(model: ContactModel | str) -> np.ndarray:
     (seed eq. 8 and 9; MLS eq. 5.7 for the soft finger).
 
     Args:
-        model: a :class:`ContactModel` or its name.
+        contact_model: a :class:`ContactModel` or its name.
 
     Returns:
         Array of shape (6, m).
     """
-    return np.eye(6)[:, list(basis_rows(model))]
+    return np.eye(6)[:, list(basis_rows(contact_model))]
 
 
 def in_friction_cone(
     f: np.ndarray,
-    model: ContactModel | str,
+    contact_model: ContactModel | str,
     mu: float,
     torsion_mu: float = 0.0,
     *,
@@ -152,7 +152,7 @@ def in_friction_cone(
 
     Args:
         f: contact force(s) in the contact frame, shape (m,) or (N, m) [N, N m].
-        model: the contact model.
+        contact_model: the contact model.
         mu: Coulomb friction coefficient :math:`\\mu` [-] (unused for FRICTIONLESS).
         torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
         tol: slack allowed on each inequality [N]: a force counts as inside when every
@@ -161,24 +161,24 @@ def in_friction_cone(
     Returns:
         A bool for shape (m,), a bool array of shape (N,) for shape (N, m).
     """
-    model = ContactModel.parse(model)
+    contact_model = ContactModel.parse(contact_model)
     mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
     tol = check_nonnegative(tol, "tol", "[N]")
     f = np.asarray(f, dtype=np.float64)
     single = f.ndim == 1
-    f = as_array(np.atleast_2d(f), (None, model.m), "f")
-    normal = f[:, 0] if model is ContactModel.FRICTIONLESS else f[:, 2]
+    f = as_array(np.atleast_2d(f), (None, contact_model.m), "f")
+    normal = f[:, 0] if contact_model is ContactModel.FRICTIONLESS else f[:, 2]
     inside = normal >= -tol
-    if model is not ContactModel.FRICTIONLESS:
+    if contact_model is not ContactModel.FRICTIONLESS:
         inside &= np.hypot(f[:, 0], f[:, 1]) <= mu * normal + tol
-    if model is ContactModel.SOFT_FINGER:
+    if contact_model is ContactModel.SOFT_FINGER:
         inside &= np.abs(f[:, 3]) <= torsion_mu * normal + tol
     return bool(inside[0]) if single else inside
 
 
 def friction_cone_edges(
-    model: ContactModel | str,
+    contact_model: ContactModel | str,
     mu: float,
     num_edges: int = 8,
     torsion_mu: float = 0.0,
@@ -201,7 +201,7 @@ def friction_cone_edges(
     :math:`[e_j; \\pm\\gamma]`. A frictionless contact has the single edge :math:`[1]`.
 
     Args:
-        model: the contact model.
+        contact_model: the contact model.
         mu: Coulomb friction coefficient :math:`\\mu` [-].
         num_edges: number of edges k of the friction pyramid (>= 3).
         torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
@@ -210,24 +210,24 @@ def friction_cone_edges(
     Returns:
         The edges, one per column, shape (m, k') with k' = 1, k or 2k.
     """
-    model = ContactModel.parse(model)
+    contact_model = ContactModel.parse(contact_model)
     mu = check_friction(mu, "mu")
     torsion_mu = check_friction(torsion_mu, "torsion_mu")
-    if model is ContactModel.FRICTIONLESS:
+    if contact_model is ContactModel.FRICTIONLESS:
         return np.ones((1, 1))
     num_edges = check_edge_count(num_edges, "num_edges")
-    return _pyramid(model, mu, num_edges, torsion_mu, bool(outer)).copy()
+    return _pyramid(contact_model, mu, num_edges, torsion_mu, bool(outer)).copy()
 
 
 @functools.lru_cache(maxsize=4096)
 def _pyramid(
-    model: ContactModel, mu: float, num_edges: int, torsion_mu: float, outer: bool
+    contact_model: ContactModel, mu: float, num_edges: int, torsion_mu: float, outer: bool
 ) -> np.ndarray:
     """The edges of :func:`friction_cone_edges` (validated arguments), computed once per set."""
     theta = 2.0 * np.pi * np.arange(num_edges) / num_edges
     radius = mu / np.cos(np.pi / num_edges) if outer else mu
     edges = np.stack([radius * np.cos(theta), radius * np.sin(theta), np.ones(num_edges)])
-    if model is ContactModel.POINT_FRICTION:
+    if contact_model is ContactModel.POINT_FRICTION:
         return edges
     torsion = np.full((1, num_edges), torsion_mu)
     return np.hstack([np.vstack([edges, torsion]), np.vstack([edges, -torsion])])
@@ -339,20 +339,20 @@ class Contact:
     Attributes:
         oMc: placement of the contact frame c in the object frame o (MLS :math:`g_{oc}`); its z axis
             is the inward surface normal. Stored as a copy.
-        model: the contact model (a :class:`ContactModel` or its name).
+        contact_model: the contact model (a :class:`ContactModel` or its name).
         mu: Coulomb friction coefficient :math:`\\mu` [-] (ignored by FRICTIONLESS).
         torsion_mu: torsional friction coefficient :math:`\\gamma` [m] (SOFT_FINGER only).
     """
 
     oMc: pin.SE3
-    model: ContactModel
+    contact_model: ContactModel
     mu: float
     torsion_mu: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "oMc", check_se3(self.oMc, "oMc"))
         check_points(self.oMc.translation, (3,), "oMc.translation")
-        object.__setattr__(self, "model", ContactModel.parse(self.model))
+        object.__setattr__(self, "contact_model", ContactModel.parse(self.contact_model))
         object.__setattr__(self, "mu", check_friction(self.mu, "mu"))
         object.__setattr__(self, "torsion_mu", check_friction(self.torsion_mu, "torsion_mu"))
 
@@ -361,7 +361,7 @@ class Contact:
         cls,
         point: npt.ArrayLike,
         inward_normal: npt.ArrayLike,
-        model: ContactModel | str,
+        contact_model: ContactModel | str,
         mu: float,
         torsion_mu: float = 0.0,
         *,
@@ -371,7 +371,7 @@ class Contact:
         # contact_frame checked the point and built a proper rotation: only the rest is checked.
         contact = object.__new__(cls)
         object.__setattr__(contact, "oMc", contact_frame(point, inward_normal, x_axis))
-        object.__setattr__(contact, "model", ContactModel.parse(model))
+        object.__setattr__(contact, "contact_model", ContactModel.parse(contact_model))
         object.__setattr__(contact, "mu", check_friction(mu, "mu"))
         object.__setattr__(contact, "torsion_mu", check_friction(torsion_mu, "torsion_mu"))
         return contact
@@ -389,20 +389,20 @@ class Contact:
     @property
     def m(self) -> int:
         """Number of contact-force components."""
-        return self.model.m
+        return self.contact_model.m
 
     def wrench_basis(self) -> np.ndarray:
         """The wrench basis :math:`B_c` of this contact's model, shape (6, m)."""
-        return wrench_basis(self.model)
+        return wrench_basis(self.contact_model)
 
     def contains(self, f: np.ndarray, *, tol: float = 0.0) -> bool | np.ndarray:
         """Whether contact force(s) ``f`` (shape (m,) or (N, m)) lie in this contact's friction cone."""
-        return in_friction_cone(f, self.model, self.mu, self.torsion_mu, tol=tol)
+        return in_friction_cone(f, self.contact_model, self.mu, self.torsion_mu, tol=tol)
 
     def _key(self) -> tuple:
         return (
             tuple(self.oMc.homogeneous.ravel().tolist()),
-            self.model,
+            self.contact_model,
             self.mu,
             self.torsion_mu,
         )
@@ -419,7 +419,7 @@ class Contact:
         p = np.array2string(self.point, precision=4, separator=", ")
         n = np.array2string(self.normal, precision=4, separator=", ")
         return (
-            f"Contact(point={p}, normal={n}, model={self.model.value}, mu={self.mu:g}, "
+            f"Contact(point={p}, normal={n}, contact_model={self.contact_model.value}, mu={self.mu:g}, "
             f"torsion_mu={self.torsion_mu:g})"
         )
 

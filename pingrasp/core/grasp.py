@@ -134,7 +134,7 @@ def grasp_map(contacts: Sequence[Contact]) -> np.ndarray:
     """
     contacts = check_contacts(contacts)
     return np.concatenate(
-        [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.model._value_]] for c in contacts], axis=1
+        [c.oMc.toDualActionMatrix()[:, _COLUMNS[c.contact_model._value_]] for c in contacts], axis=1
     )
 
 
@@ -170,7 +170,7 @@ def planar_grasp_map(contacts: Sequence[Contact], *, tol: float = PLANAR_TOL) ->
 def batch_grasp_map(
     points: npt.ArrayLike,
     inward_normals: npt.ArrayLike,
-    model: ContactModel | str | Sequence[ContactModel | str],
+    contact_model: ContactModel | str | Sequence[ContactModel | str],
     *,
     planar: bool = False,
     tol: float = PLANAR_TOL,
@@ -197,7 +197,7 @@ def batch_grasp_map(
     Args:
         points: contact points in the object frame, shape (B, n, 3) [m].
         inward_normals: unit inward normals, shape (B, n, 3) [-].
-        model: one contact model for every contact, or a sequence of n models (one per contact index,
+        contact_model: one contact model for every contact, or a sequence of n models (one per contact index,
             the same in every grasp).
         planar: keep only rows :data:`PLANAR_ROWS` (the contacts must then be planar).
         tol: planarity tolerance, as in :func:`planar_grasp_map`.
@@ -215,10 +215,10 @@ def batch_grasp_map(
     num_grasps, num_contacts, _ = points.shape
     if num_contacts == 0:
         raise EmptyGraspError("the grasps have no contacts (points has shape (B, 0, 3))")
-    if isinstance(model, ContactModel | str):
-        models = [ContactModel.parse(model)] * num_contacts
+    if isinstance(contact_model, ContactModel | str):
+        models = [ContactModel.parse(contact_model)] * num_contacts
     else:
-        models = [ContactModel.parse(m) for m in model]
+        models = [ContactModel.parse(m) for m in contact_model]
         if len(models) != num_contacts:
             raise ShapeError("model", f"a single model or ({num_contacts},) models", (len(models),))
     normals = as_unit_vectors(normals, "inward_normals")

@@ -82,7 +82,7 @@ class GraspBatch:
             :func:`~pingrasp.tangent_basis`'s.
         offsets: where each grasp starts, and N at the end (B + 1,).
         mu: Coulomb friction coefficient of each grasp (B,) [-].
-        model: the contact model of every contact.
+        contact_model: the contact model of every contact.
         torsion_mu: torsional friction coefficient of every contact (soft fingers) [m].
         ids: one label per grasp (B,) (positions by default).
     """
@@ -92,7 +92,7 @@ class GraspBatch:
     x_axes: np.ndarray | None
     offsets: np.ndarray
     mu: np.ndarray
-    model: ContactModel = ContactModel.POINT_FRICTION
+    contact_model: ContactModel = ContactModel.POINT_FRICTION
     torsion_mu: float = 0.0
     ids: tuple[object, ...] = ()
 
@@ -131,7 +131,7 @@ class GraspBatch:
             ("x_axes", x_axes),
             ("offsets", offsets),
             ("mu", mu),
-            ("model", ContactModel.parse(self.model)),
+            ("contact_model", ContactModel.parse(self.contact_model)),
             ("torsion_mu", check_friction(self.torsion_mu, "torsion_mu")),
             ("ids", ids),
         ):
@@ -149,7 +149,7 @@ class GraspBatch:
         inward_normals: npt.ArrayLike | Sequence[npt.ArrayLike],
         *,
         mu: float | npt.ArrayLike,
-        model: ContactModel | str = ContactModel.POINT_FRICTION,
+        contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
         torsion_mu: float = 0.0,
         x_axes: npt.ArrayLike | Sequence[npt.ArrayLike] | None = None,
         ids: Sequence[object] | None = None,
@@ -160,7 +160,7 @@ class GraspBatch:
             points: contact points [m]: (B, n, 3), or a sequence of (n_b, 3).
             inward_normals: unit inward normals, likewise [-].
             mu: one friction coefficient, or one per grasp (B,) [-].
-            model, torsion_mu: the contact model and torsional friction [m] of every contact.
+            contact_model, torsion_mu: the contact model and torsional friction [m] of every contact.
             x_axes: the contact frames' x axes, likewise, or None.
             ids: one label per grasp, or None for positions.
         """
@@ -180,7 +180,7 @@ class GraspBatch:
             x_axes=axes,
             offsets=np.concatenate([[0], np.cumsum(counts, dtype=np.int64)]),
             mu=np.full(num, check_friction(mu, "mu")) if np.ndim(mu) == 0 else _frictions(mu, num),
-            model=ContactModel.parse(model),
+            contact_model=ContactModel.parse(contact_model),
             torsion_mu=torsion_mu,
             ids=() if ids is None else tuple(ids),
         )
@@ -220,7 +220,7 @@ class GraspBatch:
                     f"the contacts of contact_sets[{b}] have different mu ({sorted(grasp_mu)}); "
                     "the batch takes one mu per grasp"
                 )
-            models.update(c.model for c in contacts)
+            models.update(c.contact_model for c in contacts)
             torsions.update(c.torsion_mu for c in contacts)
             rotations = np.array([c.oMc.rotation for c in contacts])
             points.append(np.array([c.oMc.translation for c in contacts]))
@@ -236,7 +236,7 @@ class GraspBatch:
             points,
             normals,
             mu=np.array(mus),
-            model=models.pop() if models else ContactModel.POINT_FRICTION,
+            contact_model=models.pop() if models else ContactModel.POINT_FRICTION,
             torsion_mu=torsions.pop() if torsions else 0.0,
             x_axes=axes,
             ids=ids,
@@ -296,7 +296,7 @@ class GraspBatch:
             Contact.from_point_normal(
                 self.points[i],
                 self.inward_normals[i],
-                self.model,
+                self.contact_model,
                 float(self.mu[b]),
                 self.torsion_mu,
                 x_axis=None if self.x_axes is None else self.x_axes[i],

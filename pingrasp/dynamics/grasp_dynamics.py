@@ -134,7 +134,7 @@ def grasp_dynamics(
             acc = placement.actInv(data.a[joint])
             relative[:3] += sign * (acc.linear + np.cross(vel.angular, vel.linear))
             relative[3:] += sign * acc.angular
-        drift.append(relative[list(basis_rows(contact.model))])
+        drift.append(relative[list(basis_rows(contact.contact_model))])
     a, f = solve_kkt(M, J, tau_full - b, -np.concatenate(drift))
     return GraspDynamics(a[:-6], a[-6:], f)
 
@@ -156,7 +156,7 @@ def pinocchio_contact_dynamics(
     if isinstance(contacts, HandGrasp):
         contacts = contacts.scene_contacts
     q, v, tau_full = _check_grasp_state(scene, q, v, tau)
-    if any(c.model.m != 3 for c in contacts.contacts):
+    if any(c.contact_model.m != 3 for c in contacts.contacts):
         raise InvalidInputError("Pinocchio's 3-D contact models point contacts with friction only")
     model, data = scene.model, scene.model.createData()
     models = pin.StdVec_RigidConstraintModel()

@@ -131,7 +131,7 @@ def close_hand(
     q_open: npt.ArrayLike | None = None,
     *,
     fingers: Sequence[str] | None = None,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     mu: float = 0.5,
     torsion_mu: float = 0.0,
     tol: float = CONTACT_TOL,
@@ -151,7 +151,7 @@ def close_hand(
     Args:
         q_open: the starting configuration (default :meth:`neutral`).
         fingers: the fingers to close (default all); the others stay at ``q_open``.
-        model, mu, torsion_mu: the contact model of the contacts made.
+        contact_model, mu, torsion_mu: the contact model of the contacts made.
         tol: contact tolerance [m].
         steps: steps over each finger's range (the bisection refines within a step).
 
@@ -249,7 +249,9 @@ def close_hand(
                     _stop(scene, active, x)
                     if x.finger not in touched:
                         blocked_by.setdefault(x.finger, f"finger {y.finger}")
-    scene_contacts = scene.contacts(q, model=model, mu=mu, torsion_mu=torsion_mu, tol=tol)
+    scene_contacts = scene.contacts(
+        q, contact_model=contact_model, mu=mu, torsion_mu=torsion_mu, tol=tol
+    )
     pregrasp_q, squeeze_q = _stages(scene, start.q, q, scene_contacts)
     status: dict[str, str] = {}
     for finger in scene.hand.fingers:

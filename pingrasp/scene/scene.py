@@ -394,7 +394,7 @@ class Scene:
         self,
         q: npt.ArrayLike,
         *,
-        model: ContactModel | str = ContactModel.POINT_FRICTION,
+        contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
         torsion_mu: float = 0.0,
         tol: float = CONTACT_TOL,
@@ -402,7 +402,11 @@ class Scene:
     ) -> SceneContacts:
         """The contacts at q: ``self.at(q).contacts(...)`` (:meth:`SceneState.contacts`)."""
         return self.at(q).contacts(
-            model=model, mu=mu, torsion_mu=torsion_mu, tol=tol, on_penetration=on_penetration
+            contact_model=contact_model,
+            mu=mu,
+            torsion_mu=torsion_mu,
+            tol=tol,
+            on_penetration=on_penetration,
         )
 
     def gravity_wrench(self, q: npt.ArrayLike, gravity: float = 9.81) -> np.ndarray:

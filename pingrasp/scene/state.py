@@ -185,7 +185,7 @@ class SceneState:
     def contacts(
         self,
         *,
-        model: ContactModel | str = ContactModel.POINT_FRICTION,
+        contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
         mu: float = 0.5,
         torsion_mu: float = 0.0,
         tol: float = CONTACT_TOL,
@@ -201,14 +201,14 @@ class SceneState:
         edge and face centres) that are also within ``tol``, at least :data:`CONTACT_SPACING` apart.
 
         Args:
-            model: contact model of every contact.
+            contact_model: contact model of every contact.
             mu: Coulomb friction coefficient [-].
             torsion_mu: torsional friction coefficient [m].
             tol: contact tolerance [m].
             on_penetration: ``"raise"`` (a :class:`~pingrasp.errors.PenetrationError`) or
                 ``"report"`` (listed in ``penetrating``) for a link deeper than ``tol``.
         """
-        model = ContactModel.parse(model)
+        contact_model = ContactModel.parse(contact_model)
         mu = check_friction(mu, "mu")
         torsion_mu = check_friction(torsion_mu, "torsion_mu")
         tol = check_positive(tol, "tol", "[m]")
@@ -235,7 +235,9 @@ class SceneState:
                 continue
             touching.add(link.finger)
             for point, normal in _link_contacts(state, link, tol):
-                contacts.append(Contact.from_point_normal(point, normal, model, mu, torsion_mu))
+                contacts.append(
+                    Contact.from_point_normal(point, normal, contact_model, mu, torsion_mu)
+                )
                 fingers.append(link.finger)
                 links.append(link.link)
                 joints.append(link.joint)
@@ -292,7 +294,7 @@ class SceneState:
             J_c = wMc.toActionMatrixInverse() @ state.joint_jacobian(joint)
             if scene.free_object:
                 J_c[:, -6:] = 0.0
-            rows.append(J_c[list(basis_rows(contact.model))])
+            rows.append(J_c[list(basis_rows(contact.contact_model))])
         if not rows:
             return np.zeros((0, scene.model.nv))
         return np.vstack(rows)

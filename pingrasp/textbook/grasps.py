@@ -84,7 +84,7 @@ def rectangle_contacts(
     l: float,  # noqa: E741 (the seed's name)
     sides: Sequence[str] = ("left", "top", "right"),
     *,
-    model: ContactModel | str = ContactModel.POINT_FRICTION,
+    contact_model: ContactModel | str = ContactModel.POINT_FRICTION,
     mu: float = 0.5,
     torsion_mu: float = 0.0,
 ) -> list[Contact]:
@@ -93,7 +93,7 @@ def rectangle_contacts(
     Args:
         l: the short side [m]; the long side is 2l.
         sides: which sides are touched, in contact order (names of :data:`RECTANGLE_SIDES`).
-        model: the contact model of every finger.
+        contact_model: the contact model of every finger.
         mu: Coulomb friction coefficient [-].
         torsion_mu: torsional friction coefficient [m].
 
@@ -111,7 +111,12 @@ def rectangle_contacts(
         point, normal = RECTANGLE_SIDES[side]
         contacts.append(
             Contact.from_point_normal(
-                l * np.array(point), normal, model, mu, torsion_mu, x_axis=_OUT_OF_PAGE_RECTANGLE
+                l * np.array(point),
+                normal,
+                contact_model,
+                mu,
+                torsion_mu,
+                x_axis=_OUT_OF_PAGE_RECTANGLE,
             )
         )
     return contacts
@@ -121,7 +126,7 @@ def circle_contacts(
     r: float,
     thetas: Sequence[float],
     *,
-    model: ContactModel | str = ContactModel.FRICTIONLESS,
+    contact_model: ContactModel | str = ContactModel.FRICTIONLESS,
     mu: float = 0.0,
     torsion_mu: float = 0.0,
 ) -> list[Contact]:
@@ -130,7 +135,7 @@ def circle_contacts(
     Args:
         r: radius [m].
         thetas: contact angles [rad], counter-clockwise from :math:`y_o` towards :math:`z_o`.
-        model: the contact model of every finger.
+        contact_model: the contact model of every finger.
         mu: Coulomb friction coefficient [-].
         torsion_mu: torsional friction coefficient [m].
 
@@ -144,7 +149,7 @@ def circle_contacts(
         radial = np.array([0.0, np.cos(theta), np.sin(theta)])
         contacts.append(
             Contact.from_point_normal(
-                r * radial, -radial, model, mu, torsion_mu, x_axis=_OUT_OF_PAGE_CIRCLE
+                r * radial, -radial, contact_model, mu, torsion_mu, x_axis=_OUT_OF_PAGE_CIRCLE
             )
         )
     return contacts
@@ -165,9 +170,9 @@ def box_seven_contacts(half_extents: Sequence[float] = (0.1, 0.05, 0.03)) -> lis
     ]
 
 
-def _planar(points, normals, model=ContactModel.FRICTIONLESS, mu=0.0) -> list[Contact]:
+def _planar(points, normals, contact_model=ContactModel.FRICTIONLESS, mu=0.0) -> list[Contact]:
     return [
-        Contact.from_point_normal([x, y, 0.0], [nx, ny, 0.0], model, mu)
+        Contact.from_point_normal([x, y, 0.0], [nx, ny, 0.0], contact_model, mu)
         for (x, y), (nx, ny) in zip(points, normals, strict=True)
     ]
 
@@ -185,17 +190,19 @@ def planar_gallery(
     return [
         (
             "rectangle, a finger at each side centre",
-            rectangle_contacts(l, ("left", "top", "right", "bottom"), model="frictionless", mu=0.0),
+            rectangle_contacts(
+                l, ("left", "top", "right", "bottom"), contact_model="frictionless", mu=0.0
+            ),
             "every normal passes through the centre: no finger resists a torque",
         ),
         (
             "rectangle, two opposite fingers",
-            rectangle_contacts(l, ("left", "right"), model="frictionless", mu=0.0),
+            rectangle_contacts(l, ("left", "right"), contact_model="frictionless", mu=0.0),
             "both push along x: a pull along y (or a torque) is unresisted",
         ),
         (
             "rectangle, three fingers",
-            rectangle_contacts(l, ("left", "top", "right"), model="frictionless", mu=0.0),
+            rectangle_contacts(l, ("left", "top", "right"), contact_model="frictionless", mu=0.0),
             "planar wrenches live in R^3: frictionless closure needs at least 4 fingers",
         ),
         (

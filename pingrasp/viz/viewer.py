@@ -302,10 +302,10 @@ def _draw_grasp(
         child = node[f"contact_{i}"]
         if triads:
             draw_frame(child, wMc.homogeneous, triad_scale, width)
-        elif contact.model is ContactModel.FRICTIONLESS:  # no cone marks the contact
+        elif contact.contact_model is ContactModel.FRICTIONLESS:  # no cone marks the contact
             child["dot"].set_object(mg.Sphere(2 * width), mg.MeshLambertMaterial(color=0x202020))
             child["dot"].set_transform(mt.translation_matrix(wMc.translation))
-        if contact.model is not ContactModel.FRICTIONLESS:
+        if contact.contact_model is not ContactModel.FRICTIONLESS:
             # meshcat's cylinder runs along +y with radiusTop at +y: the apex (radius 0) at -y.
             inward = wMc.rotation[:, 2]
             cone = mg.Cylinder(cone_height, radiusTop=contact.mu * cone_height, radiusBottom=0.0)

@@ -140,7 +140,7 @@ def test_any_document_is_scored_or_refused_in_one_line(tmp_path_factory, documen
             parsed.points[0][None],
             parsed.normals[0][None],
             mu=parsed.mu,
-            model=parsed.model,
+            contact_model=parsed.contact_model,
             cone=parsed.cone,
             cone_edges=parsed.cone_edges,
             torsion_mu=parsed.torsion_mu,

@@ -86,7 +86,7 @@ def test_a_grasp_far_from_the_origin_is_as_easy_as_one_at_it(distance):
     contacts = tilted_tripod(0.2, 0.5)
     here = pg.force_closure(contacts)
     shift = pin.SE3(np.eye(3), distance * np.array([0.6, -0.8, 0.0]))
-    moved = [pg.Contact(shift * c.oMc, c.model, c.mu) for c in contacts]
+    moved = [pg.Contact(shift * c.oMc, c.contact_model, c.mu) for c in contacts]
     there = pg.force_closure(moved)
     assert there.is_force_closure and here.is_force_closure
     assert there.margin == pytest.approx(here.margin, abs=1e-8)
@@ -133,7 +133,7 @@ def test_near_boundary_grasps_never_raise_and_agree_with_highs():
 
 def test_frictionless_many_contact_grasps_agree_single_and_batch():
     points, normals = random_batch(60, 9, 5)
-    batch = pg.score_grasps(points, normals, mu=0.0, model="frictionless", epsilon=False)
+    batch = pg.score_grasps(points, normals, mu=0.0, contact_model="frictionless", epsilon=False)
     for b in range(len(points)):
         contacts = [
             pg.Contact.from_point_normal(p, n, "frictionless", 0.0)
