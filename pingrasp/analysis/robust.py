@@ -36,7 +36,9 @@ perturbation within them loses closure (the Monte-Carlo radius is never below th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -64,13 +66,17 @@ __all__ = [
 ]
 
 #: Dex-Net's defaults for its robust metrics (contact translation 5 mm, rotation 0.001 rad, mu
-#: sigma 0.1, 25 samples), as keyword arguments of :func:`robust_quality`.
-DEXNET_DEFAULTS = {"position_sigma": 0.005, "normal_sigma": 0.001, "mu_sigma": 0.1, "samples": 25}
+#: sigma 0.1, 25 samples), as keyword arguments of :func:`robust_quality` (read-only).
+DEXNET_DEFAULTS: Mapping[str, float | int] = MappingProxyType(
+    {"position_sigma": 0.005, "normal_sigma": 0.001, "mu_sigma": 0.1, "samples": 25}
+)
 
 #: Dex-Net's defaults for the object's pose relative to the gripper (translation 1 cm, rotation
 #: 0.01 rad, 25 samples), as keyword arguments of
 #: :func:`pingrasp.planning.robustness.robust_quality_in_scene`.
-DEXNET_OBJECT_DEFAULTS = {"translation_sigma": 0.01, "rotation_sigma": 0.01, "samples": 25}
+DEXNET_OBJECT_DEFAULTS: Mapping[str, float | int] = MappingProxyType(
+    {"translation_sigma": 0.01, "rotation_sigma": 0.01, "samples": 25}
+)
 
 #: Most samples per grasp.
 MAX_SAMPLES = 10_000

@@ -464,3 +464,14 @@ def test_an_argument_of_the_wrong_kind_is_a_type_error_everywhere(tmp_path):
         pg.save_grasps(tmp_path / "out", "box", [grasp])
     with pytest.raises(pg.InvalidTypeError, match=r"^scene must be"):
         pg.load_grasps(tmp_path, "box")
+
+
+def test_the_peer_defaults_cannot_be_changed_behind_every_caller_s_back():
+    """DEXNET_DEFAULTS are read-only (a dict would let one caller change every later call's
+    defaults) and still spread as keyword arguments."""
+    for defaults in (pg.DEXNET_DEFAULTS, pg.DEXNET_OBJECT_DEFAULTS):
+        with pytest.raises(TypeError):
+            defaults["samples"] = 1  # type: ignore[index]
+    points, normals = RING_POINTS[None], RING_NORMALS[None]
+    quality = pg.robust_quality(points, normals, mu=0.5, **{**pg.DEXNET_DEFAULTS, "samples": 3})
+    assert quality.p_force_closure.shape == (1,)
