@@ -17,6 +17,7 @@ to run to the end of its task, and a busy pool's workers outlived a killed ``ben
 
 from __future__ import annotations
 
+import concurrent.futures
 import ctypes
 import os
 import signal
@@ -40,7 +41,7 @@ __all__ = [
 PARENT_POLL = 0.2
 
 
-def worker_pool(max_workers: int):
+def worker_pool(max_workers: int) -> concurrent.futures.ProcessPoolExecutor:
     """A ``ProcessPoolExecutor`` of ``max_workers`` spawned workers that die with this process."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -130,7 +131,7 @@ class QPSolution:
     dual_residual: float
 
 
-def _configure(qp, settings: SolverSettings, problem: DenseQP) -> None:
+def _configure(qp: Any, settings: SolverSettings, problem: DenseQP) -> None:
     s = qp.settings
     s.eps_abs = settings.eps_abs
     s.eps_rel = settings.eps_rel
@@ -141,7 +142,7 @@ def _configure(qp, settings: SolverSettings, problem: DenseQP) -> None:
     s.verbose = False
 
 
-def _init(qp, problem: DenseQP) -> None:
+def _init(qp: Any, problem: DenseQP) -> None:
     qp.init(
         problem.H,
         problem.g,
@@ -154,7 +155,7 @@ def _init(qp, problem: DenseQP) -> None:
     )
 
 
-def _outcome(qp, problem: DenseQP) -> QPSolution | SolverError:
+def _outcome(qp: Any, problem: DenseQP) -> QPSolution | SolverError:
     from proxsuite import proxqp
 
     info = qp.results.info

@@ -19,21 +19,23 @@ import signal
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn, TextIO
 
 import numpy as np
 import pinocchio as pin
 
 from . import grasp_file as grasp_file_module
 from ._files import check_outputs, printable, write_all
-from ._processes import worker_pool
+from ._processes import Executor, worker_pool
 from ._version import __version__
 from .analysis.batch import STATUS_REASONS, score_grasps
 from .analysis.closure import CONES
 from .core.grasp_batch import GraspBatch
 from .core.scaling import TORQUE_SCALE_RULE
 from .errors import CommandError, PingraspError
-from .grasp_file import load_grasp_file
+from .grasp_file import GraspFile, load_grasp_file
 from .planning.planner import METRICS
 from .report import CONE_WORDS, GraspReport, analyze_grasp
 from .scene.hands import SHIPPED_HANDS
@@ -56,7 +58,7 @@ DEFAULT_OBJECT = "cylinder"
 class _Parser(argparse.ArgumentParser):
     """argparse, with its usage errors in pingrasp's one-line form (status 2)."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         raise CommandError(f"{message} (see '{self.prog} --help')")
 
 
@@ -93,7 +95,14 @@ _FLAG_WORDS = (
 )
 
 
-def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+def _warning_line(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
     """A warning as one line, ``pingrasp: warning: ...``, naming the flag instead of the keyword."""
     text = str(message).splitlines()[0]
     for pattern, flag in _FLAG_WORDS:
@@ -244,7 +253,7 @@ def _scene_html(full: GraspReport, path: Path, progress: bool) -> bytes:
     return full.to_html().encode("utf-8")
 
 
-def _cmd_demo(args) -> int:
+def _cmd_demo(args: argparse.Namespace) -> int:
     outputs = check_outputs(
         {"--html": None if args.no_html else args.html},
         {"--object": args.object, "--hand": args.hand},
@@ -267,7 +276,7 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-def _cmd_analyze(args) -> int:
+def _cmd_analyze(args: argparse.Namespace) -> int:
     outputs = check_outputs({"--html": args.html}, {"--object": args.object, "--hand": args.hand})
     report = analyze(
         args.object,
@@ -291,7 +300,7 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
-def _cmd_score(args) -> int:
+def _cmd_score(args: argparse.Namespace) -> int:
     if not 1 <= args.workers <= MAX_WORKERS:
         raise CommandError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
     plot = None if args.plot is None else _plot_path(args.plot)
@@ -305,7 +314,12 @@ def _cmd_score(args) -> int:
         return _score(args, grasp_file, executor, outputs)
 
 
-def _score(args, grasp_file, executor, outputs: dict[str, Path]) -> int:
+def _score(
+    args: argparse.Namespace,
+    grasp_file: GraspFile,
+    executor: Executor | None,
+    outputs: dict[str, Path],
+) -> int:
     num = len(grasp_file.points)
     results: list[dict | None] = [None] * num
     # The file's torque scale, else the rule of pingrasp.core.scaling (1 / object_radius when the file
@@ -469,7 +483,7 @@ def _number(value: float) -> float | None:
     return None if np.isnan(value) else float(value)
 
 
-def _bar(stream_enabled: bool, what: str = "candidates"):
+def _bar(stream_enabled: bool, what: str = "candidates") -> Callable[[int, int], None]:
     """A progress bar on stderr, redrawn at most every 0.2 s (and at the end)."""
     last = [0.0]
 
@@ -490,7 +504,7 @@ def _bar(stream_enabled: bool, what: str = "candidates"):
     return draw
 
 
-def _cmd_plan(args) -> int:
+def _cmd_plan(args: argparse.Namespace) -> int:
     from .grasp_file import grasp_document
     from .planning.planner import plan_grasps
 
@@ -602,7 +616,7 @@ def _cmd_plan(args) -> int:
     return 0
 
 
-def _cmd_plan_set(args) -> int:
+def _cmd_plan_set(args: argparse.Namespace) -> int:
     from .dataset import plan_dataset
 
     if (args.workers != 1) and args.scheduler:
@@ -674,11 +688,11 @@ def _cmd_plan_set(args) -> int:
     return 0
 
 
-def _interrupt(signum, frame) -> None:
+def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _cmd_view(args) -> int:
+def _cmd_view(args: argparse.Namespace) -> int:
     from .viz.viewer import GraspViewer
 
     report = analyze(
@@ -737,7 +751,7 @@ def _object_parser() -> _Parser:
     return parent
 
 
-def _object_options(args) -> dict:
+def _object_options(args: argparse.Namespace) -> dict:
     """The :func:`~pingrasp.load_scene` keywords the object options give."""
     return {
         "convex": args.convex,

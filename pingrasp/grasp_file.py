@@ -36,6 +36,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ def _location(path: Iterable[object]) -> str:
     return out or "top level"
 
 
-def _valid_keys(error) -> list[str]:
+def _valid_keys(error: Any) -> list[str]:
     return sorted(error.schema.get("properties", {}))
 
 
@@ -125,7 +126,7 @@ def _nearest(key: str, valid: list[str]) -> str | None:
     return close[0] if close else None
 
 
-def _message(error, schema: dict) -> str:
+def _message(error: Any, schema: dict) -> str:
     """One line for a jsonschema error: where, what is wrong, and how to fix it."""
     where = _location(error.absolute_path)
     instance, validator = error.instance, error.validator

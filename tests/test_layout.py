@@ -191,3 +191,16 @@ def test_every_subpackage_is_installed():
         for path in PACKAGE.rglob("__init__.py")
     }
     assert found <= listed, sorted(found - listed)
+
+
+def test_mypy_checks_every_function_but_the_compiled_kernels():
+    """mypy refuses unannotated functions (so it checks every body), and only the numba kernels,
+    which numba types when it compiles them, are exempt."""
+    import tomllib
+
+    config = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())["tool"]["mypy"]
+    assert config["disallow_untyped_defs"] and config["disallow_incomplete_defs"]
+    for override in config.get("overrides", []):
+        for module in override["module"]:
+            path = PACKAGE.parent / (module.replace(".", "/") + ".py")
+            assert "from numba import" in path.read_text(), f"{module} is exempt but not compiled"

@@ -76,7 +76,9 @@ def cone_halfspaces(
 
 
 @functools.lru_cache(maxsize=256)
-def _spatial_halfspaces(contact_model: ContactModel, mu: float, num_edges: int, torsion_mu: float):
+def _spatial_halfspaces(
+    contact_model: ContactModel, mu: float, num_edges: int, torsion_mu: float
+) -> np.ndarray:
     rows = _halfspaces(contact_model, mu, num_edges, torsion_mu, None)
     rows.flags.writeable = False  # shared by every caller
     return rows

@@ -25,7 +25,7 @@ much faster because
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, overload
@@ -541,7 +541,7 @@ class BatchForces(Sequence[ForceResult]):
     @overload
     def __getitem__(self, index: slice) -> list[ForceResult]: ...
 
-    def __getitem__(self, index):
+    def __getitem__(self, index: int | slice) -> ForceResult | list[ForceResult]:
         if isinstance(index, slice):
             return [self[b] for b in range(len(self))[index]]
         b = range(len(self))[index]  # IndexError past the end; negative indices count back
@@ -831,7 +831,7 @@ def _batch_cones(
 CHUNK_SIZE = 4096
 
 
-def _refuse_unknown(name: str, unknown: dict, function) -> None:
+def _refuse_unknown(name: str, unknown: dict, function: Callable[..., object]) -> None:
     """A keyword that ``function`` does not take is an error naming the nearest one it does."""
     import inspect
 
@@ -841,7 +841,12 @@ def _refuse_unknown(name: str, unknown: dict, function) -> None:
         raise UnknownOptionError(name, key, valid)
 
 
-def _split(points, inward_normals, x_axes, chunk_size):
+def _split(
+    points: npt.ArrayLike,
+    inward_normals: npt.ArrayLike | None,
+    x_axes: npt.ArrayLike | None,
+    chunk_size: int,
+) -> tuple[list[tuple[Any, ...]], list[slice]]:
     points = as_array(points, (None, None, 3), "points")
     normals = as_array(inward_normals, (None, None, 3), "inward_normals")
     if normals.shape != points.shape:
@@ -1033,7 +1038,14 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
 
 
 def _peer_scores(
-    points, normals, convention, options, peer_options, executor, chunk_size, x_axes
+    points: npt.ArrayLike,
+    normals: npt.ArrayLike | None,
+    convention: str,
+    options: dict[str, Any],
+    peer_options: dict[str, Any],
+    executor: Executor | None,
+    chunk_size: int,
+    x_axes: npt.ArrayLike | None,
 ) -> GraspScores:
     """score_grasps with a peer's epsilon (:mod:`pingrasp.analysis.conventions`): pingrasp's verdicts and
     margins, and each grasp's epsilon as that tool computes it (one qhull per grasp)."""
@@ -1042,6 +1054,8 @@ def _peer_scores(
             f"convention must be one of {', '.join(CONVENTIONS)}, got {convention!r}"
         )
     mu = options.get("mu")
+    if mu is None:
+        raise InvalidInputError("score_grasps needs mu, the friction coefficient [-]")
     if np.ndim(mu) != 0 or options.get("planar") or options.get("norm", "L1") != "L1":
         raise InvalidInputError(f"the {convention} convention is the spatial L1 epsilon, one mu")
     if ContactModel.parse(options.get("contact_model", ContactModel.POINT_FRICTION)) is not (
@@ -1080,11 +1094,24 @@ def _peer_scores(
     )
 
 
-def _score_job(points, normals, x_axes, scales, mu, **options) -> GraspScores:
+def _score_job(
+    points: np.ndarray,
+    normals: np.ndarray,
+    x_axes: np.ndarray | None,
+    scales: np.ndarray,
+    mu: float | np.ndarray,
+    **options: Any,
+) -> GraspScores:
     return _score_chunk(points, normals, x_axes=x_axes, torque_scale=scales, mu=mu, **options)
 
 
-def _forces_job(points, normals, x_axes, wrenches, **options) -> BatchForces:
+def _forces_job(
+    points: np.ndarray,
+    normals: np.ndarray,
+    x_axes: np.ndarray | None,
+    wrenches: np.ndarray,
+    **options: Any,
+) -> BatchForces:
     return _forces_chunk(points, normals, wrenches, x_axes=x_axes, **options)
 
 

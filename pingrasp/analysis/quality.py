@@ -265,7 +265,14 @@ def _exact_epsilon_result(
 
 
 def _peer_ferrari_canny(
-    contacts, convention, cone_edges, norm, torque_scale, planar, extent, soft_finger_radius
+    contacts: Sequence[Contact],
+    convention: str,
+    cone_edges: int,
+    norm: str,
+    torque_scale: float | str | None,
+    planar: bool,
+    extent: ObjectExtent | None,
+    soft_finger_radius: float | None,
 ) -> EpsilonResult:
     if convention not in CONVENTIONS:
         raise InvalidInputError(

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = ["solver_settings"]
 
 
-def solver_settings(settings, tol: float, max_iterations: int):
+def solver_settings(settings: Any, tol: float, max_iterations: int) -> Any:
     """Pinocchio's ADMM or PGS settings with every feasibility and complementarity tolerance,
     absolute and relative, at ``tol``, and the iteration limit; returns them."""
     for name in (

@@ -51,7 +51,9 @@ class GraspDynamics:
     forces: np.ndarray
 
 
-def _contact_placements(scene, q, contacts):
+def _contact_placements(
+    scene: Scene, q: np.ndarray, contacts: SceneContacts
+) -> list[tuple[int, pin.SE3, int, pin.SE3]]:
     """For each contact: (link joint, link-joint placement, object joint, object-joint placement)
     of the contact frame (both coincide with wMc at q)."""
     model = scene.model
@@ -71,7 +73,9 @@ def _contact_placements(scene, q, contacts):
     return out
 
 
-def _check_grasp_state(scene, q, v, tau):
+def _check_grasp_state(
+    scene: Scene, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not scene.free_object:
         raise InvalidInputError(
             "grasp dynamics need a free-floating object: load_scene(..., free_object=True)"

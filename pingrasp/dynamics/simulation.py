@@ -268,7 +268,11 @@ class ContactSimulator:
         return SimContacts(tuple(pairs), tuple(joints), tuple(frames), np.array(gaps))
 
     def _patch_contacts(
-        self, shape_a, ta, shape_b, tb
+        self,
+        shape_a: coal.CollisionGeometry,
+        ta: coal.Transform3s,
+        shape_b: coal.CollisionGeometry,
+        tb: coal.Transform3s,
     ) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """Convex shapes: the points of coal's contact patch, with its normal (a into b)."""
         result = coal.CollisionResult()
@@ -284,7 +288,13 @@ class ContactSimulator:
             found += [(np.array(patch.getPoint(j)), normal, gap) for j in range(patch.size())]
         return found
 
-    def _mesh_contact(self, shape_a, ta, shape_b, tb) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    def _mesh_contact(
+        self,
+        shape_a: coal.CollisionGeometry,
+        ta: coal.Transform3s,
+        shape_b: coal.CollisionGeometry,
+        tb: coal.Transform3s,
+    ) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """A triangle mesh (not convex): one point, between coal's witness points, with coal's
         distance normal (a into b; the patch normal of a mesh follows its triangles' winding)."""
         result = coal.DistanceResult()
@@ -362,6 +372,7 @@ class ContactSimulator:
         elif not isinstance(contacts, SimContacts):
             raise InvalidTypeError("contacts", "SimContacts (from detect)", contacts)
         k = len(contacts)
+        residuals: dict[str, float]
         if k == 0:
             v_next, impulses, velocities, iterations, residuals = (
                 v_free,
@@ -379,7 +390,9 @@ class ContactSimulator:
         q_next = pin.integrate(model, q, h * v_next)
         return SimStep(q_next, v_next, contacts, impulses, velocities, iterations, residuals)
 
-    def _solve_contacts(self, contacts: SimContacts, factor: np.ndarray, v_free: np.ndarray):
+    def _solve_contacts(
+        self, contacts: SimContacts, factor: np.ndarray, v_free: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, dict[str, float]]:
         model, data, h = self.model, self.data, self.dt
         cmodels = pin.StdVec_ConstraintModel()
         cdatas = pin.StdVec_ConstraintData()

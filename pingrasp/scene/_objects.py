@@ -272,7 +272,9 @@ def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
         )
 
 
-def _mesh_object(path: Path, free: bool, scale: float, mass: float | None, density: float | None):
+def _mesh_object(
+    path: Path, free: bool, scale: float, mass: float | None, density: float | None
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """A one-body model for a bare mesh file, inertia from its geometry (:func:`_geometry_inertia`:
     ``mass``, else ``density``, else :data:`MESH_DENSITY`)."""
     mesh = _load_mesh(path, scale)

@@ -66,7 +66,7 @@ def _first_error(text: str) -> str:
     return (errors or lines or [""])[0]
 
 
-def load_mjcf(path: Path):
+def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """(model, collision model, visual model) of a MuJoCo MJCF hand, by Pinocchio's MJCF parser.
 
     Raises:
@@ -122,7 +122,9 @@ def _stamps(paths: list[str]) -> tuple:
     return tuple(out)
 
 
-def load_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool = False):
+def load_urdf(
+    path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool = False
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """(model, collision model, visual model) of a URDF, on a free-flyer root joint if ``free``.
     With ``geometry_inertia`` (the inertia will be computed from the geometry), ``<inertial>``
     elements without a ``<mass>`` are dropped first instead of refused.
@@ -146,7 +148,9 @@ def load_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia:
     return tuple(m.copy() for m in models)
 
 
-def _parse_urdf(path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool):
+def _parse_urdf(
+    path: Path, free: bool, package_dirs: list[str], geometry_inertia: bool
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """:func:`load_urdf` without the memory."""
     _check_tree(path)
     text = _without_massless_inertials(path) if geometry_inertia else None

@@ -170,7 +170,12 @@ def box_seven_contacts(half_extents: Sequence[float] = (0.1, 0.05, 0.03)) -> lis
     ]
 
 
-def _planar(points, normals, contact_model=ContactModel.FRICTIONLESS, mu=0.0) -> list[Contact]:
+def _planar(
+    points: Sequence[tuple[float, float]],
+    normals: Sequence[tuple[float, float]],
+    contact_model: ContactModel | str = ContactModel.FRICTIONLESS,
+    mu: float = 0.0,
+) -> list[Contact]:
     return [
         Contact.from_point_normal([x, y, 0.0], [nx, ny, 0.0], contact_model, mu)
         for (x, y), (nx, ny) in zip(points, normals, strict=True)

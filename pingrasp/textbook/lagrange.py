@@ -128,11 +128,10 @@ class ParticleOnParabola:
         )
 
     @staticmethod
-    def _state(q, qdot=None):
-        q = as_array(q, (2,), "q")
-        return (q, None) if qdot is None else (q, as_array(qdot, (2,), "qdot"))
+    def _state(q: npt.ArrayLike, qdot: npt.ArrayLike = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        return as_array(q, (2,), "q"), as_array(qdot, (2,), "qdot")
 
-    def _upsilon(self, upsilon) -> np.ndarray:
+    def _upsilon(self, upsilon: npt.ArrayLike | None) -> np.ndarray:
         return np.zeros(2) if upsilon is None else as_array(upsilon, (2,), "upsilon")
 
     def A(self, q: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ import os
 import signal
 import sys
 import threading
+from typing import Any
 from urllib.parse import urlsplit
 
 import tornado.web
@@ -57,7 +58,9 @@ def is_loopback_host(value: str | None) -> bool:
 class _LoopbackOnly:
     """Refuses requests whose Host is not a loopback name (mixed into tornado handlers)."""
 
-    def prepare(self):  # tornado calls it before get()
+    request: Any  # the tornado handler's
+
+    def prepare(self) -> None:  # tornado calls it before get()
         if not is_loopback_host(self.request.host):
             raise tornado.web.HTTPError(403, "Host must be 127.0.0.1, localhost or [::1]")
 
@@ -76,7 +79,7 @@ class LoopbackStaticHandler(_LoopbackOnly, StaticFileHandlerNoCache):
 class LoopbackBridge(ZMQWebSocketBridge):
     """meshcat's bridge, its tornado application on the loopback address, for loopback names only."""
 
-    def make_app(self):
+    def make_app(self) -> tornado.web.Application:
         app = tornado.web.Application(
             [
                 (
@@ -89,11 +92,11 @@ class LoopbackBridge(ZMQWebSocketBridge):
         )
         listen = app.listen
 
-        def listen_on_loopback(port, **kwargs):
+        def listen_on_loopback(port: int, **kwargs: Any) -> Any:
             kwargs["address"] = LOOPBACK
             return listen(port, **kwargs)
 
-        app.listen = listen_on_loopback
+        setattr(app, "listen", listen_on_loopback)  # noqa: B010 - a method replaced on one object
         return app
 
 

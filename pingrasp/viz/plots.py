@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -112,7 +112,7 @@ def wrench_space_slices(
     return WrenchSlices(slices[0], slices[1], quality.epsilon, scale, True)
 
 
-def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
+def _draw_polytope(ax: Any, vertices: np.ndarray, colour: str) -> None:
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     if len(vertices) >= 4:
@@ -132,7 +132,7 @@ def _draw_polytope(ax, vertices: np.ndarray, colour: str) -> None:
     ax.scatter(*vertices.T, s=6, color=colour)
 
 
-def _draw_ball(ax, radius: float) -> None:
+def _draw_ball(ax: Any, radius: float) -> None:
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
     ax.plot_wireframe(
         radius * np.cos(u) * np.sin(v),

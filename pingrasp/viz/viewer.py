@@ -32,6 +32,7 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import IO, Any
 
 import meshcat
 import meshcat.geometry as mg
@@ -122,7 +123,7 @@ class LocalMeshcatServer:
                 urls[key] = value
         self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
 
-    def _drain(self, stream, lines: queue.Queue[str | None] | None) -> None:
+    def _drain(self, stream: IO[bytes], lines: queue.Queue[str | None] | None) -> None:
         try:
             for raw in iter(stream.readline, b""):
                 text = raw.decode("utf-8", "replace").rstrip()
@@ -154,7 +155,7 @@ class LocalMeshcatServer:
     def __enter__(self) -> LocalMeshcatServer:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
@@ -252,7 +253,9 @@ def scene_notes(scene: Scene, contacts: Sequence[Contact]) -> list[str]:
     return notes
 
 
-def _framing(wMo: pin.SE3, contacts: Sequence[Contact], radius: float):
+def _framing(
+    wMo: pin.SE3, contacts: Sequence[Contact], radius: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The camera rule of every picture: the target (world) and the eye (world) [m].
 
     The camera looks at the mean of the object origin and the contacts from the side the contacts
@@ -271,7 +274,7 @@ def _framing(wMo: pin.SE3, contacts: Sequence[Contact], radius: float):
 
 
 def _draw_grasp(
-    node,
+    node: Any,
     contacts: Sequence[Contact],
     forces: np.ndarray | None,
     wMo: pin.SE3,
@@ -352,7 +355,7 @@ MIN_BALL_SHARE = 0.04
 
 
 def _draw_wrench_inset(
-    node, contacts: Sequence[Contact], wMo: pin.SE3, radius: float, object_radius: float
+    node: Any, contacts: Sequence[Contact], wMo: pin.SE3, radius: float, object_radius: float
 ) -> _Inset | None:
     """The force slice of the L1 wrench space (net forces at zero torque, for total normal force
     1 N, torque scale ``1 / object_radius``) with its epsilon ball, force axes of a round length,
@@ -550,7 +553,7 @@ _COMMAND = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9
 _VIEWER_LINE = 'var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));'
 
 
-def _uuids(value, names: dict[str, str]) -> None:
+def _uuids(value: object, names: dict[str, str]) -> None:
     """Name every ``uuid`` in a three.js JSON object by its order of appearance."""
     if isinstance(value, dict):
         for key, item in value.items():
@@ -563,7 +566,7 @@ def _uuids(value, names: dict[str, str]) -> None:
             _uuids(item, names)
 
 
-def _renamed(value, names: dict[str, str]):
+def _renamed(value: object, names: dict[str, str]) -> object:
     """``value`` with its uuids replaced by their names (two copies of a mesh compare equal)."""
     if isinstance(value, dict):
         return {key: _renamed(item, names) for key, item in value.items()}
@@ -811,11 +814,11 @@ class GraspViewer:
     def __enter__(self) -> GraspViewer:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def _visual_model(scene) -> pin.GeometryModel:
+def _visual_model(scene: Scene) -> pin.GeometryModel:
     """The scene's visual geometry; an object that has none (a URDF of collision pieces only) is
     drawn by its collision geometry, in :data:`OBJECT_COLOUR`."""
     frame = scene.object_frame_id
@@ -847,7 +850,7 @@ def _load(scene: Scene, server: LocalMeshcatServer) -> tuple[meshcat.Visualizer,
     return viewer, robot
 
 
-def _object_nodes(scene, group: str) -> list[str]:
+def _object_nodes(scene: Scene, group: str) -> list[str]:
     """The meshcat paths of the object's visual geometries under a robot's visual group."""
     frame = scene.object_frame_id
     return [
@@ -976,7 +979,7 @@ def grid_html(
     return _views_page(html, spec, body, css)
 
 
-def _tile_label(rank: int, grasp) -> str:
+def _tile_label(rank: int, grasp: PlannedGrasp | HandGrasp | np.ndarray) -> str:
     """A tile's default label: rank, epsilon, closure and (where it ran) the hold test."""
     if not isinstance(grasp, PlannedGrasp):
         return f"#{rank + 1}"
