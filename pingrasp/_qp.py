@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidInputError, InvalidTypeError, SolverError
+from .tolerances import QP_EPS, QP_INFEASIBILITY_EPS
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -46,8 +47,8 @@ class SolverSettings:
         num_threads: threads for batches of QPs (``proxqp.dense.solve_in_parallel``).
     """
 
-    eps_abs: float = 1e-9
-    eps_rel: float = 1e-9
+    eps_abs: float = QP_EPS
+    eps_rel: float = QP_EPS
     max_iter: int = 10_000
     num_threads: int = 2
 
@@ -73,7 +74,7 @@ DEFAULT_SETTINGS = SolverSettings()
 # proxsuite's infeasibility tests (default threshold 1e-4) misfire on the small, feasible LPs of
 # pingrasp (seen: PROXQP_PRIMAL_INFEASIBLE on a bounded, feasible gauge LP). Every problem built here
 # is feasible by construction, so the tests are made strict enough never to fire on them.
-_INFEASIBILITY_EPS = 1e-14
+_INFEASIBILITY_EPS = QP_INFEASIBILITY_EPS
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,6 +22,7 @@ from .errors import (
     NonFiniteError,
     ShapeError,
 )
+from .tolerances import ROTATION_TOL, UNIT_NORMAL_TOL
 
 __all__ = [
     "MAX_CONE_EDGES",
@@ -48,11 +49,6 @@ __all__ = [
     "check_tolerance",
 ]
 
-#: Tolerance on :math:`\|R^T R - I\|_\infty` and :math:`|\det R - 1|` for a placement's rotation.
-ROTATION_TOL = 1e-6
-
-#: Tolerance on :math:`|\|n\| - 1|` for a unit normal.
-UNIT_NORMAL_TOL = 1e-6
 
 #: Most edges of a friction pyramid: 256 edges approximate the Coulomb cone to 1 - cos(pi/256) =
 #: 7.5e-5; more only cost memory and time (and 10,000 abort proxsuite).

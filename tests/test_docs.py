@@ -21,6 +21,7 @@ def test_the_api_reference_documents_every_public_module():
     assert ".. automodule:: pingrasp\n   :members:" in pages["pingrasp.rst"]
     for module in ("pingrasp.viz.plots", "pingrasp.viz.viewer"):
         assert f".. automodule:: {module}\n   :members:" in pages["viz.rst"]
+    assert ".. automodule:: pingrasp.tolerances\n   :members:" in pages["tolerances.rst"]
     for module in pg.textbook.__all__:
         assert f".. automodule:: pingrasp.textbook.{module}\n   :members:" in pages["textbook.rst"]
     # The dynamics page lists, by name, what pingrasp.dynamics exports beyond pingrasp itself.

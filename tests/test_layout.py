@@ -19,6 +19,7 @@ STAGES = {
     "core": 1,
     "analysis": 2,
     "_kkt": 0,
+    "tolerances": 0,
     "scene": 4,
     "planning": 5,
     "dynamics": 6,
@@ -204,3 +205,56 @@ def test_mypy_checks_every_function_but_the_compiled_kernels():
         for module in override["module"]:
             path = PACKAGE.parent / (module.replace(".", "/") + ".py")
             assert "from numba import" in path.read_text(), f"{module} is exempt but not compiled"
+
+
+#: Small float literals that are not tolerances, by file: (value, why).
+NOT_TOLERANCES = {
+    "analysis/_force_qp.py": {1e-300: "a floor against dividing by zero"},
+    "analysis/_nnls.py": {2.2e-16: "machine epsilon in LAPACK's rank rule"},
+    "analysis/conventions.py": {
+        2.2e-16: "Dex-Net's own parallel-axis test",
+        1e-12: "Dex-Net's own floor of a norm",
+        1e-6: "Dex-Net's own term in its scale's denominator",
+    },
+    "analysis/manipulation.py": {1e-300: "floors against dividing by zero"},
+    "analysis/robust.py": {1e-8: "the small-angle switch of the rotation series"},
+    "dynamics/_mujoco.py": {
+        1e-4: "MuJoCo's solimp width and rolling friction (physical parameters)",
+        1e-6: "MuJoCo's least body mass",
+        1e-9: "a regularising inertia for MuJoCo",
+    },
+    "planning/planner.py": {1e-9: "a floor of the annealing step's scale"},
+    "scene/_objects.py": {1e-6: "the least mesh extent that loads [m] (a size)"},
+    "scene/state.py": {1e-7: "the radius of the probe sphere [m] (a size)"},
+    "textbook/surfaces.py": {
+        1e-300: "floors against dividing by zero",
+        1e-5: "the first-derivative finite-difference step",
+        1e-4: "the second-derivative finite-difference step",
+    },
+    "viz/plots.py": {1e-9: "the least axis limit (a size)"},
+    "viz/viewer.py": {
+        1e-9: "the least arrow shaft (a size)",
+        2e-4: "the least line width [m] (a size)",
+        5e-4: "the least line width [m] (a size)",
+    },
+}
+
+
+def test_every_tolerance_lives_in_the_tolerances_module():
+    """No float literal below 1e-3 outside pingrasp/tolerances.py, except the ones listed above
+    as what they are (sizes, physical parameters, steps, floors, the peers' own constants)."""
+    found = []
+    for path in PACKAGE.rglob("*.py"):
+        name = str(path.relative_to(PACKAGE))
+        if name == "tolerances.py":
+            continue
+        allowed = NOT_TOLERANCES.get(name, {})
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (
+                isinstance(node, ast.Constant)
+                and isinstance(node.value, float)
+                and 0.0 < abs(node.value) < 1e-3
+                and node.value not in allowed
+            ):
+                found.append(f"{name}:{node.lineno}: {node.value!r}")
+    assert not found, found

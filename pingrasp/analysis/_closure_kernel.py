@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..core._compiled import condition_into
+from ..tolerances import GRAM_FULL_RANK, GRAM_TRUSTED, JACOBI_OFF_DIAGONAL
 from ._simplex import PARALLEL_FROM, SOLVED, _gauge_one
 
 __all__ = [
@@ -45,7 +46,7 @@ def _jacobi_extremes(A: np.ndarray) -> tuple[float, float]:
             scale += A[i, i] * A[i, i]
             for j in range(i + 1, d):
                 off += A[i, j] * A[i, j]
-        if off <= 1e-32 * scale or off == 0.0:
+        if off <= JACOBI_OFF_DIAGONAL * scale or off == 0.0:
             break
         for p in range(d - 1):
             for q in range(p + 1, d):
@@ -97,7 +98,7 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
     if k < d + 1:
         return RANK_DOUBTFUL, 0.0, 0.0
     low, high = _jacobi_extremes(C)
-    if not low > 1e-12 * high:
+    if not low > GRAM_FULL_RANK * high:
         return RANK_DOUBTFUL, 0.0, 0.0
     status = _gauge_one(W, beta, y, max_pivots)
     if status != SOLVED:
@@ -108,7 +109,7 @@ def _closure_one(raw, centre, scale, tol, max_pivots, beta, y):
     margin = 1.0 - total
     if margin > tol:  # sigma_min(W) from W W^T, when it is well above rounding
         lam_low, lam_high = _jacobi_extremes(S)
-        if not lam_low > 1e-10 * lam_high:
+        if not lam_low > GRAM_TRUSTED * lam_high:
             return UNDECIDED, margin, 0.0
         sigma_min = np.sqrt(lam_low)
         for j in range(k):  # alpha = beta + margin / k, in place

@@ -32,6 +32,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..tolerances import (
+    CONE_GAUGE_NEWTON_TOL,
+    CONE_GAUGE_RESIDUAL,
+    CONE_GAUGE_SINGULAR,
+    CONE_GAUGE_STEP,
+)
+
 __all__ = ["INSIDE_RATIO", "cone_rows", "gauge_barrier", "polish", "tangents"]
 
 #: Status codes of :func:`gauge_barrier` and :func:`polish` (their own decade, as every kernel
@@ -205,7 +212,7 @@ def _barrier(g, g0, H, h, tol, max_newton):
             steps += 1
             if not decrement >= 0.0:
                 return SINGULAR, xi, np.zeros(K), steps
-            if decrement < 1e-9:
+            if decrement < CONE_GAUGE_NEWTON_TOL:
                 centred = True
                 break
             # The damped Newton step of a self-concordant function (no line search: its value
@@ -215,9 +222,9 @@ def _barrier(g, g0, H, h, tol, max_newton):
             step = 1.0 if lam < 0.25 else 1.0 / (1.0 + lam)
             while not _inside(g, g0, H, h, xi, dx, step):
                 step *= 0.5
-                if step < 1e-14:
+                if step < CONE_GAUGE_STEP:
                     break
-            if step < 1e-14:
+            if step < CONE_GAUGE_STEP:
                 centred = True  # no step left in floating point
                 break
             for c in range(6):
@@ -308,7 +315,7 @@ def _solve(J, F, d):
             for j in range(k, n):
                 if abs(M[i, j]) > best:
                     pi, pj, best = i, j, abs(M[i, j])
-        if not best > 1e-13 * largest:
+        if not best > CONE_GAUGE_SINGULAR * largest:
             rank = k
             break
         for j in range(n):
@@ -468,7 +475,7 @@ def polish(
         residual = 0.0
         for i in range(size):
             residual = max(residual, abs(F[i]))
-        if residual < 1e-15:
+        if residual < CONE_GAUGE_RESIDUAL:
             return OK, u, beta, phi, inside, t
         if not _solve(J, F, d):
             return SINGULAR, u, beta, phi, inside, t

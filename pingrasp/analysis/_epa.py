@@ -52,6 +52,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..tolerances import EPA_COPLANAR, EPA_EXACT, EPA_FLAT, EPA_TOL, ROUNDING
+
 __all__ = [
     "CONES",
     "CONE_SUMS",
@@ -76,7 +78,7 @@ OK, NOT_INSIDE, DEGENERATE, LIMIT = 50, 51, 52, 53
 POINTS, MINKOWSKI, CONES, CONE_SUMS = 0, 1, 2, 3
 
 # Distance (relative to the set's size) within which a support point counts as in a facet's plane.
-_COPLANAR = 1e-13
+_COPLANAR = EPA_COPLANAR
 
 # Bits per vertex index in a ridge key: (d - 1) indices of 11 bits fit an int64 up to d = 6.
 _BITS = 11
@@ -102,7 +104,7 @@ def _plane(W, vertices, c, normal, A, beta, scale):
         for i in range(k, d):
             sigma += A[i, k] * A[i, k]
         alpha = np.sqrt(sigma)
-        if alpha <= 1e-12 * scale:
+        if alpha <= ROUNDING * scale:
             return np.nan
         if A[k, k] > 0.0:
             alpha = -alpha
@@ -296,7 +298,7 @@ def _initial_simplex(W, starts, mode, shift, d, V, VS, scale):
         for j in range(d):
             u[j] = -u[j]
         low = -_support(W, starts, mode, shift, u, minus, minus_source)
-        if max(high - base, base - low) <= 1e-9 * scale:
+        if max(high - base, base - low) <= EPA_FLAT * scale:
             return False
         chosen = plus if high - base >= base - low else minus
         chosen_source = plus_source if high - base >= base - low else minus_source
@@ -315,7 +317,7 @@ def _initial_simplex(W, starts, mode, shift, d, V, VS, scale):
         for j in range(d):
             norm += u[j] * u[j]
         norm = np.sqrt(norm)
-        if norm <= 1e-9 * scale:
+        if norm <= EPA_FLAT * scale:
             return False
         for j in range(d):
             basis[k, j] = u[j] / norm
@@ -617,7 +619,7 @@ def expand(W, starts, mode, d, shift, gauge, tol, certify, normal_out):
                             value = -offset
                             for j in range(d):
                                 value += normals[nf, j] * V[verts[nf, q], j]
-                            exact = abs(value) <= 1e-14 * scale
+                            exact = abs(value) <= EPA_EXACT * scale
                     offsets[nf] = offset
                 if not exact:
                     offsets[nf] = _plane(V, verts[nf], c, normals[nf], work, beta, scale)
@@ -817,7 +819,7 @@ def batch_epa_epsilon(
     W: np.ndarray,
     *,
     groups: int = 0,
-    tol: float = 1e-12,
+    tol: float = EPA_TOL,
     certify: bool = True,
     parallel: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

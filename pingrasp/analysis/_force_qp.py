@@ -15,6 +15,7 @@ from .._qp import DenseQP, QPSolution, SolverSettings, solve_qp
 from ..core._wrench import condition, condition_dual, conditioning
 from ..core.contact import Contact, ContactModel, check_contacts
 from ..errors import SolverError
+from ..tolerances import CERTIFICATE_TOL
 from ._gauge import contact_edge_list, planar_tangents
 
 __all__ = [
@@ -243,10 +244,6 @@ def scaled_norms(v: np.ndarray) -> list[float]:
 
 #: Solvers of the force QP.
 FORCE_SOLVERS = ("kernel", "daqp", "proxsuite")
-
-
-#: Relative tolerance of an infeasibility certificate: :math:`w_j^T \hat u \ge -` tol :math:`\|w_j\|`.
-CERTIFICATE_TOL = 1e-6
 
 
 #: The force QP gets this many iterations before the certificate QP is asked whether it is feasible.

@@ -20,6 +20,7 @@ from .._validation import check_edge_count
 from ..core.contact import Contact, ContactModel, friction_cone_edges
 from ..core.grasp import grasp_map, planar_grasp_map
 from ..errors import InvalidInputError
+from ..tolerances import GRAM_FULL_RANK, GRAM_TRUSTED, MARGIN_TOL, RANK_TOL
 
 __all__ = [
     "CONES",
@@ -43,14 +44,6 @@ __all__ = [
     "smallest_singular_values",
     "wrench_set",
 ]
-
-
-#: Margin below which a grasp counts as on the boundary of force closure [-].
-MARGIN_TOL = 1e-6
-
-
-#: Relative singular-value threshold under which a wrench set counts as rank deficient [-].
-RANK_TOL = 1e-9
 
 
 #: Cone choices of :func:`force_closure`.
@@ -230,7 +223,7 @@ def degenerate_outcomes(W: np.ndarray, rank_tol: float = RANK_TOL) -> list[Gauge
         # SVD decides the others exactly.
         gram = centred @ np.swapaxes(centred, 1, 2)
         lam = np.linalg.eigvalsh(gram)
-        clear = lam[:, 0] > 1e-12 * lam[:, -1]
+        clear = lam[:, 0] > GRAM_FULL_RANK * lam[:, -1]
         flat = np.zeros(num, dtype=bool)
         normals = np.zeros((num, d))
         doubtful = np.flatnonzero(~clear)
@@ -327,7 +320,7 @@ def smallest_singular_values(W: np.ndarray) -> np.ndarray:
     they are well above rounding, by an SVD elsewhere."""
     lam = np.linalg.eigvalsh(W @ np.swapaxes(W, 1, 2))
     sigma = np.sqrt(np.maximum(lam[:, 0], 0.0))
-    doubtful = np.flatnonzero(lam[:, 0] <= 1e-10 * lam[:, -1])
+    doubtful = np.flatnonzero(lam[:, 0] <= GRAM_TRUSTED * lam[:, -1])
     if len(doubtful):
         sigma[doubtful] = np.linalg.svd(W[doubtful], compute_uv=False)[:, -1]
     return sigma

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import HullError, InvalidInputError
+from ..tolerances import ROUNDING
 
 __all__ = [
     "MAX_L1_WRENCHES",
@@ -135,7 +136,7 @@ def _qhull_epsilon(points: np.ndarray) -> tuple[float, np.ndarray, int]:
             hull = ConvexHull(points, qhull_options="Q0")
             equations = hull.equations
             slack = points @ equations[:, :-1].T + equations[:, -1]
-            if slack.max() <= 1e-12 * max(1.0, float(np.abs(points).max())):
+            if slack.max() <= ROUNDING * max(1.0, float(np.abs(points).max())):
                 offsets = -equations[:, -1]
                 nearest = int(np.argmin(offsets))
                 return float(offsets[nearest]), equations[nearest, :-1].copy(), len(offsets)

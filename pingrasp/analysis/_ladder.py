@@ -34,6 +34,7 @@ import numpy as np
 from .._qp import DEFAULT_SETTINGS, SolverSettings, solve_lp_highs, solve_qps
 from ..core._wrench import condition, condition_dual, conditioning
 from ..errors import SolverError
+from ..tolerances import ROUNDING
 from ._gauge import (
     MARGIN_TOL,
     ClosureStatus,
@@ -404,7 +405,7 @@ def separated(W: np.ndarray, steps: int = SEPARATION_STEPS) -> np.ndarray:
         dots = (x[:, None, :] @ W)[:, 0]
         j = np.argmin(dots, axis=1)
         lowest = dots[rows, j]
-        proven |= lowest > 1e-12 * scale * np.linalg.norm(x, axis=1)
+        proven |= lowest > ROUNDING * scale * np.linalg.norm(x, axis=1)
         support = W[rows, :, j]
         step = x - support
         denom = np.einsum("bd,bd->b", step, step)

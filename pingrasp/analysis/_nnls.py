@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..core._compiled import condition_into
+from ..tolerances import NNLS_POLISH_RANK, NNLS_RANK, NNLS_ROUNDING, NNLS_ZERO
 from ._simplex import PARALLEL_FROM
 
 __all__ = [
@@ -99,7 +100,7 @@ def _add_column(Et, j, M, R_diag, qte, count) -> bool:
     largest = 0.0
     for k in range(count + 1):
         largest = max(largest, abs(R_diag[k]))
-    if abs(R_diag[count]) <= 1e-12 * largest:
+    if abs(R_diag[count]) <= NNLS_RANK * largest:
         return False
     _apply_reflector(M, count, qte)
     return True
@@ -228,7 +229,7 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
             return RANK_DEFICIENT
         largest = max(largest, abs(R_diag[j]))
     for j in range(d):
-        if abs(R_diag[j]) <= 1e-12 * largest:
+        if abs(R_diag[j]) <= NNLS_RANK * largest:
             return RANK_DEFICIENT
     # f0 = Q [w; 0] with R^T w = -F; N = Q [0; I] (Q = H_0 ... H_{d-1}).
     for j in range(m):
@@ -262,7 +263,7 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
             Et[a, q] -= value * f[i]
     if q == 0:
         for a in range(r):
-            if Et[a, 0] > 1e-12:  # -(C f0)_a > 0: f0, the only balancing force, leaves a cone
+            if Et[a, 0] > NNLS_ZERO:  # -(C f0)_a > 0: f0, the only balancing force, leaves a cone
                 return INFEASIBLE
         return SOLVED
     e = np.zeros(p)
@@ -273,7 +274,7 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
     rho_q = -1.0
     for a in range(r):
         rho_q += Et[a, q] * x[a]
-    if -rho_q <= 1e-12:  # the residual vanished: the cone rows are inconsistent with G f = -F
+    if -rho_q <= NNLS_ZERO:  # the residual vanished: the cone rows are inconsistent with G f = -F
         return INFEASIBLE
     z = np.empty(q)
     for c in range(q):
@@ -319,7 +320,7 @@ def _polish(Et, x, z) -> None:
             return
         largest = max(largest, abs(R_diag[j]))
     for j in range(active):
-        if abs(R_diag[j]) <= 1e-10 * largest:
+        if abs(R_diag[j]) <= NNLS_POLISH_RANK * largest:
             return  # dependent active rows: keep the NNLS solution
     v = np.zeros(q)
     for j in range(active):  # R^T w = b, then v = Q [w; 0]
@@ -336,7 +337,7 @@ def _polish(Et, x, z) -> None:
         acc = -Et[a, q]
         for i in range(q):
             acc += Et[a, i] * v[i]
-        if acc < -1e-13 * size:
+        if acc < -NNLS_ROUNDING * size:
             return
     for i in range(q):
         z[i] = v[i]

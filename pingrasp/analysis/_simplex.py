@@ -29,6 +29,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..tolerances import SIMPLEX_PIVOT, SIMPLEX_TIE, SIMPLEX_ZERO
+
 # GNU OpenMP, numba's default threading layer where it is installed, aborts a process that forks
 # after using it ("fork() called from a process already using GNU OpenMP"): batches scored before
 # a ProcessPoolExecutor forks would kill it. The workqueue layer is fork-safe; a user's own choice
@@ -43,7 +45,7 @@ __all__ = ["INFEASIBLE", "PARALLEL_FROM", "PIVOT_LIMIT", "REDUNDANT", "SOLVED", 
 #: a code read by the wrong family never passes for one of its own.
 SOLVED, PIVOT_LIMIT, INFEASIBLE, REDUNDANT = 10, 11, 12, 13
 
-_EPS = 1e-11
+_EPS = SIMPLEX_ZERO
 
 
 @njit(cache=True)
@@ -79,7 +81,9 @@ def _simplex(T: np.ndarray, basis: np.ndarray, n_allowed: int, max_pivots: int) 
         for i in range(m):
             if T[i, col] > _EPS:
                 ratio = T[i, rhs] / T[i, col]
-                if ratio < best - 1e-15 or (abs(ratio - best) <= 1e-15 and basis[i] < basis[row]):
+                if ratio < best - SIMPLEX_TIE or (
+                    abs(ratio - best) <= SIMPLEX_TIE and basis[i] < basis[row]
+                ):
                     row, best = i, ratio
         if row < 0:  # unbounded: cannot happen for these LPs (bounded below by 0)
             return -1
@@ -115,7 +119,7 @@ def _gauge_one(W: np.ndarray, beta: np.ndarray, y: np.ndarray, max_pivots: int) 
         T[d, j] = -s if j < k or j == k + d else 0.0
     if _simplex(T, basis, k, max_pivots) < 0:
         return PIVOT_LIMIT
-    if -T[d, k + d] > 1e-9 * max(1.0, np.abs(T[:d, k + d]).max()):
+    if -T[d, k + d] > SIMPLEX_PIVOT * max(1.0, np.abs(T[:d, k + d]).max()):
         return INFEASIBLE
     # Drive artificials out of the basis (at zero level); a row with no structural entry is
     # redundant: the centred wrenches do not have rank d.
@@ -123,7 +127,7 @@ def _gauge_one(W: np.ndarray, beta: np.ndarray, y: np.ndarray, max_pivots: int) 
         if basis[i] >= k:
             col = -1
             for j in range(k):
-                if abs(T[i, j]) > 1e-9:
+                if abs(T[i, j]) > SIMPLEX_PIVOT:
                     col = j
                     break
             if col < 0:

@@ -58,6 +58,7 @@ from ..errors import (
     SolverError,
     UnknownOptionError,
 )
+from ..tolerances import FEASIBILITY_TOL
 from ._force_qp import (
     block_diag,
     daqp_forces_many,
@@ -592,7 +593,7 @@ def _forces_chunk(
     cone_edges: int = 8,
     torsion_mu: float = 0.0,
     planar: bool = False,
-    feasibility_tol: float = 1e-6,
+    feasibility_tol: float = FEASIBILITY_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: np.ndarray | None = None,
     solver: str = "kernel",
@@ -1125,7 +1126,7 @@ def batch_optimal_contact_forces(
     cone_edges: int = 8,
     torsion_mu: float | None = None,
     planar: bool = False,
-    feasibility_tol: float = 1e-6,
+    feasibility_tol: float = FEASIBILITY_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
     x_axes: npt.ArrayLike | None = None,
     solver: str = "kernel",

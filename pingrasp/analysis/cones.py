@@ -67,6 +67,16 @@ from .._validation import check_positive
 from ..core._wrench import condition_dual, conditioning
 from ..core.contact import Contact, ContactModel
 from ..errors import InvalidInputError, SolverError
+from ..tolerances import (
+    CONE_ACTIVE_SHARE,
+    CONE_BALANCE_TOL,
+    CONE_BARRIER_GAP,
+    EXACT_TOL,
+    MAX_REL_GAP,
+    MIN_REL_GAP,
+    NORM_TOL,
+    ROUNDING,
+)
 from ._gauge import GaugeOutcome
 
 __all__ = [
@@ -82,8 +92,6 @@ __all__ = [
     "section_centres",
 ]
 
-#: Relative tolerance (to the wrench set's size) at which the exact polytope stops [-].
-EXACT_TOL = 1e-10
 
 _NO_GROUPS = np.zeros(1, dtype=np.int64)
 
@@ -91,7 +99,7 @@ _NO_GROUPS = np.zeros(1, dtype=np.int64)
 def check_rel_gap(value: object) -> float:
     """The exact epsilon's relative bracket, from 1e-12 to 1e-2 [-]."""
     gap = check_positive(value, "rel_gap", "[-]")
-    if not 1e-12 <= gap <= 1e-2:
+    if not MIN_REL_GAP <= gap <= MAX_REL_GAP:
         raise InvalidInputError(f"rel_gap must be from 1e-12 to 1e-2 [-], got {value!r}")
     return gap
 
@@ -307,10 +315,10 @@ def _open_outcome(
 
 
 #: The barrier's stopping gap on :math:`t^\star` [-] and its Newton budget; the polish's steps.
-_BARRIER_GAP, _BARRIER_STEPS, _POLISH_STEPS = 1e-7, 400, 12
+_BARRIER_GAP, _BARRIER_STEPS, _POLISH_STEPS = CONE_BARRIER_GAP, 400, 12
 #: A cone is active when the barrier gives it this share of the largest weight [-] (an inactive
 #: cone's weight is about the gap over its slack).
-_ACTIVE_SHARE = 1e-4
+_ACTIVE_SHARE = CONE_ACTIVE_SHARE
 
 
 def _polished_gauge(
@@ -338,7 +346,7 @@ def _polished_gauge(
     from ._cone_gauge import OK as GAUGE_OK
     from ._cone_gauge import cone_rows, gauge_barrier, polish, tangents
 
-    if not np.linalg.norm(middle) > 1e-9:
+    if not np.linalg.norm(middle) > NORM_TOL:
         return None, None  # the centre is (nearly) the origin: the polytope's special case
     A, B, owner, signs = cone_rows(table)
     try:
@@ -384,13 +392,13 @@ def _polished_gauge(
     # The certificate: every contact inside its cone, and the forces put (1 - t) c on the ray.
     normal_force = np.einsum("ij,ij->i", forces, nrm)
     slip = np.linalg.norm(forces - normal_force[:, None] * nrm, axis=1)
-    inside_cones = (slip <= mu * normal_force * (1.0 + 1e-12)) & (
-        np.abs(torsion) <= gamma * normal_force * (1.0 + 1e-12)
+    inside_cones = (slip <= mu * normal_force * (1.0 + ROUNDING)) & (
+        np.abs(torsion) <= gamma * normal_force * (1.0 + ROUNDING)
     )
     total = np.zeros(6)
     for i in range(n):
         total += np.concatenate([forces[i], _cross(p[i], forces[i]) + torsion[i] * nrm[i]])
-    if not inside_cones.all() or not np.abs(total - (1.0 - t) * middle).max() <= 1e-12 * max(
+    if not inside_cones.all() or not np.abs(total - (1.0 - t) * middle).max() <= ROUNDING * max(
         1.0, abs(t)
     ):
         return None, u_barrier
@@ -522,7 +530,9 @@ def _internal_forces(
         beta, t = np.maximum(result.x[:k], 0.0), float(result.x[k])
     beta = np.maximum(beta, 0.0)
     beta /= beta.sum()
-    if not t > 1.0 or np.abs(W.T @ beta - (1.0 - t) * middle).max() > 1e-9 * max(1.0, t):
+    if not t > 1.0 or np.abs(W.T @ beta - (1.0 - t) * middle).max() > CONE_BALANCE_TOL * max(
+        1.0, t
+    ):
         return None
     forces = np.zeros((n, 3))
     torsion = np.zeros(n)

@@ -63,6 +63,7 @@ from .._validation import (
     check_positive,
 )
 from ..errors import InvalidInputError
+from ..tolerances import ROUNDING
 
 __all__ = [
     "CONVENTIONS",
@@ -305,7 +306,7 @@ def peer_epsilon(
         offsets = np.abs(hull.equations[:, -1])
         nearest = int(np.argmin(offsets))
         eps = float(min(2.0, offsets[nearest]))
-        inside = eps > 1e-12
+        inside = eps > ROUNDING
         return PeerEpsilon(
             eps if inside else 0.0,
             2.0 - eps,

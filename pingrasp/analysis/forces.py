@@ -23,6 +23,7 @@ from .._validation import (
 from ..core.contact import Contact, check_contacts
 from ..core.grasp import grasp_map, planar_grasp_map
 from ..errors import InvalidInputError
+from ..tolerances import FEASIBILITY_TOL
 from ._force_qp import (
     CERTIFICATE_TOL,
     FORCE_QP_ITERATIONS,
@@ -50,7 +51,7 @@ def optimal_contact_forces(
     *,
     cone_edges: int = 8,
     planar: bool = False,
-    feasibility_tol: float = 1e-6,
+    feasibility_tol: float = FEASIBILITY_TOL,
     settings: SolverSettings = DEFAULT_SETTINGS,
     solver: str = "kernel",
 ) -> ForceResult:

@@ -50,6 +50,7 @@ from ..errors import (
     InvalidTypeError,
     UnknownContactModelError,
 )
+from ..tolerances import NORM_TOL
 
 __all__ = [
     "Contact",
@@ -317,7 +318,7 @@ def contact_frame(
     x_axis = as_array(x_axis, (3,), "x_axis")
     x = x_axis - normal * (normal @ x_axis)
     norm = float(np.linalg.norm(x))
-    if norm <= 1e-9 * max(1.0, float(np.linalg.norm(x_axis))):
+    if norm <= NORM_TOL * max(1.0, float(np.linalg.norm(x_axis))):
         raise InvalidNormalError(
             "x_axis is parallel to the inward normal (or zero); give a direction with a component "
             "in the tangent plane",

@@ -38,6 +38,7 @@ from ..errors import (
     NotPlanarError,
     ShapeError,
 )
+from ..tolerances import NORM_TOL, PLANAR_TOL
 from .contact import Contact, ContactModel, basis_rows, check_contacts, tangent_basis
 
 __all__ = [
@@ -53,9 +54,6 @@ __all__ = [
 
 #: Rows of the spatial wrench :math:`[f_x, f_y, f_z, \tau_x, \tau_y, \tau_z]` kept for a planar grasp.
 PLANAR_ROWS = (0, 1, 5)
-
-#: Default tolerance on the out-of-plane point coordinate [m] and normal component [-].
-PLANAR_TOL = 1e-9
 
 
 def torque_rows(planar: bool) -> slice:
@@ -101,7 +99,7 @@ def batch_contact_rotations(
     x_axes = as_array(x_axes, normals.shape, "x_axes")
     x = x_axes - normals * np.einsum("...i,...i->...", normals, x_axes)[..., None]
     norms = np.linalg.norm(x, axis=-1)
-    bad = norms <= 1e-9 * np.maximum(1.0, np.linalg.norm(x_axes, axis=-1))
+    bad = norms <= NORM_TOL * np.maximum(1.0, np.linalg.norm(x_axes, axis=-1))
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise InvalidNormalError(

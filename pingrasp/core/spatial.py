@@ -27,6 +27,7 @@ import pinocchio as pin
 
 from .._validation import as_array, check_se3
 from ..errors import InvalidInputError
+from ..tolerances import SKEW_TOL
 
 __all__ = [
     "SKEW_TOL",
@@ -36,9 +37,6 @@ __all__ = [
     "vee",
     "wrench_transform",
 ]
-
-#: Tolerance on :math:`\|S + S^T\|_\infty` for :func:`vee`.
-SKEW_TOL = 1e-9
 
 
 def hat(p: npt.ArrayLike) -> np.ndarray:

@@ -21,6 +21,7 @@ from ..core.contact import basis_rows
 from ..core.grasp import grasp_map
 from ..errors import DynamicsError, InvalidInputError
 from ..scene.scene import HandGrasp, Scene, SceneContacts
+from ..tolerances import DYNAMICS_PROXIMAL_TOL, DYNAMICS_TOL
 from ._settings import solver_settings
 
 __all__ = [
@@ -173,7 +174,14 @@ def pinocchio_contact_dynamics(
         datas.append(constraint.createData())
     pin.initConstraintDynamics(model, data, models, datas)
     a = pin.constraintDynamics(
-        model, data, q, v, tau_full, models, datas, pin.ProximalSettings(1e-14, 0.0, 1)
+        model,
+        data,
+        q,
+        v,
+        tau_full,
+        models,
+        datas,
+        pin.ProximalSettings(DYNAMICS_PROXIMAL_TOL, 0.0, 1),
     )
     forces = -np.concatenate([d.contact_force.linear for d in datas])
     return GraspDynamics(np.array(a[:-6]), np.array(a[-6:]), forces)
@@ -186,7 +194,7 @@ def pinocchio_constraint_dynamics(
     tau: npt.ArrayLike,
     contacts: SceneContacts | HandGrasp,
     *,
-    tol: float = 1e-12,
+    tol: float = DYNAMICS_TOL,
 ) -> GraspDynamics:
     """The same motion from Pinocchio 4's constraint API: a bilateral
     ``PointAnchorConstraintModel`` per contact, solved by ``ADMMConstraintSolver``.

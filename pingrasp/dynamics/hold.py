@@ -47,6 +47,7 @@ from ..errors import InvalidInputError, InvalidTypeError, UnknownOptionError
 from ..planning.planner import PlannedGrasp
 from ..scene.scene import Scene
 from ..scene.state import HandGrasp
+from ..tolerances import HOLD_DT_SLACK, HOLD_TOL, PALM_LOAD_TOL, ROTATION_TOL
 from ._engine import Engine, PinocchioEngine, Trace
 
 __all__ = [
@@ -139,7 +140,7 @@ class HoldSettings:
     gravity: float = 9.81
     margin: float = 1e-3
     solver: str = "admm"
-    tol: float = 1e-6
+    tol: float = HOLD_TOL
     max_iterations: int = 5000
     max_step_penetration: float | None = None
 
@@ -173,11 +174,11 @@ class HoldSettings:
                 f"push_duration and approach_duration must be at most {MAX_DURATION:g} s"
             )
         for name in ("push_duration", "check_interval", "approach_duration"):
-            if self.dt > getattr(self, name) * (1 + 1e-9):
+            if self.dt > getattr(self, name) * (1 + HOLD_DT_SLACK):
                 raise InvalidInputError(
                     f"dt = {self.dt} s is longer than {name} = {getattr(self, name)} s"
                 )
-        if self.check_interval > self.push_duration * (1 + 1e-9):
+        if self.check_interval > self.push_duration * (1 + HOLD_DT_SLACK):
             raise InvalidInputError("check_interval must be at most push_duration")
         travel = (self.push + self.gravity) * self.dt**2
         if travel > self.margin:
@@ -392,7 +393,7 @@ def simulate_hold(
         if object_rotation is None
         else as_array(object_rotation, (3, 3), "object_rotation")
     )
-    if np.abs(lRo.T @ lRo - np.eye(3)).max() > 1e-6 or np.linalg.det(lRo) < 0:
+    if np.abs(lRo.T @ lRo - np.eye(3)).max() > ROTATION_TOL or np.linalg.det(lRo) < 0:
         raise InvalidInputError("object_rotation must be a rotation matrix (R^T R = I, det R = 1)")
     sim = _make_engine(engine, scene, settings)
     pregrasp, q, squeeze = grasp_configurations(scene, grasp)
@@ -442,7 +443,7 @@ def simulate_hold(
                 )
         trace = sim.trace()
         load_start = len(trace.poses) - 1
-        palm_at_squeeze = bool(trace.palm) and trace.palm[-1] > 1e-9
+        palm_at_squeeze = bool(trace.palm) and trace.palm[-1] > PALM_LOAD_TOL
         load = gravity if protocol == "gravity" else zero
         push = None if direction is None else settings.push * direction
         measure = _measure(trace, protocol)

@@ -45,6 +45,7 @@ import pinocchio as pin
 
 from .._validation import as_array, check_friction, check_int, check_nonnegative, check_positive
 from ..errors import InvalidInputError, InvalidTypeError, SimulationError
+from ..tolerances import SIMULATION_TOL
 from ._settings import solver_settings
 
 __all__ = ["ContactSimulator", "SimContacts", "SimStep"]
@@ -137,7 +138,7 @@ class ContactSimulator:
         dt: float = 2e-3,
         margin: float = 1e-3,
         solver: str = "admm",
-        tol: float = 1e-9,
+        tol: float = SIMULATION_TOL,
         max_iterations: int = 2000,
         baumgarte: float = 0.2,
         stiffness: npt.ArrayLike = 0.0,

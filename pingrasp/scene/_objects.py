@@ -21,6 +21,7 @@ from ..errors import (
     InvalidTypeError,
     ModelError,
 )
+from ..tolerances import INERTIA_SLACK, MASS_SLACK
 from ._shapes import unit_density_inertia, with_mass
 from ._urdf import captured_stderr
 from .hands import models_dir
@@ -109,7 +110,7 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
         )
     moments = np.linalg.eigvalsh(0.5 * (inertia.inertia + inertia.inertia.T))
     largest = float(moments.max())
-    triangle = moments[0] + moments[1] >= moments[2] - 1e-9 * largest
+    triangle = moments[0] + moments[1] >= moments[2] - INERTIA_SLACK * largest
     if not np.all(np.isfinite(moments)) or moments.min() <= 0.0 or not triangle:
         raise ModelError(
             f"the object {name!r} has principal moments of inertia {moments.tolist()} kg m^2; a rigid "
@@ -127,7 +128,7 @@ def check_object(name: str, inertia: pin.Inertia, shape: coal.CollisionGeometry)
     # Mass inside the box lies within half its diagonal h of the box centre, so about the centre
     # of mass tr(I) = 2 sum m |r - c|^2 <= 2 m h^2: an inertia above that needs mass outside.
     reach = 0.5 * float(np.linalg.norm(box))
-    if moments.sum() > 2.0 * mass * reach**2 * (1.0 + 1e-6):
+    if moments.sum() > 2.0 * mass * reach**2 * (1.0 + MASS_SLACK):
         raise ModelError(
             f"the object {name!r}'s inertia (principal moments {np.round(moments, 9).tolist()} kg "
             f"m^2) needs mass farther out than its geometry reaches ({reach:.3g} m from the centre "
@@ -264,7 +265,7 @@ def _check_not_overlapping(mesh: coal.BVHModelBase, path: Path) -> None:
     except QhullError:  # pragma: no cover - a closed mesh with volume spans 3-D
         return
     volume = float(mesh.computeVolume())
-    if volume > hull * (1.0 + 1e-6):
+    if volume > hull * (1.0 + MASS_SLACK):
         raise ModelError(
             f"the mesh {path} encloses {volume:.4g} m^3, more than its convex hull's {hull:.4g} "
             "m^3: parts of it overlap or its surface crosses itself, so their common volume would "

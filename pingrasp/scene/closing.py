@@ -24,6 +24,14 @@ import pinocchio as pin
 from .._validation import as_array, check_int, check_nonnegative, check_positive
 from ..core.contact import ContactModel
 from ..errors import InvalidInputError, ModelError
+from ..tolerances import (
+    BISECTION_TOL,
+    CLOSING_RATE_TOL,
+    CLOSING_SQUEEZE_RCOND,
+    MAX_CONTACT_TOL,
+    MIN_CONTACT_TOL,
+    ROUNDING,
+)
 from .hands import Hand, finger_sequence
 from .state import CONTACT_TOL, HandGrasp, SceneContacts, _Link
 
@@ -50,9 +58,6 @@ PREGRASP_DISTANCE = 0.01
 #: ... and at the squeeze each touching link is driven this far into the object, to first order,
 #: by the least-norm motion of its finger's closing joints: the controller then presses [m].
 SQUEEZE_DEPTH = 0.005
-
-#: The range of ``close_hand``'s contact tolerance [m].
-MIN_CONTACT_TOL, MAX_CONTACT_TOL = 1e-7, 1e-2
 
 
 #: The default placement leaves at least this gap between the open hand and the object [m].
@@ -235,16 +240,18 @@ def close_hand(
                 state = probe(np.clip(q + t_low * step, low, high), moving, indices)
         q = np.array(state.q)
         # Joints at their limits stop.
-        at_limit = ((velocity > 0) & (q >= high - 1e-12)) | ((velocity < 0) & (q <= low + 1e-12))
+        at_limit = ((velocity > 0) & (q >= high - ROUNDING)) | (
+            (velocity < 0) & (q <= low + ROUNDING)
+        )
         active &= ~at_limit
         # A link that touches the object stops the joints that move it (a link that does not
         # move is where it was, already stopped or clear).
         for link in moving:
-            if state.links[link.name] <= tol / 2 + 1e-12:
+            if state.links[link.name] <= tol / 2 + ROUNDING:
                 touched.add(link.finger)
                 _stop(scene, active, link)
         for (a, b), index in watched:
-            if state.pairs[index] <= tol / 2 + 1e-12:
+            if state.pairs[index] <= tol / 2 + ROUNDING:
                 for x, y in ((a, b), (b, a)):
                     _stop(scene, active, x)
                     if x.finger not in touched:
@@ -350,14 +357,16 @@ def _stages(
         vi = [scene.model.joints[j].idx_v for j in finger.joint_ids]
         A = np.array(rows[finger.name])[:, vi]
         rates = A @ finger.synergy
-        if (rates > 1e-9).any():
-            rate = float(rates[rates > 1e-9].min())
+        if (rates > CLOSING_RATE_TOL).any():
+            rate = float(rates[rates > CLOSING_RATE_TOL].min())
             opened = q[qi] - (pregrasp_distance / rate) * finger.synergy
             lo, hi = np.minimum(q_open[qi], q[qi]), np.maximum(q_open[qi], q[qi])
             pregrasp[qi] = np.clip(opened, lo, hi)
         closing = finger.synergy != 0.0
         if closing.any():
-            dq = np.linalg.lstsq(A[:, closing], np.full(len(A), squeeze_depth), rcond=1e-6)[0]
+            dq = np.linalg.lstsq(
+                A[:, closing], np.full(len(A), squeeze_depth), rcond=CLOSING_SQUEEZE_RCOND
+            )[0]
             moved = qi[closing]
             squeeze[moved] = np.clip(q[moved] + dq, low[moved], high[moved])
     return pregrasp, squeeze
@@ -439,7 +448,7 @@ def _least_distance(hand_shapes: list, shape: coal.CollisionGeometry, wMs: pin.S
 
 
 def clearing_offset(
-    gap: Callable[[float], float], clearance: float, reach: float, tol: float = 1e-4
+    gap: Callable[[float], float], clearance: float, reach: float, tol: float = BISECTION_TOL
 ) -> float:
     """The least backing-off t >= 0 [m] (to ``tol``) at which ``gap(t) >= clearance``: 0 if it
     already is, else doubling steps from 1 mm to a clear t, then bisection between the last

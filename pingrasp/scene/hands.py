@@ -43,6 +43,7 @@ import pinocchio as pin
 from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
+from ..tolerances import NORM_TOL, ROTATION_TOL
 from ._urdf import load_mjcf, load_urdf
 
 __all__ = ["SHIPPED_HANDS", "Finger", "Hand", "finger_sequence", "load_hand", "models_dir"]
@@ -269,7 +270,7 @@ def _check_joints(model: pin.Model, path: Path) -> None:
             )
         jacobian = np.asarray(pin.getJointJacobian(model, data, j, pin.LOCAL)).reshape(6, -1)
         column = jacobian[:, joint.idx_v]
-        if not np.linalg.norm(column) > 1e-9:
+        if not np.linalg.norm(column) > NORM_TOL:
             raise ModelError(
                 f"{path}: joint {model.names[j]!r} has a zero axis (it never moves); give its "
                 "<axis xyz> a non-zero direction"
@@ -440,7 +441,7 @@ def _carve(
 def _pose(values: object) -> pin.SE3:
     array = as_array(values, (7,), "object_pose")
     quaternion = array[3:]
-    if abs(np.linalg.norm(quaternion) - 1.0) > 1e-6:
+    if abs(np.linalg.norm(quaternion) - 1.0) > ROTATION_TOL:
         raise ModelError("object_pose: the quaternion (x, y, z, w) must have norm 1")
     return pin.XYZQUATToSE3(array)
 

@@ -46,6 +46,7 @@ from ..errors import (
     InvalidTypeError,
     ModelError,
 )
+from ..tolerances import ROTATION_TOL, ROUNDING
 from . import closing
 from ._objects import (
     INERTIA_SOURCES,
@@ -292,14 +293,14 @@ class Scene:
         q = as_array(q, (self.model.nq,), "q")
         if self.free_object:
             norm = float(np.linalg.norm(q[-4:]))
-            if abs(norm - 1.0) > 1e-6:
+            if abs(norm - 1.0) > ROTATION_TOL:
                 raise InvalidInputError(
                     f"q[-4:], the object's orientation quaternion (x, y, z, w), has norm {norm:.6g}, "
                     "not 1; normalise it (pin.Quaternion(...).normalized())"
                 )
         hand = slice(0, self.model.nq - (7 if self.free_object else 0))
         low, high = self.model.lowerPositionLimit[hand], self.model.upperPositionLimit[hand]
-        outside = (q[hand] < low - 1e-12) | (q[hand] > high + 1e-12)
+        outside = (q[hand] < low - ROUNDING) | (q[hand] > high + ROUNDING)
         if outside.any():
             index = int(np.flatnonzero(outside)[0])
             raise InvalidInputError(

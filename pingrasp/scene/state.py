@@ -23,6 +23,7 @@ import pinocchio as pin
 from .._validation import check_friction, check_nonnegative, check_positive
 from ..core.contact import Contact, ContactModel, basis_rows
 from ..errors import InvalidInputError, InvalidTypeError, ModelError, PenetrationError
+from ..tolerances import CONTACT_TOL
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -35,10 +36,6 @@ __all__ = [
     "SceneContacts",
     "SceneState",
 ]
-
-
-#: Default contact tolerance: a link within this distance of the surface touches it [m].
-CONTACT_TOL = 1e-3
 
 
 #: Contacts of one link closer than this are merged [m]; at most this many per link.

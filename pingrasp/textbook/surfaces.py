@@ -51,6 +51,7 @@ import pinocchio as pin
 
 from .._validation import as_array, check_positive
 from ..errors import InvalidInputError, InvalidTypeError, NotOnSurfaceError, SingularChartError
+from ..tolerances import ROUNDING, SINGULAR_TOL, SURFACE_NEWTON_STEP, SURFACE_TOL
 
 __all__ = [
     "SINGULAR_TOL",
@@ -71,13 +72,6 @@ __all__ = [
     "montana_rates",
     "roll",
 ]
-
-#: Size of :math:`\\|c_u \\times c_v\\|`, relative to :math:`\\max(\\|c_u\\|, \\|c_v\\|)^2`, below
-#: which a chart point counts as singular.
-SINGULAR_TOL = 1e-9
-
-#: Distance [m] from the surface beyond which a point is "not on the surface" (inverse charts).
-SURFACE_TOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -444,7 +438,7 @@ class ChartSurface(Surface):
                 0
             ]
             alpha += step
-            if np.linalg.norm(step) < 1e-15:
+            if np.linalg.norm(step) < SURFACE_NEWTON_STEP:
                 break
         return self._check_on(p, alpha)
 
@@ -514,7 +508,7 @@ def montana_rates(
     K_o = R2 @ g_o.frame_curvature @ R2
     K_f = g_f.frame_curvature
     total = K_f + K_o
-    if abs(np.linalg.det(total)) < 1e-12 * max(1.0, np.abs(total).max() ** 2):
+    if abs(np.linalg.det(total)) < ROUNDING * max(1.0, np.abs(total).max() ** 2):
         raise InvalidInputError(
             "the relative curvature K_f + K_o is singular here: the motion does not determine how "
             "the contact point moves"

@@ -31,6 +31,7 @@ from ..core.contact import Contact, check_contacts
 from ..core.grasp import scale_torques
 from ..core.scaling import TORQUE_SCALE_RULE
 from ..errors import InvalidInputError, InvalidTypeError
+from ..tolerances import ROUNDING
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -232,7 +233,7 @@ def plot_scores(scores: GraspScores, *, title: str | None = None) -> Figure:
     if len(eps):
         ax.hist(eps, bins=min(40, max(5, len(eps) // 5)), color="tab:blue")
     scales = scores.torque_scale[closure & np.isfinite(scores.epsilon)]
-    if len(scales) and np.ptp(scales) <= 1e-12 * scales.max():
+    if len(scales) and np.ptp(scales) <= ROUNDING * scales.max():
         ax.set_xlabel(f"epsilon (L1) [N], torque scale {scales[0]:.3g} 1/m")
     elif len(scales):  # each grasp measured at its own scale (no object radius was given)
         ax.set_xlabel(

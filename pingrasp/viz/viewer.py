@@ -48,6 +48,7 @@ from ..core.contact import Contact, ContactModel
 from ..errors import PingraspError, ViewerError
 from ..planning.planner import PlannedGrasp
 from ..scene.scene import MESH_EXTENT_WARNING, HandGrasp, Scene
+from ..tolerances import ROUNDING
 
 __all__ = [
     "MIN_BALL_SHARE",
@@ -336,7 +337,9 @@ def _draw_grasp(
 def _round_up(value: float) -> float:
     """The smallest 1, 2 or 5 times a power of ten that is at least ``value`` (> 0)."""
     power = 10.0 ** np.floor(np.log10(value))
-    return float(next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= value * (1 - 1e-12)))
+    return float(
+        next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= value * (1 - ROUNDING))
+    )
 
 
 @dataclass(frozen=True)
