@@ -937,13 +937,14 @@ def score_grasps(
         "rel_gap": rel_gap,
     }
     if isinstance(points, GraspBatch):
-        given: dict[str, object] = {
-            "inward_normals": inward_normals,
-            "mu": mu,
-            "contact_model": contact_model,
-        }
-        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
-        refuse_given_twice("score_grasps", given)
+        refuse_given_twice(
+            "score_grasps",
+            inward_normals=inward_normals,
+            mu=mu,
+            contact_model=contact_model,
+            torsion_mu=torsion_mu,
+            x_axes=x_axes,
+        )
         shared.update(executor=executor, chunk_size=chunk_size)
         return _score_batch(points, torque_scale, shared)
     options: dict[str, Any] = {
@@ -1161,13 +1162,14 @@ def batch_optimal_contact_forces(
     if isinstance(points, GraspBatch):
         if external_wrenches is None:  # batch_optimal_contact_forces(batch, wrenches)
             inward_normals, external_wrenches = None, inward_normals
-        given: dict[str, object] = {
-            "inward_normals": inward_normals,
-            "mu": mu,
-            "contact_model": contact_model,
-        }
-        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
-        refuse_given_twice("batch_optimal_contact_forces", given)
+        refuse_given_twice(
+            "batch_optimal_contact_forces",
+            inward_normals=inward_normals,
+            mu=mu,
+            contact_model=contact_model,
+            torsion_mu=torsion_mu,
+            x_axes=x_axes,
+        )
         if external_wrenches is None:
             raise InvalidInputError("batch_optimal_contact_forces needs external_wrenches")
         options_of_all = {

@@ -210,13 +210,14 @@ def robust_quality(
         A :class:`RobustQuality`.
     """
     if isinstance(points, GraspBatch):
-        given: dict[str, object] = {
-            "inward_normals": inward_normals,
-            "mu": mu,
-            "contact_model": contact_model,
-        }
-        given.update(torsion_mu=torsion_mu, x_axes=x_axes)
-        refuse_given_twice("robust_quality", given)
+        refuse_given_twice(
+            "robust_quality",
+            inward_normals=inward_normals,
+            mu=mu,
+            contact_model=contact_model,
+            torsion_mu=torsion_mu,
+            x_axes=x_axes,
+        )
         return _robust_batch(
             points,
             torque_scale,
@@ -376,8 +377,9 @@ def closure_tolerances(
     ``points`` may be a :class:`~pingrasp.GraspBatch` of point contacts with friction (its own
     normals, mu and x axes; the tolerances come back in its order)."""
     if isinstance(points, GraspBatch):
-        given = {"inward_normals": inward_normals, "mu": mu, "x_axes": x_axes}
-        refuse_given_twice("closure_tolerances", given)
+        refuse_given_twice(
+            "closure_tolerances", inward_normals=inward_normals, mu=mu, x_axes=x_axes
+        )
         if points.contact_model is not ContactModel.POINT_FRICTION:
             raise InvalidInputError("closure_tolerances takes point contacts with friction")
         scale_of = split_per_grasp(torque_scale, points, "torque_scale")

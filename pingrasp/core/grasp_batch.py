@@ -13,7 +13,7 @@ it by count once, and :func:`~pingrasp.score_grasps`, :func:`~pingrasp.batch_opt
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -342,9 +342,9 @@ def _frictions(value: object, num: int) -> np.ndarray:
     return array
 
 
-def refuse_given_twice(function: str, given: Mapping[str, object]) -> None:
-    """A GraspBatch brings its own normals, friction, model and x axes: giving them too is an
-    error, not a choice between two."""
+def refuse_given_twice(function: str, **given: object) -> None:
+    """A GraspBatch brings its own normals, friction, contact model, torsion and x axes: giving
+    them too (keywords not None) is an error, not a choice between two."""
     twice = [name for name, value in given.items() if value is not None]
     if twice:
         raise InvalidInputError(
