@@ -44,8 +44,18 @@ RENAMED = {
 def test_the_changelog_names_modules_by_their_paths_today():
     import importlib.util
 
-    text = (API.parents[1] / "CHANGELOG.md").read_text()
+    import tomllib
+
+    root = API.parents[1]
+    text = (root / "CHANGELOG.md").read_text()
     named = set(re.findall(r"`(pingrasp(?:\.[a-z_]+)+)", text)) - RENAMED
+    # Packages that pyproject maps from another folder (pingrasp.models is urdf/) exist in an
+    # install, not in the checkout the tests import: their folder must exist.
+    mapped = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    for name, folder in mapped.get("package-dir", {}).items():
+        if name in named:
+            assert (root / folder).is_dir(), (name, folder)
+            named.discard(name)
     gone = []
     for name in sorted(named):
         module, _, attribute = name.rpartition(".")
