@@ -35,6 +35,7 @@ def pingrasp(*args: str, cwd, timeout: float = 120) -> subprocess.CompletedProce
     )
 
 
+@pytest.mark.subprocess
 def test_help_on_every_subcommand(tmp_path, capsys):
     result = pingrasp("--help", cwd=tmp_path)  # the installed console script, in a real process
     assert result.returncode == 0
@@ -48,6 +49,7 @@ def test_help_on_every_subcommand(tmp_path, capsys):
     assert '"grasps"' in capsys.readouterr().out  # the file format
 
 
+@pytest.mark.subprocess
 def test_demo_reports_and_writes_html_from_any_folder(tmp_path):
     result = pingrasp("demo", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
@@ -123,6 +125,7 @@ def test_bad_grasp_files_end_in_one_line(tmp_path, content, message, capsys):
     assert stderr.strip().count("\n") == 0 and stderr.startswith("pingrasp: error:")
 
 
+@pytest.mark.subprocess
 def test_bad_arguments_end_in_one_line_and_status_2_from_the_console_script(tmp_path):
     result = pingrasp("score", "missing.json", cwd=tmp_path)
     assert result.returncode == 2 and "no such file" in result.stderr
@@ -162,6 +165,7 @@ def listening(process: psutil.Process) -> list:
     return sockets
 
 
+@pytest.mark.subprocess
 def test_view_serves_on_loopback_only_and_stops(tmp_path):
     process = subprocess.Popen(
         [*BASE, "view", "--object", "sphere", "--seconds", "60"],

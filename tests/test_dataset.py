@@ -177,6 +177,7 @@ def records_now(out) -> int:
     return len(list((out / "objects").glob("*.json"))) if (out / "objects").exists() else 0
 
 
+@pytest.mark.subprocess
 def test_a_killed_run_loses_only_the_objects_in_progress(tmp_path):
     folder = object_set(tmp_path / "set", count=4)
     out = tmp_path / "out"
@@ -202,6 +203,7 @@ def test_a_killed_run_loses_only_the_objects_in_progress(tmp_path):
     assert not list((out / "objects").glob(".*"))  # no staged file left behind
 
 
+@pytest.mark.subprocess
 def test_plan_set_workers_run_on_loopback_and_die_with_the_command(tmp_path):
     pytest.importorskip("distributed")
     folder = object_set(tmp_path / "set", count=6)

@@ -85,6 +85,7 @@ def test_examples_reject_bad_arguments(script, args, message, capsys):
     assert message in stderr and "Traceback" not in stderr
 
 
+@pytest.mark.subprocess
 def test_an_example_refuses_bad_arguments_from_the_shell_too():
     result = launch("02_rectangle_grasp_map.py", "--l", "-1")  # a real process: the exit status
     assert result.returncode == 2
@@ -179,6 +180,7 @@ def test_hold_simulation_example():
     assert all(float(r[2]) < 50 and float(r[3]) < 15 for r in rows if r[1] == "yes")
 
 
+@pytest.mark.subprocess
 def test_manipulation_example():
     out = run("manipulation.py")
     assert "null(G): 3 directions (rank G = 6)" in out

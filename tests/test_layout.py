@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 import pingrasp
 
 PACKAGE = Path(pingrasp.__file__).parent
@@ -157,6 +159,7 @@ DEFERRED = (
 )
 
 
+@pytest.mark.subprocess
 def test_import_pingrasp_defers_the_heavy_libraries():
     import subprocess
     import sys

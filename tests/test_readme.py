@@ -71,6 +71,7 @@ def test_readme_planning_example_runs():
     assert namespace["points"].shape[1:] == (2, 3)
 
 
+@pytest.mark.subprocess
 def test_readme_demo_output_is_the_real_output():
     import subprocess
     import sys

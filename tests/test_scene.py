@@ -27,6 +27,7 @@ def grasp(request):
     return request.param, scene, scene.close_hand()
 
 
+@pytest.mark.subprocess
 def test_models_load_without_urdfdom_warnings():
     code = (
         "from pingrasp.scene.scene import load_scene, SHIPPED_OBJECTS\n"

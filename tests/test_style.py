@@ -3,10 +3,13 @@ opposed to a docstring, string or comment) is longer than the line length."""
 
 from __future__ import annotations
 
+import ast
 import io
 import subprocess
 import tokenize
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LINE_LENGTH = 100
@@ -43,6 +46,7 @@ def long_code_lines(source: str) -> list[int]:
     return [i for i in sorted(code) if len(lines[i - 1]) > LINE_LENGTH]
 
 
+@pytest.mark.subprocess
 def test_no_code_line_is_longer_than_the_line_length():
     offenders = [
         f"{path.relative_to(ROOT)}:{line}"
@@ -57,6 +61,7 @@ def test_the_checker_sees_a_long_code_line():
     assert long_code_lines('"""' + "word " * 40 + '"""\n') == []
 
 
+@pytest.mark.subprocess
 def test_nothing_opts_out_of_the_formatter():
     marker = "fmt: " + "skip"
     offenders = [
@@ -107,3 +112,37 @@ def unannotated_public_parameters() -> list[str]:
 
 def test_every_public_parameter_has_a_type():
     assert unannotated_public_parameters() == []
+
+
+def _spawns(function: ast.FunctionDef, helpers: set[str]) -> bool:
+    for node in ast.walk(function):
+        if (
+            isinstance(node, ast.Attribute)
+            and getattr(node.value, "id", "") == "subprocess"
+            and node.attr in ("run", "Popen", "check_output", "check_call")
+        ) or (isinstance(node, ast.Attribute) and node.attr == "executable"):
+            return True
+        if isinstance(node, ast.Call) and getattr(node.func, "id", "") in helpers:
+            return True
+    return False
+
+
+def test_every_test_that_starts_a_process_is_marked():
+    """Tests that start other processes (directly or through a helper of their file) carry
+    ``@pytest.mark.subprocess``, so that ``-m 'not subprocess'`` runs the rest alone."""
+    unmarked = []
+    for path in sorted((ROOT / "tests").rglob("test_*.py")):
+        functions = [n for n in ast.parse(path.read_text()).body if isinstance(n, ast.FunctionDef)]
+        helpers: set[str] = set()
+        grew = True
+        while grew:
+            grew = False
+            for f in functions:
+                if not f.name.startswith("test") and f.name not in helpers and _spawns(f, helpers):
+                    helpers.add(f.name)
+                    grew = True
+        for f in functions:
+            marked = any("mark.subprocess" in ast.unparse(d) for d in f.decorator_list)
+            if f.name.startswith("test") and _spawns(f, helpers) and not marked:
+                unmarked.append(f"{path.relative_to(ROOT)}::{f.name}")
+    assert not unmarked, unmarked

@@ -129,6 +129,7 @@ def colour_masks(pixels: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
+@pytest.mark.subprocess
 def test_headless_chromium_renders_the_scene_beside_its_panel_and_inset(exported, tmp_path):
     needs_chromium()
     png = tmp_path / "grasp.png"
@@ -252,6 +253,7 @@ def grid_page(tmp_path_factory):
     return path, grasps
 
 
+@pytest.mark.subprocess
 def test_a_grid_labels_every_tile_and_frames_its_grasp_inside_it(grid_page):
     needs_chromium()
     path, grasps = grid_page

@@ -144,6 +144,7 @@ def test_any_document_is_scored_or_refused_in_one_line(tmp_path_factory, documen
             cone=parsed.cone,
             cone_edges=parsed.cone_edges,
             torsion_mu=parsed.torsion_mu,
+            epsilon=False,  # the verdict is what is compared
         )
         assert rows[0]["force_closure"] == bool(first.is_force_closure[0])
     else:

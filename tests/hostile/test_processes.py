@@ -44,6 +44,7 @@ def gone(servers: list[psutil.Process], timeout: float) -> bool:
     return False
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP])
 def test_the_server_dies_with_its_parent(tmp_path, signum):
     process, servers = start_view(tmp_path)
@@ -117,6 +118,7 @@ def test_loopback_names(value, loopback):
     assert is_loopback_host(value) is loopback
 
 
+@pytest.mark.subprocess
 def test_a_server_that_fails_is_a_viewer_error(monkeypatch):
     monkeypatch.setattr(
         LocalMeshcatServer,
@@ -127,6 +129,7 @@ def test_a_server_that_fails_is_a_viewer_error(monkeypatch):
         LocalMeshcatServer(timeout=20)
 
 
+@pytest.mark.subprocess
 def test_a_server_that_hangs_is_a_viewer_error_in_time(monkeypatch):
     monkeypatch.setattr(
         LocalMeshcatServer, "command", (sys.executable, "-c", "import time; time.sleep(60)")

@@ -298,6 +298,7 @@ def test_gws_volume_scales_as_the_cube_of_the_torque_scale(scale):
             pg.gws_volume(contacts, torque_scale=scale)
 
 
+@pytest.mark.subprocess
 def test_score_workers_die_with_a_killed_parent(tmp_path):
     # The pool's workers watch their parent (pingrasp._processes): SIGKILL of the command leaves
     # no worker computing on.
@@ -366,6 +367,7 @@ time.sleep(60)
 """
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("watch", [True, False])
 def test_a_watching_child_dies_with_its_killed_parent(watch):
     # The control (watch=False) shows the test can fail: an unwatched child in a long task
