@@ -289,3 +289,24 @@ def test_batch_inputs_that_do_not_fit_are_refused():
         pg.batch_optimal_contact_forces(points, normals, mu=0.5, external_wrenches=np.ones((3, 6)))
     with pytest.raises(pg.InvalidInputError, match="solver"):
         pg.batch_optimal_contact_forces(points, normals, np.zeros(6), mu=0.5, solver="cvxopt")
+
+
+def test_scores_and_forces_are_frozen_to_the_arrays_but_leave_the_caller_s_alone():
+    """A GraspScores or BatchForces is frozen and so are its arrays (a reader's edit cannot reach
+    another reader), while the arrays it was built from, the caller's, stay writable."""
+    points, normals = candidates(3, 6, 4)
+    scales = np.full(6, 20.0)
+    scores = pg.score_grasps(points, normals, mu=0.5, torque_scale=scales)
+    forces = pg.batch_optimal_contact_forces(points, normals, [0, 0, -1.0, 0, 0, 0], mu=0.5)
+    batch = pg.GraspBatch.from_arrays(list(points), list(normals), mu=0.5)
+    grouped = pg.score_grasps(batch)
+    for result in (scores, forces, grouped):
+        for value in vars(result).values():
+            if isinstance(value, np.ndarray):
+                with pytest.raises(ValueError, match="read-only"):
+                    value[...] = value
+    assert scales.flags.writeable and points.flags.writeable
+    margin = np.zeros(2)
+    statuses = np.array(["a", "b"], dtype=object)
+    built = pg.GraspScores(np.zeros(2, bool), margin, margin.copy(), statuses, margin, 0, 0, 0, 0)
+    assert margin.flags.writeable and not built.margin.flags.writeable

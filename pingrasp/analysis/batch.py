@@ -184,9 +184,20 @@ STATUS_REASONS = {
 }
 
 
+def _freeze(result: object) -> None:
+    """Give a result read-only views of its arrays, as the result itself is frozen: an edit by one
+    reader cannot reach another. Views, not copies (no memory), and never the arrays it was built
+    with made read-only (they may be the caller's)."""
+    for name, value in vars(result).items():
+        if isinstance(value, np.ndarray):
+            view = value.view()
+            view.setflags(write=False)
+            object.__setattr__(result, name, view)
+
+
 @dataclass(frozen=True, eq=False)
 class GraspScores:
-    r"""Scores of a batch of grasps, one entry per grasp.
+    r"""Scores of a batch of grasps, one entry per grasp (read-only arrays).
 
     Attributes:
         is_force_closure: the verdicts, as :func:`~pingrasp.force_closure` gives them (B,).
@@ -218,6 +229,9 @@ class GraspScores:
     solved: int
     failed: int
     solved_by_kernel: int = 0
+
+    def __post_init__(self) -> None:
+        _freeze(self)
 
     def to_dataframe(self, ids: Sequence[object] | None = None) -> pandas.DataFrame:
         """The per-grasp scores as a pandas DataFrame (optional: ``pip install "pingrasp[data]"``),
@@ -500,6 +514,7 @@ def _exact_chunk(
 class BatchForces(Sequence[ForceResult]):
     r"""The optimal contact forces of a batch of grasps, as arrays; also a sequence of
     :class:`~pingrasp.analysis.forces.ForceResult` (``forces[b]`` builds grasp b's on demand).
+    Its arrays are read-only.
 
     Attributes:
         feasible: whether forces in the cones balance each grasp's wrench (B,).
@@ -525,6 +540,9 @@ class BatchForces(Sequence[ForceResult]):
     iterations: np.ndarray
     error: np.ndarray
     sizes: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        _freeze(self)
 
     @property
     def status(self) -> np.ndarray:
@@ -1006,18 +1024,13 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
     back in the batch's order."""
     scale_of = split_per_grasp(torque_scale, batch, "torque_scale")
     num = len(batch)
-    out = GraspScores(
-        is_force_closure=np.zeros(num, dtype=bool),
-        margin=np.full(num, np.nan),
-        epsilon=np.full(num, np.nan),
-        status=statuses(num, "failed"),
-        torque_scale=np.full(num, np.nan),
-        settled_by_rank=0,
-        settled_by_certificate=0,
-        solved=0,
-        failed=0,
-        solved_by_kernel=0,
-    )
+    columns: dict[str, np.ndarray] = {
+        "is_force_closure": np.zeros(num, dtype=bool),
+        "margin": np.full(num, np.nan),
+        "epsilon": np.full(num, np.nan),
+        "status": statuses(num, "failed"),
+        "torque_scale": np.full(num, np.nan),
+    }
     counters = dict.fromkeys(
         ("settled_by_rank", "settled_by_certificate", "solved", "failed", "solved_by_kernel"), 0
     )
@@ -1032,11 +1045,22 @@ def _score_batch(batch: GraspBatch, torque_scale: object, options: dict[str, Any
             torque_scale=scale_of(group.index),
             **options,
         )
-        for name in ("is_force_closure", "margin", "epsilon", "status", "torque_scale"):
-            getattr(out, name)[group.index] = getattr(part, name)
+        for name, column in columns.items():
+            column[group.index] = getattr(part, name)
         for name in counters:
             counters[name] += getattr(part, name)
-    return dataclasses.replace(out, **counters)  # type: ignore[arg-type]
+    return GraspScores(
+        is_force_closure=columns["is_force_closure"],
+        margin=columns["margin"],
+        epsilon=columns["epsilon"],
+        status=columns["status"],
+        torque_scale=columns["torque_scale"],
+        settled_by_rank=counters["settled_by_rank"],
+        settled_by_certificate=counters["settled_by_certificate"],
+        solved=counters["solved"],
+        failed=counters["failed"],
+        solved_by_kernel=counters["solved_by_kernel"],
+    )
 
 
 def _peer_scores(
