@@ -25,6 +25,7 @@ own coordinates (:mod:`pingrasp.core._wrench`).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from types import ModuleType
@@ -380,8 +381,6 @@ def _map_back(
     outcome: GaugeOutcome, W: np.ndarray, centre: np.ndarray, scale: float, planar: bool
 ) -> GaugeOutcome:
     """The outcome with its separator in W's own coordinates, certified there."""
-    import dataclasses
-
     if outcome.separator is None:
         return outcome
     u = condition_dual(outcome.separator, centre, scale, planar)

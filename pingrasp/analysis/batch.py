@@ -75,7 +75,7 @@ from ._gauge import (
     planar_tangents,
 )
 from ._hull import batch_hull_epsilon, check_hull_size
-from ._ladder import SEPARATION_STEPS, closure_ladder, statuses
+from ._ladder import closure_ladder, statuses
 from .closure import MARGIN_TOL, force_closure, planar_edges
 from .cones import (
     EXACT_TOL,
@@ -94,7 +94,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHUNK_SIZE",
-    "SEPARATION_STEPS",
     "STATUSES",
     "STATUS_REASONS",
     "BatchForces",
