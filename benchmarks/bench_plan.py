@@ -10,8 +10,9 @@ generations of 30 from a Gaussian fitted to the 8 best) and random sampling (2 x
 poses), each at the same number of ``close_hand`` calls (refused ones counted) and the same
 seeds, in the same run. Printed: the 3-seed mean best epsilon of each, the planner's ratio to the
 better baseline and to random sampling, its fewest distinct force-closure grasps over the seeds,
-the latest call at which its first force-closure grasp came, and the largest share of refused
-calls.
+the latest call at which its first force-closure grasp came, the largest share of refused
+calls, and the planner's time per closed grasp split into closing (backing off included),
+scoring and the rest (keys ``close_ms_per_grasp``, ``score_ms_per_grasp``, ``other_ms_per_grasp``).
 
 ``--bound`` adds how far any planner could go with the three-finger hand on the sphere: a rotation
 of the sphere moves no contact (it only turns the pyramids about the normals), so the two finger
@@ -102,7 +103,8 @@ def main(argv: list[str] | None = None) -> None:
     rows = []
     print(
         f"{'hand':>13} {'object':>9} {'planner':>8} {'cem':>8} {'random':>8} {'vs best':>7} "
-        f"{'vs rand':>7} {'distinct':>8} {'first':>5} {'refused':>7}  (3-seed means of best epsilon)"
+        f"{'vs rand':>7} {'distinct':>8} {'first':>5} {'refused':>7} {'close ms':>8} {'score ms':>8}"
+        "  (3-seed means of best epsilon; ms per closed grasp)"
     )
     folder = Path(tempfile.mkdtemp(prefix="bench_plan_"))
     objects = [*SHIPPED_OBJECTS, str(mug_urdf(folder)), str(drill_stl(folder))]
@@ -113,6 +115,7 @@ def main(argv: list[str] | None = None) -> None:
             scene = load_scene(obj, hand=hand, free_object=True, inertia="geometry")
             best: dict[str, list[float]] = {"anneal": [], "cem": [], "random": []}
             distinct, first, refused, seconds = [], [], [], []
+            split: dict[str, list[float]] = {"close": [], "score": [], "other": []}
             for seed in range(args.seeds):
                 for method in ("anneal", "cem", "random"):
                     plan = plan_grasps(
@@ -129,6 +132,8 @@ def main(argv: list[str] | None = None) -> None:
                         first.append(_first_call(scene, seed, args.samples))
                         refused.append(plan.skipped / max(plan.closed + plan.skipped, 1))
                         seconds.append(plan.elapsed)
+                        for part, spent in plan.timings.items():
+                            split[part].append(spent / max(plan.closed, 1))
             mean = {k: float(np.mean(v)) for k, v in best.items()}
             baseline = max(mean["cem"], mean["random"])
             row = {
@@ -147,13 +152,17 @@ def main(argv: list[str] | None = None) -> None:
                 "max_first_force_closure_call": None if None in first else max(first),
                 "refused_share": float(max(refused)),
                 "seconds": float(np.mean(seconds)),
+                # Where the planner's time per closed grasp went [ms]: backing off and closing
+                # the hand, scoring, and the rest.
+                **{f"{part}_ms_per_grasp": 1e3 * float(np.mean(v)) for part, v in split.items()},
             }
             rows.append(row)
             print(
                 f"{hand:>13} {name:>9} {mean['anneal']:8.4f} {mean['cem']:8.4f} "
                 f"{mean['random']:8.4f} {row['vs_better_baseline']:7.2f} {row['vs_random']:7.2f} "
                 f"{row['min_distinct_force_closure']:8d} {row['max_first_force_closure_call']!s:>5} "
-                f"{row['refused_share']:7.1%}",
+                f"{row['refused_share']:7.1%} {row['close_ms_per_grasp']:8.1f} "
+                f"{row['score_ms_per_grasp']:8.1f}",
                 flush=True,
             )
     if args.bound:

@@ -12,6 +12,7 @@ object back along the approach axis until the open hand clears it, and :func:`lo
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -33,7 +34,7 @@ from ..tolerances import (
     ROUNDING,
 )
 from .hands import Hand, finger_sequence
-from .state import CONTACT_TOL, HandGrasp, SceneContacts, _Link
+from .state import CONTACT_TOL, HandGrasp, SceneContacts, SceneState, _Link
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -60,6 +61,10 @@ PREGRASP_DISTANCE = 0.01
 SQUEEZE_DEPTH = 0.005
 
 
+#: The most steps the closing takes without probing at once (the bounds allow more only when
+#: nothing moves towards anything).
+QUIET_STEPS_CAP = 1_000_000
+
 #: The default placement leaves at least this gap between the open hand and the object [m].
 PLACEMENT_CLEARANCE = 2e-3
 
@@ -74,61 +79,189 @@ _OBJECT_OFFSETS = {
 }
 
 
-@dataclass(frozen=True)
-class _Probed:
-    """What closing the hand reads at one configuration: the moving links' and watched finger
-    pairs' distances, each exact at or below the probe's threshold (else a lower bound above it)."""
+@dataclass(frozen=True, eq=False)
+class _Reach:
+    """How far the links of a scene can move per unit of each coordinate (fixed by the model,
+    computed once per scene): see :class:`_Probe`."""
 
-    q: np.ndarray
-    links: dict[str, float]
-    pairs: dict[int, float]
+    levers: np.ndarray  # (links, nq): rho_li, 0 where q_i does not carry link l
+    unbounded: np.ndarray  # (links,): carried by a joint that gives no bound (never skipped)
+    drives: np.ndarray  # (links, nq): the coordinates that close the link (bool)
+    pair_ends: np.ndarray  # (pairs, 2): the links of each finger pair (rows of the above)
+    link_pairs: np.ndarray  # (links,): each link's collision pair with the object
+    finger_pairs: np.ndarray  # (pairs,): each finger pair's collision pair
+
+
+_REACH: weakref.WeakKeyDictionary[Scene, _Reach] = weakref.WeakKeyDictionary()
+
+
+def _reach(scene: Scene) -> _Reach:
+    """The scene's :class:`_Reach`, computed on first use: for link l and coordinate i,
+    :math:`\\rho_{li}` bounds how far a point of l moves per unit of q_i. A revolute joint's is
+    the distance from its origin to the link's bounding sphere along the chain (the joint
+    placements' lengths, a prismatic joint's largest travel, the sphere's centre and radius), a
+    prismatic joint's is 1. A link carried by another kind of joint (a free flyer, a mimic
+    joint) is never bounded: it is always asked."""
+    if scene in _REACH:
+        return _REACH[scene]
+    model, cm = scene.model, scene.collision_model
+    low, high = model.lowerPositionLimit, model.upperPositionLimit
+    links = scene._links
+    levers = np.zeros((len(links), model.nq))
+    unbounded = np.zeros(len(links), dtype=bool)
+    drives = np.zeros((len(links), model.nq), dtype=bool)
+    for k, link in enumerate(links):
+        drives[k, list(scene._drives[link.name])] = True
+        g = cm.geometryObjects[link.geometry]
+        g.geometry.computeLocalAABB()
+        reach = float(np.linalg.norm(g.placement.act(np.asarray(g.geometry.aabb_center))))
+        reach += float(g.geometry.aabb_radius)
+        # From the link back to the root: the reach from each joint's origin to the link's points.
+        for j in reversed([j for j in model.supports[g.parentJoint] if j != 0]):
+            joint = model.joints[j]
+            name, i = joint.shortname(), joint.idx_q
+            if name.startswith("JointModelP") and joint.nq == 1:
+                levers[k, i] = 1.0
+                reach += max(abs(low[i]), abs(high[i]))
+            elif name.startswith("JointModelR") and joint.nq == 1:
+                levers[k, i] = reach
+            else:
+                unbounded[k] = True
+                break
+            reach += float(np.linalg.norm(model.jointPlacements[j].translation))
+    row = {link.name: k for k, link in enumerate(links)}
+    ends = [(row[a.name], row[b.name]) for a, b in scene._finger_pairs]
+    found = _Reach(
+        levers,
+        unbounded,
+        drives,
+        np.array(ends, dtype=int).reshape(-1, 2),
+        np.array([scene._object_pair[link.geometry] for link in links], dtype=int),
+        np.array(scene._finger_pair_index, dtype=int),
+    )
+    _REACH[scene] = found
+    return found
 
 
 class _Probe:
-    """Distances for :meth:`Scene.close_hand` without a full :class:`SceneState`: one Pinocchio
-    data reused, only the pairs asked for, and the object's convex hull as a cheap lower bound
-    (a point outside the hull is at least as far from the object), so that the exact mesh query
-    runs only for links within ``threshold`` of the hull. Every comparison the closing makes with
-    a value at most ``threshold`` sees the exact distance: the closing is the same, only faster."""
+    """Distances for :meth:`Scene.close_hand` without a full :class:`SceneState`, by conservative
+    advancement: a link's or finger pair's last known distance (or lower bound) d at q', less
+    how far its points can have moved since, bounds its distance at q below,
+    :math:`d - \\sum_i \\rho_{li} |q_i - q'_i|` (a distance is 1-Lipschitz in rigid motions; a
+    pair moves by both links' :math:`\\rho`), and coal is asked only where that bound is at or
+    below ``threshold``. Where coal is asked for a link, the object's convex hull comes first (a
+    point outside the hull is at least as far from the object) and the exact mesh query runs
+    only within ``threshold`` of the hull. Every comparison the closing makes with a value at
+    most ``threshold`` sees coal's distance: the closing is the same, only faster."""
 
-    def __init__(self, scene: Scene, threshold: float) -> None:
+    def __init__(self, scene: Scene, threshold: float, q: np.ndarray) -> None:
         self.scene, self.threshold = scene, threshold
+        self.reach = reach = _reach(scene)
         self.data = scene.model.createData()
         self.geometry_data = pin.GeometryData(scene.collision_model)
         self.request = coal.DistanceRequest()
         self.hull = scene._object_hull
+        self.pair_lever = reach.levers[reach.pair_ends].sum(axis=1)  # both links move
+        self.pair_unbounded = reach.unbounded[reach.pair_ends].any(axis=1)
+        # Nothing known yet: every first query goes to coal (pairs: see sphere_bounds).
+        self.link_d = np.full(len(reach.link_pairs), -np.inf)
+        self.link_q = np.tile(q, (len(self.link_d), 1))
+        self.pair_d = np.full(len(reach.finger_pairs), -np.inf)
+        self.pair_q = np.tile(q, (len(self.pair_d), 1))
 
-    def __call__(self, q: np.ndarray, links: list[_Link], pairs: list[int]) -> _Probed:
-        scene, data, gdata = self.scene, self.data, self.geometry_data
-        cm = scene.collision_model
-        pin.framesForwardKinematics(scene.model, data, q)
-        pin.updateGeometryPlacements(scene.model, data, cm, gdata)
-        found: dict[str, float] = {}
-        if self.hull is not None:
+    def _place(self, q: np.ndarray) -> None:
+        scene = self.scene
+        pin.forwardKinematics(scene.model, self.data, q)
+        pin.updateGeometryPlacements(
+            scene.model, self.data, scene.collision_model, self.geometry_data
+        )
+
+    def sphere_bounds(self, q: np.ndarray) -> None:
+        """Every finger pair's known distance at q from the links' bounding spheres: the
+        centres' distance less both radii, a lower bound."""
+        self._place(q)
+        cm, placements = self.scene.collision_model, self.geometry_data.oMg
+        centres, radii = [], []
+        for link in self.scene._links:
+            shape = cm.geometryObjects[link.geometry].geometry
+            centres.append(placements[link.geometry].act(np.asarray(shape.aabb_center)))
+            radii.append(shape.aabb_radius)
+        c, r = np.array(centres).reshape(-1, 3), np.array(radii)
+        a, b = self.reach.pair_ends[:, 0], self.reach.pair_ends[:, 1]
+        self.pair_d = np.linalg.norm(c[a] - c[b], axis=1) - r[a] - r[b]
+        self.pair_q = np.tile(q, (len(self.pair_d), 1))
+
+    def bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower bounds on every link's and finger pair's distance at q [m]."""
+        links = self.link_d - (np.abs(q - self.link_q) * self.reach.levers).sum(axis=1)
+        pairs = self.pair_d - (np.abs(q - self.pair_q) * self.pair_lever).sum(axis=1)
+        links[self.reach.unbounded] = -np.inf
+        pairs[self.pair_unbounded] = -np.inf
+        return links, pairs
+
+    def quiet_steps(
+        self, q: np.ndarray, step: np.ndarray, links: np.ndarray, pairs: np.ndarray
+    ) -> int:
+        """How many steps q + step, q + 2 step, ... certainly keep every link and pair selected
+        (boolean masks) farther than ``threshold``, so that no probe there would ask coal and
+        the closing would see no event and no touch: the least (bound - threshold) / rate, the
+        rate being how fast one step may close the bound, less one for rounding."""
+        link_bounds, pair_bounds = self.bounds(q)
+        pace = np.abs(step)
+        margin = np.concatenate([link_bounds[links], pair_bounds[pairs]]) - self.threshold
+        rate = np.concatenate([self.reach.levers[links] @ pace, self.pair_lever[pairs] @ pace])
+        if not margin.size:
+            return QUIET_STEPS_CAP
+        if margin.min() <= 0.0:
+            return 0
+        closing = rate > 0.0
+        if not closing.any():
+            return QUIET_STEPS_CAP
+        steps = float(np.floor((margin[closing] / rate[closing]).min())) - 1.0
+        return int(min(QUIET_STEPS_CAP, max(steps, 0.0)))
+
+    def __call__(
+        self, q: np.ndarray, links: np.ndarray, pairs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The distances at q of the links and finger pairs selected (boolean masks) [m]:
+        coal's where at or below ``threshold``, else a lower bound above it; inf for the others."""
+        scene, gdata, reach = self.scene, self.geometry_data, self.reach
+        cm, threshold = scene.collision_model, self.threshold
+        link_bounds, pair_bounds = self.bounds(q)
+        ask_links = np.flatnonzero(links & (link_bounds <= threshold))
+        ask_pairs = np.flatnonzero(pairs & (pair_bounds <= threshold))
+        if ask_links.size or ask_pairs.size:
+            self._place(q)
+        if self.hull is not None and ask_links.size:
             wMo = gdata.oMg[scene._object_geom]
             target = coal.Transform3s(wMo.rotation, wMo.translation)
-        for link in links:
+        for k in ask_links.tolist():
+            self.link_q[k] = q
+            geometry = scene._links[k].geometry
             if self.hull is not None:
-                wMl = gdata.oMg[link.geometry]
+                wMl = gdata.oMg[geometry]
                 bound = coal.distance(
-                    cm.geometryObjects[link.geometry].geometry,
+                    cm.geometryObjects[geometry].geometry,
                     coal.Transform3s(wMl.rotation, wMl.translation),
                     self.hull,
                     target,
                     self.request,
                     coal.DistanceResult(),
                 )
-                if bound > self.threshold:
-                    found[link.name] = float(bound)
+                if bound > threshold:
+                    link_bounds[k] = self.link_d[k] = bound
                     continue
-            index = scene._object_pair[link.geometry]
+            index = int(reach.link_pairs[k])
             pin.computeDistance(cm, gdata, index)
-            found[link.name] = float(gdata.distanceResults[index].min_distance)
-        between = {}
-        for index in pairs:
+            link_bounds[k] = self.link_d[k] = gdata.distanceResults[index].min_distance
+        for k in ask_pairs.tolist():
+            index = int(reach.finger_pairs[k])
             pin.computeDistance(cm, gdata, index)
-            between[index] = float(gdata.distanceResults[index].min_distance)
-        return _Probed(q, found, between)
+            pair_bounds[k] = self.pair_d[k] = gdata.distanceResults[index].min_distance
+            self.pair_q[k] = q
+        link_bounds[~links] = np.inf
+        pair_bounds[~pairs] = np.inf
+        return link_bounds, pair_bounds
 
 
 def close_hand(
@@ -173,10 +306,15 @@ def close_hand(
         )
     steps = check_int(steps, "steps", 2, 100_000)
     chosen = finger_sequence(scene.hand, fingers)
-    start = scene._state(q)
-    for link in scene._links:
-        d = start.link_distances[link.name]
-        if link.finger in {f.name for f in chosen} and d <= tol:
+    q_start = q.copy()
+    probe = _Probe(scene, tol, q_start)
+    drives, ends = probe.reach.drives, probe.reach.pair_ends
+    everything = np.ones(len(scene._links), dtype=bool)
+    first, _ = probe(q_start, everything, np.zeros(len(ends), dtype=bool))
+    closed = {f.name for f in chosen}
+    for k, link in enumerate(scene._links):
+        d = float(first[k])  # exact at or below tol
+        if link.finger in closed and d <= tol:
             raise InvalidInputError(
                 f"finger {link.finger} ({link.link}) already touches the object in q_open "
                 f"(distance {d:.3g} m); open the hand further or move the object"
@@ -195,71 +333,82 @@ def close_hand(
         velocity[list(finger.q_indices)] *= span / steps
     active = velocity != 0.0
     # Fingers already touching each other in q_open (adjacent phalanges) do not stop each other.
-    results = start.geometry_data.distanceResults
-    pairs = [
-        (pair, index)
-        for pair, index in zip(scene._finger_pairs, scene._finger_pair_index, strict=True)
-        if results[index].min_distance > tol / 2
-    ]
+    probe.sphere_bounds(q_start)
+    apart = probe(q_start, np.zeros(len(scene._links), dtype=bool), np.ones(len(ends), bool))[1]
+    apart = apart > tol / 2
     touched: set[str] = set()
     blocked_by: dict[str, str] = {}
-    probe = _Probe(scene, tol)
 
-    def event(probed: _Probed, tol: float) -> bool:
+    def event(links: np.ndarray, pairs: np.ndarray, tol: float) -> bool:
         """Whether a moving link is within tol/2 of the object, or two fingers of each other."""
-        return any(d <= tol / 2 for d in probed.links.values()) or any(
-            d <= tol / 2 for d in probed.pairs.values()
-        )
+        return bool((links <= tol / 2).any() or (pairs <= tol / 2).any())
 
-    for _ in range(20 * steps):
-        if not active.any():
-            break
+    def limits(q: np.ndarray) -> np.ndarray:
+        return ((velocity > 0) & (q >= high - ROUNDING)) | ((velocity < 0) & (q <= low + ROUNDING))
+
+    moving = watched = np.zeros(0, dtype=bool)
+    stopped = None
+    iteration = 0
+    while iteration < 20 * steps and active.any():
         step = np.where(active, velocity, 0.0)
-        # Only links that still move can start a new touch.
-        closing = active.tolist()
-        moving = [
-            link for link in scene._links if any(closing[i] for i in scene._drives[link.name])
-        ]
-        names = {link.name for link in moving}
-        watched = [(p, i) for p, i in pairs if p[0].name in names or p[1].name in names]
-        indices = [i for _, i in watched]
-        state = probe(np.clip(q + step, low, high), moving, indices)
-        if event(state, tol):
+        if stopped is None or (stopped != active).any():
+            # Only links that still move can start a new touch.
+            moving = (drives & active).any(axis=1)
+            watched = apart & (moving[ends[:, 0]] | moving[ends[:, 1]])
+            stopped = active.copy()
+        # Steps that the distance bounds show touch nothing: taken as the probed ones would be,
+        # without probing, each stopping the joints it brings to their limits.
+        limited = False
+        quiet = probe.quiet_steps(q, step, moving, watched)
+        for _ in range(min(quiet, 20 * steps - iteration)):
+            q = np.clip(q + step, low, high)
+            iteration += 1
+            at_limit = limits(q)
+            if (active & at_limit).any():
+                active &= ~at_limit
+                limited = True
+                break
+        if limited or iteration >= 20 * steps:
+            continue
+        iteration += 1
+        reached = np.clip(q + step, low, high)
+        links, pairs = probe(reached, moving, watched)
+        if event(links, pairs, tol):
             t_low, t_high = 0.0, 1.0
             for _ in range(50):
                 mid = 0.5 * (t_low + t_high)
-                trial = probe(np.clip(q + mid * step, low, high), moving, indices)
-                if event(trial, 0.0):  # something penetrates: back off
+                trial = np.clip(q + mid * step, low, high)
+                trial_links, trial_pairs = probe(trial, moving, watched)
+                if event(trial_links, trial_pairs, 0.0):  # something penetrates: back off
                     t_high = mid
-                elif event(trial, tol):  # within tol/2, not penetrating
-                    state = trial
+                elif event(trial_links, trial_pairs, tol):  # within tol/2, not penetrating
+                    reached, links, pairs = trial, trial_links, trial_pairs
                     break
                 else:
                     t_low = mid
             else:
-                state = probe(np.clip(q + t_low * step, low, high), moving, indices)
-        q = np.array(state.q)
+                reached = np.clip(q + t_low * step, low, high)
+                links, pairs = probe(reached, moving, watched)
+        q = np.array(reached)
         # Joints at their limits stop.
-        at_limit = ((velocity > 0) & (q >= high - ROUNDING)) | (
-            (velocity < 0) & (q <= low + ROUNDING)
-        )
-        active &= ~at_limit
+        active &= ~limits(q)
         # A link that touches the object stops the joints that move it (a link that does not
         # move is where it was, already stopped or clear).
-        for link in moving:
-            if state.links[link.name] <= tol / 2 + ROUNDING:
-                touched.add(link.finger)
-                _stop(scene, active, link)
-        for (a, b), index in watched:
-            if state.pairs[index] <= tol / 2 + ROUNDING:
-                for x, y in ((a, b), (b, a)):
-                    _stop(scene, active, x)
-                    if x.finger not in touched:
-                        blocked_by.setdefault(x.finger, f"finger {y.finger}")
-    scene_contacts = scene.contacts(
-        q, contact_model=contact_model, mu=mu, torsion_mu=torsion_mu, tol=tol
+        for k in np.flatnonzero(links <= tol / 2 + ROUNDING).tolist():
+            touched.add(scene._links[k].finger)
+            active &= ~drives[k]
+        for k in np.flatnonzero(pairs <= tol / 2 + ROUNDING).tolist():
+            a, b = scene._finger_pairs[k]
+            for x, y in ((a, b), (b, a)):
+                _stop(scene, active, x)
+                if x.finger not in touched:
+                    blocked_by.setdefault(x.finger, f"finger {y.finger}")
+    q.setflags(write=False)
+    final = scene._state(q, finger_pairs=False)  # what contacts and stages read
+    scene_contacts = final.contacts(
+        contact_model=contact_model, mu=mu, torsion_mu=torsion_mu, tol=tol
     )
-    pregrasp_q, squeeze_q = _stages(scene, start.q, q, scene_contacts)
+    pregrasp_q, squeeze_q = _stages(scene, q_start, q, scene_contacts, state=final)
     status: dict[str, str] = {}
     for finger in scene.hand.fingers:
         if finger.name in set(scene_contacts.fingers):
@@ -271,7 +420,7 @@ def close_hand(
         else:
             status[finger.name] = "not closed"
     return HandGrasp(
-        q.copy(),
+        np.array(q),
         scene_contacts.contacts,
         scene_contacts.fingers,
         status,
@@ -336,12 +485,15 @@ def _stages(
     contacts: SceneContacts,
     pregrasp_distance: float = PREGRASP_DISTANCE,
     squeeze_depth: float = SQUEEZE_DEPTH,
+    state: SceneState | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`grasp_stages` on checked input, from the contacts at q."""
+    """:meth:`grasp_stages` on checked input, from the contacts at q (and the state at q, when
+    the caller has it)."""
     pregrasp, squeeze = np.array(q, dtype=float), np.array(q, dtype=float)
     if not contacts.contacts:
         return pregrasp, squeeze
-    state = scene._state(np.asarray(q, dtype=float))
+    if state is None:
+        state = scene._state(np.asarray(q, dtype=float))
     low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
     rows: dict[str, list[np.ndarray]] = {}
     for name, joint, contact in zip(

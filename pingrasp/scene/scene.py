@@ -327,12 +327,18 @@ class Scene:
         q.setflags(write=False)
         return self._state(q)
 
-    def _state(self, q: np.ndarray) -> SceneState:
+    def _state(self, q: np.ndarray, *, finger_pairs: bool = True) -> SceneState:
+        """The state at checked q; ``finger_pairs=False`` leaves the finger-finger distances
+        uncomputed (for :func:`close_hand`'s own contacts, which read only the object's)."""
         data = self.model.createData()
         geometry_data = pin.GeometryData(self.collision_model)
         pin.framesForwardKinematics(self.model, data, q)
         pin.updateGeometryPlacements(self.model, data, self.collision_model, geometry_data)
-        pin.computeDistances(self.collision_model, geometry_data)
+        if finger_pairs:
+            pin.computeDistances(self.collision_model, geometry_data)
+        else:
+            for index in (*self._object_pair.values(), *self._palm_pairs):
+                pin.computeDistance(self.collision_model, geometry_data, index)
         link_distances = {
             link.name: float(
                 geometry_data.distanceResults[self._object_pair[link.geometry]].min_distance
