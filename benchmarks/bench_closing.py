@@ -10,8 +10,9 @@ them and backed off until the open hand clears the object (``scripts/record_clos
   distance comes within ``tol``);
 - the baseline a user would write from Pinocchio alone: the same steps and bisection, with one
   forward-kinematics pass and ``pin.computeDistances`` over every collision pair (finger-object,
-  palm-object, finger-finger) at every probe. It reaches the same configuration (checked: the
-  largest difference in q is printed).
+  palm-object, finger-finger) at every probe, then the contacts, pregrasp and squeeze
+  (``Scene.grasp_stages``) that close_hand also returns. It reaches the same configuration
+  (checked: the largest difference in q is printed).
 
 With ``--json`` the last line holds ``closed_per_s_<hand>`` (close_hand calls per second over
 every object), ``baseline_per_s_<hand>``, ``speedup_<hand>``, ``max_q_difference`` [rad, m] and
@@ -111,7 +112,7 @@ def baseline_close(scene: pg.Scene, q_open: np.ndarray, tol: float = 1e-3, steps
             if pair_d[i] <= tol / 2 + 1e-12:
                 active[drives[a.name]] = False
                 active[drives[b.name]] = False
-    scene.contacts(q, tol=tol)  # the contacts, as close_hand returns them
+    scene.grasp_stages(q, q_open)  # the contacts, the pregrasp and the squeeze, as close_hand's
     return q
 
 

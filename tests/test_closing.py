@@ -117,12 +117,13 @@ def test_a_probe_answers_coal_where_it_matters_and_bounds_elsewhere() -> None:
     q0 = scene.neutral()
     probe = _Probe(scene, 1e-2, q0)
     probe.sphere_bounds(q0)
-    everything = np.ones(len(scene._links), bool), np.ones(len(reach.finger_pairs), bool)
+    rows = np.arange(len(scene._links) + len(reach.finger_pairs))
     low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
     q = q0.copy()
     for _ in range(40):
         q[:-7] = np.clip(q[:-7] + rng.normal(0.0, 0.05, len(q) - 7), low[:-7], high[:-7])
-        links, pairs = probe(q.copy(), *everything)
+        values, _ = probe(q.copy(), rows)
+        links, pairs = values[: len(scene._links)], values[len(scene._links) :]
         results = scene.at(q).geometry_data.distanceResults
         exact = np.array([results[i].min_distance for i in reach.link_pairs.tolist()])
         exact_pairs = np.array([results[i].min_distance for i in reach.finger_pairs.tolist()])

@@ -152,7 +152,9 @@ class _Probe:
     below ``threshold``. Where coal is asked for a link, the object's convex hull comes first (a
     point outside the hull is at least as far from the object) and the exact mesh query runs
     only within ``threshold`` of the hull. Every comparison the closing makes with a value at
-    most ``threshold`` sees coal's distance: the closing is the same, only faster."""
+    most ``threshold`` sees coal's distance: the closing is the same, only faster.
+
+    Links and finger pairs are the rows of one table (links first): ``rows`` select them."""
 
     def __init__(self, scene: Scene, threshold: float, q: np.ndarray) -> None:
         self.scene, self.threshold = scene, threshold
@@ -161,13 +163,16 @@ class _Probe:
         self.geometry_data = pin.GeometryData(scene.collision_model)
         self.request = coal.DistanceRequest()
         self.hull = scene._object_hull
-        self.pair_lever = reach.levers[reach.pair_ends].sum(axis=1)  # both links move
-        self.pair_unbounded = reach.unbounded[reach.pair_ends].any(axis=1)
-        # Nothing known yet: every first query goes to coal (pairs: see sphere_bounds).
-        self.link_d = np.full(len(reach.link_pairs), -np.inf)
-        self.link_q = np.tile(q, (len(self.link_d), 1))
-        self.pair_d = np.full(len(reach.finger_pairs), -np.inf)
-        self.pair_q = np.tile(q, (len(self.pair_d), 1))
+        self.links = len(reach.link_pairs)
+        # Per row: the lever of each coordinate (a pair moves by both links'), whether it is
+        # never bounded, its collision pair, and its last known distance and where.
+        self.lever = np.vstack([reach.levers, reach.levers[reach.pair_ends].sum(axis=1)])
+        self.unbounded = np.concatenate(
+            [reach.unbounded, reach.unbounded[reach.pair_ends].any(axis=1)]
+        )
+        self.collision_pair = np.concatenate([reach.link_pairs, reach.finger_pairs]).tolist()
+        self.known = np.full(len(self.lever), -np.inf)  # nothing known: the first query asks
+        self.known_at = np.tile(q, (len(self.lever), 1))
 
     def _place(self, q: np.ndarray) -> None:
         scene = self.scene
@@ -188,80 +193,62 @@ class _Probe:
             radii.append(shape.aabb_radius)
         c, r = np.array(centres).reshape(-1, 3), np.array(radii)
         a, b = self.reach.pair_ends[:, 0], self.reach.pair_ends[:, 1]
-        self.pair_d = np.linalg.norm(c[a] - c[b], axis=1) - r[a] - r[b]
-        self.pair_q = np.tile(q, (len(self.pair_d), 1))
+        self.known[self.links :] = np.linalg.norm(c[a] - c[b], axis=1) - r[a] - r[b]
+        self.known_at[self.links :] = q
 
-    def bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Lower bounds on every link's and finger pair's distance at q [m]."""
-        links = self.link_d - (np.abs(q - self.link_q) * self.reach.levers).sum(axis=1)
-        pairs = self.pair_d - (np.abs(q - self.pair_q) * self.pair_lever).sum(axis=1)
-        links[self.reach.unbounded] = -np.inf
-        pairs[self.pair_unbounded] = -np.inf
-        return links, pairs
+    def bounds(self, q: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Lower bounds on the distances of the rows at q [m]."""
+        moved = (np.abs(q - self.known_at[rows]) * self.lever[rows]).sum(axis=1)
+        return np.where(self.unbounded[rows], -np.inf, self.known[rows] - moved)
 
-    def quiet_steps(
-        self, q: np.ndarray, step: np.ndarray, links: np.ndarray, pairs: np.ndarray
-    ) -> int:
-        """How many steps q + step, q + 2 step, ... certainly keep every link and pair selected
-        (boolean masks) farther than ``threshold``, so that no probe there would ask coal and
-        the closing would see no event and no touch: the least (bound - threshold) / rate, the
-        rate being how fast one step may close the bound, less one for rounding."""
-        link_bounds, pair_bounds = self.bounds(q)
-        pace = np.abs(step)
-        margin = np.concatenate([link_bounds[links], pair_bounds[pairs]]) - self.threshold
-        rate = np.concatenate([self.reach.levers[links] @ pace, self.pair_lever[pairs] @ pace])
-        if not margin.size:
+    def quiet_steps(self, q: np.ndarray, step: np.ndarray, rows: np.ndarray) -> int:
+        """How many steps q + step, q + 2 step, ... certainly keep every row farther than
+        ``threshold``, so that no probe there would ask coal and the closing would see no event
+        and no touch: the least (bound - threshold) / rate, the rate being how fast one step may
+        close the bound, less one for rounding."""
+        if not rows.size:
             return QUIET_STEPS_CAP
+        margin = self.bounds(q, rows) - self.threshold
         if margin.min() <= 0.0:
             return 0
+        rate = self.lever[rows] @ np.abs(step)
         closing = rate > 0.0
         if not closing.any():
             return QUIET_STEPS_CAP
         steps = float(np.floor((margin[closing] / rate[closing]).min())) - 1.0
         return int(min(QUIET_STEPS_CAP, max(steps, 0.0)))
 
-    def __call__(
-        self, q: np.ndarray, links: np.ndarray, pairs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The distances at q of the links and finger pairs selected (boolean masks) [m]:
-        coal's where at or below ``threshold``, else a lower bound above it; inf for the others."""
-        scene, gdata, reach = self.scene, self.geometry_data, self.reach
-        cm, threshold = scene.collision_model, self.threshold
-        link_bounds, pair_bounds = self.bounds(q)
-        ask_links = np.flatnonzero(links & (link_bounds <= threshold))
-        ask_pairs = np.flatnonzero(pairs & (pair_bounds <= threshold))
-        if ask_links.size or ask_pairs.size:
-            self._place(q)
-        if self.hull is not None and ask_links.size:
-            wMo = gdata.oMg[scene._object_geom]
-            target = coal.Transform3s(wMo.rotation, wMo.translation)
-        for k in ask_links.tolist():
-            self.link_q[k] = q
-            geometry = scene._links[k].geometry
-            if self.hull is not None:
-                wMl = gdata.oMg[geometry]
+    def __call__(self, q: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The distances at q of the rows [m] (coal's where at or below ``threshold``, else a
+        lower bound above it), and whether coal was asked."""
+        values = self.bounds(q, rows)
+        asked = np.flatnonzero(values <= self.threshold)
+        if not asked.size:
+            return values, False
+        scene, gdata, threshold = self.scene, self.geometry_data, self.threshold
+        cm = scene.collision_model
+        self._place(q)
+        for k in asked.tolist():
+            row = int(rows[k])
+            self.known_at[row] = q
+            index = self.collision_pair[row]
+            if row < self.links and self.hull is not None:
+                geometry = scene._links[row].geometry
+                wMl, wMo = gdata.oMg[geometry], gdata.oMg[scene._object_geom]
                 bound = coal.distance(
                     cm.geometryObjects[geometry].geometry,
                     coal.Transform3s(wMl.rotation, wMl.translation),
                     self.hull,
-                    target,
+                    coal.Transform3s(wMo.rotation, wMo.translation),
                     self.request,
                     coal.DistanceResult(),
                 )
                 if bound > threshold:
-                    link_bounds[k] = self.link_d[k] = bound
+                    values[k] = self.known[row] = bound
                     continue
-            index = int(reach.link_pairs[k])
             pin.computeDistance(cm, gdata, index)
-            link_bounds[k] = self.link_d[k] = gdata.distanceResults[index].min_distance
-        for k in ask_pairs.tolist():
-            index = int(reach.finger_pairs[k])
-            pin.computeDistance(cm, gdata, index)
-            pair_bounds[k] = self.pair_d[k] = gdata.distanceResults[index].min_distance
-            self.pair_q[k] = q
-        link_bounds[~links] = np.inf
-        pair_bounds[~pairs] = np.inf
-        return link_bounds, pair_bounds
+            values[k] = self.known[row] = gdata.distanceResults[index].min_distance
+        return values, True
 
 
 def close_hand(
@@ -308,9 +295,8 @@ def close_hand(
     chosen = finger_sequence(scene.hand, fingers)
     q_start = q.copy()
     probe = _Probe(scene, tol, q_start)
-    drives, ends = probe.reach.drives, probe.reach.pair_ends
-    everything = np.ones(len(scene._links), dtype=bool)
-    first, _ = probe(q_start, everything, np.zeros(len(ends), dtype=bool))
+    drives, ends, links = probe.reach.drives, probe.reach.pair_ends, len(scene._links)
+    first, _ = probe(q_start, np.arange(links))
     closed = {f.name for f in chosen}
     for k, link in enumerate(scene._links):
         d = float(first[k])  # exact at or below tol
@@ -334,75 +320,76 @@ def close_hand(
     active = velocity != 0.0
     # Fingers already touching each other in q_open (adjacent phalanges) do not stop each other.
     probe.sphere_bounds(q_start)
-    apart = probe(q_start, np.zeros(len(scene._links), dtype=bool), np.ones(len(ends), bool))[1]
-    apart = apart > tol / 2
+    apart = probe(q_start, links + np.arange(len(ends)))[0] > tol / 2
     touched: set[str] = set()
     blocked_by: dict[str, str] = {}
-
-    def event(links: np.ndarray, pairs: np.ndarray, tol: float) -> bool:
-        """Whether a moving link is within tol/2 of the object, or two fingers of each other."""
-        return bool((links <= tol / 2).any() or (pairs <= tol / 2).any())
 
     def limits(q: np.ndarray) -> np.ndarray:
         return ((velocity > 0) & (q >= high - ROUNDING)) | ((velocity < 0) & (q <= low + ROUNDING))
 
-    moving = watched = np.zeros(0, dtype=bool)
+    rows = np.zeros(0, dtype=int)
     stopped = None
+    asked = True
     iteration = 0
     while iteration < 20 * steps and active.any():
         step = np.where(active, velocity, 0.0)
         if stopped is None or (stopped != active).any():
-            # Only links that still move can start a new touch.
+            # Only links that still move can start a new touch: the rows watched are those
+            # links and the finger pairs apart at the start with a moving link.
             moving = (drives & active).any(axis=1)
             watched = apart & (moving[ends[:, 0]] | moving[ends[:, 1]])
+            rows = np.concatenate([np.flatnonzero(moving), links + np.flatnonzero(watched)])
             stopped = active.copy()
-        # Steps that the distance bounds show touch nothing: taken as the probed ones would be,
-        # without probing, each stopping the joints it brings to their limits.
-        limited = False
-        quiet = probe.quiet_steps(q, step, moving, watched)
-        for _ in range(min(quiet, 20 * steps - iteration)):
-            q = np.clip(q + step, low, high)
-            iteration += 1
-            at_limit = limits(q)
-            if (active & at_limit).any():
-                active &= ~at_limit
-                limited = True
-                break
-        if limited or iteration >= 20 * steps:
-            continue
+        if not asked:
+            # Steps that the distance bounds show touch nothing: taken as the probed ones would
+            # be, without probing, each stopping the joints it brings to their limits.
+            limited = False
+            for _ in range(min(probe.quiet_steps(q, step, rows), 20 * steps - iteration)):
+                q = np.clip(q + step, low, high)
+                iteration += 1
+                at_limit = limits(q)
+                if (active & at_limit).any():
+                    active &= ~at_limit
+                    limited = True
+                    break
+            if limited or iteration >= 20 * steps:
+                continue
         iteration += 1
         reached = np.clip(q + step, low, high)
-        links, pairs = probe(reached, moving, watched)
-        if event(links, pairs, tol):
+        values, asked = probe(reached, rows)
+        if values.min() <= tol / 2:  # a moving link or two fingers within tol/2: bisect
             t_low, t_high = 0.0, 1.0
             for _ in range(50):
                 mid = 0.5 * (t_low + t_high)
                 trial = np.clip(q + mid * step, low, high)
-                trial_links, trial_pairs = probe(trial, moving, watched)
-                if event(trial_links, trial_pairs, 0.0):  # something penetrates: back off
+                trial_values, _ = probe(trial, rows)
+                if trial_values.min() <= 0.0:  # something penetrates: back off
                     t_high = mid
-                elif event(trial_links, trial_pairs, tol):  # within tol/2, not penetrating
-                    reached, links, pairs = trial, trial_links, trial_pairs
+                elif trial_values.min() <= tol / 2:  # within tol/2, not penetrating
+                    reached, values = trial, trial_values
                     break
                 else:
                     t_low = mid
             else:
                 reached = np.clip(q + t_low * step, low, high)
-                links, pairs = probe(reached, moving, watched)
-        q = np.array(reached)
+                values, _ = probe(reached, rows)
+            asked = True
+        q = reached
         # Joints at their limits stop.
         active &= ~limits(q)
         # A link that touches the object stops the joints that move it (a link that does not
-        # move is where it was, already stopped or clear).
-        for k in np.flatnonzero(links <= tol / 2 + ROUNDING).tolist():
-            touched.add(scene._links[k].finger)
-            active &= ~drives[k]
-        for k in np.flatnonzero(pairs <= tol / 2 + ROUNDING).tolist():
-            a, b = scene._finger_pairs[k]
+        # move is where it was, already stopped or clear); two fingers that meet stop both.
+        for row in rows[values <= tol / 2 + ROUNDING].tolist():
+            if row < links:
+                touched.add(scene._links[row].finger)
+                active &= ~drives[row]
+                continue
+            a, b = scene._finger_pairs[row - links]
             for x, y in ((a, b), (b, a)):
                 _stop(scene, active, x)
                 if x.finger not in touched:
                     blocked_by.setdefault(x.finger, f"finger {y.finger}")
+    q = np.array(q)
     q.setflags(write=False)
     final = scene._state(q, finger_pairs=False)  # what contacts and stages read
     scene_contacts = final.contacts(

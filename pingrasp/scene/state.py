@@ -316,7 +316,16 @@ def _link_contacts(
         surface = grid[np.abs(grid).max(axis=1) == 1.0] * half  # 26 points on the box
         probe = coal.Sphere(1e-7)
         request, shape = coal.DistanceRequest(), scene.object_shape
-        for local in surface:
+        # A convex object apart from the link lies beyond the plane through its witness point
+        # normal to n (the nearest point of a convex set): a point more than 2 tol behind that
+        # plane is farther than tol from the object (tol of slack for coal's own tolerance).
+        behind = None
+        if not isinstance(shape, coal.BVHModelBase) and result.min_distance > 0.0:
+            witness, n = np.asarray(result.getNearestPoint2()), np.asarray(result.normal)
+            behind = (witness - np.array([wMg.act(local) for local in surface])) @ n > 2.0 * tol
+        for k, local in enumerate(surface):
+            if behind is not None and behind[k]:
+                continue
             answer = coal.DistanceResult()
             point = wMg.act(local)
             d = coal.distance(
