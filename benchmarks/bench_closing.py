@@ -12,10 +12,15 @@ them and backed off until the open hand clears the object (``scripts/record_clos
   forward-kinematics pass and ``pin.computeDistances`` over every collision pair (finger-object,
   palm-object, finger-finger) at every probe, then the contacts, pregrasp and squeeze
   (``Scene.grasp_stages``) that close_hand also returns. It reaches the same configuration
-  (checked: the largest difference in q is printed).
+  (checked: the poses where q differs by more than 1e-9 are counted, with the largest
+  difference). Coal's GJK answers a box-cylinder distance to about 1e-6 m, and the answer
+  depends on where its last query of the pair left off, which differs when close_hand skips
+  queries: a distance within that of the touch threshold tol / 2 can fall on either side (one
+  pose in 192 on 2026-12-22: 0.50027 mm in the baseline, 0.49979 mm in close_hand).
 
 With ``--json`` the last line holds ``closed_per_s_<hand>`` (close_hand calls per second over
-every object), ``baseline_per_s_<hand>``, ``speedup_<hand>``, ``max_q_difference`` [rad, m] and
+every object), ``baseline_per_s_<hand>``, ``speedup_<hand>``, ``poses``, ``differing_poses``,
+``max_q_difference`` [rad, m] and
 ``backed_off_per_s_<hand>`` (the planner's other step per pose, ``Scene.backed_off``).
 """
 
@@ -134,7 +139,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(0)
-    summary: dict[str, float] = {"max_q_difference": 0.0}
+    summary: dict[str, float] = {"poses": 0, "differing_poses": 0, "max_q_difference": 0.0}
     print(f"{'hand':>13} {'object':>9} {'close_hand/s':>12} {'baseline/s':>10} {'speedup':>7}")
     for hand in args.hands:
         totals = {"close": 0.0, "baseline": 0.0, "backed_off": 0.0}
@@ -145,6 +150,8 @@ def main(argv: list[str] | None = None) -> dict:
             for q in starts:  # the same configurations, or the timing means nothing
                 difference = np.abs(scene.close_hand(q).q - baseline_close(scene, q)).max()
                 summary["max_q_difference"] = max(summary["max_q_difference"], float(difference))
+                summary["poses"] += 1
+                summary["differing_poses"] += int(difference > 1e-9)
             close = best_of(args.repeat, lambda s=scene, qs=starts: [s.close_hand(q) for q in qs])
             base = best_of(
                 args.repeat, lambda s=scene, qs=starts: [baseline_close(s, q) for q in qs]

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -38,6 +39,9 @@ import pingrasp as pg
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.test_cones import clarabel_gauge  # the tests' SOCP: one definition
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 
 def grasps(rng: np.random.Generator, n: int, mu: float, count: int) -> list[list[pg.Contact]]:

@@ -36,6 +36,9 @@ import numpy as np
 import pingrasp as pg
 from pingrasp._processes import worker_pool
 
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
+
 
 def random_urdfs(count: int) -> list[str]:
     try:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -30,6 +31,9 @@ import pingrasp as pg
 from pingrasp.analysis._force_qp import block_halfspaces
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.planning.sampling import surface_samples
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 EDGES = 8
 GRAVITY = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])  # 1 kg, torques about the object origin

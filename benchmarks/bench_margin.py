@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -22,6 +23,9 @@ from pathlib import Path
 import numpy as np
 
 import pingrasp as pg
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_hold.json"
 

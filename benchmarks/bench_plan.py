@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -35,6 +36,9 @@ import numpy as np
 from pingrasp.analysis.batch import score_grasps
 from pingrasp.planning.planner import _Candidate, _Planner, plan_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 HANDS = ("three_finger", "allegro")
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -32,6 +33,9 @@ from pingrasp._processes import worker_pool
 from pingrasp.errors import PingraspError, SimulationError
 from pingrasp.planning.planner import random_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 HANDS = ("three_finger", "allegro")
 MU = 0.6

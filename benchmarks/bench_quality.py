@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -56,6 +57,9 @@ import pingrasp as pg
 from pingrasp.analysis._force_qp import block_halfspaces
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.core._wrench import condition, conditioning
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -25,6 +26,9 @@ from scipy.spatial import ConvexHull, QhullError
 import pingrasp as pg
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.analysis.robust import perturbed_grasps
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 MU, EDGES, SCALE = 0.5, 8, 20.0
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -27,6 +28,9 @@ import numpy as np
 
 import pingrasp as pg
 from pingrasp._processes import worker_pool
+
+# Time the compiled kernels, never their Python code (pingrasp.core._jit).
+os.environ.setdefault("PINGRASP_COMPILE", "always")
 
 HANDS = ("allegro", "three_finger", "panda_gripper")
 

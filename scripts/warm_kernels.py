@@ -12,11 +12,15 @@ each kernel. Nothing here is asserted: the tests check the numbers.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 
 import pingrasp as pg
+
+# Compile on first use (pingrasp.core._jit), whatever the work.
+os.environ["PINGRASP_COMPILE"] = "always"
 
 
 def main() -> None:

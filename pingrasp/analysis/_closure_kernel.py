@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..core._compiled import condition_into
+from ..core._jit import run
 from ..tolerances import GRAM_FULL_RANK, GRAM_TRUSTED, JACOBI_OFF_DIAGONAL
 from ._simplex import PARALLEL_FROM, SOLVED, _gauge_one
 
@@ -261,7 +262,8 @@ def closure_single(
 ):
     """:func:`batch_closure` of one wrench set W (d, k): (code, margin, certificate, alpha (k,),
     y (d,)), without the batch's arrays (a single call's few microseconds)."""
-    return _closure_single(
+    return run(
+        _closure_single,
         np.ascontiguousarray(W, dtype=np.float64),
         np.ascontiguousarray(centre, dtype=np.float64),
         float(scale),
@@ -290,6 +292,5 @@ def batch_closure(
         float(tol),
         max_pivots,
     )
-    if args[0].shape[0] >= PARALLEL_FROM:
-        return _closure_parallel(*args)
-    return _closure_serial(*args)
+    kernel = _closure_parallel if args[0].shape[0] >= PARALLEL_FROM else _closure_serial
+    return run(kernel, *args, work=args[0].shape[0])

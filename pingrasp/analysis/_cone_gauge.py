@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..core._jit import run
 from ..tolerances import (
     CONE_GAUGE_NEWTON_TOL,
     CONE_GAUGE_RESIDUAL,
@@ -152,7 +153,7 @@ def gauge_barrier(
     H = np.zeros((K, 3, 6))
     H[:, :, :5] = B @ Z
     h = B @ u0
-    status, xi, weights, steps = _barrier(g, g0, H, h, tol, max_newton)
+    status, xi, weights, steps = run(_barrier, g, g0, H, h, tol, max_newton)
     return status, u0 + Z @ xi[:5], float(xi[5]), weights, steps
 
 

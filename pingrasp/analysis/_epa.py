@@ -52,6 +52,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..core._jit import run
 from ..tolerances import EPA_COPLANAR, EPA_EXACT, EPA_FLAT, EPA_TOL, ROUNDING
 
 __all__ = [
@@ -836,6 +837,6 @@ def batch_epa_epsilon(
     normals = np.zeros((B, d))
     facets = np.zeros(B, dtype=np.int64)
     status = np.zeros(B, dtype=np.int64)
-    run = _batch_parallel if parallel else _batch_serial
-    run(W, starts, groups > 0, tol, certify, eps, normals, facets, status)
+    kernel = _batch_parallel if parallel else _batch_serial
+    run(kernel, W, starts, groups > 0, tol, certify, eps, normals, facets, status, work=B)
     return eps, normals, facets, status

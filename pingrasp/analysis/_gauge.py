@@ -292,6 +292,7 @@ def certify(
     :math:`u = -y / \|y\|` (y: the compact dual's solution, any positive multiple) is certified by
     :math:`\min_j w_j^T u > 0`. What neither certifies is ``"boundary"``.
     """
+    from ..core._jit import run
     from ._closure_kernel import CLOSURE, NOT_CLOSURE, certify_answer
 
     _d, k = W.shape
@@ -301,12 +302,12 @@ def certify(
         alpha = np.array(np.zeros(k) if alpha is None else alpha, dtype=np.float64)  # polished
         if sigma_min is None:
             sigma_min = float(smallest_singular_values(W[None])[0])
-        code, certificate = certify_answer(W, margin, alpha, y, tol, sigma_min)
+        code, certificate = run(certify_answer, W, margin, alpha, y, tol, sigma_min)
         status: ClosureStatus = "force_closure" if code == CLOSURE else "boundary"
         return GaugeOutcome(
             status, 1.0 - margin, alpha, None, float(certificate), solver_status, iterations
         )
-    code, certificate = certify_answer(W, margin, np.zeros(k), y, tol, 1.0)
+    code, certificate = run(certify_answer, W, margin, np.zeros(k), y, tol, 1.0)
     norm = float(np.linalg.norm(y))
     u = -y / norm if norm > 0 else np.zeros_like(y)
     verdict: ClosureStatus = "not_force_closure" if code == NOT_CLOSURE else "boundary"

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..core._compiled import condition_into
+from ..core._jit import run
 from ..tolerances import NNLS_POLISH_RANK, NNLS_RANK, NNLS_ROUNDING, NNLS_ZERO
 from ._simplex import PARALLEL_FROM
 
@@ -409,7 +410,8 @@ def min_norm_forces_single(
 ):
     """:func:`batch_min_norm_forces` of one grasp (G (d, m), C (r, m), F (d,)): (status, forces
     (m,)), without the batch's arrays."""
-    return _forces_single(
+    return run(
+        _forces_single,
         np.ascontiguousarray(G, dtype=np.float64),
         np.ascontiguousarray(centre, dtype=np.float64),
         float(scale),
@@ -443,7 +445,7 @@ def batch_min_norm_forces(
     caller solves that grasp otherwise.
     """
     G = np.ascontiguousarray(G, dtype=np.float64)
-    cols, vals = sparse_rows(np.ascontiguousarray(C, dtype=np.float64))
+    cols, vals = run(sparse_rows, np.ascontiguousarray(C, dtype=np.float64), work=len(G))
     args = (
         G,
         np.ascontiguousarray(centre, dtype=np.float64),
@@ -454,9 +456,8 @@ def batch_min_norm_forces(
         np.ascontiguousarray(F, dtype=np.float64),
         max_iter,
     )
-    if G.shape[0] >= PARALLEL_FROM:
-        return _forces_parallel(*args)
-    return _forces_serial(*args)
+    kernel = _forces_parallel if G.shape[0] >= PARALLEL_FROM else _forces_serial
+    return run(kernel, *args, work=G.shape[0])
 
 
 # --- The infeasibility certificate: the projection onto the dual cone, by NNLS ---------------------
@@ -501,5 +502,5 @@ def dual_cone_projections(W: np.ndarray, F: np.ndarray, max_iter: int = 500):
     :math:`u^\star = F + W \alpha` the certificate and :math:`-W \alpha` the wrench the forces
     :math:`E \alpha` apply."""
     Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2), dtype=np.float64)
-    run = _projections_parallel if Wt.shape[0] >= PARALLEL_FROM else _projections
-    return run(Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter)
+    kernel = _projections_parallel if Wt.shape[0] >= PARALLEL_FROM else _projections
+    return run(kernel, Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter, work=len(Wt))

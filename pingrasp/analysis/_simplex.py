@@ -29,6 +29,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..core._jit import run
 from ..tolerances import SIMPLEX_PIVOT, SIMPLEX_TIE, SIMPLEX_ZERO
 
 # GNU OpenMP, numba's default threading layer where it is installed, aborts a process that forks
@@ -192,6 +193,5 @@ def batch_gauge(W: np.ndarray, max_pivots: int = 500):
     :data:`PARALLEL_FROM` sets run on numba's threads; smaller ones serially.
     """
     W = np.ascontiguousarray(W, dtype=np.float64)
-    if W.shape[0] >= PARALLEL_FROM:
-        return _gauge_parallel(W, max_pivots)
-    return _gauge_serial(W, max_pivots)
+    kernel = _gauge_parallel if W.shape[0] >= PARALLEL_FROM else _gauge_serial
+    return run(kernel, W, max_pivots, work=W.shape[0])

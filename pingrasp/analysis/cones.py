@@ -209,13 +209,14 @@ def exact_epsilon(
     Raises:
         SolverError: the polytope could not be built (a flat set: the grasp is not force closure).
     """
+    from ..core._jit import run
     from ._epa import CONE_SUMS, CONES, LIMIT, OK, expand
 
     table = cone_table(contacts, scale=torque_scale)
     mode = CONES if norm == "L1" else CONE_SUMS
     normal = np.zeros(6)
-    low, high, facets, status, *_ = expand(
-        table, _NO_GROUPS, mode, 6, np.zeros(6), False, tol, True, normal
+    low, high, facets, status, *_ = run(
+        expand, table, _NO_GROUPS, mode, 6, np.zeros(6), False, tol, True, normal
     )
     if status not in (OK, LIMIT) or not low > 0.0:
         raise SolverError(
@@ -235,6 +236,7 @@ def exact_closure(
         internal forces (stacked, contact coordinates, total normal force 1 N) when force
         closure; bounds None when the set is flat (``"degenerate"``, to be settled by the caller).
     """
+    from ..core._jit import run
     from ._epa import CONES, DEGENERATE, expand
 
     points = np.array([c.oMc.translation for c in contacts])
@@ -266,8 +268,8 @@ def exact_closure(
             return outcome, forces, bounds
         return _open_outcome(table, normal, centre, scale, t_low, t_high, tol), None, bounds
     normal = np.zeros(6)
-    t_low, t_high, facets, status, V, VS, _, facet = expand(
-        table, _NO_GROUPS, CONES, 6, middle, True, kernel_tol, True, normal
+    t_low, t_high, facets, status, V, VS, _, facet = run(
+        expand, table, _NO_GROUPS, CONES, 6, middle, True, kernel_tol, True, normal
     )
     if status == DEGENERATE:
         return _flat(), None, None
@@ -343,6 +345,7 @@ def _polished_gauge(
         ``((t_low, t_high, u / |u|, stacked internal forces or None) or None, u)``, u the
         barrier's last direction (None where it has none).
     """
+    from ..core._jit import run
     from ._cone_gauge import OK as GAUGE_OK
     from ._cone_gauge import cone_rows, gauge_barrier, polish, tangents
 
@@ -360,8 +363,8 @@ def _polished_gauge(
         return None, u_barrier
     active = np.flatnonzero(weights > _ACTIVE_SHARE * weights.max())
     start = weights[active] / weights[active].sum()
-    status, u, beta, phi, inside, t = polish(
-        A, B, table[owner, 3:6], owner, middle, active, u, start, 1.0 + gap, _POLISH_STEPS
+    status, u, beta, phi, inside, t = run(
+        polish, A, B, table[owner, 3:6], owner, middle, active, u, start, 1.0 + gap, _POLISH_STEPS
     )
     denominator = -float(middle @ u)
     if not denominator > 0.0 or not np.all(np.isfinite(u)):
@@ -382,7 +385,7 @@ def _polished_gauge(
     for j, k in enumerate(active):
         i = int(owner[k])
         if inside[j]:
-            forces[i] += beta[j] * nrm[i] + mu[i] * (tangents(nrm[i]) @ phi[j])
+            forces[i] += beta[j] * nrm[i] + mu[i] * (run(tangents, nrm[i]) @ phi[j])
         else:
             v = u[:3] + _cross(u[3:], p[i])
             tangential = v - (v @ nrm[i]) * nrm[i]
@@ -507,10 +510,11 @@ def _internal_forces(
     """
     from scipy.optimize import linprog
 
+    from ..core._jit import run
     from ._epa import CONES, set_size
 
     n, k = len(contacts), len(V)
-    size = set_size(table, _NO_GROUPS, CONES)
+    size = run(set_size, table, _NO_GROUPS, CONES)
     W = V * size + middle  # (k, 6): the support points
     corners = V[facet].T  # the facet's vertices, in the kernel's coordinates
     A = np.vstack([corners, np.ones(len(facet))])

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._jit import run
+
 __all__ = ["condition_into", "condition_sets", "tangent_grasp_maps"]
 
 
@@ -63,7 +65,7 @@ def tangent_grasp_maps(
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     B, n, _ = points.shape
     G = np.empty((B, 6, n * len(columns)))
-    _fill(points, normals, np.array(columns, dtype=np.int64), G)
+    run(_fill, points, normals, np.array(columns, dtype=np.int64), G, work=B)
     return G
 
 

@@ -71,11 +71,19 @@ def condition(
 ) -> np.ndarray:
     """:math:`T w` for wrenches (..., d, k) (or (..., d)), with c (..., 3) and s (...), by the one
     routine that evaluates T, :func:`pingrasp.core._compiled.condition_into` (a new array)."""
+    from ._jit import run
+
     W = np.asarray(wrenches, dtype=np.float64)
     kernel = _compiled()
     if W.ndim == 1 and np.ndim(centre) == 1:  # one wrench (a single call's microseconds)
         out = np.empty((W.shape[0], 1))
-        kernel.condition_into(W[:, None], np.asarray(centre, dtype=np.float64), float(scale), out)
+        run(
+            kernel.condition_into,
+            W[:, None],
+            np.asarray(centre, dtype=np.float64),
+            float(scale),
+            out,
+        )
         return out[:, 0]
     vector = W.ndim == np.ndim(centre)
     if vector:
@@ -85,10 +93,12 @@ def condition(
         raise ValueError(f"{'planar' if planar else 'spatial'} wrenches have 3 or 6 rows, not {d}")
     centres = np.broadcast_to(np.asarray(centre, dtype=np.float64), (*lead, 3)).reshape(-1, 3)
     scales = np.broadcast_to(np.asarray(scale, dtype=np.float64), lead).reshape(-1)
-    out = kernel.condition_sets(
+    out = run(
+        kernel.condition_sets,
         np.ascontiguousarray(W.reshape(-1, d, k)),
         np.ascontiguousarray(centres),
         np.ascontiguousarray(scales),
+        work=len(scales),
     ).reshape(W.shape)
     return out[..., 0] if vector else out
 
