@@ -8,6 +8,7 @@ shares).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -123,19 +124,55 @@ def _refactor(Et, passive, first, count, M, R_diag, e, qte) -> bool:
 
 @njit(cache=True)
 def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
+    """:func:`_nnls_into` with its own scratch."""
+    n, p = Et.shape
+    no_rows = np.zeros((0, 0), dtype=np.int64)
+    return _nnls_into(
+        Et,
+        e,
+        x,
+        max_iter,
+        np.empty(_nnls_space(n, p, 0)),
+        np.empty(n, np.int64),
+        np.empty(n, np.bool_),
+        Et,
+        no_rows,
+        Et,
+        False,
+    )
+
+
+@njit(cache=True, inline="always")
+def _nnls_space(n: int, p: int, m: int) -> int:
+    """Floats of scratch :func:`_nnls_into` takes for E^T of n x p (m: the structured scan's)."""
+    return p * p + 4 * p + m
+
+
+@njit(cache=True)
+def _nnls_into(Et, e, x, max_iter, space, passive, is_passive, N, cols, vals, structured) -> int:
     """Lawson-Hanson NNLS, min |E x - e| over x >= 0, with E^T given (n x p, rows contiguous) and
     the passive columns' QR updated as columns enter (refactored when one leaves). Returns the
-    number of passive-set changes, or -1 at the limit or on numerically dependent columns."""
+    number of passive-set changes, or -1 at the limit or on numerically dependent columns.
+    Scratch: ``space`` (at least :func:`_nnls_space` floats), ``passive`` (n ints) and
+    ``is_passive`` (n booleans), so that a batch allocates nothing per grasp.
+
+    ``structured``: E^T is the force LDP's, row a = [(C N)_a, -(C f0)_a] with C's nonzeros in
+    ``cols``, ``vals`` (n x w) and N (p - 1 x m): the entering scan E^T rho is then
+    :math:`\\sum_t C_{a t} (N^T \\rho_{:q})_{t} + E^T_{a q} \\rho_q`, m (p - 1) + n (w + 1)
+    products instead of n p."""
     n, p = Et.shape
+    q, m = p - 1, N.shape[1]
     x[:] = 0.0
-    is_passive = np.zeros(n, dtype=np.bool_)
-    passive = np.empty(n, dtype=np.int64)
+    is_passive[:n] = False
     count = 0
-    rho = e.copy()
-    M = np.empty((p, p))
-    R_diag = np.empty(p)
-    qte = e.copy()
-    sol = np.empty(p)
+    M = space[: p * p].reshape((p, p))
+    R_diag = space[p * p : p * p + p]
+    rho = space[p * p + p : p * p + 2 * p]
+    qte = space[p * p + 2 * p : p * p + 3 * p]
+    sol = space[p * p + 3 * p : p * p + 4 * p]
+    g = space[p * p + 4 * p : p * p + 4 * p + (m if structured else 0)]
+    rho[:] = e
+    qte[:] = e
     scale = 0.0
     for j in range(n):
         for i in range(p):
@@ -144,11 +181,22 @@ def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
     changes = 0
     for _ in range(max_iter):
         best, enter = tol, -1
+        if structured:
+            for i in range(m):
+                acc = 0.0
+                for c in range(q):
+                    acc += N[c, i] * rho[c]
+                g[i] = acc
         for j in range(n):
             if not is_passive[j]:
-                acc = 0.0
-                for i in range(p):
-                    acc += Et[j, i] * rho[i]
+                if structured:
+                    acc = Et[j, q] * rho[q]
+                    for t in range(cols.shape[1]):
+                        acc += vals[j, t] * g[cols[j, t]]
+                else:
+                    acc = 0.0
+                    for i in range(p):
+                        acc += Et[j, i] * rho[i]
                 if acc > best:
                     best, enter = acc, j
         if enter < 0 or count == p:
@@ -204,24 +252,52 @@ def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
     return -1
 
 
+@njit(cache=True, inline="always")
+def _forces_space(d: int, m: int, r: int) -> int:
+    """Floats of scratch :func:`_forces_one` takes for a grasp of d wrench rows, m force
+    components and r cone rows (its own arrays, then the NNLS's and the polish's)."""
+    q = max(m - d, 0)
+    p = q + 1
+    return 2 * d * m + d + q * m + r * p + p + r + q + _nnls_space(r, p, m) + q * q + 3 * q
+
+
 @njit(cache=True)
-def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
+def _forces_one(G, centre, scale, cols, vals, F, f, max_iter, space, passive, is_passive) -> int:
     """Minimum-norm forces of one grasp (see above) into f; a kernel status. G is conditioned on
     the fly (torques about ``centre``, times ``scale``: :mod:`pingrasp.core._wrench`); the cone rows
-    are given by their nonzeros (``cols``, ``vals``: r x w)."""
+    are given by their nonzeros (``cols``, ``vals``: r x w). Scratch: ``space`` (at least
+    :func:`_forces_space` floats), ``passive`` and ``is_passive`` (r each)."""
     d, m = G.shape
     r, width = cols.shape
     q = m - d
     if q < 0:
         return RANK_DEFICIENT
+    p = q + 1
+    at = 0
+    G_s = space[at : at + d * m].reshape((d, m))
+    at += d * m
+    M = space[at : at + m * d].reshape((m, d))
+    at += m * d
+    R_diag = space[at : at + d]
+    at += d
+    N = space[at : at + q * m].reshape((q, m))  # rows: the null-space basis vectors
+    at += q * m
+    Et = space[at : at + r * p].reshape((r, p))
+    at += r * p
+    e = space[at : at + p]
+    at += p
+    x = space[at : at + r]
+    at += r
+    z = space[at : at + q]
+    at += q
+    nnls_space = space[at : at + _nnls_space(r, p, m)]
+    at += _nnls_space(r, p, m)
+    polish_space = space[at : at + q * q + 3 * q]
     # Householder QR of G_s^T (m x d), G_s = T G.
-    G_s = np.empty((d, m))
     condition_into(G, centre, scale, G_s)
-    M = np.empty((m, d))
     for i in range(m):
         for j in range(d):
             M[i, j] = G_s[j, i]
-    R_diag = np.empty(d)
     largest = 0.0
     for j in range(d):
         for k in range(j):
@@ -242,7 +318,7 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
         f[j] = acc / R_diag[j]
     for j in range(d - 1, -1, -1):
         _apply_reflector(M, j, f)
-    N = np.zeros((q, m))  # rows: the null-space basis vectors
+    N[:, :] = 0.0
     for c in range(q):
         N[c, d + c] = 1.0
         for j in range(d - 1, -1, -1):
@@ -252,8 +328,6 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
             for i in range(j, m):
                 N[c, i] -= 2.0 * dot * M[i, j]
     # E^T (r x (q + 1)): row a = [(C N)_a, -(C f0)_a], using only C's nonzeros.
-    p = q + 1
-    Et = np.empty((r, p))
     for a in range(r):
         for c in range(p):
             Et[a, c] = 0.0
@@ -267,23 +341,21 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
             if Et[a, 0] > NNLS_ZERO:  # -(C f0)_a > 0: f0, the only balancing force, leaves a cone
                 return INFEASIBLE
         return SOLVED
-    e = np.zeros(p)
+    e[:] = 0.0
     e[q] = 1.0
-    x = np.empty(r)
-    if _nnls(Et, e, x, max_iter) < 0:
+    if _nnls_into(Et, e, x, max_iter, nnls_space, passive, is_passive, N, cols, vals, True) < 0:
         return PIVOT_LIMIT
     rho_q = -1.0
     for a in range(r):
         rho_q += Et[a, q] * x[a]
     if -rho_q <= NNLS_ZERO:  # the residual vanished: the cone rows are inconsistent with G f = -F
         return INFEASIBLE
-    z = np.empty(q)
     for c in range(q):
         acc = 0.0
         for a in range(r):
             acc += Et[a, c] * x[a]
         z[c] = acc / -rho_q  # z = -rho[:q] / rho[q] = A^T x / (1 - b^T x)
-    _polish(Et, x, z)
+    _polish(Et, x, z, polish_space)
     for c in range(q):
         for i in range(m):
             f[i] += z[c] * N[c, i]
@@ -291,10 +363,11 @@ def _forces_one(G, centre, scale, cols, vals, F, f, max_iter) -> int:
 
 
 @njit(cache=True)
-def _polish(Et, x, z) -> None:
+def _polish(Et, x, z, space) -> None:
     """Re-solve the LDP on the NNLS's active set: z = the least-norm solution of A_a z = b_a
     (rows a with x_a > 0), kept if every row still holds. This removes the rounding of the
-    division by rho[q] and leaves an exact KKT point of the force QP."""
+    division by rho[q] and leaves an exact KKT point of the force QP. Scratch: ``space``, at
+    least q (q + 3) floats."""
     r, p = Et.shape
     q = p - 1
     active = 0
@@ -303,8 +376,10 @@ def _polish(Et, x, z) -> None:
             active += 1
     if active == 0 or active > q:
         return
-    M = np.empty((q, active))  # A_a^T
-    b = np.empty(active)
+    M = space[: q * active].reshape((q, active))  # A_a^T
+    b = space[q * q : q * q + active]
+    R_diag = space[q * q + q : q * q + q + active]
+    v = space[q * q + 2 * q : q * q + 3 * q]
     col = 0
     for a in range(r):
         if x[a] > 0.0:
@@ -312,7 +387,6 @@ def _polish(Et, x, z) -> None:
                 M[i, col] = Et[a, i]
             b[col] = Et[a, q]
             col += 1
-    R_diag = np.empty(active)
     largest = 0.0
     for j in range(active):
         for k in range(j):
@@ -323,7 +397,7 @@ def _polish(Et, x, z) -> None:
     for j in range(active):
         if abs(R_diag[j]) <= NNLS_POLISH_RANK * largest:
             return  # dependent active rows: keep the NNLS solution
-    v = np.zeros(q)
+    v[:] = 0.0
     for j in range(active):  # R^T w = b, then v = Q [w; 0]
         acc = b[j]
         for k in range(j):
@@ -344,14 +418,45 @@ def _polish(Et, x, z) -> None:
         z[i] = v[i]
 
 
+@njit(cache=True)
+def _forces_range(G, centre, scale, cols, vals, which, F, max_iter, start, stop, status, f):
+    """:func:`_forces_one` of grasps start to stop, with one scratch for them all."""
+    d, m = G.shape[1], G.shape[2]
+    r = cols.shape[1]
+    space = np.empty(_forces_space(d, m, r))
+    passive = np.empty(r, dtype=np.int64)
+    is_passive = np.empty(r, dtype=np.bool_)
+    for b in range(start, stop):
+        u = which[b]
+        status[b] = _forces_one(
+            G[b],
+            centre[b],
+            scale[b],
+            cols[u],
+            vals[u],
+            F[b],
+            f[b],
+            max_iter,
+            space,
+            passive,
+            is_passive,
+        )
+
+
+#: Chunks per thread of a parallel batch (a scratch each; several, so that threads that finish
+#: early take more).
+CHUNKS_PER_THREAD = 8
+
+
 @njit(cache=True, parallel=True)
-def _forces_parallel(G, centre, scale, cols, vals, which, F, max_iter):
+def _forces_parallel(G, centre, scale, cols, vals, which, F, max_iter, chunks):
     B, _, m = G.shape
     status = np.zeros(B, dtype=np.int64)
     f = np.zeros((B, m))
-    for b in prange(B):
-        u = which[b]
-        status[b] = _forces_one(G[b], centre[b], scale[b], cols[u], vals[u], F[b], f[b], max_iter)
+    chunks = min(B, chunks)
+    for c in prange(chunks):
+        start, stop = (c * B) // chunks, ((c + 1) * B) // chunks
+        _forces_range(G, centre, scale, cols, vals, which, F, max_iter, start, stop, status, f)
     return status, f
 
 
@@ -360,9 +465,7 @@ def _forces_serial(G, centre, scale, cols, vals, which, F, max_iter):
     B, _, m = G.shape
     status = np.zeros(B, dtype=np.int64)
     f = np.zeros((B, m))
-    for b in range(B):
-        u = which[b]
-        status[b] = _forces_one(G[b], centre[b], scale[b], cols[u], vals[u], F[b], f[b], max_iter)
+    _forces_range(G, centre, scale, cols, vals, which, F, max_iter, 0, B, status, f)
     return status, f
 
 
@@ -396,7 +499,12 @@ def sparse_rows(C: np.ndarray):
 def _forces_single(G, centre, scale, C, F, max_iter):
     cols, vals = sparse_rows(C.reshape(1, C.shape[0], C.shape[1]))
     f = np.zeros(G.shape[1])
-    status = _forces_one(G, centre, scale, cols[0], vals[0], F, f, max_iter)
+    r = C.shape[0]
+    space = np.empty(_forces_space(G.shape[0], G.shape[1], r))
+    passive, is_passive = np.empty(r, dtype=np.int64), np.empty(r, dtype=np.bool_)
+    status = _forces_one(
+        G, centre, scale, cols[0], vals[0], F, f, max_iter, space, passive, is_passive
+    )
     return status, f
 
 
@@ -456,8 +564,10 @@ def batch_min_norm_forces(
         np.ascontiguousarray(F, dtype=np.float64),
         max_iter,
     )
-    kernel = _forces_parallel if G.shape[0] >= PARALLEL_FROM else _forces_serial
-    return run(kernel, *args, work=G.shape[0])
+    if G.shape[0] >= PARALLEL_FROM:
+        chunks = CHUNKS_PER_THREAD * numba.get_num_threads()
+        return run(_forces_parallel, *args, chunks, work=G.shape[0])
+    return run(_forces_serial, *args, work=G.shape[0])
 
 
 # --- The infeasibility certificate: the projection onto the dual cone, by NNLS ---------------------
