@@ -152,7 +152,10 @@ class _Probe:
     below ``threshold``. Where coal is asked for a link, the object's convex hull comes first (a
     point outside the hull is at least as far from the object) and the exact mesh query runs
     only within ``threshold`` of the hull. Every comparison the closing makes with a value at
-    most ``threshold`` sees coal's distance: the closing is the same, only faster.
+    most ``threshold`` sees coal's distance: the closing is the same, only faster, up to coal's
+    own tolerance (GJK answers a distance to about 1e-6 m, from where its last query of the
+    pair left off, and the probe asks less often: a touch within that of ``tol / 2`` may fall
+    on the other side).
 
     Links and finger pairs are the rows of one table (links first): ``rows`` select them."""
 
