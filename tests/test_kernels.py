@@ -210,7 +210,7 @@ def test_the_parallel_dual_cone_projection_is_the_serial_one_bit_for_bit():
     F = rng.normal(size=(len(W), 6))
     Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2))
     serial = _nnls._projections(Wt, F, 500)
-    parallel = _nnls._projections_parallel(Wt, F, 500)
+    parallel = _nnls._projections_parallel(Wt, F, 500, 16)
     np.testing.assert_array_equal(parallel[0], serial[0])
     np.testing.assert_array_equal(parallel[1], serial[1])
     assert (serial[0] >= 0).all() and (serial[1] >= 0).all()
@@ -218,6 +218,45 @@ def test_the_parallel_dual_cone_projection_is_the_serial_one_bit_for_bit():
     residual = F + np.einsum("bdk,bk->bd", W, serial[1])
     active = serial[1] > 0
     np.testing.assert_allclose(np.einsum("bdk,bd->bk", W, residual)[active], 0.0, atol=1e-9)
+
+
+def test_the_parallel_force_kernel_is_the_serial_one_bit_for_bit():
+    """Chunks of grasps with a scratch each (the parallel batch) give the serial loop's forces
+    and statuses exactly, for any number of chunks, including more chunks than grasps."""
+    from pingrasp.analysis import _nnls
+    from pingrasp.analysis._force_qp import block_halfspaces
+    from pingrasp.analysis.batch import batch_primitive_wrenches
+
+    rng = np.random.default_rng(1)
+    B, n = 60, 4
+    points = rng.normal(size=(B, n, 3))
+    points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
+    normals = -points / 0.05 + 0.3 * rng.normal(size=points.shape)
+    normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    G, _ = batch_primitive_wrenches(points, normals, mu=0.5, cone_edges=8)
+    contacts = [
+        pg.Contact.from_point_normal(p, m, "point_friction", 0.5)
+        for p, m in zip(points[0], normals[0], strict=True)
+    ]
+    C = block_halfspaces(contacts, 8, False)[None]
+    cols, vals = _nnls.sparse_rows(np.ascontiguousarray(C))
+    args = (
+        np.ascontiguousarray(G),
+        np.zeros((B, 3)),
+        np.full(B, 10.0),
+        cols,
+        vals,
+        np.zeros(B, dtype=np.int64),
+        rng.normal(size=(B, 6)),
+        200,
+    )
+    serial = _nnls._forces_serial(*args)
+    assert set(np.unique(serial[0])) <= {_nnls.SOLVED, _nnls.INFEASIBLE}
+    assert (serial[0] == _nnls.SOLVED).any() and (serial[0] == _nnls.INFEASIBLE).any()
+    for chunks in (1, 7, 16, 200):
+        parallel = _nnls._forces_parallel(*args, chunks)
+        np.testing.assert_array_equal(parallel[0], serial[0])
+        np.testing.assert_array_equal(parallel[1], serial[1])
 
 
 def test_every_kernel_family_has_codes_of_its_own():

@@ -579,11 +579,20 @@ def batch_min_norm_forces(
 
 
 @njit(cache=True)
-def _projection_one(Wt, F, alpha, max_iter) -> int:
-    e = np.empty(F.shape[0])
-    for i in range(F.shape[0]):
-        e[i] = -F[i]
-    return _nnls(Wt, e, alpha, max_iter)
+def _projection_range(Wt, F, max_iter, start, stop, changes, alpha):
+    """The NNLS of the projections start to stop (E = W, e = -F), with one scratch for them all."""
+    _, k, d = Wt.shape
+    space = np.empty(_nnls_space(k, d, 0) + d)
+    e = space[_nnls_space(k, d, 0) :]
+    passive = np.empty(k, dtype=np.int64)
+    is_passive = np.empty(k, dtype=np.bool_)
+    no_rows = np.zeros((0, 0), dtype=np.int64)
+    for b in range(start, stop):
+        for i in range(d):
+            e[i] = -F[b, i]
+        changes[b] = _nnls_into(
+            Wt[b], e, alpha[b], max_iter, space, passive, is_passive, Wt[b], no_rows, Wt[b], False
+        )
 
 
 @njit(cache=True)
@@ -591,18 +600,19 @@ def _projections(Wt, F, max_iter):
     B, k, _ = Wt.shape
     changes = np.zeros(B, dtype=np.int64)
     alpha = np.zeros((B, k))
-    for b in range(B):
-        changes[b] = _projection_one(Wt[b], F[b], alpha[b], max_iter)
+    _projection_range(Wt, F, max_iter, 0, B, changes, alpha)
     return changes, alpha
 
 
 @njit(cache=True, parallel=True)
-def _projections_parallel(Wt, F, max_iter):
+def _projections_parallel(Wt, F, max_iter, chunks):
     B, k, _ = Wt.shape
     changes = np.zeros(B, dtype=np.int64)
     alpha = np.zeros((B, k))
-    for b in prange(B):
-        changes[b] = _projection_one(Wt[b], F[b], alpha[b], max_iter)
+    chunks = min(B, chunks)
+    for c in prange(chunks):
+        start, stop = (c * B) // chunks, ((c + 1) * B) // chunks
+        _projection_range(Wt, F, max_iter, start, stop, changes, alpha)
     return changes, alpha
 
 
@@ -612,5 +622,8 @@ def dual_cone_projections(W: np.ndarray, F: np.ndarray, max_iter: int = 500):
     :math:`u^\star = F + W \alpha` the certificate and :math:`-W \alpha` the wrench the forces
     :math:`E \alpha` apply."""
     Wt = np.ascontiguousarray(np.swapaxes(W, 1, 2), dtype=np.float64)
-    kernel = _projections_parallel if Wt.shape[0] >= PARALLEL_FROM else _projections
-    return run(kernel, Wt, np.ascontiguousarray(F, dtype=np.float64), max_iter, work=len(Wt))
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    if Wt.shape[0] >= PARALLEL_FROM:
+        chunks = CHUNKS_PER_THREAD * numba.get_num_threads()
+        return run(_projections_parallel, Wt, F, max_iter, chunks, work=len(Wt))
+    return run(_projections, Wt, F, max_iter, work=len(Wt))
