@@ -2,8 +2,9 @@
 
 The kernels (``pingrasp.analysis._closure_kernel``, ``_nnls``, ``_epa``, ``_cone_gauge``,
 ``_simplex`` and ``pingrasp.core._compiled``) are numba functions cached on disk
-(``cache=True``): compiled once per environment, 35-60 s for all of them, then loaded in
-milliseconds by every later process. Every call from Python goes through :func:`run`, which
+(``cache=True``): compiled once per environment, 35-60 s for all of them, then loaded from the
+cache by every later process (under a second for the few a single grasp needs, most of it
+numba setting itself up). Every call from Python goes through :func:`run`, which
 calls the compiled kernel when
 
 - it is compiled in this process, or numba's cache holds it for these argument types; or
