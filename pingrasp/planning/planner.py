@@ -6,7 +6,9 @@ hand's preshape and the object's placement in the hand's root frame, never a new
 1. **Sample** approach poses. A candidate is an approach direction a (a unit vector in the object
    frame: the hand's approach axis is turned onto it), a roll about a, a standoff offset along a
    (about the hand's default grasp centre) and, where the hand has joints that do not close (a
-   spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere.
+   spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere;
+   every approach passes through the object's centroid (of a mesh's volume, which lies in an L's or
+   a mug's material where the bounding box's centre may not; a primitive's centre).
 2. **Close** the hand at each candidate (:meth:`~pingrasp.Scene.close_hand`: whole-hand closing);
    where the open hand touches the object, the object is first backed off along the approach axis
    until it clears it by :data:`~pingrasp.scene.closing.PLACEMENT_CLEARANCE` (bisection on coal
@@ -34,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -80,6 +83,9 @@ METHODS = ("anneal", "cem")
 #: Two planned grasps are the same when their palm poses differ by less than this [m, rad].
 DISTINCT_TRANSLATION = 0.005
 DISTINCT_ROTATION = 0.1
+
+#: A mesh whose volume is below this share of its bounding box's is aimed at by the box's centre.
+AIM_MIN_VOLUME = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,6 +233,24 @@ def _grasp_of(c: _Candidate) -> HandGrasp:
     return c.grasp
 
 
+def _aim_point(scene: Scene) -> np.ndarray:
+    """The object point every approach passes through (object frame) [m]: the centroid of a
+    mesh's volume (coal's ``computeCOM``), which lies in the material of an L or a mug where its
+    bounding box's centre may not; the frame origin of a primitive; the box's centre when a mesh
+    has no volume to speak of (an open or inside-out surface)."""
+    shape = scene.object_shape
+    shape.computeLocalAABB()
+    low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    centre = 0.5 * (low + high)
+    if isinstance(shape, coal.BVHModelBase):
+        centroid = np.asarray(shape.computeCOM(), dtype=float)
+        volume = float(shape.computeVolume())
+        box = float(np.prod(high - low))
+        if volume > AIM_MIN_VOLUME * box and np.all((centroid >= low) & (centroid <= high)):
+            centre = centroid
+    return scene.oMg.act(centre)
+
+
 def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return pin.Quaternion.FromTwoVectors(a, b).matrix()
 
@@ -249,11 +273,7 @@ class _Planner:
         self.centre = centre
         self.radius = scene.object_radius
         self.torque_scale = object_torque_scale(self.radius)
-        shape = scene.object_shape
-        shape.computeLocalAABB()
-        self.object_centre = scene.oMg.act(
-            0.5 * (np.asarray(shape.aabb_local.min_) + np.asarray(shape.aabb_local.max_))
-        )
+        self.object_centre = _aim_point(scene)
         # Preshape joints: finger joints that do not close (synergy 0), sampled within +-30 % of
         # their range about the open value.
         low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
