@@ -7,8 +7,9 @@ hand's preshape and the object's placement in the hand's root frame, never a new
    frame: the hand's approach axis is turned onto it), a roll about a, a standoff offset along a
    (about the hand's default grasp centre) and, where the hand has joints that do not close (a
    spread, the Allegro's thumb rotation), their preshape values. Directions are uniform on the sphere;
-   every approach passes through the object's centroid (of a mesh's volume, which lies in an L's or
-   a mug's material where the bounding box's centre may not; a primitive's centre).
+   the approach passes through the centre of the object's bounding box, or, every other random pose,
+   through the centroid of a mesh's volume (which lies in an L's or a mug's material where the
+   box's centre may not).
 2. **Close** the hand at each candidate (:meth:`~pingrasp.Scene.close_hand`: whole-hand closing);
    where the open hand touches the object, the object is first backed off along the approach axis
    until it clears it by :data:`~pingrasp.scene.closing.PLACEMENT_CLEARANCE` (bisection on coal
@@ -214,6 +215,7 @@ class _Candidate:
     epsilon: float = 0.0
     penetration: float = np.inf  # [m], measured once, for force-closure candidates
     hold_margin: float | None = None  # with metric="hold", for force-closure candidates
+    aim: int = 0  # the object point on the approach axis: 0 its box's centre, 1 its centroid
 
     @property
     def value(self) -> float:
@@ -233,22 +235,23 @@ def _grasp_of(c: _Candidate) -> HandGrasp:
     return c.grasp
 
 
-def _aim_point(scene: Scene) -> np.ndarray:
-    """The object point every approach passes through (object frame) [m]: the centroid of a
-    mesh's volume (coal's ``computeCOM``), which lies in the material of an L or a mug where its
-    bounding box's centre may not; the frame origin of a primitive; the box's centre when a mesh
-    has no volume to speak of (an open or inside-out surface)."""
+def _aim_points(scene: Scene) -> np.ndarray:
+    """The object points approaches pass through (object frame) (2, 3) [m]: the centre of its
+    bounding box and the centroid of a mesh's volume (coal's ``computeCOM``), which lies in the
+    material of an L or a mug where the box's centre may not (a grasp across an L's empty
+    corner can still be the best one: both are tried). A primitive's, or a mesh with no volume
+    to speak of (an open or inside-out surface), is its box's centre twice."""
     shape = scene.object_shape
     shape.computeLocalAABB()
     low, high = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-    centre = 0.5 * (low + high)
+    centre = centroid = 0.5 * (low + high)
     if isinstance(shape, coal.BVHModelBase):
-        centroid = np.asarray(shape.computeCOM(), dtype=float)
+        found = np.asarray(shape.computeCOM(), dtype=float)
         volume = float(shape.computeVolume())
         box = float(np.prod(high - low))
-        if volume > AIM_MIN_VOLUME * box and np.all((centroid >= low) & (centroid <= high)):
-            centre = centroid
-    return scene.oMg.act(centre)
+        if volume > AIM_MIN_VOLUME * box and np.all((found >= low) & (found <= high)):
+            centroid = found
+    return np.array([scene.oMg.act(centre), scene.oMg.act(centroid)])
 
 
 def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -273,7 +276,8 @@ class _Planner:
         self.centre = centre
         self.radius = scene.object_radius
         self.torque_scale = object_torque_scale(self.radius)
-        self.object_centre = _aim_point(scene)
+        self.aim_points = _aim_points(scene)
+        self.drawn_random = 0
         # Preshape joints: finger joints that do not close (synergy 0), sampled within +-30 % of
         # their range about the open value.
         low, high = scene.model.lowerPositionLimit, scene.model.upperPositionLimit
@@ -296,11 +300,13 @@ class _Planner:
         pre = np.array([q_open[i] for i in self.preshape]) + 0.3 * span * self.rng.uniform(
             -1, 1, len(self.preshape)
         )
+        self.drawn_random += 1  # every other random pose aims at the centroid
         return _Candidate(
             d / np.linalg.norm(d),
             float(self.rng.uniform(-np.pi, np.pi)),
             float(self.rng.uniform(-0.3, 0.3) * self.radius),
             np.clip(pre, self.preshape_low, self.preshape_high),
+            aim=self.drawn_random % 2,
         )
 
     def neighbour(self, c: _Candidate, temperature: float) -> _Candidate:
@@ -319,6 +325,7 @@ class _Planner:
                 )
             ),
             np.clip(pre, self.preshape_low, self.preshape_high),
+            aim=c.aim,
         )
 
     def drawn(self, pool: list[_Candidate], elite: int) -> _Candidate:
@@ -352,13 +359,14 @@ class _Planner:
                 self.preshape_low,
                 self.preshape_high,
             ),
+            aim=best[0].aim,
         )
 
     def wMo(self, c: _Candidate) -> pin.SE3:
         """The object in the hand's root frame: its direction c.direction turned onto the axis."""
         R = pin.AngleAxis(c.roll, self.axis).matrix() @ _rotation_onto(c.direction, self.axis)
         target = self.centre + c.offset * self.axis
-        return pin.SE3(R, target - R @ self.object_centre)
+        return pin.SE3(R, target - R @ self.aim_points[c.aim])
 
     def close(self, c: _Candidate) -> None:
         scene = self.scene
@@ -449,6 +457,7 @@ class _Planner:
                 "direction": c.direction,
                 "roll": c.roll,
                 "offset": c.offset,
+                "aim": self.aim_points[c.aim],
                 "preshape": c.preshape,
             },
             pregrasp_q=np.array(grasp.pregrasp_q[:nh]),
