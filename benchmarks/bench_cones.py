@@ -40,9 +40,6 @@ import pingrasp as pg
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.test_cones import clarabel_gauge  # the tests' SOCP: one definition
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 
 def grasps(rng: np.random.Generator, n: int, mu: float, count: int) -> list[list[pg.Contact]]:
     out = []
@@ -233,4 +230,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

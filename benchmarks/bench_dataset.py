@@ -36,9 +36,6 @@ import numpy as np
 import pingrasp as pg
 from pingrasp._processes import worker_pool
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 
 def random_urdfs(count: int) -> list[str]:
     try:
@@ -165,4 +162,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -29,9 +29,6 @@ import pingrasp as pg
 from pingrasp._processes import worker_pool
 from pingrasp.errors import SimulationError
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 
 def _simulate(scene, grasp, engine: str, settings: pg.HoldSettings) -> dict:
     start = time.perf_counter()
@@ -218,4 +215,6 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -32,9 +32,6 @@ from pingrasp.analysis._force_qp import block_halfspaces
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.planning.sampling import surface_samples
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 EDGES = 8
 GRAVITY = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])  # 1 kg, torques about the object origin
 MIN_CELL = 10  # grasps of a kind below which a cell is not timed (8 contacts at mu 0.8 are
@@ -168,4 +165,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

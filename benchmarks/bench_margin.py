@@ -32,9 +32,6 @@ import numpy as np
 
 import pingrasp as pg
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_hold.json"
 
 
@@ -125,4 +122,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -37,9 +37,6 @@ from pingrasp.analysis.batch import score_grasps
 from pingrasp.planning.planner import _Candidate, _Planner, plan_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 HANDS = ("three_finger", "allegro")
 
 
@@ -247,4 +244,6 @@ def sphere_ceiling(spreads: int = 25, rotations: int = 300) -> dict:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -34,9 +34,6 @@ from pingrasp.errors import PingraspError, SimulationError
 from pingrasp.planning.planner import random_grasps
 from pingrasp.scene.scene import SHIPPED_OBJECTS, load_scene
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 HANDS = ("three_finger", "allegro")
 MU = 0.6
 METRICS = (
@@ -240,4 +237,6 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -58,9 +58,6 @@ from pingrasp.analysis._force_qp import block_halfspaces
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.core._wrench import condition, conditioning
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 MU, EDGES, RADIUS, TORQUE_SCALE = 0.5, 8, 0.05, 1.0 / 0.05
 
 
@@ -563,4 +560,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

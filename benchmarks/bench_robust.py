@@ -27,9 +27,6 @@ import pingrasp as pg
 from pingrasp.analysis.batch import batch_primitive_wrenches
 from pingrasp.analysis.robust import perturbed_grasps
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 MU, EDGES, SCALE = 0.5, 8, 20.0
 
 
@@ -135,4 +132,6 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

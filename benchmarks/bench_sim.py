@@ -30,9 +30,6 @@ import pingrasp as pg
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.bench_plan import mug_urdf  # the planning benchmark's mug: one definition
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 TOP = 8  # functions printed per profile
 
 
@@ -105,4 +102,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()

@@ -29,9 +29,6 @@ import numpy as np
 import pingrasp as pg
 from pingrasp._processes import worker_pool
 
-# Time the compiled kernels, never their Python code (pingrasp.core._jit).
-os.environ.setdefault("PINGRASP_COMPILE", "always")
-
 HANDS = ("allegro", "three_finger", "panda_gripper")
 
 
@@ -126,4 +123,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    # Time the compiled kernels, never their Python code (pingrasp.core._jit).
+    os.environ.setdefault("PINGRASP_COMPILE", "always")
     main()
