@@ -119,3 +119,20 @@ def test_a_cold_cache_analyses_one_grasp_without_compiling(tmp_path) -> None:
     report = pg.analyze_grasp(scene, scene.close_hand(), cone="exact")
     warm = [report.epsilon.epsilon, report.closure.margin, *report.holding.forces.tolist()]
     np.testing.assert_allclose(cold["numbers"], warm, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.subprocess
+def test_the_command_line_says_what_is_wrong_with_the_policy() -> None:
+    """A bad PINGRASP_COMPILE is one line from the command, status 2, naming the valid ones."""
+    env = {**os.environ, "PINGRASP_COMPILE": "bogus"}
+    out = subprocess.run(
+        [sys.executable, "-m", "pingrasp.cli", "demo", "--no-html", "--quiet"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pingrasp: error: the environment variable")
+    assert "auto, always" in lines[0] and "'bogus'" in lines[0]
