@@ -122,26 +122,6 @@ def _refactor(Et, passive, first, count, M, R_diag, e, qte) -> bool:
     return True
 
 
-@njit(cache=True)
-def _nnls(Et: np.ndarray, e: np.ndarray, x: np.ndarray, max_iter: int) -> int:
-    """:func:`_nnls_into` with its own scratch."""
-    n, p = Et.shape
-    no_rows = np.zeros((0, 0), dtype=np.int64)
-    return _nnls_into(
-        Et,
-        e,
-        x,
-        max_iter,
-        np.empty(_nnls_space(n, p, 0)),
-        np.empty(n, np.int64),
-        np.empty(n, np.bool_),
-        Et,
-        no_rows,
-        Et,
-        False,
-    )
-
-
 @njit(cache=True, inline="always")
 def _nnls_space(n: int, p: int, m: int) -> int:
     """Floats of scratch :func:`_nnls_into` takes for E^T of n x p (m: the structured scan's)."""

@@ -34,7 +34,7 @@ from ..tolerances import (
     ROUNDING,
 )
 from .hands import Hand, finger_sequence
-from .state import CONTACT_TOL, HandGrasp, SceneContacts, SceneState, _Link
+from .state import CONTACT_TOL, HandGrasp, SceneContacts, SceneState
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -388,8 +388,8 @@ def close_hand(
                 active &= ~drives[row]
                 continue
             a, b = scene._finger_pairs[row - links]
-            for x, y in ((a, b), (b, a)):
-                _stop(scene, active, x)
+            for (x, y), end in zip(((a, b), (b, a)), ends[row - links], strict=True):
+                active &= ~drives[end]
                 if x.finger not in touched:
                     blocked_by.setdefault(x.finger, f"finger {y.finger}")
     q = np.array(q)
@@ -512,12 +512,6 @@ def _stages(
             moved = qi[closing]
             squeeze[moved] = np.clip(q[moved] + dq, low[moved], high[moved])
     return pregrasp, squeeze
-
-
-def _stop(scene: Scene, active: np.ndarray, link: _Link) -> None:
-    """Stop the joints of the link's finger up to and including the link's own joint."""
-    for index in scene._drives[link.name]:
-        active[index] = False
 
 
 def backed_off(
