@@ -271,9 +271,8 @@ class _Planner:
         self.scene, self.mu, self.metric, self.rng, self.deadline = scene, mu, metric, rng, deadline
         self.cone = cone
         hand = scene.hand
-        centre = hand.object_pose.translation
-        self.axis = centre / np.linalg.norm(centre)  # the hand's approach axis, in the root frame
-        self.centre = centre
+        self.axis = hand.approach  # the hand's approach axis, in the root frame
+        self.centre = hand.object_pose.translation
         self.radius = scene.object_radius
         self.torque_scale = object_torque_scale(self.radius)
         self.aim_points = _aim_points(scene)

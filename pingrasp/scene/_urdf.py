@@ -7,9 +7,12 @@ import io
 import os
 import sys
 import tempfile
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
+import coal
+import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
@@ -76,12 +79,110 @@ def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryMod
         try:
             model = pin.buildModelFromMJCF(str(path))
             collision = pin.buildGeomFromMJCF(model, str(path), pin.COLLISION)
-            visual = pin.buildGeomFromMJCF(model, str(path), pin.VISUAL)
         except (RuntimeError, ValueError) as exc:
-            message = str(exc).strip().splitlines()
-            reason = next((m for m in reversed(message) if m.strip()), "no message")
-            raise ModelError(f"could not load the MJCF {path}: {reason.strip()}") from exc
+            raise ModelError(f"could not load the MJCF {path}: {_last_line(exc)}") from exc
+        try:
+            visual = pin.buildGeomFromMJCF(model, str(path), pin.VISUAL)
+            missing = ""
+        except (RuntimeError, ValueError) as exc:
+            visual, missing = collision.copy(), _last_line(exc)
+    if missing:  # only pictures need the visual meshes; the analysis reads the collision geometry
+        warnings.warn(
+            f"{path}: the visual geometry did not load ({missing}); the viewer shows the "
+            "collision geometry instead",
+            stacklevel=3,
+        )
+    scales = _mesh_scales(path)
+    for geometry in (collision, visual):
+        _rescale(geometry, scales, path)
+    _hulls(collision, path)
     return model, collision, visual
+
+
+def _last_line(exc: Exception) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    message = [
+        line.removeprefix("message:").strip() for line in lines if line.startswith("message:")
+    ]
+    return (message or lines[-1:] or ["no message"])[0]
+
+
+def _mesh_scales(path: Path) -> dict[str, np.ndarray]:
+    """The scale of each mesh file an MJCF names (real path -> scale), with the scale a
+    ``<mesh>`` takes from its default class: Pinocchio's parser (3.x) reads only a scale given on
+    the ``<mesh>`` itself, so Menagerie's Shadow hand (``<default><mesh scale="0.001 ..."/>``)
+    came out 1,000 times too large."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return {}  # Pinocchio parsed it; nothing to add
+    defaults: dict[str, str | None] = {}  # class -> its mesh scale (inherited), "main" the top
+
+    def walk(node: ElementTree.Element, name: str, inherited: str | None) -> None:
+        mesh = node.find("mesh")
+        scale = mesh.get("scale", inherited) if mesh is not None else inherited
+        defaults[name] = scale
+        for child in node.findall("default"):
+            walk(child, child.get("class", "main"), scale)
+
+    for top in root.findall("default"):
+        walk(top, top.get("class", "main"), None)
+    compiler = root.find("compiler")
+    folder = path.parent
+    if compiler is not None:
+        folder = folder / compiler.get("meshdir", compiler.get("assetdir", ""))
+    scales: dict[str, np.ndarray] = {}
+    for asset in root.findall("asset"):
+        for mesh in asset.findall("mesh"):
+            text = mesh.get("scale") or defaults.get(mesh.get("class", "main"))
+            if text is None or mesh.get("file") is None:
+                continue
+            try:
+                scale = np.array([float(x) for x in text.split()])
+            except ValueError:
+                continue  # MuJoCo would refuse it; so will the parser's own reading
+            if scale.size == 1:
+                scale = np.repeat(scale, 3)
+            if scale.size == 3:
+                scales[os.path.realpath(folder / str(mesh.get("file")))] = scale
+    return scales
+
+
+def _rescale(geometry: pin.GeometryModel, scales: dict[str, np.ndarray], path: Path) -> None:
+    """Reload each mesh whose scale Pinocchio's parser missed (see :func:`_mesh_scales`)."""
+    for g in geometry.geometryObjects:
+        if not g.meshPath or not isinstance(g.geometry, coal.BVHModelBase):
+            continue
+        scale = scales.get(os.path.realpath(g.meshPath))
+        if scale is None or np.allclose(scale, g.meshScale):
+            continue
+        try:
+            with captured_stderr():
+                g.geometry = coal.MeshLoader().load(g.meshPath, scale)
+        except Exception as exc:  # coal raises plain RuntimeError/ValueError subclasses
+            raise ModelError(f"{path}: could not load the mesh {g.meshPath}: {exc}") from exc
+        g.meshScale = scale
+
+
+def _hulls(collision: pin.GeometryModel, path: Path) -> None:
+    """Each collision mesh of an MJCF becomes its convex hull, as MuJoCo collides meshes (its
+    documentation, "mesh": "the convex hull of the mesh is used for collisions")."""
+    for g in collision.geometryObjects:
+        mesh = g.geometry
+        if not isinstance(mesh, coal.BVHModelBase):
+            continue
+        if mesh.num_vertices < 4:
+            raise ModelError(f"{path}: the collision mesh of {g.name!r} has fewer than 4 vertices")
+        try:
+            with captured_stderr():
+                mesh.buildConvexHull(True, "Qt")
+        except Exception as exc:  # qhull's errors, "Too many neighbors"
+            raise ModelError(
+                f"{path}: coal cannot build the convex hull of the collision mesh {g.name!r}: {exc}"
+            ) from exc
+        g.geometry = mesh.convex
 
 
 def _without_massless_inertials(path: Path) -> str | None:

@@ -522,7 +522,7 @@ def backed_off(
     axis: npt.ArrayLike | None = None,
 ) -> np.ndarray:
     """q with the free object moved back along ``axis`` (in the hand's root frame; default the
-    hand's approach axis, from the palm to its default object centre) until the hand at q clears
+    hand's approach axis, :attr:`~pingrasp.scene.hands.Hand.approach`) until the hand at q clears
     it by ``clearance``, the least such move to 0.1 mm (:func:`clearing_offset`: bisection on coal
     distances); q itself when it already does.
 
@@ -534,7 +534,7 @@ def backed_off(
         raise InvalidInputError("backed_off moves a free object: load_scene(free_object=True)")
     clearance = check_nonnegative(clearance, "clearance", "[m]")
     if axis is None:
-        axis = scene.hand.object_pose.translation
+        axis = scene.hand.approach
     direction = as_array(axis, (3,), "axis")
     norm = float(np.linalg.norm(direction))
     if norm == 0.0:
@@ -618,7 +618,7 @@ def _default_placement(
     """The hand's default object placement, backed off along its approach axis until the open
     hand clears the object by :data:`PLACEMENT_CLEARANCE` (unchanged when it already does)."""
     pose = _default_pose(hand, obj)
-    axis = hand.object_pose.translation / np.linalg.norm(hand.object_pose.translation)
+    axis = hand.approach
     data = hand.model.createData()
     geometry_data = pin.GeometryData(hand.collision_model)
     pin.framesForwardKinematics(hand.model, data, hand.q_open)

@@ -13,6 +13,9 @@ A :class:`Hand` is loaded by :func:`load_hand` from a shipped name or a user's U
 - ``"parallel_jaw"``: a parallel-jaw gripper of pingrasp's own (``urdf/parallel_jaw_gripper.urdf``:
   two prismatic jaws with wide flat pads).
 
+A MuJoCo MJCF hand (``.xml``) is read by Pinocchio's MJCF parser; MuJoCo Menagerie's Allegro, LEAP
+and Shadow right hands come with descriptions (:data:`MENAGERIE_DESCRIPTIONS`).
+
 A **hand description** (a dict, or a JSON file) says what the kinematic tree alone cannot::
 
     {
@@ -20,7 +23,8 @@ A **hand description** (a dict, or a JSON file) says what the kinematic tree alo
         "index": {"joints": ["j0", "j1", "j2"], "tip": "index_tip", "synergy": [0, 1, 1]}
       },
       "open": {"thumb_rotation": 1.2},   # the open configuration (default: 0 within the limits)
-      "object_pose": [0, 0, 0.1, 0, 0, 0, 1]  # where an object sits in the root frame [m], xyz+quat
+      "object_pose": [0, 0, 0.1, 0, 0, 0, 1],  # where an object sits in the root frame [m], xyz+quat
+      "approach": [0, 0, 1]              # the approach axis (default: towards object_pose)
     }
 
 Without a description, fingers are found from the tree: each chain of one-degree-of-freedom joints
@@ -34,7 +38,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +50,15 @@ from ..errors import InvalidTypeError, ModelError
 from ..tolerances import NORM_TOL, ROTATION_TOL
 from ._urdf import load_mjcf, load_urdf
 
-__all__ = ["SHIPPED_HANDS", "Finger", "Hand", "finger_sequence", "load_hand", "models_dir"]
+__all__ = [
+    "MENAGERIE_DESCRIPTIONS",
+    "SHIPPED_HANDS",
+    "Finger",
+    "Hand",
+    "finger_sequence",
+    "load_hand",
+    "models_dir",
+]
 
 
 def models_dir() -> Path:
@@ -153,7 +165,85 @@ _SHIPPED: dict[str, dict] = {
 #: Names of the shipped hands.
 SHIPPED_HANDS = tuple(_SHIPPED)
 
-_DESCRIPTION_KEYS = {"urdf", "example_robot_data", "carve", "fingers", "open", "object_pose"}
+#: Descriptions of MuJoCo Menagerie's hands (``wonik_allegro``, ``leap_hand``, ``shadow_hand``:
+#: their ``right_hand.xml``), keyed by the MJCF's ``<mujoco model=...>``. :func:`load_hand` uses
+#: one when it loads an MJCF of that name whose joints are all there (a user's description
+#: overrides any key). Measured on Menagerie's files by ``scripts/peers/menagerie_hands.py``.
+MENAGERIE_DESCRIPTIONS: dict[str, dict] = {
+    "allegro_right": {
+        "fingers": {
+            name: {
+                "joints": [f"{prefix}j{k}" for k in range(4)],
+                "tip": f"{prefix}_tip",
+                "synergy": [0.0, 1.0, 1.0, 1.0] if prefix != "th" else [0.0, 0.6, 1.0, 1.0],
+            }
+            for name, prefix in (("index", "ff"), ("middle", "mf"), ("ring", "rf"), ("thumb", "th"))
+        },
+        # The palm frame is the URDF Allegro's: the same thumb opposition and object placement.
+        "open": {"thj0": 1.35, "thj1": 0.2},
+        "object_pose": [0.055, 0.0, 0.025, 0.0, 0.0, 0.7071067811865476, 0.7071067811865476],
+    },
+    "leap_rh": {
+        "fingers": {
+            **{
+                name: {
+                    # mcp flexes, rot spreads (kept), pip and dip flex.
+                    "joints": [f"{p}_mcp", f"{p}_rot", f"{p}_pip", f"{p}_dip"],
+                    "tip": f"{p}_ds",
+                    "synergy": [1.0, 0.0, 1.0, 1.0],
+                }
+                for name, p in (("index", "if"), ("middle", "mf"), ("ring", "rf"))
+            },
+            "thumb": {
+                "joints": ["th_cmc", "th_axl", "th_mcp", "th_ipl"],
+                "tip": "th_ds",
+                "synergy": [0.0, 0.0, 1.0, 1.0],
+            },
+        },
+        # The thumb turned down in front of the palm (its face is the root frame's -z), the
+        # object between it and the fingers [m].
+        "open": {"th_cmc": 1.5, "th_axl": 1.0},
+        "object_pose": [-0.03, -0.023, -0.065, 0.0, 0.0, 0.0, 1.0],
+        "approach": [0.0, 0.0, -1.0],
+    },
+    "right_shadow_hand": {
+        "fingers": {
+            **{
+                name: {
+                    "joints": [f"rh_{p}J4", f"rh_{p}J3", f"rh_{p}J2", f"rh_{p}J1"],
+                    "tip": f"rh_{p.lower()}distal",
+                    "synergy": [0.0, 1.0, 1.0, 1.0],
+                }
+                for name, p in (("first", "FF"), ("middle", "MF"), ("ring", "RF"))
+            },
+            "little": {
+                "joints": ["rh_LFJ5", "rh_LFJ4", "rh_LFJ3", "rh_LFJ2", "rh_LFJ1"],
+                "tip": "rh_lfdistal",
+                "synergy": [0.0, 0.0, 1.0, 1.0, 1.0],
+            },
+            "thumb": {
+                "joints": ["rh_THJ5", "rh_THJ4", "rh_THJ3", "rh_THJ2", "rh_THJ1"],
+                "tip": "rh_thdistal",
+                "synergy": [0.0, 0.0, 0.0, 1.0, 1.0],
+            },
+        },
+        # The root is the forearm (the fingers along +z, the palm facing +x); the wrist joints
+        # stay at 0, the thumb opposed in front of the palm.
+        "open": {"rh_THJ5": 0.8, "rh_THJ4": 1.2},
+        "object_pose": [0.05, 0.01, 0.34, 0.0, 0.0, 0.0, 1.0],
+        "approach": [1.0, 0.0, 0.0],
+    },
+}
+
+_DESCRIPTION_KEYS = {
+    "urdf",
+    "example_robot_data",
+    "carve",
+    "fingers",
+    "open",
+    "object_pose",
+    "approach",
+}
 
 #: The largest hand description read [bytes]: a description is a few kB.
 MAX_DESCRIPTION_BYTES = 1 << 20
@@ -196,6 +286,10 @@ class Hand:
         q_open: the open configuration [rad, m].
         object_pose: where an object sits by default, in the root frame (``rMo``).
         source: the URDF the hand was loaded from.
+        approach: the hand's approach axis, a unit vector in the root frame: the planner turns
+            approach directions onto it and backs objects off along it (the description's
+            ``"approach"``; by default the direction of ``object_pose``'s translation, which
+            suits a hand whose root frame is in its palm).
     """
 
     name: str
@@ -206,6 +300,18 @@ class Hand:
     q_open: np.ndarray
     object_pose: pin.SE3
     source: Path
+    approach: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        if not np.any(self.approach):
+            centre = self.object_pose.translation
+            norm = float(np.linalg.norm(centre))
+            if norm == 0.0:
+                raise ModelError(
+                    "the hand's object_pose is at its root frame's origin, so it gives no approach "
+                    'axis: give the description an "approach" (a unit 3-vector in the root frame)'
+                )
+            object.__setattr__(self, "approach", centre / norm)
 
     def finger(self, name: str) -> Finger:
         """The finger called ``name``.
@@ -253,6 +359,24 @@ def _read_description(description: object) -> dict:
             f"{sorted(_DESCRIPTION_KEYS - {'urdf', 'example_robot_data'})}"
         )
     return dict(description)
+
+
+def _menagerie_description(path: Path, model: pin.Model) -> tuple[str, dict] | None:
+    """(name, description) of a Menagerie hand (:data:`MENAGERIE_DESCRIPTIONS`) when the MJCF is
+    one: its model name is known and every joint the description names is in the model."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        name = ElementTree.parse(path).getroot().get("model")
+    except (ElementTree.ParseError, OSError):
+        return None
+    known = MENAGERIE_DESCRIPTIONS.get(str(name))
+    if known is None:
+        return None
+    joints = [j for f in known["fingers"].values() for j in f["joints"]] + list(known["open"])
+    if not all(model.existJointName(j) for j in joints):
+        return None  # an edited copy: the tree decides, or the user's description
+    return str(name), known
 
 
 def _check_joints(model: pin.Model, path: Path) -> None:
@@ -481,6 +605,9 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         desc, package, name = _read_description(description), path.parent, path.stem
     if path.suffix.lower() == ".xml":
         model, collision, visual = load_mjcf(path)
+        known = _menagerie_description(path, model)
+        if known is not None:
+            name, desc = known[0], {**known[1], **desc}
     else:
         model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
     _check_joints(model, path)
@@ -504,7 +631,14 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         index = model.joints[model.getJointId(joint)].idx_q
         q_open[index] = float(as_array(value, (), f"open[{joint}]"))
     pose = _pose(desc.get("object_pose", [0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0]))
-    return Hand(name, model, collision, visual, fingers, q_open, pose, path)
+    approach = np.zeros(3)
+    if "approach" in desc:
+        approach = as_array(desc["approach"], (3,), "approach")
+        norm = float(np.linalg.norm(approach))
+        if abs(norm - 1.0) > NORM_TOL:
+            raise ModelError(f"'approach' must be a unit 3-vector, got {approach.tolist()}")
+        approach = approach / norm
+    return Hand(name, model, collision, visual, fingers, q_open, pose, path, approach)
 
 
 def finger_sequence(hand: Hand, fingers: Sequence[str] | None) -> list[Finger]:

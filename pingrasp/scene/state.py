@@ -351,6 +351,9 @@ def _witness(state: SceneState, result: coal.DistanceResult) -> tuple[np.ndarray
     point = state.wMo.actInv(np.array(result.getNearestPoint2()))
     normal = state.wMo.rotation.T @ np.array(result.normal)
     norm = float(np.linalg.norm(normal))
-    if norm == 0.0:  # pragma: no cover - coal always gives a normal for a touching pair
-        raise ModelError("coal gave no normal for a touching pair")
+    if norm == 0.0:  # coal gives none for some mesh-against-mesh pairs (a BVH against a BVH)
+        raise ModelError(
+            "coal gave no contact normal for a link touching the object (a mesh against a mesh): "
+            "load the object with convex=True or give the link a convex collision geometry"
+        )
     return point, normal / norm

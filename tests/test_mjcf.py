@@ -1,0 +1,183 @@
+"""MJCF hands: what Pinocchio's MJCF parser misses or leaves to us, checked against MuJoCo."""
+
+from __future__ import annotations
+
+import warnings
+
+import coal
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import pingrasp as pg
+from pingrasp.scene import hands as hands_module
+from pingrasp.scene._objects import _triangles
+from pingrasp.scene.hands import models_dir
+
+HAND = """<mujoco model="{model}">
+  <compiler angle="radian" meshdir="meshes"/>
+  <default>
+    <default class="hand">
+      <mesh scale="{scale}"/>
+      <joint axis="0 1 0" range="0 1.5"/>
+    </default>
+  </default>
+  <asset>
+    <mesh class="hand" file="bottle.obj"/>
+    {visual_asset}
+  </asset>
+  <worldbody>
+    <body name="palm" childclass="hand">
+      <geom type="box" size="0.03 0.03 0.005"/>
+      {visual_geom}
+      <body name="finger" pos="0.02 0 0.01">
+        <joint name="finger_joint"/>
+        <geom type="mesh" mesh="bottle" pos="0 0 0.03"/>
+        <body name="finger_tip" pos="0 0 0.06"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _write(tmp_path, model="tiny_hand", scale="0.25 0.25 0.25", missing_visual=False):
+    """A one-finger MJCF hand whose finger is the shipped bottle (a non-convex mesh), as OBJ."""
+    (tmp_path / "meshes").mkdir(exist_ok=True)
+    bottle = coal.MeshLoader().load(str(models_dir() / "meshes" / "bottle.stl"), np.ones(3))
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in np.asarray(bottle.vertices())]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in _triangles(bottle)]
+    (tmp_path / "meshes" / "bottle.obj").write_text("\n".join(lines) + "\n")
+    visual_asset = visual_geom = ""
+    if missing_visual:
+        visual_asset = '<mesh name="skin" file="not_here.stl"/>'
+        visual_geom = '<geom type="mesh" mesh="skin" contype="0" conaffinity="0"/>'
+    path = tmp_path / "hand.xml"
+    path.write_text(
+        HAND.format(model=model, scale=scale, visual_asset=visual_asset, visual_geom=visual_geom)
+    )
+    return path
+
+
+def _finger_mesh(hand):
+    (geometry,) = [
+        g
+        for g in hand.collision_model.geometryObjects
+        if "finger" in hand.model.frames[g.parentFrame].name
+    ]
+    return geometry
+
+
+def test_a_mesh_takes_the_scale_of_its_default_class_as_mujoco_gives_it(tmp_path):
+    """Pinocchio's parser reads a scale only on the <mesh> itself; MuJoCo applies the class's.
+    The finger's collision mesh in its body's frame is where MuJoCo compiles it (MuJoCo turns a
+    mesh onto its principal axes and moves the geom to match, so compare in the body frame)."""
+    path = _write(tmp_path)
+    hand = pg.load_hand(path)
+    geometry = _finger_mesh(hand)
+    bMg = hand.model.frames[geometry.parentFrame].placement.actInv(geometry.placement)
+    points = np.asarray(geometry.geometry.points()) @ bMg.rotation.T + bMg.translation
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    i = next(i for i in range(mj.ngeom) if mj.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH)
+    k = mj.geom_dataid[i]
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, mj.geom_quat[i])
+    mj_points = mj.mesh_vert[mj.mesh_vertadr[k] : mj.mesh_vertadr[k] + mj.mesh_vertnum[k]]
+    mj_points = mj_points @ rotation.reshape(3, 3).T + mj.geom_pos[i]
+    np.testing.assert_allclose(points.min(axis=0), mj_points.min(axis=0), atol=1e-6)
+    np.testing.assert_allclose(points.max(axis=0), mj_points.max(axis=0), atol=1e-6)
+    # Pinocchio alone gives the mesh at scale 1.
+    bare = pin.buildGeomFromMJCF(pin.buildModelFromMJCF(str(path)), str(path), pin.COLLISION)
+    raw = next(g for g in bare.geometryObjects if isinstance(g.geometry, coal.BVHModelBase))
+    raw_extent = np.ptp(np.asarray(raw.geometry.vertices()), axis=0)
+    np.testing.assert_allclose(np.ptp(points, axis=0), 0.25 * raw_extent, rtol=1e-6)
+
+
+def test_a_collision_mesh_is_its_convex_hull_as_mujoco_collides_it(tmp_path):
+    hand = pg.load_hand(_write(tmp_path, scale="0.25"))
+    geometry = _finger_mesh(hand).geometry
+    assert isinstance(geometry, coal.ConvexBase)
+    mesh = coal.MeshLoader().load(str(tmp_path / "meshes" / "bottle.obj"), np.full(3, 0.25))
+    vertices = np.asarray(mesh.vertices())
+    # Every vertex of the mesh lies in the hull (the support of each hull face direction).
+    hull = np.asarray(geometry.points())
+    for direction in np.random.default_rng(0).normal(size=(50, 3)):
+        assert (vertices @ direction).max() <= (hull @ direction).max() + 1e-12
+
+
+def test_missing_visual_meshes_warn_and_the_hand_loads_with_its_collision_geometry(tmp_path):
+    path = _write(tmp_path, missing_visual=True)
+    with pytest.warns(UserWarning, match="visual geometry did not load.*not_here.stl"):
+        hand = pg.load_hand(path)
+    assert hand.visual_model.ngeoms == hand.collision_model.ngeoms
+
+
+def test_a_missing_collision_mesh_is_an_error_naming_the_file(tmp_path):
+    path = _write(tmp_path)
+    (tmp_path / "meshes" / "bottle.obj").unlink()
+    with pytest.raises(pg.ModelError, match=r"bottle\.obj"):
+        pg.load_hand(path)
+
+
+DESCRIPTION = {
+    "fingers": {"only": {"joints": ["finger_joint"], "tip": "finger_tip", "synergy": [1.0]}},
+    "open": {"finger_joint": 0.1},
+    "object_pose": [0.05, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0],
+    "approach": [1.0, 0.0, 0.0],
+}
+
+
+def test_a_known_mjcf_model_takes_its_description(tmp_path, monkeypatch):
+    monkeypatch.setitem(hands_module.MENAGERIE_DESCRIPTIONS, "tiny_hand", DESCRIPTION)
+    hand = pg.load_hand(_write(tmp_path))
+    assert hand.name == "tiny_hand" and hand.finger_names == ["only"]
+    np.testing.assert_allclose(hand.approach, [1.0, 0.0, 0.0])
+    assert hand.q_open[0] == pytest.approx(0.1)
+    # A user's description overrides a key of the known one.
+    hand = pg.load_hand(tmp_path / "hand.xml", {"approach": [0.0, 0.0, 1.0]})
+    np.testing.assert_allclose(hand.approach, [0.0, 0.0, 1.0])
+    assert hand.finger_names == ["only"]
+
+
+def test_an_edited_copy_of_a_known_model_falls_back_to_the_tree(tmp_path, monkeypatch):
+    edited = {**DESCRIPTION, "open": {"joint_not_in_the_file": 0.1}}
+    monkeypatch.setitem(hands_module.MENAGERIE_DESCRIPTIONS, "tiny_hand", edited)
+    hand = pg.load_hand(_write(tmp_path))
+    assert hand.name == "hand" and hand.finger_names == ["finger_joint"]
+
+
+def test_menagerie_descriptions_are_valid_descriptions():
+    """Every description reads (keys, types) and names joints once; the models themselves are
+    not shipped (scripts/peers/menagerie_hands.py measures them)."""
+    for name, description in hands_module.MENAGERIE_DESCRIPTIONS.items():
+        assert hands_module._read_description(description) == description, name
+        joints = [j for f in description["fingers"].values() for j in f["joints"]]
+        assert len(joints) == len(set(joints)), name
+        assert set(description["open"]) <= set(joints), name
+        for finger in description["fingers"].values():
+            assert len(finger["synergy"]) == len(finger["joints"]), name
+        if "approach" in description:
+            assert np.linalg.norm(description["approach"]) == pytest.approx(1.0)
+
+
+def test_the_approach_axis_defaults_to_the_object_direction_and_can_be_given():
+    hand = pg.load_hand("three_finger")
+    t = hand.object_pose.translation
+    np.testing.assert_allclose(hand.approach, t / np.linalg.norm(t))
+    with pytest.raises(pg.ModelError, match="unit 3-vector"):
+        pg.load_hand("three_finger", {"approach": [0.0, 0.0, 2.0]})
+    with pytest.raises(pg.ModelError, match="approach"):
+        pg.load_hand("three_finger", {"object_pose": [0, 0, 0, 0, 0, 0, 1]})
+
+
+def test_a_given_approach_axis_is_the_one_objects_back_off_along():
+    """The default placement clears the open hand along the description's axis."""
+    axis = np.array([0.0, 0.6, 0.8])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hand = pg.load_hand("three_finger", {"approach": axis.tolist()})
+    scene = pg.load_scene("sphere", hand=hand, free_object=True)
+    moved = scene.neutral()[-7:-4] - hand.object_pose.translation
+    assert np.linalg.norm(np.cross(moved, axis)) < 1e-9
+    assert moved @ axis >= 0.0
