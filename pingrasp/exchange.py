@@ -174,16 +174,18 @@ def save_grasps(
     for i, grasp in enumerate(items):
         if not isinstance(grasp, PlannedGrasp | HandGrasp):
             raise InvalidTypeError("grasps", "PlannedGrasp or HandGrasp objects", grasp)
-        pre, q, squeeze = grasp_configurations(scene, grasp)
-        palm = _xyz_wxyz(scene.object_placement(q).inverse())
-        pre, q, squeeze = pre[:nh], q[:nh], squeeze[:nh]
+        stages = grasp_configurations(scene, grasp)
+        # Each stage's palm in the world (the object's frame): where the grasp has it.
+        pre, q, squeeze = (
+            np.concatenate([_xyz_wxyz(scene.object_placement(c).inverse()), c[:nh]]) for c in stages
+        )
         record = {
             "obj_path": str((root / "object").resolve()),
             "obj_scale": 1.0,
             "obj_pose": np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
-            "pregrasp_qpos": np.concatenate([palm, pre]),
-            "grasp_qpos": np.concatenate([palm, q]),
-            "squeeze_qpos": np.concatenate([palm, squeeze]),
+            "pregrasp_qpos": pre,
+            "grasp_qpos": q,
+            "squeeze_qpos": squeeze,
         }
         buffer = io.BytesIO()
         np.save(buffer, np.array(record, dtype=object), allow_pickle=True)
@@ -264,9 +266,10 @@ def grasp_from_qpos(
     ``[x, y, z, qw, qx, qy, qz]``, then the hand's joints), as a :class:`~pingrasp.PlannedGrasp`
     of the scene: ``palm_pose`` is the palm in the object frame, ``oMw = wMo^{-1} wMp``; the
     contacts, closure and epsilon are computed at the grasp. The three palm poses can differ (BODex
-    moves the palm from the pregrasp); pingrasp's engines hold the palm fixed, so the grasp's palm
-    serves all three, and how far the others were is kept in ``parameters["palm_offsets"]`` ([m]
-    and [rad], pregrasp and squeeze).
+    moves the palm from the pregrasp): the others are kept as ``pregrasp_palm_pose`` and
+    ``squeeze_palm_pose`` (None where equal to the grasp's), which
+    :func:`~pingrasp.simulate_hold` moves the palm along, and how far they are in
+    ``parameters["palm_offsets"]`` ([m] and [rad], pregrasp and squeeze).
 
     Raises:
         InvalidInputError: a pose that is not one, joints that do not fit the hand.
@@ -329,7 +332,14 @@ def grasp_from_qpos(
         parameters={"palm_offsets": offsets},
         pregrasp_q=stages["pregrasp_qpos"][1].copy(),
         squeeze_q=stages["squeeze_qpos"][1].copy(),
+        pregrasp_palm_pose=_unless_same(stages["pregrasp_qpos"][0], oMw),
+        squeeze_palm_pose=_unless_same(stages["squeeze_qpos"][0], oMw),
     )
+
+
+def _unless_same(pose: pin.SE3, grasp: pin.SE3) -> pin.SE3 | None:
+    """``pose``, or None when it is the grasp's palm pose to the last bits."""
+    return None if np.array_equal(pose.homogeneous, grasp.homogeneous) else pose
 
 
 def load_grasps(

@@ -53,6 +53,7 @@ __all__ = [
     "NNLS_ZERO",
     "NORM_TOL",
     "PALM_LOAD_TOL",
+    "PALM_POSE_TOL",
     "PLANAR_TOL",
     "QP_EPS",
     "QP_INFEASIBILITY_EPS",
@@ -196,6 +197,9 @@ DYNAMICS_PROXIMAL_TOL = 1e-14
 HOLD_TOL = 1e-6
 #: A palm impulse above this carries load [N s].
 PALM_LOAD_TOL = 1e-9
+#: The palm poses of a grasp's pregrasp, grasp and squeeze closer than this (each entry of the
+#: homogeneous matrices, [m] and [-]) are one pose: the hold test then keeps the palm still.
+PALM_POSE_TOL = 1e-9
 #: A step or check interval may exceed its bound by this share (rounding in settings) [-].
 HOLD_DT_SLACK = 1e-9
 

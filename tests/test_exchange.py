@@ -180,3 +180,29 @@ def test_pingrasp_s_mujoco_engine_gives_dexgraspbench_s_verdicts():
             assert abs(result.max_translation - entry["delta_pos"]) < 0.02
     assert {e["held"] for e in sample} == {True, False}
     assert np.mean(agree) >= 0.95, f"{np.mean(agree):.1%} of {len(agree)}"
+
+
+def test_a_moving_palm_is_written_and_read_back(tmp_path):
+    """The pregrasp's palm 2 cm back and turned: save_grasps writes each stage's palm, and
+    load_grasps gives the same three poses."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    oMw = scene.object_placement(grasp.q).inverse()
+    moved = oMw * pin.SE3(pin.exp3(np.array([0.0, 0.1, 0.0])), -0.02 * scene.hand.approach)
+
+    def qpos(palm, joints):
+        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(palm)
+        return np.r_[x, y, z, qw, qx, qy, qz, joints[:-7]]
+
+    planned = pg.grasp_from_qpos(
+        scene,
+        [0, 0, 0, 1, 0, 0, 0],
+        qpos(moved, grasp.pregrasp_q),
+        qpos(oMw, grasp.q),
+        qpos(oMw, grasp.squeeze_q),
+    )
+    (file,) = pg.save_grasps(tmp_path / "out", scene, [planned])
+    (back,) = pg.load_grasps(file, scene)
+    assert back.squeeze_palm_pose is None
+    np.testing.assert_allclose(back.pregrasp_palm_pose.homogeneous, moved.homogeneous, atol=1e-12)
+    np.testing.assert_allclose(back.palm_pose.homogeneous, oMw.homogeneous, atol=1e-12)

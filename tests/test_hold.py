@@ -228,6 +228,76 @@ def test_the_engines_agree_on_the_shipped_grasps():
             assert abs(a.translation[-1] - b.translation[-1]) < 0.005
 
 
+def _engine(name, scene, settings):
+    from pingrasp.dynamics.hold import _make_engine
+
+    return _make_engine(name, scene, settings)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_moving_palm_leaves_a_free_object_where_the_world_has_it(engine):
+    """Far from the hand, the object flies as in empty space: its pose in the grasp's palm frame
+    (the world) is the same whether or not the palm moves (a kinematic palm keeps the object's
+    world pose and velocity: the velocity's frame is the one the engine must get right)."""
+    scene = pg.load_scene("sphere", free_object=True)
+    q = scene.neutral()
+    q[-7:-4] += 0.5 * scene.hand.approach  # half a metre in front of the open hand
+    rng = np.random.default_rng(4)
+    palms = [pin.SE3.Identity()] + [
+        pin.SE3(pin.exp3(0.3 * rng.normal(size=3)), 0.05 * rng.normal(size=3)) for _ in range(4)
+    ]
+    runs = []
+    for moving in (False, True):
+        sim = _engine(engine, scene, SHORT)
+        sim.reset(q, palms[0] if moving else None)
+        push = np.array([0.3, -0.2, 0.5])
+        sim.advance(q, 5, push, np.zeros(3))  # a velocity and a spin to carry through
+        for palm in palms[1:]:
+            if moving:
+                sim.move_palm(palm)
+            sim.advance(q, 5, None, np.zeros(3))
+        runs.append(np.array(sim.trace().poses))
+    np.testing.assert_allclose(runs[1][:, :3], runs[0][:, :3], atol=1e-9)
+    same_sign = np.sign(runs[1][:, 6:7] * runs[0][:, 6:7])
+    np.testing.assert_allclose(same_sign * runs[1][:, 3:], runs[0][:, 3:], atol=1e-9)
+    assert np.linalg.norm(runs[0][-1, :3] - runs[0][0, :3]) > 1e-4  # it did fly
+
+
+def test_a_grasp_whose_palm_moves_is_simulated_from_the_pregrasp_s_palm():
+    """A grasp read from DexGraspBench's format whose pregrasp palm is backed off 3 cm: the
+    pregrasp's penetration is the one at that palm (coal, independently), and the run ends at
+    the grasp's palm (the object where the grasp has it, relative to the palm)."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    wMo = pin.SE3.Identity()
+    oMw = scene.object_placement(grasp.q).inverse()
+    back = pin.SE3(np.eye(3), -0.03 * scene.hand.approach)  # the palm 3 cm back, its frame
+
+    def qpos(palm, joints):
+        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(palm)
+        return np.r_[x, y, z, qw, qx, qy, qz, joints[:-7]]
+
+    planned = pg.grasp_from_qpos(
+        scene,
+        [0, 0, 0, 1, 0, 0, 0],
+        qpos(wMo * oMw * back, grasp.pregrasp_q),
+        qpos(wMo * oMw, grasp.q),
+        qpos(wMo * oMw, grasp.squeeze_q),
+    )
+    assert planned.pregrasp_palm_pose is not None and planned.squeeze_palm_pose is None
+    assert planned.parameters["palm_offsets"]["pregrasp_qpos"][0] == pytest.approx(0.03)
+    result = pg.simulate_hold(scene, planned, engine="mujoco", settings=SHORT.replace(push=0.0))
+    pre = grasp.pregrasp_q.copy()
+    pre[-7:] = pin.SE3ToXYZQUAT((oMw * back).inverse())
+    state = scene.at(pre)
+    expected = max(0.0, -min(r.min_distance for r in state.geometry_data.distanceResults))
+    assert result.pregrasp_penetration == pytest.approx(expected, abs=2e-4)
+    still = pg.simulate_hold(scene, grasp, engine="mujoco", settings=SHORT.replace(push=0.0))
+    end, end_still = result.phases[0].object_poses[-1], still.phases[0].object_poses[-1]
+    assert result.held and still.held
+    np.testing.assert_allclose(end[:3], end_still[:3], atol=2e-3)
+
+
 def l_prism(path: Path) -> Path:
     """An L-shaped prism (a non-convex mesh) 4 x 4 x 2 cm."""
     outline = [(0, 0), (4, 0), (4, 1), (1, 1), (1, 4), (0, 4)]

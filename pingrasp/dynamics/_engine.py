@@ -25,7 +25,13 @@ class Engine(Protocol):
 
     mass: float
 
-    def reset(self, q: np.ndarray) -> None: ...
+    def reset(self, q: np.ndarray, palm: pin.SE3 | None = None) -> None:
+        """At rest at q; ``palm``: the palm's pose in the frame the trace records in (the
+        grasp's palm frame), ``gMp``, when it moves (None: it stays at the identity)."""
+
+    def move_palm(self, palm: pin.SE3) -> None:
+        """Move the palm to ``gMp`` = ``palm`` at once (a kinematic palm, as a mocap body):
+        the object keeps its pose and velocity in the world, so in the palm's frame it moves."""
 
     def advance(
         self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
@@ -117,19 +123,29 @@ class PinocchioEngine:
             else settings.max_step_penetration
         )
         self.q, self.v = scene.neutral(), np.zeros(model.nv)
+        self.palm: pin.SE3 | None = None
         self.time = 0.0
         self.start_penetration = 0.0
         self._trace = Trace()
 
-    def reset(self, q: np.ndarray) -> None:
+    def reset(self, q: np.ndarray, palm: pin.SE3 | None = None) -> None:
         self.q, self.v, self.time = q.copy(), np.zeros(self.sim.model.nv), 0.0
+        self.palm = palm
         self._trace = Trace()
         self._trace.poses.append(self._pose())
+
+    def move_palm(self, palm: pin.SE3) -> None:
+        # pMo' = (gMp')^-1 gMp pMo; the free-flyer's velocity is in the object's own frame.
+        old = pin.SE3.Identity() if self.palm is None else self.palm
+        pMo = pin.XYZQUATToSE3(self.q[-7:])
+        self.q[-7:] = pin.SE3ToXYZQUAT(palm.actInv(old * pMo))
+        self.palm = palm
 
     def _pose(self) -> np.ndarray:
         model, data = self.sim.model, self.sim.data
         pin.forwardKinematics(model, data, self.q)
-        return pin.SE3ToXYZQUAT(data.oMi[self.object_joint])
+        pMo = data.oMi[self.object_joint]
+        return pin.SE3ToXYZQUAT(pMo if self.palm is None else self.palm * pMo)
 
     def penetration(self, q: np.ndarray) -> float:
         """The deepest penetration at q (the pregrasp) [m]; a step may go deeper than it by

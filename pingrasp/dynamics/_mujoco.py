@@ -5,7 +5,8 @@ models (so the kinematics, inertias and collision shapes are the ones pingrasp l
 and meshes): one body per joint at its ``jointPlacements`` placement, a hinge or slide along the
 joint's axis, the joint's inertia, and one geom per collision geometry (boxes, spheres, cylinders and
 capsules as themselves; meshes by their vertices and triangles, which MuJoCo collides through their
-convex hull). The hand's root is the world body (DexGraspBench's mocap palm, fixed); the object
+convex hull). The hand's root is the world body (DexGraspBench's mocap palm: where the palm moves,
+the object is moved the other way in the palm's frame, see ``MujocoEngine.move_palm``); the object
 hangs on a free joint.
 
 DexGraspBench's contact settings (``util/hand_util.py``, commit 1e7a5a6): elliptic cones,
@@ -266,6 +267,7 @@ class MujocoEngine:
         self.free_q = self.model.joint("object_free").qposadr[0]
         self._trace = Trace()
         self._force = np.zeros(6)
+        self.palm: pin.SE3 | None = None
 
     def _set(self, q: np.ndarray) -> None:
         d = self.data
@@ -274,18 +276,38 @@ class MujocoEngine:
         d.qpos[self.free_q : self.free_q + 3] = xyzquat[:3]
         d.qpos[self.free_q + 3 : self.free_q + 7] = [xyzquat[6], *xyzquat[3:6]]
 
-    def _pose(self) -> np.ndarray:
+    def _local_pose(self) -> np.ndarray:
         p = self.data.qpos[self.free_q : self.free_q + 7]
         return np.array([*p[:3], p[4], p[5], p[6], p[3]])
 
-    def reset(self, q: np.ndarray) -> None:
+    def _pose(self) -> np.ndarray:
+        pose = self._local_pose()
+        if self.palm is None:
+            return pose
+        return pin.SE3ToXYZQUAT(self.palm * pin.XYZQUATToSE3(pose))
+
+    def reset(self, q: np.ndarray, palm: pin.SE3 | None = None) -> None:
         mujoco, d = self.mujoco, self.data
         mujoco.mj_resetData(self.model, d)
         self._set(q)
         d.ctrl[:] = q[self.q_index]
         mujoco.mj_forward(self.model, d)
+        self.palm = palm
         self._trace = Trace()
         self._trace.poses.append(self._pose())
+
+    def move_palm(self, palm: pin.SE3) -> None:
+        # pMo' = (gMp')^-1 gMp pMo; a free joint's linear velocity is in the world (here the
+        # palm's) frame, its angular velocity in the object's.
+        old = pin.SE3.Identity() if self.palm is None else self.palm
+        moved = palm.actInv(old * pin.XYZQUATToSE3(self._local_pose()))
+        d, i = self.data, self.free_q
+        x, y, z, w = pin.SE3ToXYZQUAT(moved)[3:]
+        d.qpos[i : i + 7] = [*moved.translation, w, x, y, z]
+        v = self.model.joint("object_free").dofadr[0]
+        d.qvel[v : v + 3] = (palm.rotation.T @ old.rotation) @ d.qvel[v : v + 3]
+        self.mujoco.mj_forward(self.model, d)
+        self.palm = palm
 
     def penetration(self, q: np.ndarray) -> float:
         mujoco, d = self.mujoco, self.data

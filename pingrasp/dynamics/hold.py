@@ -20,8 +20,13 @@ an extra), under one of two protocols:
   the squeeze (it slid onto the palm: the fingers alone did not hold it).
 
 The world: the object stands in it as its file gives it (its frame's axes are the world's at the
-grasp) unless ``object_rotation`` says otherwise; the hand's root is fixed in both engines (it is
-DexGraspBench's mocap palm, whose pose is the same at the grasp and the squeeze).
+grasp) unless ``object_rotation`` says otherwise. The palm is DexGraspBench's mocap palm: where
+the three configurations place it differently (grasps read from files whose palm moves, as BODex's
+do; pingrasp's own keep it still), it moves at each interpolation point before the fingers' targets
+do, its position linearly and its rotation by slerp (DexGraspBench's ``interplote_pose``), as a
+kinematic body in both engines (the object keeps its pose and velocity in the world as the palm
+jumps; DexGraspBench's palm follows its mocap body through a soft weld, which neither engine models).
+Object poses are recorded in the grasp's palm frame.
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ from ..errors import InvalidInputError, InvalidTypeError, UnknownOptionError
 from ..planning.planner import PlannedGrasp
 from ..scene.scene import Scene
 from ..scene.state import HandGrasp
-from ..tolerances import HOLD_DT_SLACK, HOLD_TOL, PALM_LOAD_TOL, ROTATION_TOL
+from ..tolerances import HOLD_DT_SLACK, HOLD_TOL, PALM_LOAD_TOL, PALM_POSE_TOL, ROTATION_TOL
 from ._engine import Engine, PinocchioEngine, Trace
 
 __all__ = [
@@ -318,10 +323,15 @@ def grasp_configurations(
         if len(grasp.pregrasp_q) == 0:
             pre, squeeze = scene.grasp_stages(q)
             return pre, q, squeeze
+        pre_palm, squeeze_palm = grasp.pregrasp_palm_pose, grasp.squeeze_palm_pose
+        pre_palm = grasp.palm_pose if pre_palm is None else pre_palm
+        squeeze_palm = grasp.palm_pose if squeeze_palm is None else squeeze_palm
         return (
-            scene.check_q(np.concatenate([grasp.pregrasp_q, place])),
+            scene.check_q(np.concatenate([grasp.pregrasp_q, pin.SE3ToXYZQUAT(pre_palm.inverse())])),
             q,
-            scene.check_q(np.concatenate([grasp.squeeze_q, place])),
+            scene.check_q(
+                np.concatenate([grasp.squeeze_q, pin.SE3ToXYZQUAT(squeeze_palm.inverse())])
+            ),
         )
     if isinstance(grasp, Scene | str | dict):
         raise InvalidTypeError("grasp", "a HandGrasp, a PlannedGrasp or a configuration", grasp)
@@ -433,19 +443,24 @@ def simulate_hold(
     per_point = max(1, round(settings.approach_duration / settings.approach_points / dt))
     per_check = max(1, round(settings.check_interval / dt))
     checks = max(1, round(settings.push_duration / settings.check_interval))
+    palms = _palm_path(scene, pregrasp, q, squeeze)
+    # At the squeeze, the world's axes in the palm's frame there.
+    wRs = np.eye(3) if palms is None else palms[2].rotation.T
     phases: list[HoldPhase] = []
     for name, direction in zip(names, directions, strict=False):
-        sim.reset(pregrasp)
-        for start, end in ((pregrasp, q), (q, squeeze)):
+        sim.reset(pregrasp, None if palms is None else palms[0])
+        for k, (start, end) in enumerate(((pregrasp, q), (q, squeeze))):
             for j in range(1, settings.approach_points + 1):
+                if palms is not None:  # the palm moves first, as DexGraspBench's mocap does
+                    sim.move_palm(_between(palms[k], palms[k + 1], j / settings.approach_points))
                 sim.advance(
                     start + (end - start) * j / settings.approach_points, per_point, None, zero
                 )
         trace = sim.trace()
         load_start = len(trace.poses) - 1
         palm_at_squeeze = bool(trace.palm) and trace.palm[-1] > PALM_LOAD_TOL
-        load = gravity if protocol == "gravity" else zero
-        push = None if direction is None else settings.push * direction
+        load = wRs @ gravity if protocol == "gravity" else zero
+        push = None if direction is None else settings.push * (wRs @ direction)
         measure = _measure(trace, protocol)
         reason = None
         for _ in range(checks):
@@ -484,6 +499,29 @@ def simulate_hold(
         steps=sum(p.steps for p in phases),
         **base,  # type: ignore[arg-type]
     )
+
+
+def _palm_path(
+    scene: Scene, pregrasp: np.ndarray, q: np.ndarray, squeeze: np.ndarray
+) -> tuple[pin.SE3, pin.SE3, pin.SE3] | None:
+    """The palm at the pregrasp, the grasp and the squeeze in the grasp's palm frame, ``gMp``
+    (the object rests in the world while the palm moves: ``gMp = gMo pMo^{-1}``, from each
+    configuration's object placement), or None when the three are the same pose."""
+    gMo = scene.object_placement(q)
+    palms = (
+        gMo * scene.object_placement(pregrasp).inverse(),
+        pin.SE3.Identity(),
+        gMo * scene.object_placement(squeeze).inverse(),
+    )
+    if all(np.abs(p.homogeneous - np.eye(4)).max() <= PALM_POSE_TOL for p in palms):
+        return None
+    return palms
+
+
+def _between(a: pin.SE3, b: pin.SE3, t: float) -> pin.SE3:
+    """DexGraspBench's ``interplote_pose``: the position linear, the rotation by slerp."""
+    rotation = a.rotation @ pin.exp3(t * pin.log3(a.rotation.T @ b.rotation))
+    return pin.SE3(rotation, (1.0 - t) * a.translation + t * b.translation)
 
 
 def _measure(trace: Trace, protocol: str) -> Callable[[], tuple[float, float]]:

@@ -96,8 +96,11 @@ class PlannedGrasp:
     Attributes:
         palm_pose: the hand's root frame in the object frame, ``oMw``.
         q: the hand's joint configuration [rad, m].
-        pregrasp_q: the hand's joints at the pregrasp, squeeze_q: at the squeeze (same palm pose;
-            the rule of :meth:`~pingrasp.Scene.grasp_stages`) [rad, m].
+        pregrasp_q: the hand's joints at the pregrasp, squeeze_q: at the squeeze (the rule of
+            :meth:`~pingrasp.Scene.grasp_stages`) [rad, m].
+        pregrasp_palm_pose, squeeze_palm_pose: the palm at the pregrasp and the squeeze (``oMw``),
+            when it is not ``palm_pose`` (a grasp read from a file where the palm moves, as
+            BODex's do), else None; :func:`~pingrasp.simulate_hold` moves the palm along them.
         contacts: the contacts (object frame).
         fingers: the finger of each contact.
         is_force_closure: the closure verdict (for the plan's ``cone``: the exact cones by
@@ -135,6 +138,8 @@ class PlannedGrasp:
     squeeze_q: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     hold: HoldResult | None = field(default=None, repr=False)
     hold_margin: float | None = None
+    pregrasp_palm_pose: pin.SE3 | None = field(default=None, repr=False)
+    squeeze_palm_pose: pin.SE3 | None = field(default=None, repr=False)
 
     @property
     def held(self) -> bool | None:
