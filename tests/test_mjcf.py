@@ -121,6 +121,7 @@ def test_a_missing_collision_mesh_is_an_error_naming_the_file(tmp_path):
 
 
 DESCRIPTION = {
+    "frame": "palm",
     "fingers": {"only": {"joints": ["finger_joint"], "tip": "finger_tip", "synergy": [1.0]}},
     "open": {"finger_joint": 0.1},
     "object_pose": [0.05, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0],
@@ -151,7 +152,9 @@ def test_menagerie_descriptions_are_valid_descriptions():
     """Every description reads (keys, types) and names joints once; the models themselves are
     not shipped (scripts/peers/menagerie_hands.py measures them)."""
     for name, description in hands_module.MENAGERIE_DESCRIPTIONS.items():
-        assert hands_module._read_description(description) == description, name
+        plain = {k: v for k, v in description.items() if k != "frame"}
+        assert hands_module._read_description(plain) == plain, name
+        assert isinstance(description["frame"], str), name
         joints = [j for f in description["fingers"].values() for j in f["joints"]]
         assert len(joints) == len(set(joints)), name
         assert set(description["open"]) <= set(joints), name
@@ -181,3 +184,13 @@ def test_a_given_approach_axis_is_the_one_objects_back_off_along():
     moved = scene.neutral()[-7:-4] - hand.object_pose.translation
     assert np.linalg.norm(np.cross(moved, axis)) < 1e-9
     assert moved @ axis >= 0.0
+
+
+def test_a_known_description_s_placement_is_given_in_its_frame(tmp_path, monkeypatch):
+    """object_pose and approach in the named body's frame reach the root frame through the
+    kinematics at q = 0: here the finger's body, 2 cm along x and 1 cm up from the palm."""
+    in_finger = {**DESCRIPTION, "frame": "finger", "approach": [0.0, 0.0, 1.0]}
+    monkeypatch.setitem(hands_module.MENAGERIE_DESCRIPTIONS, "tiny_hand", in_finger)
+    hand = pg.load_hand(_write(tmp_path))
+    np.testing.assert_allclose(hand.object_pose.translation, [0.07, 0.0, 0.06], atol=1e-12)
+    np.testing.assert_allclose(hand.approach, [0.0, 0.0, 1.0], atol=1e-12)

@@ -167,8 +167,11 @@ SHIPPED_HANDS = tuple(_SHIPPED)
 
 #: Descriptions of MuJoCo Menagerie's hands (``wonik_allegro``, ``leap_hand``, ``shadow_hand``:
 #: their ``right_hand.xml``), keyed by the MJCF's ``<mujoco model=...>``. :func:`load_hand` uses
-#: one when it loads an MJCF of that name whose joints are all there (a user's description
-#: overrides any key). Measured on Menagerie's files by ``scripts/peers/menagerie_hands.py``.
+#: one when it loads an MJCF of that name whose joints and frames are all there (a user's
+#: description overrides any key). ``"frame"``: the body whose frame ``object_pose`` and
+#: ``approach`` are given in (so that a copy rooted elsewhere, as DexGraspBench's Shadow without
+#: its forearm, gets them right). Measured on Menagerie's files by
+#: ``scripts/peers/menagerie_hands.py``.
 MENAGERIE_DESCRIPTIONS: dict[str, dict] = {
     "allegro_right": {
         "fingers": {
@@ -180,6 +183,7 @@ MENAGERIE_DESCRIPTIONS: dict[str, dict] = {
             for name, prefix in (("index", "ff"), ("middle", "mf"), ("ring", "rf"), ("thumb", "th"))
         },
         # The palm frame is the URDF Allegro's: the same thumb opposition and object placement.
+        "frame": "palm",
         "open": {"thj0": 1.35, "thj1": 0.2},
         "object_pose": [0.055, 0.0, 0.025, 0.0, 0.0, 0.7071067811865476, 0.7071067811865476],
     },
@@ -202,6 +206,7 @@ MENAGERIE_DESCRIPTIONS: dict[str, dict] = {
         },
         # The thumb turned down in front of the palm (its face is the root frame's -z), the
         # object between it and the fingers [m].
+        "frame": "palm",
         "open": {"th_cmc": 1.5, "th_axl": 1.0},
         "object_pose": [-0.03, -0.023, -0.065, 0.0, 0.0, 0.0, 1.0],
         "approach": [0.0, 0.0, -1.0],
@@ -227,11 +232,12 @@ MENAGERIE_DESCRIPTIONS: dict[str, dict] = {
                 "synergy": [0.0, 0.0, 0.0, 1.0, 1.0],
             },
         },
-        # The root is the forearm (the fingers along +z, the palm facing +x); the wrist joints
-        # stay at 0, the thumb opposed in front of the palm.
+        # The fingers along the palm's +z, its face towards -y (Menagerie's grasp_site is at
+        # (0, -0.035, 0.09)); the wrist joints stay at 0, the thumb opposed in front of the palm.
+        "frame": "rh_palm",
         "open": {"rh_THJ5": 0.8, "rh_THJ4": 1.2},
-        "object_pose": [0.05, 0.01, 0.34, 0.0, 0.0, 0.0, 1.0],
-        "approach": [1.0, 0.0, 0.0],
+        "object_pose": [0.01, -0.04, 0.093, 0.0, 0.0, -0.7071067811865476, 0.7071067811865476],
+        "approach": [0.0, -1.0, 0.0],
     },
 }
 
@@ -374,9 +380,20 @@ def _menagerie_description(path: Path, model: pin.Model) -> tuple[str, dict] | N
     if known is None:
         return None
     joints = [j for f in known["fingers"].values() for j in f["joints"]] + list(known["open"])
-    if not all(model.existJointName(j) for j in joints):
+    frames = [known["frame"], *(f["tip"] for f in known["fingers"].values())]
+    if not all(model.existJointName(j) for j in joints) or not all(map(model.existFrame, frames)):
         return None  # an edited copy: the tree decides, or the user's description
-    return str(name), known
+    # object_pose and approach from the named body's frame into the root frame, at q = 0.
+    data = model.createData()
+    q = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
+    pin.framesForwardKinematics(model, data, q)
+    rMf = data.oMf[model.getFrameId(known["frame"])]
+    description = {k: v for k, v in known.items() if k != "frame"}
+    description["object_pose"] = pin.SE3ToXYZQUAT(rMf * _pose(known["object_pose"])).tolist()
+    description["approach"] = (rMf.rotation @ np.asarray(known.get("approach", [0, 0, 0]))).tolist()
+    if "approach" not in known:
+        del description["approach"]
+    return str(name), description
 
 
 def _check_joints(model: pin.Model, path: Path) -> None:
