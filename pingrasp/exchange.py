@@ -269,7 +269,10 @@ def grasp_from_qpos(
     moves the palm from the pregrasp): the others are kept as ``pregrasp_palm_pose`` and
     ``squeeze_palm_pose`` (None where equal to the grasp's), which
     :func:`~pingrasp.simulate_hold` moves the palm along, and how far they are in
-    ``parameters["palm_offsets"]`` ([m] and [rad], pregrasp and squeeze).
+    ``parameters["palm_offsets"]`` ([m] and [rad], pregrasp and squeeze). The squeeze is the
+    fingers' position target: a target past a joint limit is clamped to the limit (as MuJoCo
+    clamps a position actuator's control to its range), by at most
+    ``parameters["squeeze_clamped"]`` [rad, m].
 
     Raises:
         InvalidInputError: a pose that is not one, joints that do not fit the hand.
@@ -298,6 +301,15 @@ def grasp_from_qpos(
         if k != "grasp_qpos"
     }
     q = scene.check_q(np.concatenate([stages["grasp_qpos"][1], pin.SE3ToXYZQUAT(oMw.inverse())]))
+    # The squeeze is the controller's target, not a state: a target past a joint limit is
+    # clamped to it, as MuJoCo clamps a position actuator's control to its ctrlrange (the joint
+    # range in Menagerie's hands; 70 of DexGraspBench's 400 Shadow examples press past a limit).
+    low, high = scene.model.lowerPositionLimit[:nh], scene.model.upperPositionLimit[:nh]
+    squeeze, beyond = stages["squeeze_qpos"][1], 0.0
+    if np.isfinite(squeeze).all():  # NaN is check_q's to refuse
+        clamped = np.clip(squeeze, low, high)
+        stages["squeeze_qpos"] = (stages["squeeze_qpos"][0], clamped)
+        beyond = float(np.abs(clamped - squeeze).max())
     for key in ("pregrasp_qpos", "squeeze_qpos"):
         scene.check_q(np.concatenate([stages[key][1], q[-7:]]))
     state = scene.at(q)
@@ -329,7 +341,7 @@ def grasp_from_qpos(
         finger_status={
             f: ("touched" if f in contacts.fingers else "missed") for f in scene.fingers
         },
-        parameters={"palm_offsets": offsets},
+        parameters={"palm_offsets": offsets, "squeeze_clamped": beyond},
         pregrasp_q=stages["pregrasp_qpos"][1].copy(),
         squeeze_q=stages["squeeze_qpos"][1].copy(),
         pregrasp_palm_pose=_unless_same(stages["pregrasp_qpos"][0], oMw),

@@ -206,3 +206,33 @@ def test_a_moving_palm_is_written_and_read_back(tmp_path):
     assert back.squeeze_palm_pose is None
     np.testing.assert_allclose(back.pregrasp_palm_pose.homogeneous, moved.homogeneous, atol=1e-12)
     np.testing.assert_allclose(back.palm_pose.homogeneous, oMw.homogeneous, atol=1e-12)
+
+
+def test_a_squeeze_target_past_a_joint_limit_is_clamped_and_the_rest_refused():
+    """The squeeze is a target (clamped, as MuJoCo clamps a position actuator's control to its
+    range); a pregrasp or grasp past a limit is a state no hand reaches: refused."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    oMw = scene.object_placement(grasp.q).inverse()
+    x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(oMw)
+    palm = [x, y, z, qw, qx, qy, qz]
+    high = scene.model.upperPositionLimit[0]
+    squeeze = grasp.squeeze_q[:-7].copy()
+    squeeze[0] = high + 0.01
+    planned = pg.grasp_from_qpos(
+        scene,
+        [0, 0, 0, 1, 0, 0, 0],
+        [*palm, *grasp.pregrasp_q[:-7]],
+        [*palm, *grasp.q[:-7]],
+        [*palm, *squeeze],
+    )
+    assert planned.squeeze_q[0] == high
+    assert planned.parameters["squeeze_clamped"] == pytest.approx(0.01)
+    with pytest.raises(pg.InvalidInputError, match="outside its joint limits"):
+        pg.grasp_from_qpos(
+            scene,
+            [0, 0, 0, 1, 0, 0, 0],
+            [*palm, *squeeze],
+            [*palm, *grasp.q[:-7]],
+            [*palm, *squeeze],
+        )
