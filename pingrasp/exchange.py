@@ -106,6 +106,12 @@ def _hand_files(scene: Scene) -> list[tuple[str, bytes]]:
     from .dynamics import mujoco_spec
 
     tree = ET.fromstring(mujoco_spec(scene, include_object=False).to_xml())
+    fMr = scene.hand.root_in_file
+    for body in tree.iter("body"):
+        if body.get("name") == "hand_root":  # where the hand's own file has its root body
+            x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(fMr)
+            body.set("pos", f"{x:.17g} {y:.17g} {z:.17g}")
+            body.set("quat", f"{qw:.17g} {qx:.17g} {qy:.17g} {qz:.17g}")
     files = []
     for mesh in tree.iter("mesh"):
         if "vertex" not in mesh.attrib:
@@ -175,9 +181,12 @@ def save_grasps(
         if not isinstance(grasp, PlannedGrasp | HandGrasp):
             raise InvalidTypeError("grasps", "PlannedGrasp or HandGrasp objects", grasp)
         stages = grasp_configurations(scene, grasp)
-        # Each stage's palm in the world (the object's frame): where the grasp has it.
+        # Each stage's palm in the world (the object's frame): the pose of the hand file's frame,
+        # oMf = oMr fMr^-1 (hand.xml places the root body at fMr in it).
+        fMr = scene.hand.root_in_file
         pre, q, squeeze = (
-            np.concatenate([_xyz_wxyz(scene.object_placement(c).inverse()), c[:nh]]) for c in stages
+            np.concatenate([_xyz_wxyz(scene.object_placement(c).inverse() * fMr.inverse()), c[:nh]])
+            for c in stages
         )
         record = {
             "obj_path": str((root / "object").resolve()),
@@ -290,7 +299,8 @@ def grasp_from_qpos(
             raise InvalidInputError(
                 f"{key} has {qpos.size} numbers; this hand needs 7 (the palm) + {nh} (its joints)"
             )
-        stages[key] = (wMo.actInv(_se3(qpos[:7], key)), qpos[7:])
+        # The file gives its hand frame's pose; the root frame sits at fMr in it.
+        stages[key] = (wMo.actInv(_se3(qpos[:7], key)) * scene.hand.root_in_file, qpos[7:])
     oMw = stages["grasp_qpos"][0]
     offsets = {
         k: (

@@ -206,6 +206,23 @@ def _scene_spec(
             if g.parentJoint != object_joint:
                 _hand_geom(_add_geom(mujoco, spec, bodies[g.parentJoint], g, f"g{i}"), settings)
         return spec, {"joints": joints}
+    obj = _object_body(spec, scene, model, object_joint, mass)
+    geometries = _object_geometries(scene, model, object_joint)
+    for i, g in enumerate(geometries):
+        is_object = g.parentJoint == object_joint
+        body = obj if is_object else bodies[g.parentJoint]
+        geom = _add_geom(mujoco, spec, body, g, f"g{i}")
+        if is_object:
+            _object_geom(geom, settings)
+            object_geoms.append(f"g{i}")
+        else:
+            _hand_geom(geom, settings)
+            if g.parentJoint == 0:
+                palm.append(f"g{i}")
+    return spec, {"joints": joints, "palm": palm, "object": object_geoms, "mass": mass}
+
+
+def _object_body(spec: Any, scene: Scene, model: pin.Model, object_joint: int, mass: float) -> Any:
     obj = spec.worldbody.add_body(name="object")
     obj.add_freejoint(name="object_free")
     inertia = model.inertias[object_joint]
@@ -213,26 +230,77 @@ def _scene_spec(
     obj.ipos = np.array(inertia.lever).tolist()
     obj.fullinertia = _full_inertia(np.array(inertia.inertia))
     obj.explicitinertial = True
+    return obj
+
+
+def _object_geometries(
+    scene: Scene, model: pin.Model, object_joint: int
+) -> list[pin.GeometryObject]:
+    """The scene's collision geometries, the object's as its convex pieces (MuJoCo collides with
+    each piece of a convex decomposition)."""
     geometries = list(scene.collision_model.geometryObjects)
-    if len(scene.object_pieces) > 1:  # a convex decomposition: MuJoCo collides with each piece
+    if len(scene.object_pieces) > 1:
         jMo = model.frames[scene.object_frame_id].placement
         geometries = [g for g in geometries if g.parentJoint != object_joint]
         for k, (shape, oMs) in enumerate(scene.object_pieces):
             piece = pin.GeometryObject(f"piece{k}", object_joint, 0, jMo * oMs, shape)
             geometries.append(piece)
-    for i, g in enumerate(geometries):
-        is_object = g.parentJoint == object_joint
-        body = obj if is_object else bodies[g.parentJoint]
-        geom = _add_geom(mujoco, spec, body, g, f"g{i}")
-        if is_object:
-            geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
-            geom.condim = CONDIM
-            geom.contype, geom.conaffinity = 1, 1
-            object_geoms.append(f"g{i}")
-        else:
-            _hand_geom(geom, settings)
-            if g.parentJoint == 0:
-                palm.append(f"g{i}")
+    return geometries
+
+
+def _object_geom(geom: Any, settings: HoldSettings) -> None:
+    geom.friction = [settings.mu, settings.torsion_mu, 0.0001]
+    geom.condim = CONDIM
+    geom.contype, geom.conaffinity = 1, 1
+
+
+def _file_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any]]:
+    """An MJCF hand as its own file gives it (its actuators, tendons, joint damping, armature
+    and force ranges, its contact exclusions), the object added, DexGraspBench's options and
+    contact settings (as DexGraspBench's ``MjHO`` builds it, the palm fixed: see the module)."""
+    mujoco = import_mujoco()
+    _check_convex_object(scene)
+    model, object_joint, mass = object_model(scene, settings.object_mass)
+    spec = mujoco.MjSpec.from_file(str(scene.hand.source))
+    folder = scene.hand.source.parent / spec.meshdir
+    missing = {m.name for m in spec.meshes if m.file and not (folder / m.file).is_file()}
+    for geom in list(spec.geoms):
+        if geom.meshname in missing:  # visual meshes (load_hand warned): no collision is lost
+            spec.delete(geom)
+    for mesh in list(spec.meshes):
+        if mesh.name in missing:
+            spec.delete(mesh)
+    option = spec.option
+    option.timestep = settings.dt
+    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    option.impratio = IMPRATIO
+    option.noslip_iterations = NOSLIP_ITERATIONS
+    option.gravity = [0.0, 0.0, 0.0]
+    hand_geoms = list(spec.geoms)
+    for geom in hand_geoms:  # hand_util.py: every geom's friction and condim, solimp, solref
+        geom.friction = [settings.mu, settings.torsion_mu, float(geom.friction[2])]
+        geom.condim = CONDIM
+        geom.solimp = [*HAND_SOLIMP, *list(geom.solimp)[3:]]
+        geom.solref = list(HAND_SOLREF)
+    root = spec.worldbody.first_body()
+    # MuJoCo skips parent-child contacts, except with a body welded to the world (which the fixed
+    # root is here, and DexGraspBench's floating palm is not): skip them by name instead.
+    child = root.first_body()
+    while child is not None:
+        spec.add_exclude(bodyname1=root.name, bodyname2=child.name)
+        child = root.next_body(child)
+    palm = [g.name or f"palm{k}" for k, g in enumerate(root.geoms)]
+    for name, geom in zip(palm, root.geoms, strict=True):
+        geom.name = name
+    obj = _object_body(spec, scene, model, object_joint, mass)
+    object_geoms = []
+    for i, g in enumerate(_object_geometries(scene, model, object_joint)):
+        if g.parentJoint == object_joint:
+            _object_geom(_add_geom(mujoco, spec, obj, g, f"object_g{i}"), settings)
+            object_geoms.append(f"object_g{i}")
+    hand = scene.model
+    joints = [j for j in range(1, hand.njoints) if j != object_joint]
     return spec, {"joints": joints, "palm": palm, "object": object_geoms, "mass": mass}
 
 
@@ -246,39 +314,81 @@ def _hand_geom(geom: Any, settings: HoldSettings) -> None:
 
 
 class MujocoEngine:
-    """The hold test in MuJoCo (see the module)."""
+    """The hold test in MuJoCo (see the module).
+
+    The engine's frame is the hand's root frame: targets, pushes and recorded poses are in it.
+    MuJoCo's world is the hand file's (an MJCF runs as its file gives it), whose root body sits
+    at ``fMr`` (:attr:`~pingrasp.scene.hands.Hand.root_in_file`; the identity for a hand built
+    from Pinocchio's model).
+    """
 
     def __init__(self, scene: Scene, settings: HoldSettings) -> None:
         mujoco = import_mujoco()
         self.mujoco, self.scene = mujoco, scene
-        spec, names = _scene_spec(scene, settings)
+        from_file = scene.hand.source.suffix.lower() == ".xml"
+        spec, names = _file_spec(scene, settings) if from_file else _scene_spec(scene, settings)
         try:
             self.model = spec.compile()
         except ValueError as exc:  # pragma: no cover - the spec is built from checked models
             raise ModelError(f"MuJoCo could not compile the scene: {exc}") from exc
-        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.data = mujoco.MjData(m)
         self.mass = float(names["mass"])
-        self.object_body = self.model.body("object").id
-        self.object_geoms = {self.model.geom(n).id for n in names["object"]}
-        self.palm_geoms = {self.model.geom(n).id for n in names["palm"]}
+        self.object_body = m.body("object").id
+        self.object_geoms = {m.geom(n).id for n in names["object"]}
+        self.palm_geoms = {m.geom(n).id for n in names["palm"]}
         pm = scene.model
         self.q_index = [pm.joints[j].idx_q for j in names["joints"]]
-        self.mj_q = [self.model.joint(f"joint{j}").qposadr[0] for j in names["joints"]]
-        self.free_q = self.model.joint("object_free").qposadr[0]
+        joint_name = (lambda j: pm.names[j]) if from_file else (lambda j: f"joint{j}")
+        self.mj_q = [m.joint(joint_name(j)).qposadr[0] for j in names["joints"]]
+        self.free_q = m.joint("object_free").qposadr[0]
+        self.free_v = m.joint("object_free").dofadr[0]
+        self.fMr = scene.hand.root_in_file if from_file else pin.SE3.Identity()
+        self.ctrl = self._controls(names["joints"]) if from_file else None
         self._trace = Trace()
         self._force = np.zeros(6)
         self.palm: pin.SE3 | None = None
 
+    def _controls(self, joints: list[int]) -> np.ndarray:
+        """(nu, len(joints)): each actuator's control from the hand joints' targets, its length
+        (a joint's position, or a fixed tendon's sum of coefficient times position) times its
+        gear, as DexGraspBench's ``_qpos2ctrl`` reads the actuator moments."""
+        mujoco, m = self.mujoco, self.model
+        column = {int(a): k for k, a in enumerate(self.mj_q)}
+        out = np.zeros((m.nu, len(joints)))
+        for a in range(m.nu):
+            gear, target = float(m.actuator_gear[a, 0]), int(m.actuator_trnid[a, 0])
+            if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+                out[a, column[int(m.jnt_qposadr[target])]] = gear
+            elif m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_TENDON:
+                first, count = int(m.tendon_adr[target]), int(m.tendon_num[target])
+                for w in range(first, first + count):
+                    if m.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
+                        raise ModelError(f"actuator {a} pulls a spatial tendon: not a hand joint's")
+                    joint = int(m.wrap_objid[w])
+                    out[a, column[int(m.jnt_qposadr[joint])]] += gear * float(m.wrap_prm[w])
+            else:
+                raise ModelError(f"actuator {a} acts on a site or a body, not on the hand's joints")
+        return out
+
+    def _set_controls(self, target: np.ndarray) -> None:
+        q = target[self.q_index]
+        self.data.ctrl[:] = q if self.ctrl is None else self.ctrl @ q
+
     def _set(self, q: np.ndarray) -> None:
         d = self.data
         d.qpos[self.mj_q] = q[self.q_index]
-        xyzquat = q[-7:]
-        d.qpos[self.free_q : self.free_q + 3] = xyzquat[:3]
-        d.qpos[self.free_q + 3 : self.free_q + 7] = [xyzquat[6], *xyzquat[3:6]]
+        wMo = self.fMr * pin.XYZQUATToSE3(q[-7:])
+        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(wMo)
+        d.qpos[self.free_q : self.free_q + 7] = [x, y, z, qw, qx, qy, qz]
 
     def _local_pose(self) -> np.ndarray:
+        """The object in the root frame, [x, y, z, qx, qy, qz, qw]."""
         p = self.data.qpos[self.free_q : self.free_q + 7]
-        return np.array([*p[:3], p[4], p[5], p[6], p[3]])
+        pose = np.array([*p[:3], p[4], p[5], p[6], p[3]])
+        if np.array_equal(self.fMr.homogeneous, np.eye(4)):
+            return pose
+        return pin.SE3ToXYZQUAT(self.fMr.actInv(pin.XYZQUATToSE3(pose)))
 
     def _pose(self) -> np.ndarray:
         pose = self._local_pose()
@@ -290,22 +400,23 @@ class MujocoEngine:
         mujoco, d = self.mujoco, self.data
         mujoco.mj_resetData(self.model, d)
         self._set(q)
-        d.ctrl[:] = q[self.q_index]
+        self._set_controls(q)
         mujoco.mj_forward(self.model, d)
         self.palm = palm
         self._trace = Trace()
         self._trace.poses.append(self._pose())
 
     def move_palm(self, palm: pin.SE3) -> None:
-        # pMo' = (gMp')^-1 gMp pMo; a free joint's linear velocity is in the world (here the
-        # palm's) frame, its angular velocity in the object's.
+        # rMo' = (gMr')^-1 gMr rMo; a free joint's linear velocity is in MuJoCo's world (fixed to
+        # the root here), its angular velocity in the object's frame.
         old = pin.SE3.Identity() if self.palm is None else self.palm
         moved = palm.actInv(old * pin.XYZQUATToSE3(self._local_pose()))
-        d, i = self.data, self.free_q
-        x, y, z, w = pin.SE3ToXYZQUAT(moved)[3:]
-        d.qpos[i : i + 7] = [*moved.translation, w, x, y, z]
-        v = self.model.joint("object_free").dofadr[0]
-        d.qvel[v : v + 3] = (palm.rotation.T @ old.rotation) @ d.qvel[v : v + 3]
+        wMo = self.fMr * moved
+        d, i, v = self.data, self.free_q, self.free_v
+        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(wMo)
+        d.qpos[i : i + 7] = [x, y, z, qw, qx, qy, qz]
+        turn = self.fMr.rotation @ palm.rotation.T @ old.rotation @ self.fMr.rotation.T
+        d.qvel[v : v + 3] = turn @ d.qvel[v : v + 3]
         self.mujoco.mj_forward(self.model, d)
         self.palm = palm
 
@@ -313,6 +424,7 @@ class MujocoEngine:
         mujoco, d = self.mujoco, self.data
         self._set(q)
         mujoco.mj_forward(self.model, d)
+        # Every contact, the hand's own too (DexGraspBench fails either beyond max_pene).
         depths = [-float(c.dist) for c in d.contact[: d.ncon]]
         return max(0.0, *depths) if depths else 0.0
 
@@ -320,9 +432,10 @@ class MujocoEngine:
         self, target: np.ndarray, steps: int, push: np.ndarray | None, gravity: np.ndarray
     ) -> None:
         mujoco, m, d = self.mujoco, self.model, self.data
-        m.opt.gravity[:] = gravity
-        d.ctrl[:] = target[self.q_index]
-        d.xfrc_applied[self.object_body, :3] = 0.0 if push is None else self.mass * push
+        R = self.fMr.rotation
+        m.opt.gravity[:] = R @ gravity
+        self._set_controls(target)
+        d.xfrc_applied[self.object_body, :3] = 0.0 if push is None else self.mass * (R @ push)
         trace, force = self._trace, self._force
         for _ in range(steps):
             mujoco.mj_step(m, d)
@@ -334,9 +447,9 @@ class MujocoEngine:
                     continue
                 mujoco.mj_contactForce(m, d, i, force)
                 frame = np.array(c.frame).reshape(3, 3)
-                world = frame.T @ force[:3]
+                world = R.T @ (frame.T @ force[:3])
                 forces.append(world if on_object else -world)
-                points.append(np.array(c.pos))
+                points.append(self.fMr.actInv(np.array(c.pos)))
                 normal += float(force[0])
                 hand = c.geom1 if on_object else c.geom2
                 if hand in self.palm_geoms:

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 
-__all__ = ["captured_stderr", "load_mjcf", "load_urdf"]
+__all__ = ["captured_stderr", "load_mjcf", "load_urdf", "mjcf_root_pose"]
 
 
 @contextlib.contextmanager
@@ -97,6 +97,60 @@ def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryMod
         _rescale(geometry, scales, path)
     _hulls(collision, path)
     return model, collision, visual
+
+
+def mjcf_root_pose(path: Path) -> pin.SE3:
+    """The pose of an MJCF's root body in its world (``pos`` and its orientation: ``quat``,
+    ``axisangle``, ``euler``, ``xyaxes`` or ``zaxis``, read as MuJoCo reads them with the
+    ``<compiler>``'s ``angle`` and ``eulerseq``). Pinocchio's parser (3.x) makes the root body's
+    frame its universe and drops this pose, which a palm pose in the file's world (DexGraspBench's
+    ``qpos``) needs: Menagerie's LEAP palm sits 10 cm up and turned over, DexGraspBench's Shadow
+    palm 3.4 cm up."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return pin.SE3.Identity()
+    worldbody = root.find("worldbody")
+    body = None if worldbody is None else worldbody.find("body")
+    if body is None:
+        return pin.SE3.Identity()
+    compiler = root.find("compiler")
+    degrees = compiler is None or compiler.get("angle", "degree") == "degree"
+    sequence = "xyz" if compiler is None else compiler.get("eulerseq", "xyz")
+    unit = np.pi / 180.0 if degrees else 1.0
+
+    def numbers(name: str, size: int) -> np.ndarray | None:
+        text = body.get(name)
+        if text is None:
+            return None
+        values = np.array([float(x) for x in text.split()])
+        if values.size != size or not np.isfinite(values).all():
+            raise ModelError(f"{path}: the root body's {name}={text!r} is not {size} numbers")
+        return values
+
+    position = numbers("pos", 3)
+    rotation = np.eye(3)
+    if (quat := numbers("quat", 4)) is not None:
+        w, x, y, z = quat / np.linalg.norm(quat)
+        rotation = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    elif (axisangle := numbers("axisangle", 4)) is not None:
+        axis = axisangle[:3] / np.linalg.norm(axisangle[:3])
+        rotation = pin.exp3(axis * axisangle[3] * unit)
+    elif (euler := numbers("euler", 3)) is not None:
+        for letter, angle in zip(sequence, euler * unit, strict=True):
+            turn = pin.exp3(angle * np.eye(3)["xyz".index(letter.lower())])
+            # lower case: about the rotated (moving) axes; upper case: about the fixed ones.
+            rotation = rotation @ turn if letter.islower() else turn @ rotation
+    elif (xyaxes := numbers("xyaxes", 6)) is not None:
+        x_axis = xyaxes[:3] / np.linalg.norm(xyaxes[:3])
+        y_axis = xyaxes[3:] - (xyaxes[3:] @ x_axis) * x_axis
+        y_axis /= np.linalg.norm(y_axis)
+        rotation = np.column_stack([x_axis, y_axis, np.cross(x_axis, y_axis)])
+    elif (zaxis := numbers("zaxis", 3)) is not None:
+        rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), zaxis).matrix()
+    return pin.SE3(rotation, np.zeros(3) if position is None else position)
 
 
 def _last_line(exc: Exception) -> str:

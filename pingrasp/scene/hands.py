@@ -48,7 +48,7 @@ from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
 from ..tolerances import NORM_TOL, ROTATION_TOL
-from ._urdf import load_mjcf, load_urdf
+from ._urdf import load_mjcf, load_urdf, mjcf_root_pose
 
 __all__ = [
     "MENAGERIE_DESCRIPTIONS",
@@ -292,6 +292,9 @@ class Hand:
         q_open: the open configuration [rad, m].
         object_pose: where an object sits by default, in the root frame (``rMo``).
         source: the URDF the hand was loaded from.
+        root_in_file: the root frame in the world frame of the hand's file, ``fMr``: an MJCF's
+            root body's pose (Pinocchio's parser makes that body's frame the root and drops it),
+            the identity for a URDF. A palm pose in a grasp file is the file frame's.
         approach: the hand's approach axis, a unit vector in the root frame: the planner turns
             approach directions onto it and backs objects off along it (the description's
             ``"approach"``; by default the direction of ``object_pose``'s translation, which
@@ -307,6 +310,7 @@ class Hand:
     object_pose: pin.SE3
     source: Path
     approach: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    root_in_file: pin.SE3 = field(default_factory=pin.SE3.Identity)
 
     def __post_init__(self) -> None:
         if not np.any(self.approach):
@@ -620,8 +624,10 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
                 "not a .urdf (or MuJoCo .xml) file"
             )
         desc, package, name = _read_description(description), path.parent, path.stem
+    root_in_file = pin.SE3.Identity()
     if path.suffix.lower() == ".xml":
         model, collision, visual = load_mjcf(path)
+        root_in_file = mjcf_root_pose(path)
         known = _menagerie_description(path, model)
         if known is not None:
             name, desc = known[0], {**known[1], **desc}
@@ -655,7 +661,7 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         if abs(norm - 1.0) > NORM_TOL:
             raise ModelError(f"'approach' must be a unit 3-vector, got {approach.tolist()}")
         approach = approach / norm
-    return Hand(name, model, collision, visual, fingers, q_open, pose, path, approach)
+    return Hand(name, model, collision, visual, fingers, q_open, pose, path, approach, root_in_file)
 
 
 def finger_sequence(hand: Hand, fingers: Sequence[str] | None) -> list[Finger]:

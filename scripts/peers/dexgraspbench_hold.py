@@ -8,6 +8,11 @@ stand-ins: ``torch`` (``rot_util``'s PyTorch3D helpers), ``imageio`` (debug GIFs
 ``config/task/eval.yaml`` with ``config/hand/allegro.yaml``'s ``mocap: True``, the hand's XML being
 the ``hand.xml`` that ``pingrasp.save_grasps`` wrote beside each grasp.
 
+With ``--examples shadow`` it runs instead on DexGraspBench's own example grasps
+(``output/example_shadow/graspdata``: 400 Shadow-hand grasps of 5 objects at 4 scales) with
+``config/hand/shadow.yaml``; its hand XML takes MuJoCo Menagerie's Shadow meshes from
+``third_party/mujoco_menagerie/shadow_hand/assets`` of the checkout, which must be a work tree.
+
 Usage (the peer's code is never part of pingrasp; DexGraspBench pins mujoco 3.3.2, numpy 1.26)::
 
     git clone https://github.com/JYChen18/DexGraspBench /tmp/DexGraspBench
@@ -16,6 +21,8 @@ Usage (the peer's code is never part of pingrasp; DexGraspBench pins mujoco 3.3.
     python scripts/peers/hold_grasps.py --out /tmp/hold_grasps
     /tmp/dgb/bin/python scripts/peers/dexgraspbench_hold.py --source /tmp/DexGraspBench \\
         --grasps /tmp/hold_grasps --out tests/data/peers/dexgraspbench_hold.json
+    cd /tmp/DexGraspBench && /tmp/dgb/bin/python /path/to/scripts/peers/dexgraspbench_hold.py \
+        --source . --examples shadow --out tests/data/peers/dexgraspbench_examples_hold.json
 """
 
 from __future__ import annotations
@@ -52,8 +59,11 @@ def namespace(value):
     return value
 
 
-def load_peer(source: Path):
-    """DexGraspBench's fcMocapEval, from its files in a temporary tree."""
+def load_peer(source: Path, in_place: bool = False):
+    """DexGraspBench's fcMocapEval, from its files in a temporary tree (``in_place``: from the
+    work tree itself, where its ``hand_util`` takes the checkout as its mesh folder)."""
+    if in_place:
+        return _enter(source / "src")
     tree = Path(tempfile.mkdtemp()) / "src"
     where = ["-C", str(source)] if (source / ".git").exists() else ["--git-dir", str(source)]
     names = subprocess.run(
@@ -67,6 +77,10 @@ def load_peer(source: Path):
             target = tree.parent / relative
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(read_source(source, relative))
+    return _enter(tree)
+
+
+def _enter(tree: Path):
     for name in ("torch", "imageio", "qpsolvers"):
         sys.modules[name] = Anything(name)
     sys.modules["torch"].Tensor = type("Tensor", (), {})  # scipy asks "is this a tensor?"
@@ -82,11 +96,17 @@ def load_peer(source: Path):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--source", type=Path, required=True, help="a DexGraspBench checkout")
-    parser.add_argument("--grasps", type=Path, required=True, help="hold_grasps.py's folder")
+    parser.add_argument("--grasps", type=Path, help="hold_grasps.py's folder")
+    parser.add_argument("--examples", choices=["shadow"], help="the checkout's example grasps")
     parser.add_argument("--out", type=Path, required=True, help="the JSON record to write")
     args = parser.parse_args()
     import mujoco
 
+    if args.examples:
+        examples(args)
+        return
+    if args.grasps is None:
+        parser.error("give --grasps (hold_grasps.py's folder) or --examples")
     fc_mocap_eval = load_peer(args.source)
     task = yaml.safe_load(read_source(args.source, "config/task/eval.yaml"))
     task["pene_contact_metrics"] = None  # a simulation-only run
@@ -127,6 +147,68 @@ def main() -> None:
             "peer": "JYChen18/DexGraspBench",
             "commit": commit_of(args.source),
             "ran": "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml",
+            "ran_with": {
+                "mujoco": mujoco.__version__,
+                "numpy": np.__version__,
+                "python": platform.python_version(),
+            },
+            "seconds": time.perf_counter() - start,
+            "grasps": rows,
+        },
+        args.out,
+    )
+    held = np.mean([r["held"] for r in rows])
+    print(f"{len(rows)} grasps, {held:.1%} held in DexGraspBench's test -> {args.out}")
+
+
+def examples(args: argparse.Namespace) -> None:
+    """DexGraspBench's own example grasps in its own test (run from the checkout)."""
+    import mujoco
+
+    source = args.source.resolve()
+    meshes = source / "third_party/mujoco_menagerie/shadow_hand/assets"
+    if not meshes.is_dir():
+        raise SystemExit(f"{meshes}: missing (MuJoCo Menagerie's shadow_hand/assets)")
+    fc_mocap_eval = load_peer(source, in_place=True)
+    task = yaml.safe_load(read_source(source, "config/task/eval.yaml"))
+    task["pene_contact_metrics"] = None  # a simulation-only run
+    task["analytic_fc_metrics"] = None
+    task["debug_dir"] = None
+    hand = yaml.safe_load(read_source(source, f"config/hand/{args.examples}.yaml"))
+    hand["xml_path"] = str(source / hand["xml_path"].strip())
+    root = source / f"output/example_{args.examples}/graspdata"
+    evaluated = Path(tempfile.mkdtemp())
+    rows = []
+    start = time.perf_counter()
+    for npy in sorted(root.rglob("*.npy")):
+        relative = npy.relative_to(root)
+        configs = namespace(
+            {
+                "setting": "fc",
+                "task": task,
+                "hand": hand,
+                "grasp_dir": str(npy.parent),
+                "eval_dir": str(evaluated / relative.parent),
+                "succ_dir": str(evaluated / "succ" / relative.parent),
+            }
+        )
+        fc_mocap_eval(str(npy), configs).run()
+        result = np.load(str(evaluated / relative), allow_pickle=True).item()
+        rows.append(
+            {
+                "file": str(relative),
+                "held": bool(result["succ_flag"]),
+                "delta_pos": float(result["delta_pos"]),
+                "delta_angle": float(result["delta_angle"]),
+            }
+        )
+    write_json(
+        {
+            "peer": "JYChen18/DexGraspBench",
+            "commit": commit_of(source),
+            "ran": "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml, "
+            f"config/hand/{args.examples}.yaml, on output/example_{args.examples}/graspdata",
+            "menagerie_meshes": "shadow_hand/assets of MuJoCo Menagerie",
             "ran_with": {
                 "mujoco": mujoco.__version__,
                 "numpy": np.__version__,
