@@ -194,3 +194,121 @@ def test_a_known_description_s_placement_is_given_in_its_frame(tmp_path, monkeyp
     hand = pg.load_hand(_write(tmp_path))
     np.testing.assert_allclose(hand.object_pose.translation, [0.07, 0.0, 0.06], atol=1e-12)
     np.testing.assert_allclose(hand.approach, [0.0, 0.0, 1.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "orientation",
+    [
+        'quat="0 1 0 1"',
+        'axisangle="1 2 3 40"',
+        'euler="10 20 30"',
+        'xyaxes="1 1 0 -1 2 0.3"',
+        'zaxis="0.3 -1 2"',
+        'euler="10 20 30" eulerseq="XYZ"',
+        'euler="0.1 0.2 0.3" angle="radian"',
+        "",
+    ],
+)
+def test_the_root_body_s_pose_is_the_one_mujoco_compiles(tmp_path, orientation):
+    """Pinocchio's parser drops the root body's pose; pingrasp reads it as MuJoCo does."""
+    from pingrasp.scene._urdf import mjcf_root_pose
+
+    compiler = " ".join(p for p in orientation.split() if p.startswith(("eulerseq", "angle")))
+    body = " ".join(p for p in orientation.split() if not p.startswith(("eulerseq", "angle")))
+    path = tmp_path / "root.xml"
+    path.write_text(
+        f'<mujoco><compiler {compiler}/><worldbody><body name="b" pos="0.1 -0.2 0.3" {body}>'
+        '<geom size="0.01"/></body></worldbody></mujoco>'
+    )
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    w, x, y, z = mj.body_quat[1]
+    pose = mjcf_root_pose(path)
+    np.testing.assert_allclose(pose.translation, mj.body_pos[1], atol=1e-12)
+    expected = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    np.testing.assert_allclose(pose.rotation, expected, atol=1e-9)
+
+
+TENDON_HAND = """<mujoco model="tendon_hand">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="palm" pos="0 0 0.05" quat="0 1 0 0">
+      <geom type="box" size="0.03 0.03 0.005"/>
+      <body name="proximal" pos="0.02 0 0.01">
+        <joint name="j1" axis="0 1 0" range="0 1.5"/>
+        <geom type="capsule" fromto="0 0 0 0 0 0.04" size="0.008"/>
+        <body name="distal" pos="0 0 0.04">
+          <joint name="j2" axis="0 1 0" range="0 1.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 0.03" size="0.008"/>
+          <body name="tip" pos="0 0 0.03"/>
+        </body>
+      </body>
+      <body name="thumb" pos="-0.02 0 0.01">
+        <joint name="j3" axis="0 -1 0" range="0 1.5"/>
+        <geom type="capsule" fromto="0 0 0 0 0 0.05" size="0.008"/>
+        <body name="thumb_tip" pos="0 0 0.05"/>
+      </body>
+    </body>
+  </worldbody>
+  <tendon><fixed name="t"><joint joint="j1" coef="1"/><joint joint="j2" coef="0.5"/></fixed></tendon>
+  <actuator>
+    <position name="a_t" tendon="t" kp="5" gear="2"/>
+    <position name="a_3" joint="j3" kp="5"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_an_mjcf_hand_runs_in_mujoco_with_its_own_actuators_and_in_its_file_s_world(tmp_path):
+    """The tendon actuator's control is gear times the tendon's length (coefficients times
+    joint positions); the root body sits at its file pose, and an object far from the hand
+    stays where q puts it, in the root frame."""
+    from pingrasp.dynamics._mujoco import MujocoEngine
+
+    path = tmp_path / "hand.xml"
+    path.write_text(TENDON_HAND)
+    hand = pg.load_hand(path)
+    np.testing.assert_allclose(hand.root_in_file.translation, [0.0, 0.0, 0.05])
+    scene = pg.load_scene("sphere", hand=hand, free_object=True)
+    engine = MujocoEngine(scene, pg.HoldSettings())
+    q = scene.neutral()
+    q[-7:-4] = [0.0, 0.0, 0.5]  # far in front
+    q[[hand.model.joints[hand.model.getJointId(n)].idx_q for n in ("j1", "j2", "j3")]] = [
+        0.2,
+        0.4,
+        0.3,
+    ]
+    engine.reset(q)
+    np.testing.assert_allclose(engine.data.ctrl, [2.0 * (0.2 + 0.5 * 0.4), 0.3], atol=1e-12)
+    engine.advance(q, 20, None, np.zeros(3))
+    np.testing.assert_allclose(engine.trace().poses[-1], q[-7:], atol=1e-9)
+    # MuJoCo's world: the object is at fMr * rMo.
+    x, y, z = engine.data.qpos[engine.free_q : engine.free_q + 3]
+    expected = hand.root_in_file.act(q[-7:-4])
+    np.testing.assert_allclose([x, y, z], expected, atol=1e-9)
+
+
+def test_the_fixed_root_does_not_collide_with_its_children_as_mujoco_s_parent_filter_would(
+    tmp_path,
+):
+    """The proximal capsules overlap the palm box where they meet it; MuJoCo would skip that
+    parent-child contact for a floating palm, not for one welded to the world."""
+    from pingrasp.dynamics._mujoco import MujocoEngine
+
+    path = tmp_path / "hand.xml"
+    path.write_text(TENDON_HAND)
+    scene = pg.load_scene("sphere", hand=pg.load_hand(path), free_object=True)
+    engine = MujocoEngine(scene, pg.HoldSettings())
+    q = scene.neutral()
+    q[-7:-4] = [0.0, 0.0, 0.5]
+    engine.reset(q)
+    bodies = {
+        tuple(
+            sorted(engine.model.body(engine.model.geom_bodyid[g]).name for g in (c.geom1, c.geom2))
+        )
+        for c in engine.data.contact[: engine.data.ncon]
+    }
+    assert ("palm", "proximal") not in bodies and ("palm", "thumb") not in bodies
+    spec = mujoco.MjSpec.from_file(str(path))
+    raw = mujoco.MjData(model := spec.compile())
+    mujoco.mj_forward(model, raw)
+    assert raw.ncon > 0  # the overlap is there: a static palm collides with its children
