@@ -312,3 +312,51 @@ def test_the_fixed_root_does_not_collide_with_its_children_as_mujoco_s_parent_fi
     raw = mujoco.MjData(model := spec.compile())
     mujoco.mj_forward(model, raw)
     assert raw.ncon > 0  # the overlap is there: a static palm collides with its children
+
+
+def test_a_geom_takes_its_position_and_orientation_from_its_default_class(tmp_path):
+    """As Menagerie's Allegro gives every collision box: MuJoCo's placement, not the joint's."""
+    path = tmp_path / "boxes.xml"
+    path.write_text(
+        """<mujoco model="boxes"><default><default class="c">
+      <geom type="box" size="0.01 0.02 0.03" pos="0.01 0 0.04" quat="0.9 0.1 0.2 0.3"/>
+      <joint axis="0 1 0" range="0 1"/></default></default>
+      <worldbody><body name="palm" childclass="c"><geom/>
+        <body name="finger" pos="0 0 0.02"><joint name="j"/><geom/><geom pos="0 0 0.1"/>
+          <body name="finger_tip" pos="0 0 0.1"/></body></body></worldbody></mujoco>"""
+    )
+    hand = pg.load_hand(path)
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    placed = sorted(
+        (
+            hand.model.frames[g.parentFrame].name,
+            tuple(
+                np.round(
+                    hand.model.frames[g.parentFrame].placement.actInv(g.placement).translation, 9
+                )
+            ),
+        )
+        for g in hand.collision_model.geometryObjects
+    )
+    expected = sorted(
+        (
+            mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[i]),
+            tuple(np.round(mj.geom_pos[i], 9)),
+        )
+        for i in range(mj.ngeom)
+    )
+    assert placed == expected
+    for g in hand.collision_model.geometryObjects:
+        i = next(
+            i
+            for i in range(mj.ngeom)
+            if np.allclose(
+                mj.geom_pos[i],
+                hand.model.frames[g.parentFrame].placement.actInv(g.placement).translation,
+            )
+        )
+        w, x, y, z = mj.geom_quat[i]
+        rotation = hand.model.frames[g.parentFrame].placement.actInv(g.placement).rotation
+        np.testing.assert_allclose(
+            rotation, pin.Quaternion(w, x, y, z).toRotationMatrix(), atol=1e-9
+        )

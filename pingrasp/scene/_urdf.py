@@ -75,17 +75,24 @@ def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryMod
     Raises:
         ModelError: Pinocchio could not parse it or load its meshes (with its message).
     """
-    with captured_stderr():
-        try:
-            model = pin.buildModelFromMJCF(str(path))
-            collision = pin.buildGeomFromMJCF(model, str(path), pin.COLLISION)
-        except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"could not load the MJCF {path}: {_last_line(exc)}") from exc
-        try:
-            visual = pin.buildGeomFromMJCF(model, str(path), pin.VISUAL)
-            missing = ""
-        except (RuntimeError, ValueError) as exc:
-            visual, missing = collision.copy(), _last_line(exc)
+    resolved = _with_geom_defaults(path)
+    with contextlib.ExitStack() as stack:
+        source = str(path)
+        if resolved is not None:  # parse a copy with the defaults written out (never the file)
+            folder = stack.enter_context(tempfile.TemporaryDirectory(prefix="pingrasp-mjcf-"))
+            source = os.path.join(folder, path.name)
+            Path(source).write_text(resolved)
+        with captured_stderr():
+            try:
+                model = pin.buildModelFromMJCF(source)
+                collision = pin.buildGeomFromMJCF(model, source, pin.COLLISION)
+            except (RuntimeError, ValueError) as exc:
+                raise ModelError(f"could not load the MJCF {path}: {_last_line(exc)}") from exc
+            try:
+                visual = pin.buildGeomFromMJCF(model, source, pin.VISUAL)
+                missing = ""
+            except (RuntimeError, ValueError) as exc:
+                visual, missing = collision.copy(), _last_line(exc)
     if missing:  # only pictures need the visual meshes; the analysis reads the collision geometry
         warnings.warn(
             f"{path}: the visual geometry did not load ({missing}); the viewer shows the "
@@ -97,6 +104,67 @@ def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryMod
         _rescale(geometry, scales, path)
     _hulls(collision, path)
     return model, collision, visual
+
+
+#: The orientation attributes of an MJCF element; ``fromto`` places a geom by itself.
+_ORIENTATIONS = ("quat", "axisangle", "euler", "xyaxes", "zaxis", "fromto")
+
+
+def _with_geom_defaults(path: Path) -> str | None:
+    """The MJCF's text with each geom's ``pos`` and ``quat`` from its default class written on
+    the geom, its folders made absolute, or None when no geom takes either from a class.
+
+    Pinocchio's parser (3.x) reads a geom's size and type from its class but not its position:
+    Menagerie's Allegro, whose collision boxes all take ``pos`` from their classes, came out with
+    every box centred on its joint, up to 4.75 cm from where MuJoCo has it."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        tree = ElementTree.parse(path)
+    except (ElementTree.ParseError, OSError):
+        return None  # Pinocchio's parser says what is wrong
+    root = tree.getroot()
+    classes: dict[str, dict[str, str]] = {}
+
+    def walk_defaults(node: ElementTree.Element, inherited: dict[str, str]) -> None:
+        own = node.find("geom")
+        attributes = {**inherited, **(own.attrib if own is not None else {})}
+        classes[node.get("class", "main")] = attributes
+        for child in node.findall("default"):
+            walk_defaults(child, attributes)
+
+    for top in root.findall("default"):
+        walk_defaults(top, {})
+    changed = False
+
+    def walk_bodies(node: ElementTree.Element, childclass: str) -> None:
+        nonlocal changed
+        for child in node:
+            if child.tag in ("body", "frame"):
+                walk_bodies(child, child.get("childclass", childclass))
+            elif child.tag == "geom":
+                default = classes.get(child.get("class", childclass), {})
+                if "pos" not in child.attrib and "fromto" not in child.attrib and "pos" in default:
+                    child.set("pos", default["pos"])
+                    changed = True
+                if not any(a in child.attrib for a in _ORIENTATIONS):
+                    given = [a for a in _ORIENTATIONS if a in default]
+                    if given:
+                        child.set(given[0], default[given[0]])
+                        changed = True
+
+    for worldbody in root.findall("worldbody"):
+        walk_bodies(worldbody, "main")
+    if not changed:
+        return None
+    compiler = root.find("compiler")
+    if compiler is None:
+        compiler = ElementTree.SubElement(root, "compiler")
+    for folder in ("meshdir", "assetdir", "texturedir"):
+        compiler.set(folder, str((path.parent / compiler.get(folder, "")).resolve()))
+    for include in root.iter("include"):
+        include.set("file", str((path.parent / include.get("file", "")).resolve()))
+    return ElementTree.tostring(root, encoding="unicode")
 
 
 def mjcf_root_pose(path: Path) -> pin.SE3:
