@@ -41,3 +41,12 @@ def random_batch(num: int, n: int, seed: int, noise: float = 0.3) -> tuple[np.nd
     points *= 0.05 / np.linalg.norm(points, axis=2, keepdims=True)
     normals = -points / 0.05 + noise * rng.normal(size=points.shape)
     return points, normals / np.linalg.norm(normals, axis=2, keepdims=True)
+
+
+def dexgraspbench_qpos(palm, joints):
+    """A palm pose (``pin.SE3``) and a scene configuration's hand joints as DexGraspBench's
+    ``*_qpos``: ``[x, y, z, qw, qx, qy, qz]`` then the joints (the object's 7 left off)."""
+    import pinocchio as pin
+
+    x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(palm)
+    return np.r_[x, y, z, qw, qx, qy, qz, joints[:-7]]

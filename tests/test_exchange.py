@@ -12,6 +12,8 @@ import pytest
 
 import pingrasp as pg
 
+from .grasps import dexgraspbench_qpos
+
 RECORD = json.loads((Path(__file__).parent / "data/peers/dexgraspbench_hold.json").read_text())
 
 
@@ -190,10 +192,7 @@ def test_a_moving_palm_is_written_and_read_back(tmp_path):
     oMw = scene.object_placement(grasp.q).inverse()
     moved = oMw * pin.SE3(pin.exp3(np.array([0.0, 0.1, 0.0])), -0.02 * scene.hand.approach)
 
-    def qpos(palm, joints):
-        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(palm)
-        return np.r_[x, y, z, qw, qx, qy, qz, joints[:-7]]
-
+    qpos = dexgraspbench_qpos
     planned = pg.grasp_from_qpos(
         scene,
         [0, 0, 0, 1, 0, 0, 0],

@@ -15,6 +15,8 @@ import pingrasp as pg
 from pingrasp.dynamics import _mujoco
 from pingrasp.errors import InvalidInputError, PingraspError, UnknownOptionError
 
+from .grasps import dexgraspbench_qpos
+
 PEER = json.loads((Path(__file__).parent / "data/peers/dexgraspbench_protocol.json").read_text())
 ENGINES = ("pinocchio", "mujoco")
 #: Shorter phases for the suite: the pinch slides 5 cm within 0.2 s when it fails.
@@ -273,10 +275,7 @@ def test_a_grasp_whose_palm_moves_is_simulated_from_the_pregrasp_s_palm():
     oMw = scene.object_placement(grasp.q).inverse()
     back = pin.SE3(np.eye(3), -0.03 * scene.hand.approach)  # the palm 3 cm back, its frame
 
-    def qpos(palm, joints):
-        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(palm)
-        return np.r_[x, y, z, qw, qx, qy, qz, joints[:-7]]
-
+    qpos = dexgraspbench_qpos
     planned = pg.grasp_from_qpos(
         scene,
         [0, 0, 0, 1, 0, 0, 0],

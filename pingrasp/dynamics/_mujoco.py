@@ -160,13 +160,7 @@ def _scene_spec(
     kp, kd = hand_gains(model, nh_v, settings)
     spec = mujoco.MjSpec()
     spec.compiler.degree = False  # joint ranges in radians, as Pinocchio's
-    option = spec.option
-    option.timestep = settings.dt
-    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    option.impratio = IMPRATIO
-    option.noslip_iterations = NOSLIP_ITERATIONS
-    option.gravity = [0.0, 0.0, 0.0]
+    _options(mujoco, spec, settings)
     # One root body (no joint: welded to the world) holds the palm, as MJCF parsers expect.
     bodies = {0: spec.worldbody.add_body(name="hand_root")}
     joints = []
@@ -222,6 +216,17 @@ def _scene_spec(
     return spec, {"joints": joints, "palm": palm, "object": object_geoms, "mass": mass}
 
 
+def _options(mujoco: Any, spec: Any, settings: HoldSettings) -> None:
+    """DexGraspBench's solver options (``hand_util.py``), gravity off (the protocol sets it)."""
+    option = spec.option
+    option.timestep = settings.dt
+    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    option.impratio = IMPRATIO
+    option.noslip_iterations = NOSLIP_ITERATIONS
+    option.gravity = [0.0, 0.0, 0.0]
+
+
 def _object_body(spec: Any, scene: Scene, model: pin.Model, object_joint: int, mass: float) -> Any:
     obj = spec.worldbody.add_body(name="object")
     obj.add_freejoint(name="object_free")
@@ -270,13 +275,7 @@ def _file_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any
     for mesh in list(spec.meshes):
         if mesh.name in missing:
             spec.delete(mesh)
-    option = spec.option
-    option.timestep = settings.dt
-    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    option.impratio = IMPRATIO
-    option.noslip_iterations = NOSLIP_ITERATIONS
-    option.gravity = [0.0, 0.0, 0.0]
+    _options(mujoco, spec, settings)
     hand_geoms = list(spec.geoms)
     for geom in hand_geoms:  # hand_util.py: every geom's friction and condim, solimp, solref
         geom.friction = [settings.mu, settings.torsion_mu, float(geom.friction[2])]

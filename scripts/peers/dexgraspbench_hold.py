@@ -100,7 +100,6 @@ def main() -> None:
     parser.add_argument("--examples", choices=["shadow"], help="the checkout's example grasps")
     parser.add_argument("--out", type=Path, required=True, help="the JSON record to write")
     args = parser.parse_args()
-    import mujoco
 
     if args.examples:
         examples(args)
@@ -142,11 +141,20 @@ def main() -> None:
                 "delta_angle": float(result["delta_angle"]),
             }
         )
+    ran = "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml"
+    record(args.source, ran, {}, start, rows, args.out)
+
+
+def record(source: Path, ran: str, extra: dict, start: float, rows: list, out: Path) -> None:
+    """Write the peer's verdicts with its commit and the versions it ran with."""
+    import mujoco
+
     write_json(
         {
             "peer": "JYChen18/DexGraspBench",
-            "commit": commit_of(args.source),
-            "ran": "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml",
+            "commit": commit_of(source),
+            "ran": ran,
+            **extra,
             "ran_with": {
                 "mujoco": mujoco.__version__,
                 "numpy": np.__version__,
@@ -155,15 +163,14 @@ def main() -> None:
             "seconds": time.perf_counter() - start,
             "grasps": rows,
         },
-        args.out,
+        out,
     )
     held = np.mean([r["held"] for r in rows])
-    print(f"{len(rows)} grasps, {held:.1%} held in DexGraspBench's test -> {args.out}")
+    print(f"{len(rows)} grasps, {held:.1%} held in DexGraspBench's test -> {out}")
 
 
 def examples(args: argparse.Namespace) -> None:
     """DexGraspBench's own example grasps in its own test (run from the checkout)."""
-    import mujoco
 
     source = args.source.resolve()
     meshes = source / "third_party/mujoco_menagerie/shadow_hand/assets"
@@ -202,25 +209,12 @@ def examples(args: argparse.Namespace) -> None:
                 "delta_angle": float(result["delta_angle"]),
             }
         )
-    write_json(
-        {
-            "peer": "JYChen18/DexGraspBench",
-            "commit": commit_of(source),
-            "ran": "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml, "
-            f"config/hand/{args.examples}.yaml, on output/example_{args.examples}/graspdata",
-            "menagerie_meshes": "shadow_hand/assets of MuJoCo Menagerie",
-            "ran_with": {
-                "mujoco": mujoco.__version__,
-                "numpy": np.__version__,
-                "python": platform.python_version(),
-            },
-            "seconds": time.perf_counter() - start,
-            "grasps": rows,
-        },
-        args.out,
+    ran = (
+        "src/task/eval_func/fc_mocap.py fcMocapEval(...).run(), config/task/eval.yaml, "
+        f"config/hand/{args.examples}.yaml, on output/example_{args.examples}/graspdata"
     )
-    held = np.mean([r["held"] for r in rows])
-    print(f"{len(rows)} grasps, {held:.1%} held in DexGraspBench's test -> {args.out}")
+    extra = {"menagerie_meshes": "shadow_hand/assets of MuJoCo Menagerie"}
+    record(source, ran, extra, start, rows, args.out)
 
 
 if __name__ == "__main__":

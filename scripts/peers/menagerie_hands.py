@@ -16,6 +16,7 @@ found under ``--menagerie``:
    DexGraspBench's protocol in each engine.
 
     python scripts/peers/menagerie_hands.py --menagerie /path/to/mujoco_menagerie --json
+    python scripts/peers/menagerie_hands.py --hand /path/to/DexGraspBench/assets/hand/allegro/right_hand.xml
 """
 
 from __future__ import annotations
@@ -111,11 +112,10 @@ def _kinematics(hand: pg.Hand, mj, mujoco, rng: np.random.Generator) -> tuple[fl
     return worst_p, worst_r
 
 
-def measure(folder: Path, samples: int, top: int) -> dict:
+def measure(path: Path, samples: int, top: int) -> dict:
     import mujoco
 
-    path = folder / "right_hand.xml"
-    out: dict = {"file": f"{folder.name}/right_hand.xml"}
+    out: dict = {"file": f"{path.parent.name}/{path.name}"}
     out["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -154,24 +154,29 @@ def measure(folder: Path, samples: int, top: int) -> dict:
             held = [pg.simulate_hold(scene, g, engine=engine).held for g in plan.grasps[:top]]
             entry[f"held_{engine}"] = f"{sum(held)}/{len(held)}"
         objects[obj] = entry
-        print(folder.name, obj, entry, flush=True)
+        print(out["file"], obj, entry, flush=True)
     out["objects"] = objects
     return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--menagerie", type=Path, required=True, help="a Menagerie checkout")
+    parser.add_argument("--menagerie", type=Path, help="a Menagerie checkout")
+    parser.add_argument(
+        "--hand", type=Path, action="append", default=[], help="another MJCF hand (repeatable)"
+    )
     parser.add_argument("--samples", type=int, default=100, help="planner poses per object")
     parser.add_argument("--top", type=int, default=5, help="planned grasps simulated per object")
     parser.add_argument("--json", action="store_true", help="print one JSON line at the end")
     args = parser.parse_args()
     results = {}
-    for name in HANDS:
+    for name in HANDS if args.menagerie else ():
         if not (args.menagerie / name / "right_hand.xml").is_file():
             print(f"{name}: not under {args.menagerie}")
             continue
-        results[name] = measure(args.menagerie / name, args.samples, args.top)
+        results[name] = measure(args.menagerie / name / "right_hand.xml", args.samples, args.top)
+    for path in args.hand:
+        results[str(path)] = measure(path, args.samples, args.top)
     if args.json:
         print(json.dumps(results))
 
