@@ -361,7 +361,8 @@ def simulate_hold(
     """Does the hand hold the object? DexGraspBench's test, or a gravity test (see the module).
 
     The hand's joints follow a position controller (:class:`HoldSettings` ``stiffness`` and
-    ``damping``) whose target moves from the pregrasp to the grasp to the squeeze; the object is
+    ``damping``; an MJCF hand in the MuJoCo engine: its file's own actuators, as DexGraspBench
+    runs it) whose target moves from the pregrasp to the grasp to the squeeze; the object is
     free, its mass ``settings.object_mass``. Each phase starts again from the pregrasp at rest.
 
     Cost (Pinocchio engine, dt 4 ms): about 0.3 s of compute per simulated second for the
