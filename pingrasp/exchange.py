@@ -273,7 +273,9 @@ def grasp_from_qpos(
 ) -> PlannedGrasp:
     """A grasp given as DexGraspBench gives it (the object and the palm in the world
     ``[x, y, z, qw, qx, qy, qz]``, then the hand's joints), as a :class:`~pingrasp.PlannedGrasp`
-    of the scene: ``palm_pose`` is the palm in the object frame, ``oMw = wMo^{-1} wMp``; the
+    of the scene: ``palm_pose`` is the hand's root frame in the object frame,
+    ``oMr = wMo^{-1} wMf fMr`` (the file gives the pose ``wMf`` of its hand file's frame, in which
+    the root frame sits at :attr:`~pingrasp.scene.hands.Hand.root_in_file`); the
     contacts, closure and epsilon are computed at the grasp. The three palm poses can differ (BODex
     moves the palm from the pregrasp): the others are kept as ``pregrasp_palm_pose`` and
     ``squeeze_palm_pose`` (None where equal to the grasp's), which

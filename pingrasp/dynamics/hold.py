@@ -382,8 +382,8 @@ def simulate_hold(
         stop_early: stop at the first phase that fails (the verdict is then known).
 
     Raises:
-        InvalidInputError: a fixed object, a configuration (a grasp without its own stages) that
-            does not touch the object, a bad setting.
+        InvalidInputError: a fixed object, a configuration or closing that does not touch the
+            object (a PlannedGrasp with its own stages runs as given), a bad setting.
         SimulationError: the contact solver did not converge, or a contact went deeper than
             ``max_step_penetration``: never reported as held.
     """
@@ -409,10 +409,10 @@ def simulate_hold(
         raise InvalidInputError("object_rotation must be a rotation matrix (R^T R = I, det R = 1)")
     sim = _make_engine(engine, scene, settings)
     pregrasp, q, squeeze = grasp_configurations(scene, grasp)
-    explicit = isinstance(grasp, HandGrasp | PlannedGrasp) and len(grasp.pregrasp_q) > 0
+    explicit = isinstance(grasp, PlannedGrasp) and len(grasp.pregrasp_q) > 0
     touching = scene.contacts(q, on_penetration="report")
-    # A grasp with its own three stages runs as given (a file's grasp may touch only at the
-    # squeeze, as DexGraspBench runs it); the stages of a bare q need its contacts.
+    # A planned grasp with its own three stages runs as given (one read from a file may touch
+    # only at the squeeze, as DexGraspBench runs it); a closing or a bare q must touch.
     if not explicit and not touching.contacts and not touching.penetrating:
         raise InvalidInputError(
             "the grasp does not touch the object: no finger link is in contact at this "
