@@ -343,6 +343,7 @@ class MujocoEngine:
         self.free_q = m.joint("object_free").qposadr[0]
         self.free_v = m.joint("object_free").dofadr[0]
         self.fMr = scene.hand.root_in_file if from_file else pin.SE3.Identity()
+        self.root_moved = not np.array_equal(self.fMr.homogeneous, np.eye(4))
         self.ctrl = self._controls(names["joints"]) if from_file else None
         self._trace = Trace()
         self._force = np.zeros(6)
@@ -377,15 +378,17 @@ class MujocoEngine:
     def _set(self, q: np.ndarray) -> None:
         d = self.data
         d.qpos[self.mj_q] = q[self.q_index]
-        wMo = self.fMr * pin.XYZQUATToSE3(q[-7:])
-        x, y, z, qx, qy, qz, qw = pin.SE3ToXYZQUAT(wMo)
+        xyzquat = q[-7:]
+        if self.root_moved:  # MuJoCo's world is the file's: wMo = fMr rMo
+            xyzquat = pin.SE3ToXYZQUAT(self.fMr * pin.XYZQUATToSE3(xyzquat))
+        x, y, z, qx, qy, qz, qw = xyzquat
         d.qpos[self.free_q : self.free_q + 7] = [x, y, z, qw, qx, qy, qz]
 
     def _local_pose(self) -> np.ndarray:
         """The object in the root frame, [x, y, z, qx, qy, qz, qw]."""
         p = self.data.qpos[self.free_q : self.free_q + 7]
         pose = np.array([*p[:3], p[4], p[5], p[6], p[3]])
-        if np.array_equal(self.fMr.homogeneous, np.eye(4)):
+        if not self.root_moved:
             return pose
         return pin.SE3ToXYZQUAT(self.fMr.actInv(pin.XYZQUATToSE3(pose)))
 
