@@ -24,6 +24,7 @@ import io
 import json
 import os
 import pickle
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import ClassVar
@@ -32,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._files import write_all
-from ._validation import as_array
+from ._validation import as_array, check_choice
 from .analysis.batch import score_grasps
 from .core.scaling import object_torque_scale
 from .dynamics.hold import grasp_configurations
@@ -372,6 +373,7 @@ def load_grasps(
     *,
     format: str = "dexgraspbench",
     mu: float = 0.5,
+    on_error: str = "raise",
 ) -> list[PlannedGrasp]:
     """Read DexGraspBench grasp files (one ``.npy``, or a folder searched for them) for a scene.
 
@@ -384,10 +386,15 @@ def load_grasps(
         scene: a scene with a free object and the hand of the grasps.
         format: ``"dexgraspbench"``.
         mu: friction coefficient of the contacts' scores [-].
+        on_error: ``"raise"`` (the first file that is not a grasp of this scene stops the read,
+            its name in the error) or ``"skip"`` (such files are left out, and one warning
+            counts them and gives the first reasons: one bad file in a data set of thousands
+            does not sink the read; each grasp's ``parameters["source"]`` names its file).
 
     Raises:
-        InvalidInputError: an unknown format, a file that is not a grasp (or would build other
-            objects than arrays), joints that do not fit the hand, a folder without grasps.
+        InvalidInputError: an unknown format or ``on_error``, a file that is not a grasp (or
+            would build other objects than arrays), joints that do not fit the hand (with
+            ``on_error="raise"``), a folder without grasps.
     """
     if format not in FORMATS:
         raise InvalidInputError(f"format must be one of {FORMATS}, got {format!r}")
@@ -395,14 +402,15 @@ def load_grasps(
         raise InvalidTypeError("scene", "a Scene", scene)
     if not scene.free_object:
         raise InvalidInputError("load_grasps needs a Scene with a free object")
+    on_error = check_choice(on_error, "on_error", ("raise", "skip"))
     root = Path(path)
     files = sorted(root.rglob("*.npy")) if root.is_dir() else [root]
     if not files:
         raise InvalidInputError(f"{root}: no .npy grasp files")
-    out = []
+    out, skipped = [], []
     for file in files:
-        record = _read_npy(file)
         try:
+            record = _read_npy(file)
             grasp = grasp_from_qpos(
                 scene,
                 record["obj_pose"],
@@ -412,9 +420,20 @@ def load_grasps(
                 mu=mu,
             )
         except InvalidInputError as exc:
-            raise InvalidInputError(f"{file}: {exc}") from exc
+            if on_error == "raise":
+                raise InvalidInputError(
+                    str(exc) if str(file) in str(exc) else f"{file}: {exc}"
+                ) from exc
+            skipped.append(f"{file}: {exc}")
+            continue
         grasp.parameters.update(
             source=str(file), obj_path=record.get("obj_path"), obj_scale=record.get("obj_scale")
         )
         out.append(grasp)
+    if skipped:
+        warnings.warn(
+            f"load_grasps left out {len(skipped)} of {len(files)} files that are not grasps of "
+            f"this scene; the first: {'; '.join(skipped[:3])}",
+            stacklevel=2,
+        )
     return out

@@ -235,3 +235,24 @@ def test_a_squeeze_target_past_a_joint_limit_is_clamped_and_the_rest_refused():
             [*palm, *grasp.q[:-7]],
             [*palm, *squeeze],
         )
+
+
+def test_one_bad_file_does_not_sink_a_folder_read_when_asked_to_skip(tmp_path):
+    """A grasp past a joint limit and a file that is no grasp, among two good ones: "raise" names
+    the first bad file; "skip" reads the two and warns once about the others."""
+    scene = pg.load_scene("box", hand="parallel_jaw", free_object=True)
+    grasp = scene.close_hand()
+    files = pg.save_grasps(tmp_path / "out", scene, [grasp, grasp])
+    folder = files[0].parent
+    record = np.load(files[0], allow_pickle=True).item()
+    record["grasp_qpos"] = record["grasp_qpos"].copy()
+    record["grasp_qpos"][7] = scene.model.upperPositionLimit[0] + 0.5
+    np.save(folder / "2.npy", np.array(record, dtype=object), allow_pickle=True)
+    np.save(folder / "3.npy", np.arange(3))  # an array, not a grasp
+    with pytest.raises(pg.InvalidInputError, match=r"2\.npy.*joint limits"):
+        pg.load_grasps(folder, scene)
+    with pytest.warns(UserWarning, match=r"left out 2 of 4 files.*2\.npy.*3\.npy"):
+        grasps = pg.load_grasps(folder, scene, on_error="skip")
+    assert [Path(g.parameters["source"]).name for g in grasps] == ["0.npy", "1.npy"]
+    with pytest.raises(pg.InvalidInputError, match="on_error"):
+        pg.load_grasps(folder, scene, on_error="ignore")
