@@ -23,7 +23,7 @@ from ..errors import (
 )
 from ..tolerances import INERTIA_SLACK, MASS_SLACK
 from ._shapes import unit_density_inertia, with_mass
-from ._urdf import captured_stderr
+from ._urdf import _convex_hull, captured_stderr
 from .hands import models_dir
 
 __all__ = [
@@ -189,25 +189,6 @@ def _load_mesh(path: Path, scale: float | np.ndarray) -> coal.BVHModelBase:
             "volume and mass would count them twice): remove the duplicate faces"
         )
     return mesh
-
-
-def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
-    if mesh.convex is not None:  # built already (by the loader, the scene or close_hand's bound)
-        return mesh.convex
-    if mesh.num_vertices < 4:
-        raise ModelError(
-            f"the mesh {name!r} has {mesh.num_vertices} vertices: a solid needs at least 4 (a "
-            "single triangle encloses nothing)"
-        )
-    try:
-        with captured_stderr():
-            mesh.buildConvexHull(True, "Qt")
-    except Exception as exc:  # e.g. "Too many neighbors" (a vertex with > 255), qhull's errors
-        raise ModelError(
-            f"coal cannot build the convex hull of {name!r}: {exc}; simplify or remesh it (a hull "
-            "vertex may have at most 255 neighbours)"
-        ) from exc
-    return mesh.convex
 
 
 def _scale_text(scale: np.ndarray) -> str:

@@ -292,19 +292,27 @@ def _hulls(collision: pin.GeometryModel, path: Path) -> None:
     """Each collision mesh of an MJCF becomes its convex hull, as MuJoCo collides meshes (its
     documentation, "mesh": "the convex hull of the mesh is used for collisions")."""
     for g in collision.geometryObjects:
-        mesh = g.geometry
-        if not isinstance(mesh, coal.BVHModelBase):
-            continue
-        if mesh.num_vertices < 4:
-            raise ModelError(f"{path}: the collision mesh of {g.name!r} has fewer than 4 vertices")
-        try:
-            with captured_stderr():
-                mesh.buildConvexHull(True, "Qt")
-        except Exception as exc:  # qhull's errors, "Too many neighbors"
-            raise ModelError(
-                f"{path}: coal cannot build the convex hull of the collision mesh {g.name!r}: {exc}"
-            ) from exc
-        g.geometry = mesh.convex
+        if isinstance(g.geometry, coal.BVHModelBase):
+            g.geometry = _convex_hull(g.geometry, f"{g.name} of {path}")
+
+
+def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
+    if mesh.convex is not None:  # built already (by the loader, the scene or close_hand's bound)
+        return mesh.convex
+    if mesh.num_vertices < 4:
+        raise ModelError(
+            f"the mesh {name!r} has {mesh.num_vertices} vertices: a solid needs at least 4 (a "
+            "single triangle encloses nothing)"
+        )
+    try:
+        with captured_stderr():
+            mesh.buildConvexHull(True, "Qt")
+    except Exception as exc:  # e.g. "Too many neighbors" (a vertex with > 255), qhull's errors
+        raise ModelError(
+            f"coal cannot build the convex hull of {name!r}: {exc}; simplify or remesh it (a hull "
+            "vertex may have at most 255 neighbours)"
+        ) from exc
+    return mesh.convex
 
 
 def _without_massless_inertials(path: Path) -> str | None:
