@@ -8,8 +8,10 @@ import os
 import sys
 import tempfile
 import warnings
+import xml.etree.ElementTree as ElementTree
 from collections.abc import Iterator
 from pathlib import Path
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -17,7 +19,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 
-__all__ = ["captured_stderr", "load_mjcf", "load_urdf", "mjcf_root_pose"]
+__all__ = ["Mjcf", "captured_stderr", "load_mjcf", "load_urdf", "mjcf_root_pose"]
 
 
 @contextlib.contextmanager
@@ -44,11 +46,8 @@ def captured_stderr() -> Iterator[io.StringIO]:
 def _check_tree(path: Path) -> None:
     """A URDF's links form a tree: a link that is the child of two joints is refused (urdfdom
     keeps one of them without a word, and the hand came out with a joint that moves nothing)."""
-    import xml.etree.ElementTree as ElementTree
-
-    try:
-        root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, OSError):
+    root = _xml_root(path)
+    if root is None:
         return  # urdfdom says what is wrong
     parents: dict[str, list[str]] = {}
     for joint in root.iter("joint"):
@@ -69,13 +68,27 @@ def _first_error(text: str) -> str:
     return (errors or lines or [""])[0]
 
 
-def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
-    """(model, collision model, visual model) of a MuJoCo MJCF hand, by Pinocchio's MJCF parser.
+class Mjcf(NamedTuple):
+    """An MJCF hand as :func:`load_mjcf` reads it."""
+
+    model: pin.Model
+    collision: pin.GeometryModel
+    visual: pin.GeometryModel
+    root_pose: pin.SE3  # the root body in the file's world (see mjcf_root_pose)
+    name: str | None  # <mujoco model=...>
+
+
+def load_mjcf(path: Path) -> Mjcf:
+    """A MuJoCo MJCF hand by Pinocchio's MJCF parser, read as MuJoCo reads it where the parser
+    differs (the XML is read once: mesh scales, the root body's pose, geom defaults).
 
     Raises:
         ModelError: Pinocchio could not parse it or load its meshes (with its message).
     """
-    resolved = _with_geom_defaults(path)
+    root = _xml_root(path)  # read once; None: Pinocchio's parser says what is wrong
+    scales = {} if root is None else _mesh_scales(root, path)
+    root_pose = pin.SE3.Identity() if root is None else _root_pose(root, path)
+    resolved = None if root is None else _with_geom_defaults(root, path)  # edits the tree
     with contextlib.ExitStack() as stack:
         source = str(path)
         if resolved is not None:  # parse a copy with the defaults written out (never the file)
@@ -99,31 +112,30 @@ def load_mjcf(path: Path) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryMod
             "collision geometry instead",
             stacklevel=3,
         )
-    scales = _mesh_scales(path)
     for geometry in (collision, visual):
         _rescale(geometry, scales, path)
     _hulls(collision, path)
-    return model, collision, visual
+    return Mjcf(model, collision, visual, root_pose, None if root is None else root.get("model"))
+
+
+def _xml_root(path: Path) -> ElementTree.Element | None:
+    try:
+        return ElementTree.parse(path).getroot()
+    except (ElementTree.ParseError, OSError):
+        return None
 
 
 #: The orientation attributes of an MJCF element; ``fromto`` places a geom by itself.
 _ORIENTATIONS = ("quat", "axisangle", "euler", "xyaxes", "zaxis", "fromto")
 
 
-def _with_geom_defaults(path: Path) -> str | None:
+def _with_geom_defaults(root: ElementTree.Element, path: Path) -> str | None:
     """The MJCF's text with each geom's ``pos`` and ``quat`` from its default class written on
     the geom, its folders made absolute, or None when no geom takes either from a class.
 
     Pinocchio's parser (3.x) reads a geom's size and type from its class but not its position:
     Menagerie's Allegro, whose collision boxes all take ``pos`` from their classes, came out with
     every box centred on its joint, up to 4.75 cm from where MuJoCo has it."""
-    import xml.etree.ElementTree as ElementTree
-
-    try:
-        tree = ElementTree.parse(path)
-    except (ElementTree.ParseError, OSError):
-        return None  # Pinocchio's parser says what is wrong
-    root = tree.getroot()
     classes: dict[str, dict[str, str]] = {}
 
     def walk_defaults(node: ElementTree.Element, inherited: dict[str, str]) -> None:
@@ -174,12 +186,11 @@ def mjcf_root_pose(path: Path) -> pin.SE3:
     frame its universe and drops this pose, which a palm pose in the file's world (DexGraspBench's
     ``qpos``) needs: Menagerie's LEAP palm sits 10 cm up and turned over, DexGraspBench's Shadow
     palm 3.4 cm up."""
-    import xml.etree.ElementTree as ElementTree
+    root = _xml_root(path)
+    return pin.SE3.Identity() if root is None else _root_pose(root, path)
 
-    try:
-        root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, OSError):
-        return pin.SE3.Identity()
+
+def _root_pose(root: ElementTree.Element, path: Path) -> pin.SE3:
     worldbody = root.find("worldbody")
     body = None if worldbody is None else worldbody.find("body")
     if body is None:
@@ -229,17 +240,11 @@ def _last_line(exc: Exception) -> str:
     return (message or lines[-1:] or ["no message"])[0]
 
 
-def _mesh_scales(path: Path) -> dict[str, np.ndarray]:
+def _mesh_scales(root: ElementTree.Element, path: Path) -> dict[str, np.ndarray]:
     """The scale of each mesh file an MJCF names (real path -> scale), with the scale a
     ``<mesh>`` takes from its default class: Pinocchio's parser (3.x) reads only a scale given on
     the ``<mesh>`` itself, so Menagerie's Shadow hand (``<default><mesh scale="0.001 ..."/>``)
     came out 1,000 times too large."""
-    import xml.etree.ElementTree as ElementTree
-
-    try:
-        root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, OSError):
-        return {}  # Pinocchio parsed it; nothing to add
     defaults: dict[str, str | None] = {}  # class -> its mesh scale (inherited), "main" the top
 
     def walk(node: ElementTree.Element, name: str, inherited: str | None) -> None:
@@ -318,11 +323,8 @@ def _convex_hull(mesh: coal.BVHModelBase, name: str) -> coal.ConvexBase:
 def _without_massless_inertials(path: Path) -> str | None:
     """The URDF's text without its ``<inertial>`` elements that give no ``<mass>`` (urdfdom
     refuses them; DexGraspBench's CoACD URDFs have them), or None when it has none."""
-    import xml.etree.ElementTree as ElementTree
-
-    try:
-        root = ElementTree.parse(path).getroot()
-    except (ElementTree.ParseError, OSError):
+    root = _xml_root(path)
+    if root is None:
         return None  # urdfdom says what is wrong
     dropped = 0
     for link in root.iter("link"):

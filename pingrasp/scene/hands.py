@@ -48,7 +48,7 @@ from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
 from ..tolerances import NORM_TOL, ROTATION_TOL
-from ._urdf import load_mjcf, load_urdf, mjcf_root_pose
+from ._urdf import load_mjcf, load_urdf
 
 __all__ = [
     "MENAGERIE_DESCRIPTIONS",
@@ -371,15 +371,9 @@ def _read_description(description: object) -> dict:
     return dict(description)
 
 
-def _menagerie_description(path: Path, model: pin.Model) -> tuple[str, dict] | None:
+def _menagerie_description(name: str | None, model: pin.Model) -> tuple[str, dict] | None:
     """(name, description) of a Menagerie hand (:data:`MENAGERIE_DESCRIPTIONS`) when the MJCF is
     one: its model name is known and every joint the description names is in the model."""
-    import xml.etree.ElementTree as ElementTree
-
-    try:
-        name = ElementTree.parse(path).getroot().get("model")
-    except (ElementTree.ParseError, OSError):
-        return None
     known = MENAGERIE_DESCRIPTIONS.get(str(name))
     if known is None:
         return None
@@ -626,9 +620,8 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
         desc, package, name = _read_description(description), path.parent, path.stem
     root_in_file = pin.SE3.Identity()
     if path.suffix.lower() == ".xml":
-        model, collision, visual = load_mjcf(path)
-        root_in_file = mjcf_root_pose(path)
-        known = _menagerie_description(path, model)
+        model, collision, visual, root_in_file, mjcf_name = load_mjcf(path)
+        known = _menagerie_description(mjcf_name, model)
         if known is not None:
             name, desc = known[0], {**known[1], **desc}
     else:
