@@ -18,6 +18,7 @@ in the Pinocchio engine.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import coal
@@ -259,6 +260,21 @@ def _object_geom(geom: Any, settings: HoldSettings) -> None:
     geom.contype, geom.conaffinity = 1, 1
 
 
+def _hand_file_spec(mujoco: Any, path: Path) -> Any:
+    """The MJCF's ``MjSpec`` without the geoms whose mesh file is missing (visual meshes:
+    :func:`~pingrasp.load_hand` warned, and refuses a hand whose collision mesh is missing)."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    folder = path.parent / spec.meshdir
+    missing = {m.name for m in spec.meshes if m.file and not (folder / m.file).is_file()}
+    for geom in list(spec.geoms):
+        if geom.meshname in missing:
+            spec.delete(geom)
+    for mesh in list(spec.meshes):
+        if mesh.name in missing:
+            spec.delete(mesh)
+    return spec
+
+
 def _file_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any]]:
     """An MJCF hand as its own file gives it (its actuators, tendons, joint damping, armature
     and force ranges, its contact exclusions), the object added, DexGraspBench's options and
@@ -266,15 +282,7 @@ def _file_spec(scene: Scene, settings: HoldSettings) -> tuple[Any, dict[str, Any
     mujoco = import_mujoco()
     _check_convex_object(scene)
     model, object_joint, mass = object_model(scene, settings.object_mass)
-    spec = mujoco.MjSpec.from_file(str(scene.hand.source))
-    folder = scene.hand.source.parent / spec.meshdir
-    missing = {m.name for m in spec.meshes if m.file and not (folder / m.file).is_file()}
-    for geom in list(spec.geoms):
-        if geom.meshname in missing:  # visual meshes (load_hand warned): no collision is lost
-            spec.delete(geom)
-    for mesh in list(spec.meshes):
-        if mesh.name in missing:
-            spec.delete(mesh)
+    spec = _hand_file_spec(mujoco, scene.hand.source)
     _options(mujoco, spec, settings)
     hand_geoms = list(spec.geoms)
     for geom in hand_geoms:  # hand_util.py: every geom's friction and condim, solimp, solref

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 import pingrasp as pg
+from pingrasp.dynamics._mujoco import _hand_file_spec
 from pingrasp.scene.scene import SHIPPED_OBJECTS
 
 HANDS = ("wonik_allegro", "leap_hand", "shadow_hand")
@@ -122,18 +123,8 @@ def measure(path: Path, samples: int, top: int) -> dict:
         hand = pg.load_hand(path)
     out["name"], out["fingers"] = hand.name, hand.finger_names
     out["warnings"] = [str(w.message) for w in caught]
-    mj = mujoco.MjModel.from_xml_path(str(path)) if not caught else None
-    if mj is None:  # MuJoCo needs every mesh: leave out the geoms whose mesh file is missing
-        spec = mujoco.MjSpec.from_file(str(path))
-        meshdir = path.parent / spec.meshdir
-        missing = {m.name for m in spec.meshes if not (meshdir / m.file).is_file()}
-        for geom in list(spec.geoms):
-            if geom.meshname in missing:
-                spec.delete(geom)
-        for mesh in list(spec.meshes):
-            if mesh.name in missing:
-                spec.delete(mesh)
-        mj = spec.compile()
+    # MuJoCo's own compile of the file (less any geom whose mesh file is missing, as the engine).
+    mj = _hand_file_spec(mujoco, path).compile()
     ours, theirs = _pingrasp_boxes(hand), _mujoco_boxes(mj, mujoco)
     out["bodies_with_collision"] = len(theirs)
     out["bodies_matched"] = sorted(ours) == sorted(theirs)
