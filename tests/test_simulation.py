@@ -240,3 +240,76 @@ def test_a_force_at_the_centre_of_mass_accelerates_a_free_body_without_turning_i
     R = pin.XYZQUATToSE3(q).rotation
     np.testing.assert_allclose(R @ (v[:3] + np.cross(v[3:], lever)), force / 2.0 * 0.1, atol=1e-12)
     np.testing.assert_allclose(v[3:], 0.0, atol=1e-12)
+
+
+def sphere_on_plane(mass=0.5, radius=0.04):
+    """A free sphere resting on the plane z = 0 under gravity: one contact point."""
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "ball")
+    model.appendBodyToJoint(joint, pin.Inertia.FromSphere(mass, radius), pin.SE3.Identity())
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -G]), np.zeros(3))
+    geometry = pin.GeometryModel()
+    plane = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    geometry.addGeometryObject(pin.GeometryObject("ground", 0, pin.SE3.Identity(), plane))
+    geometry.addGeometryObject(
+        pin.GeometryObject("ball", joint, pin.SE3.Identity(), coal.Sphere(radius))
+    )
+    q = pin.neutral(model)
+    q[2] = radius
+    return model, geometry, q
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.8])
+@pytest.mark.parametrize("ratio", [0.5, 0.9, 1.2, 2.0])
+def test_a_sphere_on_a_plane_spins_iff_the_torque_passes_torsion_mu_times_its_weight(mu, ratio):
+    """Torsion (soft finger, MLS 5.7): one contact point resists a torque about its normal up to
+    torsion_mu f_n; above it the sphere spins up at (tau - torsion_mu m g) / I_zz. Without
+    torsion it spins at tau / I_zz, and a sideways push still slides at g (F/mg - mu)."""
+    mass, radius, torsion, dt, steps = 0.5, 0.04, 0.02, 1e-3, 200
+    model, geometry, q0 = sphere_on_plane(mass, radius)
+    inertia = 0.4 * mass * radius**2
+    tau = ratio * torsion * mass * G
+    sim = ContactSimulator(model, geometry, [(0, 1)], mu=mu, torsion_mu=torsion, dt=dt, tol=1e-10)
+    q, v = q0.copy(), np.zeros(6)
+    wrench = np.array([0.0, 0.0, 0.0, 0.0, 0.0, tau])
+    for _ in range(steps):
+        step = sim.step(q, v, tau_ext=wrench)
+        q, v = step.q, step.v
+    assert len(step.contacts) == 1
+    spin = max(0.0, tau - torsion * mass * G) / inertia * steps * dt
+    assert v[5] == pytest.approx(spin, abs=1e-6)
+    assert np.allclose(v[:5], 0.0, atol=1e-7)
+    assert (step.impulses.sum(axis=0) / dt)[2] == pytest.approx(mass * G, rel=1e-6)
+
+    points = ContactSimulator(model, geometry, [(0, 1)], mu=mu, dt=dt, tol=1e-10)
+    q, v = q0.copy(), np.zeros(6)
+    for _ in range(20):
+        step = points.step(q, v, tau_ext=wrench)
+        q, v = step.q, step.v
+    assert v[5] == pytest.approx(tau / inertia * 20 * dt, rel=1e-6)
+
+
+def test_torsion_leaves_a_sliding_push_and_rolling_alone():
+    """A horizontal force through the centre of a sphere on a plane: it slides or rolls the same
+    with and without torsion (the two points share the normal row, so no rolling resistance)."""
+    mass, radius, dt = 0.5, 0.04, 1e-3
+    model, geometry, q0 = sphere_on_plane(mass, radius)
+    runs = []
+    for torsion in (0.0, 0.02):
+        sim = ContactSimulator(model, geometry, [(0, 1)], mu=0.3, torsion_mu=torsion, dt=dt)
+        q, v = q0.copy(), np.zeros(6)
+        for _ in range(100):
+            step = sim.step(q, v, body_forces=[(1, np.array([3.0, 0.0, 0.0]))])
+            q, v = step.q, step.v
+        runs.append((q, v))
+    np.testing.assert_allclose(runs[1][0], runs[0][0], atol=1e-7)
+    np.testing.assert_allclose(runs[1][1], runs[0][1], atol=1e-6)
+    assert runs[0][1][0] > 0.0 and abs(runs[0][1][4]) > 0.0  # it moved and rolled
+
+
+def test_torsion_needs_friction():
+    model, geometry, _ = sphere_on_plane()
+    with pytest.raises(InvalidInputError, match="needs mu > 0"):
+        ContactSimulator(model, geometry, [(0, 1)], mu=0.0, torsion_mu=0.02)
+    with pytest.raises(InvalidInputError, match="torsion_mu"):
+        ContactSimulator(model, geometry, [(0, 1)], mu=0.5, torsion_mu=-1.0)

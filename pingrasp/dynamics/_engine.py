@@ -109,6 +109,8 @@ class PinocchioEngine:
             collision,
             pairs,
             mu=settings.mu,
+            # Torsion rides on the tangential friction (a lever torsion_mu / mu): none without it.
+            torsion_mu=settings.torsion_mu if settings.mu > 0.0 else 0.0,
             dt=settings.dt,
             margin=settings.margin,
             solver=settings.solver,

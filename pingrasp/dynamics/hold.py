@@ -98,8 +98,8 @@ class HoldSettings:
             0.1: ``config/task/eval.yaml`` ``obj_mass`` (``base.py`` sets the density to match).
         mu: tangential friction [-]: ``eval.yaml`` ``miu_coef[0]`` = 0.6.
         torsion_mu: torsional friction [m]: ``miu_coef[1]`` = 0.02 (MuJoCo's condim 4; the
-            Pinocchio engine has point contacts, whose patches resist torsion through their
-            several points).
+            Pinocchio engine's contacts carry it as two points at a lever torsion_mu / mu, see
+            :class:`~pingrasp.dynamics.simulation.ContactSimulator`, and none when mu = 0).
         push: the push per unit of object mass [m/s^2]: ``fc_mocap.py`` applies
             ``10 * direction * obj_mass`` [N].
         push_duration: how long each push lasts [s]: ``fc_mocap.py``, 10 checks of 50 steps.

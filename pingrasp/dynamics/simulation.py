@@ -14,7 +14,8 @@ One step of :class:`ContactSimulator` (velocity level, impulses, semi-implicit E
        v_{free} = \\tilde M^{-1} \\big(M v + h(\\tau + K_p (q^* \\ominus q) - b(q, v) + \\tau_{ext})\\big).
 
 3. One :class:`pinocchio.PointContactConstraintModel` per contact point (Coulomb cone of
-   coefficient mu) and the Delassus matrix :math:`G = J \\tilde M^{-1} J^T`, with
+   coefficient mu; with torsional friction, two per point, see ``torsion_mu``) and the Delassus
+   matrix :math:`G = J \\tilde M^{-1} J^T`, with
    :math:`J = J_b - J_a` the relative velocity of the two bodies at the point, in the contact frame.
    Pinocchio's ADMM solver (or PGS) solves the nonlinear complementarity problem
 
@@ -114,6 +115,16 @@ class ContactSimulator:
         pairs: geometry index pairs ``(a, b)`` that may touch; impulses act on b, normals point from
             a into b (put the pushing body, a finger or the ground, first).
         mu: Coulomb friction coefficient of every contact [-].
+        torsion_mu: torsional friction of every contact [m] (MuJoCo's ``friction[1]``,
+            MLS's soft finger): 0, point contacts; above 0 each contact point is two points of
+            the same normal row at :math:`\\pm r x_c`, :math:`r` = torsion_mu / mu, whose
+            tangential rows see the relative spin :math:`\\omega_n` about the normal (not the
+            rolling, so no rolling resistance). Their free normal split bounds the contact's
+            (force, torque about the normal) by :math:`\\|f_t\\|^2/\\mu^2 + \\tau_n^2 /
+            \\mu_\\tau^2 \\le f_n^2` (MuJoCo's elliptic condim 4) for a force along
+            :math:`x_c`, and by :math:`\\max(\\|f_t\\|/\\mu, |\\tau_n|/\\mu_\\tau) \\le f_n`
+            along :math:`y_c`: the same pure-force and pure-torque limits, up to
+            :math:`\\sqrt 2` more when both act.
         dt: time step [s].
         margin: contacts are taken within this distance [m] (coal's security margin).
         solver: ``"admm"`` (Pinocchio's ADMM) or ``"pgs"`` (projected Gauss-Seidel).
@@ -135,6 +146,7 @@ class ContactSimulator:
         pairs: Sequence[tuple[int, int]],
         *,
         mu: float = 0.6,
+        torsion_mu: float = 0.0,
         dt: float = 2e-3,
         margin: float = 1e-3,
         solver: str = "admm",
@@ -153,6 +165,13 @@ class ContactSimulator:
         self.collision_model = collision_model
         self.geometry_data = pin.GeometryData(collision_model)
         self.mu = check_friction(mu, "mu")
+        self.torsion_mu = check_friction(torsion_mu, "torsion_mu")
+        if self.torsion_mu > 0.0 and self.mu == 0.0:
+            raise InvalidInputError(
+                f"torsion_mu = {self.torsion_mu!r} m needs mu > 0: the torsion is carried by "
+                "tangential forces at a lever of torsion_mu / mu (set torsion_mu=0 for "
+                "frictionless contacts)"
+            )
         self.dt = check_positive(dt, "dt", "[s]")
         self.margin = check_positive(margin, "margin", "[m]")
         self.baumgarte = check_nonnegative(baumgarte, "baumgarte")
@@ -398,6 +417,7 @@ class ContactSimulator:
         cmodels = pin.StdVec_ConstraintModel()
         cdatas = pin.StdVec_ConstraintData()
         rows = []
+        lever = self.torsion_mu / self.mu if self.torsion_mu > 0.0 else 0.0
         for (ja, jb), wMc in zip(contacts.joints, contacts.frames, strict=True):
             point = pin.PointContactConstraintModel(
                 model, ja, data.oMi[ja].actInv(wMc), jb, data.oMi[jb].actInv(wMc)
@@ -406,15 +426,35 @@ class ContactSimulator:
             cmodel = pin.ConstraintModel(point)
             cdata = cmodel.createData()
             cmodel.calc(model, data, cdata)
-            rows.append(cmodel.jacobian(model, data, cdata))
-            cmodels.append(cmodel)
-            cdatas.append(cdata)
+            # J: the velocity of b relative to a at the point, in the contact frame.
+            jacobian = cmodel.jacobian(model, data, cdata)
+            if not lever:
+                rows.append(jacobian)
+                cmodels.append(cmodel)
+                cdatas.append(cdata)
+                continue
+            # The spin of b relative to a about the normal, omega_n = z^T (J_w,b - J_w,a) v,
+            # moves the points +-r x_c along y_c by +-r omega_n.
+            spin = wMc.rotation[:, 2] @ (
+                pin.getJointJacobian(model, data, jb, pin.LOCAL_WORLD_ALIGNED)[3:]
+                - pin.getJointJacobian(model, data, ja, pin.LOCAL_WORLD_ALIGNED)[3:]
+            )
+            for side in (1.0, -1.0):
+                if side < 0.0:
+                    cmodel = pin.ConstraintModel(point)
+                    cdata = cmodel.createData()
+                    cmodel.calc(model, data, cdata)
+                shifted = jacobian.copy()
+                shifted[1] += side * lever * spin
+                rows.append(shifted)
+                cmodels.append(cmodel)
+                cdatas.append(cdata)
         J = np.vstack(rows)
         MinvJT = _cho_solve(factor, J.T)
         G = J @ MinvJT
         G = 0.5 * (G + G.T)
         g = J @ v_free
-        gaps = contacts.gaps
+        gaps = np.repeat(contacts.gaps, 2) if lever else contacts.gaps
         g[2::3] += np.where(gaps > 0.0, gaps, self.baumgarte * gaps) / h
         if self.solver == "admm":
             for rule in _ADMM_RULES:
@@ -456,14 +496,14 @@ class ContactSimulator:
             )
         impulses = np.array(result.retrieveConstraintImpulses())
         v_next = v_free + MinvJT @ impulses
-        velocities = G @ impulses + g
-        return (
-            v_next,
-            impulses.reshape(-1, 3),
-            velocities.reshape(-1, 3),
-            int(result.iterations),
-            residuals,
-        )
+        velocities = (G @ impulses + g).reshape(-1, 3)
+        impulses = impulses.reshape(-1, 3)
+        if lever:
+            # Per contact point: the two points' impulses summed, their velocities averaged
+            # (the spin terms cancel: the relative velocity at the point itself).
+            impulses = impulses[0::2] + impulses[1::2]
+            velocities = 0.5 * (velocities[0::2] + velocities[1::2])
+        return v_next, impulses, velocities, int(result.iterations), residuals
 
 
 def _cho_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
