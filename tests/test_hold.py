@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -369,3 +370,69 @@ def test_simulate_hold_refuses_what_it_cannot_simulate(pinch):
     with pytest.raises(pg.SimulationError, match="did not converge") as err:
         pg.simulate_hold(scene, grasp, settings=SHORT.replace(max_iterations=1, tol=1e-14))
     assert err.value.residuals
+
+
+def _inside(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Ray parity: which points lie inside the closed triangle mesh (a ray along a generic
+    direction crosses its surface an odd number of times)."""
+    direction = np.array([0.3721, 0.5417, 0.7536])
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    e1, e2 = b - a, c - a
+    h = np.cross(direction, e2)
+    det = np.einsum("ij,ij->i", e1, h)
+    crossings = []
+    for p in points:
+        s = p - a
+        u = np.einsum("ij,ij->i", s, h) / det
+        qv = np.cross(s, e1)
+        v = (qv @ direction) / det
+        t = np.einsum("ij,ij->i", e2, qv) / det
+        crossings.append(np.sum((u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)))
+    return np.array(crossings) % 2 == 1
+
+
+def test_a_palm_inside_a_mesh_object_is_seen_and_refused_as_mujoco_refuses_it():
+    """The Panda's palm is a mesh; coal's distance between two meshes is 0 wherever they
+    overlap, so a pregrasp with the palm 1.5-2.6 cm inside the bottle counted as clear (and
+    'held') where DexGraspBench's MuJoCo refuses it. Its hull (as MuJoCo collides) is seen."""
+    from scipy.spatial import ConvexHull
+
+    from pingrasp.scene._shapes import mesh_data
+
+    record = json.loads((Path(__file__).parent / "data/peers/dexgraspbench_hold.json").read_text())
+    entries = [
+        e
+        for e in record["grasps"]
+        if e["hand"] == "panda_gripper" and e["object"] == "bottle" and e["delta_pos"] >= 100
+    ]
+    assert len(entries) >= 3  # DexGraspBench's mark of a pregrasp deeper than max_pene
+    scene = pg.load_scene("bottle", hand="panda_gripper", free_object=True)
+    palm = next(g for g in scene.collision_model.geometryObjects if g.parentJoint == 0)
+    assert isinstance(palm.geometry, pin.coal.ConvexBase)
+    vertices, faces = mesh_data(scene.object_shape)
+    engine = pg.dynamics._engine.PinocchioEngine(scene, pg.HoldSettings())
+    rng = np.random.default_rng(3)
+    for entry in entries[:3]:
+        stages = (entry[k] for k in ("pregrasp_qpos", "grasp_qpos", "squeeze_qpos"))
+        grasp = pg.grasp_from_qpos(scene, entry["obj_pose"], *stages)
+        pregrasp = pg.dynamics.hold.grasp_configurations(scene, grasp)[0]
+        state = scene.at(pregrasp)
+        # Independent of coal: palm hull vertices inside the bottle's mesh, by ray parity.
+        oMg = state.geometry_data.oMg
+        gMp = oMg[scene.object_geometry_id].actInv(
+            oMg[scene.collision_model.getGeometryId(palm.name)]
+        )
+        corners = np.array(mesh_data(palm.geometry)[0]) @ gMp.rotation.T + gMp.translation
+        # The meshes overlap: points on the palm hull's faces lie inside the bottle.
+        triangles = corners[ConvexHull(corners).simplices]  # (t, 3, 3)
+        weights = rng.dirichlet(np.ones(3), size=(len(triangles), 40))  # (t, 40, 3)
+        surface = np.einsum("tsk,tkd->tsd", weights, triangles).reshape(-1, 3)
+        assert _inside(surface, vertices, faces).sum() >= 5
+        assert scene.open_gap(pregrasp) < -1e-3
+        depth = engine.penetration(pregrasp)
+        assert depth > pg.HoldSettings().max_penetration
+        result = pg.simulate_hold(scene, grasp)
+        assert not result.held and "penetrates" in result.reason
+        if importlib.util.find_spec("mujoco") is not None:
+            mujoco_depth = _mujoco.MujocoEngine(scene, pg.HoldSettings()).penetration(pregrasp)
+            assert mujoco_depth == pytest.approx(depth, abs=2e-4)

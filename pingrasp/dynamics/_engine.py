@@ -6,18 +6,40 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
+import coal
 import numpy as np
 import pinocchio as pin
 
 from ..errors import SimulationError
-from ..scene._shapes import with_mass
+from ..scene._shapes import mesh_data, with_mass
 from ..scene.scene import Scene
 from .simulation import ContactSimulator
 
 if TYPE_CHECKING:
     from .hold import HoldSettings
 
-__all__ = ["Engine", "PinocchioEngine", "Trace", "hand_gains", "joint_axis", "object_model"]
+__all__ = [
+    "CONVEX_SHARE",
+    "Engine",
+    "PinocchioEngine",
+    "Trace",
+    "hand_gains",
+    "hull_share",
+    "joint_axis",
+    "object_model",
+]
+
+#: A mesh with at least this share of its convex hull's volume counts as convex: MuJoCo collides
+#: a mesh through its hull, so both engines then simulate the same object.
+CONVEX_SHARE = 0.99
+
+
+def hull_share(mesh: coal.BVHModelBase) -> float:
+    """The mesh's volume over its convex hull's (scipy's qhull) [-]: 1 for a convex mesh."""
+    from scipy.spatial import ConvexHull
+
+    vertices, _ = mesh_data(mesh)
+    return float(mesh.computeVolume()) / float(ConvexHull(vertices).volume)
 
 
 class Engine(Protocol):
@@ -124,6 +146,12 @@ class PinocchioEngine:
             if settings.max_step_penetration is None
             else settings.max_step_penetration
         )
+        # A convex mesh object's hull (built by the scene): coal's depth against a mesh is the
+        # depth below its nearest triangle, less than the depth MuJoCo's hull gives.
+        shape = scene.object_shape
+        self.hull: coal.ConvexBase | None = None
+        if isinstance(shape, coal.BVHModelBase) and shape.convex is not None:
+            self.hull = shape.convex if hull_share(shape) >= CONVEX_SHARE else None
         self.q, self.v = scene.neutral(), np.zeros(model.nv)
         self.palm: pin.SE3 | None = None
         self.time = 0.0
@@ -154,8 +182,21 @@ class PinocchioEngine:
         ``max_step_penetration`` before the run stops (a grasp that starts in the object is
         simulated, as DexGraspBench does up to its ``max_pene``)."""
         state = self.scene.at(q)
-        deepest = min(r.min_distance for r in state.geometry_data.distanceResults)
-        self.start_penetration = max(0.0, -float(deepest))
+        results = state.geometry_data.distanceResults
+        deepest = min(float(r.min_distance) for r in results)
+        if self.hull is not None:  # and each hand geometry against the object's hull
+            oMg, target = state.geometry_data.oMg, self.scene.object_geometry_id
+            hull_pose = coal.Transform3s(oMg[target].rotation, oMg[target].translation)
+            for i, g in enumerate(self.scene.collision_model.geometryObjects):
+                if i == target or g.parentJoint == self.object_joint:
+                    continue
+                result = coal.DistanceResult()
+                pose = coal.Transform3s(oMg[i].rotation, oMg[i].translation)
+                coal.distance(
+                    g.geometry, pose, self.hull, hull_pose, coal.DistanceRequest(), result
+                )
+                deepest = min(deepest, float(result.min_distance))
+        self.start_penetration = max(0.0, -deepest)
         return self.start_penetration
 
     def advance(

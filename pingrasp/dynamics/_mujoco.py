@@ -28,7 +28,7 @@ import pinocchio as pin
 from ..errors import InvalidInputError, ModelError
 from ..scene._shapes import mesh_data
 from ..scene.scene import Scene
-from ._engine import Trace, hand_gains, joint_axis, object_model
+from ._engine import CONVEX_SHARE, Trace, hand_gains, hull_share, joint_axis, object_model
 
 if TYPE_CHECKING:
     from .hold import HoldSettings
@@ -48,9 +48,6 @@ HAND_SOLIMP = (0.5, 0.99, 0.0001)
 HAND_SOLREF = (0.005, 1.0)
 #: DexGraspBench's solver options (``hand_util.py``, ``_set_friction``).
 IMPRATIO, NOSLIP_ITERATIONS, CONDIM = 10.0, 2, 4
-#: A mesh object whose volume is below this share of its convex hull's is refused: MuJoCo would
-#: collide with the hull.
-CONVEX_SHARE = 0.99
 
 
 def import_mujoco() -> Any:
@@ -111,14 +108,11 @@ def _add_geom(mujoco: Any, spec: Any, body: Any, g: pin.GeometryObject, name: st
 
 
 def _check_convex_object(scene: Scene) -> None:
-    """Each piece of the object is convex (a mesh within :data:`CONVEX_SHARE` of its hull)."""
-    from scipy.spatial import ConvexHull
-
+    """Each piece of the object is convex (a mesh within ``CONVEX_SHARE`` of its hull)."""
     for k, (shape, _) in enumerate(scene.object_pieces):
         if not isinstance(shape, coal.BVHModelBase):
             continue
-        vertices, _ = mesh_data(shape)
-        share = float(shape.computeVolume()) / float(ConvexHull(vertices).volume)
+        share = hull_share(shape)
         if share < CONVEX_SHARE:
             piece = f"'s piece {k}" if len(scene.object_pieces) > 1 else ""
             raise InvalidInputError(

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 
-__all__ = ["Mjcf", "captured_stderr", "load_mjcf", "load_urdf", "mjcf_root_pose"]
+__all__ = ["Mjcf", "captured_stderr", "hand_hulls", "load_mjcf", "load_urdf", "mjcf_root_pose"]
 
 
 @contextlib.contextmanager
@@ -114,7 +114,7 @@ def load_mjcf(path: Path) -> Mjcf:
         )
     for geometry in (collision, visual):
         _rescale(geometry, scales, path)
-    _hulls(collision, path)
+    hand_hulls(collision, path)
     return Mjcf(model, collision, visual, root_pose, None if root is None else root.get("model"))
 
 
@@ -293,9 +293,12 @@ def _rescale(geometry: pin.GeometryModel, scales: dict[str, np.ndarray], path: P
         g.meshScale = scale
 
 
-def _hulls(collision: pin.GeometryModel, path: Path) -> None:
-    """Each collision mesh of an MJCF becomes its convex hull, as MuJoCo collides meshes (its
-    documentation, "mesh": "the convex hull of the mesh is used for collisions")."""
+def hand_hulls(collision: pin.GeometryModel, path: Path) -> None:
+    """Each collision mesh of a hand (URDF or MJCF) becomes its convex hull, as MuJoCo collides
+    meshes (its documentation, "mesh": "the convex hull of the mesh is used for collisions").
+    Against a mesh object coal's distance between two meshes is 0 wherever they overlap (no
+    depth, no normal): the Panda's palm mesh sat 1.5-2.6 cm inside the bottle at pregrasps that
+    pingrasp found clear and MuJoCo refused. Objects keep their meshes as they are."""
     for g in collision.geometryObjects:
         if isinstance(g.geometry, coal.BVHModelBase):
             g.geometry = _convex_hull(g.geometry, f"{g.name} of {path}")

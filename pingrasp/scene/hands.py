@@ -48,7 +48,7 @@ from .._files import read_regular_text
 from .._validation import as_array
 from ..errors import InvalidTypeError, ModelError
 from ..tolerances import NORM_TOL, ROTATION_TOL
-from ._urdf import load_mjcf, load_urdf
+from ._urdf import hand_hulls, load_mjcf, load_urdf
 
 __all__ = [
     "MENAGERIE_DESCRIPTIONS",
@@ -626,6 +626,7 @@ def load_hand(spec: str | Path | Hand = "three_finger", description: object = No
             name, desc = known[0], {**known[1], **desc}
     else:
         model, collision, visual = load_urdf(path, False, [str(package), str(package.parent)])
+        hand_hulls(collision, path)
     _check_joints(model, path)
     if "carve" in desc:
         model, collision, visual = _carve(model, collision, visual, **desc["carve"])
