@@ -372,25 +372,6 @@ def test_simulate_hold_refuses_what_it_cannot_simulate(pinch):
     assert err.value.residuals
 
 
-def _inside(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Ray parity: which points lie inside the closed triangle mesh (a ray along a generic
-    direction crosses its surface an odd number of times)."""
-    direction = np.array([0.3721, 0.5417, 0.7536])
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    e1, e2 = b - a, c - a
-    h = np.cross(direction, e2)
-    det = np.einsum("ij,ij->i", e1, h)
-    crossings = []
-    for p in points:
-        s = p - a
-        u = np.einsum("ij,ij->i", s, h) / det
-        qv = np.cross(s, e1)
-        v = (qv @ direction) / det
-        t = np.einsum("ij,ij->i", e2, qv) / det
-        crossings.append(np.sum((u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)))
-    return np.array(crossings) % 2 == 1
-
-
 def test_a_palm_inside_a_mesh_object_is_seen_and_refused_as_mujoco_refuses_it():
     """The Panda's palm is a mesh; coal's distance between two meshes is 0 wherever they
     overlap, so a pregrasp with the palm 1.5-2.6 cm inside the bottle counted as clear (and
@@ -398,6 +379,7 @@ def test_a_palm_inside_a_mesh_object_is_seen_and_refused_as_mujoco_refuses_it():
     from scipy.spatial import ConvexHull
 
     from pingrasp.scene._shapes import mesh_data
+    from tests.test_planning import winding_number
 
     record = json.loads((Path(__file__).parent / "data/peers/dexgraspbench_hold.json").read_text())
     entries = [
@@ -417,17 +399,17 @@ def test_a_palm_inside_a_mesh_object_is_seen_and_refused_as_mujoco_refuses_it():
         grasp = pg.grasp_from_qpos(scene, entry["obj_pose"], *stages)
         pregrasp = pg.dynamics.hold.grasp_configurations(scene, grasp)[0]
         state = scene.at(pregrasp)
-        # Independent of coal: palm hull vertices inside the bottle's mesh, by ray parity.
+        # Independent of coal: the palm hull's corners in the bottle mesh's frame, and points on
+        # its faces inside the mesh (winding number): the two overlap.
         oMg = state.geometry_data.oMg
         gMp = oMg[scene.object_geometry_id].actInv(
             oMg[scene.collision_model.getGeometryId(palm.name)]
         )
         corners = np.array(mesh_data(palm.geometry)[0]) @ gMp.rotation.T + gMp.translation
-        # The meshes overlap: points on the palm hull's faces lie inside the bottle.
         triangles = corners[ConvexHull(corners).simplices]  # (t, 3, 3)
         weights = rng.dirichlet(np.ones(3), size=(len(triangles), 40))  # (t, 40, 3)
         surface = np.einsum("tsk,tkd->tsd", weights, triangles).reshape(-1, 3)
-        assert _inside(surface, vertices, faces).sum() >= 5
+        assert (winding_number(surface, vertices[faces]) > 0.5).sum() >= 5
         assert scene.open_gap(pregrasp) < -1e-3
         depth = engine.penetration(pregrasp)
         assert depth > pg.HoldSettings().max_penetration
