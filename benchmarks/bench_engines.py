@@ -42,6 +42,7 @@ def _simulate(scene, grasp, engine: str, settings: pg.HoldSettings) -> dict:
         "translation": result.max_translation,
         "rotation": result.max_rotation,
         "reason": result.reason,
+        "start_penetration": result.pregrasp_penetration,
         "seconds": seconds,
         "simulated": result.steps * result.settings.dt,
     }
@@ -50,25 +51,66 @@ def _simulate(scene, grasp, engine: str, settings: pg.HoldSettings) -> dict:
 RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_hold.json"
 
 
-def evaluate(task: tuple[list[dict], float]) -> list[dict]:
-    """Simulate each recorded grasp (all of one hand and object) in both engines."""
-    entries, torsion_mu = task
+#: The self-check's shift of the object [m]: far below any grasp's tolerance.
+SHIFT = 2e-4
+
+
+def _grasp(scene, entry: dict, shift: float = 0.0):
+    pose = np.array(entry["obj_pose"], dtype=float)
+    pose[0] += shift
+    stages = (entry[k] for k in ("pregrasp_qpos", "grasp_qpos", "squeeze_qpos"))
+    return pg.grasp_from_qpos(scene, pose, *stages)
+
+
+def evaluate(task: tuple[list[dict], float, bool, float | None]) -> list[dict]:
+    """Simulate each recorded grasp (all of one hand and object) in both engines (MuJoCo with
+    its own step when given); with the self check, in MuJoCo again at half the step and with the
+    object moved by SHIFT along x."""
+    entries, torsion_mu, self_check, mujoco_dt = task
     settings = pg.HoldSettings(torsion_mu=torsion_mu)
+    per_engine = {
+        "pinocchio": settings,
+        "mujoco": settings if mujoco_dt is None else settings.replace(dt=mujoco_dt),
+    }
     scene = pg.load_scene(entries[0]["object"], hand=entries[0]["hand"], free_object=True)
     rows = []
     for entry in entries:
-        grasp = pg.grasp_from_qpos(
-            scene,
-            entry["obj_pose"],
-            entry["pregrasp_qpos"],
-            entry["grasp_qpos"],
-            entry["squeeze_qpos"],
-        )
+        grasp = _grasp(scene, entry)
         row = {k: entry[k] for k in ("hand", "object", "source", "held", "delta_pos")}
-        for engine in pg.ENGINES:
-            row[engine] = _simulate(scene, grasp, engine, settings)
+        for engine in ("mujoco",) if self_check else pg.ENGINES:
+            row[engine] = _simulate(scene, grasp, engine, per_engine[engine])
+        if self_check:
+            half = settings.replace(dt=settings.dt / 2)
+            row["mujoco_half_dt"] = _simulate(scene, grasp, "mujoco", half)
+            row["mujoco_shifted"] = _simulate(
+                scene, _grasp(scene, entry, SHIFT), "mujoco", settings
+            )
         rows.append(row)
     return rows
+
+
+def _self_check(rows: list[dict], as_json: bool, wall: float) -> None:
+    """How often MuJoCo's verdict survives half the step, or the object moved by SHIFT."""
+    out: dict[str, object] = {"grasps": len(rows), "shift_m": SHIFT, "wall_seconds": wall}
+    for key in ("mujoco_half_dt", "mujoco_shifted"):
+        kept = [
+            r for r in rows if r[key]["verdict"] is not None and r["mujoco"]["verdict"] is not None
+        ]
+        changed = [r for r in kept if r[key]["verdict"] != r["mujoco"]["verdict"]]
+        out[f"agreement_{key.removeprefix('mujoco_')}"] = 1.0 - len(changed) / max(len(kept), 1)
+        print(
+            f"MuJoCo against itself ({key.removeprefix('mujoco_').replace('_', ' ')}): "
+            f"{len(kept) - len(changed)} of {len(kept)} verdicts the same"
+        )
+        for r in changed:
+            print(
+                f"  changed: {r['hand']} {r['object']} {r['source']}: "
+                f"{r['mujoco']['verdict']} ({r['mujoco']['translation'] * 1e3:.1f} mm, "
+                f"{r['mujoco']['rotation']:.1f} deg) -> {r[key]['verdict']} "
+                f"({r[key]['translation'] * 1e3:.1f} mm, {r[key]['rotation']:.1f} deg)"
+            )
+    if as_json:
+        print(json.dumps(out))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -81,6 +123,18 @@ def main(argv: list[str] | None = None) -> None:
         help="torsional friction [m] (DexGraspBench's 0.02; MuJoCo has it, Pinocchio's point "
         "contacts do not: 0 gives both engines the same contact model)",
     )
+    parser.add_argument(
+        "--self-check",
+        action="store_true",
+        help="also run MuJoCo at half the step and with the object moved 0.2 mm: how often "
+        "MuJoCo agrees with itself bounds the agreement two engines can reach",
+    )
+    parser.add_argument(
+        "--mujoco-dt",
+        type=float,
+        default=None,
+        help="MuJoCo's time step [s] (default: the protocol's 4 ms, as Pinocchio's)",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="end with one JSON line")
     args = parser.parse_args(argv)
@@ -91,7 +145,7 @@ def main(argv: list[str] | None = None) -> None:
         pairs.setdefault((entry["hand"], entry["object"]), []).append(entry)
     # Many small tasks, so that the workers stay busy: at most 8 grasps each.
     tasks = [
-        (group[i : i + 8], args.torsion_mu)
+        (group[i : i + 8], args.torsion_mu, args.self_check, args.mujoco_dt)
         for group in pairs.values()
         for i in range(0, len(group), 8)
     ]
@@ -103,6 +157,9 @@ def main(argv: list[str] | None = None) -> None:
     else:
         rows = [r for t in tasks for r in evaluate(t)]
     wall = time.perf_counter() - start
+    if args.self_check:
+        _self_check(rows, args.json, wall)
+        return
     failed = {e: sum(r[e]["verdict"] is None for r in rows) for e in pg.ENGINES}
     peer = np.array(
         [r["held"] for r in rows if all(r[e]["verdict"] is not None for e in pg.ENGINES)]
@@ -111,6 +168,12 @@ def main(argv: list[str] | None = None) -> None:
     pin_held = np.array([r["pinocchio"]["verdict"] for r in both], dtype=bool)
     mj_held = np.array([r["mujoco"]["verdict"] for r in both], dtype=bool)
     agreement = float((pin_held == mj_held).mean()) if both else float("nan")
+    # Grasps whose pregrasp does not penetrate (beyond the contact margin): the verdict is then
+    # the grip's, not how fast an engine pushes a start penetration out.
+    clean = np.array(
+        [r["pinocchio"]["start_penetration"] <= pg.HoldSettings().margin for r in both], dtype=bool
+    )
+    agreement_clean = float((pin_held == mj_held)[clean].mean()) if clean.any() else float("nan")
     confusion = {
         "both_held": int((pin_held & mj_held).sum()),
         "pinocchio_only": int((pin_held & ~mj_held).sum()),
@@ -134,6 +197,9 @@ def main(argv: list[str] | None = None) -> None:
         f"verdicts: the engines agree on {agreement:.1%}; with DexGraspBench's own run "
         f"({record['commit'][:7]}, MuJoCo {record['ran_with']['mujoco']}, {peer.mean():.1%} held): "
         f"pinocchio {with_peer['pinocchio']:.1%}, mujoco {with_peer['mujoco']:.1%}"
+    )
+    print(
+        f"on the {int(clean.sum())} grasps whose pregrasp does not penetrate: {agreement_clean:.1%}"
     )
     print(f"{'':>18} {'mujoco held':>12} {'mujoco not':>11}")
     print(f"{'pinocchio held':>18} {confusion['both_held']:12d} {confusion['pinocchio_only']:11d}")
@@ -197,7 +263,10 @@ def main(argv: list[str] | None = None) -> None:
                     "grasps": len(both),
                     "protocol": "dexgraspbench",
                     "torsion_mu": args.torsion_mu,
+                    "mujoco_dt": args.mujoco_dt or pg.HoldSettings().dt,
                     "agreement": agreement,
+                    "agreement_without_start_penetration": agreement_clean,
+                    "grasps_without_start_penetration": int(clean.sum()),
                     "agreement_with_dexgraspbench": with_peer,
                     "held_rate_dexgraspbench": float(peer.mean()) if both else float("nan"),
                     "confusion": confusion,
