@@ -1,6 +1,7 @@
 """Do Pinocchio, MuJoCo and DexGraspBench's own code agree on which grasps hold?
 
     python benchmarks/bench_engines.py [--limit N] [--workers 2] [--json]
+        [--torsion-mu M] [--mujoco-dt S] [--self-check | --robust]
 
 The grasps are those of ``tests/data/peers/dexgraspbench_hold.json``: planned and random grasps
 of every shipped hand and object (``scripts/peers/hold_grasps.py``), with the verdict of
@@ -12,7 +13,9 @@ confusion matrix, the held rate per hand, each disagreement with the displacemen
 engine's compute time per simulated second (measured in the same run, on the same grasps). With
 ``--json`` the last line is one JSON object (keys ``grasps``, ``agreement``,
 ``held_rate_pinocchio``, ``held_rate_mujoco``, ``s_per_sim_s_pinocchio``, ``s_per_sim_s_mujoco``,
-``agreement_with_dexgraspbench``, ...).
+``agreement_with_dexgraspbench``, ...). ``--self-check`` runs MuJoCo alone, again at half the
+step and with the object moved 0.2 mm (how often MuJoCo agrees with itself); ``--robust`` runs
+those beside both engines and adds the agreement on the grasps whose MuJoCo verdict survives both.
 """
 
 from __future__ import annotations
@@ -66,7 +69,7 @@ def evaluate(task: tuple[list[dict], float, bool, float | None]) -> list[dict]:
     """Simulate each recorded grasp (all of one hand and object) in both engines (MuJoCo with
     its own step when given); with the self check, in MuJoCo again at half the step and with the
     object moved by SHIFT along x."""
-    entries, torsion_mu, self_check, mujoco_dt = task
+    entries, torsion_mu, (self_check, robust), mujoco_dt = task
     settings = pg.HoldSettings(torsion_mu=torsion_mu)
     per_engine = {
         "pinocchio": settings,
@@ -77,9 +80,9 @@ def evaluate(task: tuple[list[dict], float, bool, float | None]) -> list[dict]:
     for entry in entries:
         grasp = _grasp(scene, entry)
         row = {k: entry[k] for k in ("hand", "object", "source", "held", "delta_pos")}
-        for engine in ("mujoco",) if self_check else pg.ENGINES:
+        for engine in ("mujoco",) if self_check and not robust else pg.ENGINES:
             row[engine] = _simulate(scene, grasp, engine, per_engine[engine])
-        if self_check:
+        if self_check or robust:
             half = settings.replace(dt=settings.dt / 2)
             row["mujoco_half_dt"] = _simulate(scene, grasp, "mujoco", half)
             row["mujoco_shifted"] = _simulate(
@@ -120,14 +123,19 @@ def main(argv: list[str] | None = None) -> None:
         "--torsion-mu",
         type=float,
         default=pg.HoldSettings().torsion_mu,
-        help="torsional friction [m] (DexGraspBench's 0.02; MuJoCo has it, Pinocchio's point "
-        "contacts do not: 0 gives both engines the same contact model)",
+        help="torsional friction [m] of both engines (DexGraspBench's 0.02; 0: point contacts)",
     )
     parser.add_argument(
         "--self-check",
         action="store_true",
         help="also run MuJoCo at half the step and with the object moved 0.2 mm: how often "
         "MuJoCo agrees with itself bounds the agreement two engines can reach",
+    )
+    parser.add_argument(
+        "--robust",
+        action="store_true",
+        help="run the self check's MuJoCo runs beside both engines, and give the agreement on "
+        "the grasps whose MuJoCo verdict survives them",
     )
     parser.add_argument(
         "--mujoco-dt",
@@ -145,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
         pairs.setdefault((entry["hand"], entry["object"]), []).append(entry)
     # Many small tasks, so that the workers stay busy: at most 8 grasps each.
     tasks = [
-        (group[i : i + 8], args.torsion_mu, args.self_check, args.mujoco_dt)
+        (group[i : i + 8], args.torsion_mu, (args.self_check, args.robust), args.mujoco_dt)
         for group in pairs.values()
         for i in range(0, len(group), 8)
     ]
@@ -174,6 +182,19 @@ def main(argv: list[str] | None = None) -> None:
         [r["pinocchio"]["start_penetration"] <= pg.HoldSettings().margin for r in both], dtype=bool
     )
     agreement_clean = float((pin_held == mj_held)[clean].mean()) if clean.any() else float("nan")
+    # Grasps whose MuJoCo verdict is the same at half the step and with the object moved SHIFT.
+    steady = np.array(
+        [
+            args.robust
+            and all(
+                r[k]["verdict"] == r["mujoco"]["verdict"]
+                for k in ("mujoco_half_dt", "mujoco_shifted")
+            )
+            for r in both
+        ],
+        dtype=bool,
+    )
+    agreement_steady = float((pin_held == mj_held)[steady].mean()) if steady.any() else float("nan")
     confusion = {
         "both_held": int((pin_held & mj_held).sum()),
         "pinocchio_only": int((pin_held & ~mj_held).sum()),
@@ -201,6 +222,11 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"on the {int(clean.sum())} grasps whose pregrasp does not penetrate: {agreement_clean:.1%}"
     )
+    if args.robust:
+        print(
+            f"on the {int(steady.sum())} grasps whose MuJoCo verdict survives half the step and "
+            f"a {SHIFT * 1e3:g} mm shift: {agreement_steady:.1%}"
+        )
     print(f"{'':>18} {'mujoco held':>12} {'mujoco not':>11}")
     print(f"{'pinocchio held':>18} {confusion['both_held']:12d} {confusion['pinocchio_only']:11d}")
     print(f"{'pinocchio not':>18} {confusion['mujoco_only']:12d} {confusion['neither']:11d}")
@@ -267,6 +293,8 @@ def main(argv: list[str] | None = None) -> None:
                     "agreement": agreement,
                     "agreement_without_start_penetration": agreement_clean,
                     "grasps_without_start_penetration": int(clean.sum()),
+                    "agreement_mujoco_steady": agreement_steady,
+                    "grasps_mujoco_steady": int(steady.sum()),
                     "agreement_with_dexgraspbench": with_peer,
                     "held_rate_dexgraspbench": float(peer.mean()) if both else float("nan"),
                     "confusion": confusion,

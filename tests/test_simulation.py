@@ -264,7 +264,7 @@ def sphere_on_plane(mass=0.5, radius=0.04):
 def test_a_sphere_on_a_plane_spins_iff_the_torque_passes_torsion_mu_times_its_weight(mu, ratio):
     """Torsion (soft finger, MLS 5.7): one contact point resists a torque about its normal up to
     torsion_mu f_n; above it the sphere spins up at (tau - torsion_mu m g) / I_zz. Without
-    torsion it spins at tau / I_zz, and a sideways push still slides at g (F/mg - mu)."""
+    torsion it spins at tau / I_zz."""
     mass, radius, torsion, dt, steps = 0.5, 0.04, 0.02, 1e-3, 200
     model, geometry, q0 = sphere_on_plane(mass, radius)
     inertia = 0.4 * mass * radius**2
