@@ -56,6 +56,8 @@ RECORD = Path(__file__).resolve().parents[1] / "tests/data/peers/dexgraspbench_h
 
 #: The self-check's shift of the object [m]: far below any grasp's tolerance.
 SHIFT = 2e-4
+#: The self-check's MuJoCo runs: at half the step, and with the object moved by SHIFT.
+PERTURBED = ("mujoco_half_dt", "mujoco_shifted")
 
 
 def _grasp(scene, entry: dict, shift: float = 0.0):
@@ -80,7 +82,7 @@ def evaluate(task: tuple[list[dict], float, bool, float | None]) -> list[dict]:
     for entry in entries:
         grasp = _grasp(scene, entry)
         row = {k: entry[k] for k in ("hand", "object", "source", "held", "delta_pos")}
-        for engine in ("mujoco",) if self_check and not robust else pg.ENGINES:
+        for engine in ("mujoco",) if self_check else pg.ENGINES:
             row[engine] = _simulate(scene, grasp, engine, per_engine[engine])
         if self_check or robust:
             half = settings.replace(dt=settings.dt / 2)
@@ -95,7 +97,7 @@ def evaluate(task: tuple[list[dict], float, bool, float | None]) -> list[dict]:
 def _self_check(rows: list[dict], as_json: bool, wall: float) -> None:
     """How often MuJoCo's verdict survives half the step, or the object moved by SHIFT."""
     out: dict[str, object] = {"grasps": len(rows), "shift_m": SHIFT, "wall_seconds": wall}
-    for key in ("mujoco_half_dt", "mujoco_shifted"):
+    for key in PERTURBED:
         kept = [
             r for r in rows if r[key]["verdict"] is not None and r["mujoco"]["verdict"] is not None
         ]
@@ -125,13 +127,14 @@ def main(argv: list[str] | None = None) -> None:
         default=pg.HoldSettings().torsion_mu,
         help="torsional friction [m] of both engines (DexGraspBench's 0.02; 0: point contacts)",
     )
-    parser.add_argument(
+    checks = parser.add_mutually_exclusive_group()
+    checks.add_argument(
         "--self-check",
         action="store_true",
         help="also run MuJoCo at half the step and with the object moved 0.2 mm: how often "
         "MuJoCo agrees with itself bounds the agreement two engines can reach",
     )
-    parser.add_argument(
+    checks.add_argument(
         "--robust",
         action="store_true",
         help="run the self check's MuJoCo runs beside both engines, and give the agreement on "
@@ -185,11 +188,7 @@ def main(argv: list[str] | None = None) -> None:
     # Grasps whose MuJoCo verdict is the same at half the step and with the object moved SHIFT.
     steady = np.array(
         [
-            args.robust
-            and all(
-                r[k]["verdict"] == r["mujoco"]["verdict"]
-                for k in ("mujoco_half_dt", "mujoco_shifted")
-            )
+            args.robust and all(r[k]["verdict"] == r["mujoco"]["verdict"] for k in PERTURBED)
             for r in both
         ],
         dtype=bool,
